@@ -1,0 +1,384 @@
+//! One contact step: the GK (or elastic) force law in the normal and shear
+//! directions, with the damage law of the contact type and the broken state
+//! (SPEC §4–5).
+//!
+//! Every law of the paper is a GK model plus a damage rule: an elastic law
+//! (BRM, BRM-NT, BSM, wall) is a GK model with no dashpot and no Kelvin
+//! units, so one code path serves all, and the WGSL port mirrors it.
+
+use super::{breaks, FractureEnergy, GkCoefficients, GkHistory, SofteningBranch, Strength};
+
+/// Which contact model of the paper a law is (for reports and dispatch).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum LawKind {
+    /// Viscoelastic GK, no damage.
+    Gk,
+    /// GK with brittle failure (§3.2.1).
+    GkBrittle,
+    /// GK with bilinear softening (§3.2.2).
+    GkBilinear,
+    /// Linear elastic, never breaks.
+    Elastic,
+    /// Linear elastic with brittle failure (aggregate–aggregate, §5.2.2).
+    Brm,
+    /// Linear elastic without cohesion: compression and friction only.
+    BrmNt,
+    /// Linear elastic with bilinear softening.
+    Bsm,
+    /// Glued wall contact: normal spring only, carries tension, never breaks.
+    Wall,
+}
+
+impl LawKind {
+    /// The scene-file name of the law.
+    pub fn name(self) -> &'static str {
+        match self {
+            LawKind::Gk => "gk",
+            LawKind::GkBrittle => "gk_brittle",
+            LawKind::GkBilinear => "gk_bilinear",
+            LawKind::Elastic => "elastic",
+            LawKind::Brm => "brm",
+            LawKind::BrmNt => "brm_nt",
+            LawKind::Bsm => "bsm",
+            LawKind::Wall => "wall",
+        }
+    }
+}
+
+/// The damage rule of a law.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Damage {
+    /// Never damages (GK, elastic, wall).
+    None,
+    /// Breaks at the strength (§5.1).
+    Brittle(Strength),
+    /// Bilinear softening (§5.2); `k_d` is the Maxwell (or elastic) spring.
+    Bilinear(Strength, FractureEnergy),
+    /// No cohesion at all: behaves as a broken contact from the start, but is
+    /// not damage-capable (BRM-NT).
+    NoCohesion {
+        /// Friction coefficient μ.
+        friction: f64,
+    },
+}
+
+/// A contact law with its per-material coefficients (made once on the host).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactLaw {
+    /// Which model this is.
+    pub kind: LawKind,
+    /// GK step coefficients in specific form; shared by both directions
+    /// because shear stiffness and viscosity are both α × normal (τ_i alike).
+    pub gk: GkCoefficients,
+    /// Shear-to-normal stiffness ratio α; 0 disables shear.
+    pub shear_ratio: f64,
+    /// The damage rule.
+    pub damage: Damage,
+    /// Friction coefficient of the broken (or cohesionless) state.
+    pub friction: f64,
+}
+
+impl ContactLaw {
+    /// Whether the law has a shear direction.
+    pub fn has_shear(&self) -> bool {
+        self.shear_ratio > 0.0
+    }
+
+    /// Whether a contact of this law counts in the damage measures (SPEC §6).
+    pub fn damage_capable(&self) -> bool {
+        matches!(self.damage, Damage::Brittle(_) | Damage::Bilinear(..))
+    }
+}
+
+/// Per-contact geometry the law needs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactGeometry {
+    /// Stiffness scale s, m: κ = E·s (eq. 20: `δ·A_c/L`; eq. 19: `2·A_c/L`;
+    /// walls: `A_face/r_p`).
+    pub scale: f64,
+    /// Contact area A_c, m².
+    pub area: f64,
+}
+
+/// Displacement increments of one step at the contact point, m.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct ContactIncrement {
+    /// Normal increment, positive = opening.
+    pub normal: f64,
+    /// Shear increment vector, in the contact plane.
+    pub shear: [f64; 3],
+}
+
+/// The state of one contact (all laws).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct ContactState {
+    /// Normal force and Kelvin displacements.
+    pub normal: GkHistory<1>,
+    /// Shear force and Kelvin displacement vectors.
+    pub shear: GkHistory<3>,
+    /// Opening since creation `u_n`, m (positive = tension).
+    pub opening: f64,
+    /// Shear displacement since creation, m (rotated with the contact plane).
+    pub shear_displacement: [f64; 3],
+    /// Largest opening reached, m.
+    pub max_opening: f64,
+    /// Largest |shear displacement| reached, m.
+    pub max_shear: f64,
+    /// Damage D in [0, 1] (brittle: 0 or 1).
+    pub damage: f64,
+    /// Broken (D = 1, or a brittle failure).
+    pub broken: bool,
+}
+
+impl ContactState {
+    /// Normal force, N (positive in tension).
+    pub fn normal_force(&self) -> f64 {
+        self.normal.force[0]
+    }
+    /// Shear force vector, N.
+    pub fn shear_force(&self) -> [f64; 3] {
+        self.shear.force
+    }
+}
+
+/// What happened in a step, for the caller's bookkeeping.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StepEvent {
+    /// Nothing notable.
+    None,
+    /// The contact broke in this step.
+    Broke,
+}
+
+#[inline(always)]
+fn norm3(v: [f64; 3]) -> f64 {
+    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
+}
+
+#[inline(always)]
+fn add3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+
+/// Rotate a shear vector into the plane with unit normal `n`: remove the
+/// component along `n` and restore the magnitude (SPEC §2).
+#[inline(always)]
+pub fn rotate_into_plane(v: [f64; 3], n: [f64; 3]) -> [f64; 3] {
+    let len = norm3(v);
+    if len == 0.0 {
+        return v;
+    }
+    let dot = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
+    let p = [v[0] - dot * n[0], v[1] - dot * n[1], v[2] - dot * n[2]];
+    let plen = norm3(p);
+    if plen == 0.0 {
+        return [0.0; 3];
+    }
+    let s = len / plen;
+    [p[0] * s, p[1] * s, p[2] * s]
+}
+
+impl ContactState {
+    /// Rotate every shear history vector into the current contact plane.
+    pub fn rotate_shear(&mut self, n: [f64; 3], n_kelvin: usize) {
+        self.shear.force = rotate_into_plane(self.shear.force, n);
+        for i in 0..n_kelvin {
+            self.shear.kelvin[i] = rotate_into_plane(self.shear.kelvin[i], n);
+        }
+        self.shear_displacement = rotate_into_plane(self.shear_displacement, n);
+    }
+}
+
+/// Advance one contact by one step (SPEC §4–5). `geom` and `law` are fixed
+/// for the contact; `inc` are this step's displacement increments.
+#[inline(always)]
+pub fn step(
+    law: &ContactLaw,
+    geom: &ContactGeometry,
+    st: &mut ContactState,
+    inc: &ContactIncrement,
+) -> StepEvent {
+    let shear = law.has_shear();
+    let old_opening = st.opening;
+    st.opening += inc.normal;
+    if shear {
+        st.shear_displacement = add3(st.shear_displacement, inc.shear);
+    }
+    if st.broken || matches!(law.damage, Damage::NoCohesion { .. }) {
+        frictional_step(law, geom, st, old_opening, inc);
+        return StepEvent::None;
+    }
+    let gk = &law.gk;
+    let s_n = geom.scale;
+    let s_s = geom.scale * law.shear_ratio;
+    let df_n = gk.trial_increment(&st.normal, s_n, [inc.normal])[0];
+    let df_s = if shear {
+        gk.trial_increment(&st.shear, s_s, inc.shear)
+    } else {
+        [0.0; 3]
+    };
+    match law.damage {
+        Damage::None | Damage::NoCohesion { .. } => {
+            gk.commit(&mut st.normal, 1.0 / s_n, [df_n]);
+            if shear {
+                gk.commit(&mut st.shear, 1.0 / s_s, df_s);
+            }
+            StepEvent::None
+        }
+        Damage::Brittle(strength) => {
+            let f_n = st.normal.force[0] + df_n;
+            let f_s = add3(st.shear.force, df_s);
+            if breaks(&strength, geom.area, f_n, norm3(f_s), shear) {
+                st.broken = true;
+                st.damage = 1.0;
+                on_break(law, geom, st, df_n, df_s);
+                StepEvent::Broke
+            } else {
+                gk.commit(&mut st.normal, 1.0 / s_n, [df_n]);
+                if shear {
+                    gk.commit(&mut st.shear, 1.0 / s_s, df_s);
+                }
+                StepEvent::None
+            }
+        }
+        Damage::Bilinear(strength, energy) => {
+            bilinear_step(law, geom, st, strength, energy, df_n, df_s, s_n, s_s, shear)
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn bilinear_step(
+    law: &ContactLaw,
+    geom: &ContactGeometry,
+    st: &mut ContactState,
+    strength: Strength,
+    energy: FractureEnergy,
+    mut df_n: f64,
+    mut df_s: [f64; 3],
+    s_n: f64,
+    s_s: f64,
+    shear: bool,
+) -> StepEvent {
+    let gk = &law.gk;
+    let area = geom.area;
+    // Damage from the largest displacement reached in each direction;
+    // compression never damages (max_opening starts at 0).
+    st.max_opening = st.max_opening.max(st.opening);
+    let f_n_max = strength.tensile * area;
+    let k_n = gk.maxwell_stiffness(s_n);
+    let mut d = SofteningBranch::new(f_n_max, k_n, energy.mode_i, area).damage(st.max_opening);
+    if shear {
+        st.max_shear = st.max_shear.max(norm3(st.shear_displacement));
+        let c_max = strength.cohesion * area;
+        if c_max > 0.0 {
+            let k_s = gk.maxwell_stiffness(s_s);
+            d += SofteningBranch::new(c_max, k_s, energy.mode_ii, area).damage(st.max_shear);
+        }
+    }
+    // D never decreases.
+    st.damage = st.damage.max(d.min(1.0));
+    if st.damage >= 1.0 {
+        st.broken = true;
+        st.damage = 1.0;
+        on_break(law, geom, st, df_n, df_s);
+        return StepEvent::Broke;
+    }
+    let intact = 1.0 - st.damage;
+    let f_n_cap = intact * f_n_max;
+    let f_n_trial = st.normal.force[0] + df_n;
+    if f_n_trial > f_n_cap {
+        // Force consistency: the units advance with the capped force; the
+        // rest of the increment is damage opening.
+        df_n = f_n_cap - st.normal.force[0];
+    }
+    gk.commit(&mut st.normal, 1.0 / s_n, [df_n]);
+    if shear {
+        let f_s_max = strength.shear_strength(area, intact, st.normal.force[0]);
+        df_s = capped_shear_increment(st.shear.force, df_s, f_s_max);
+        gk.commit(&mut st.shear, 1.0 / s_s, df_s);
+    }
+    StepEvent::None
+}
+
+/// The shear increment that keeps `|F_s + ΔF_s| ≤ limit` (eq. 17: scale the
+/// trial vector to the limit).
+#[inline(always)]
+fn capped_shear_increment(f_s: [f64; 3], df_s: [f64; 3], limit: f64) -> [f64; 3] {
+    let trial = add3(f_s, df_s);
+    let len = norm3(trial);
+    if len > limit {
+        let k = if len > 0.0 { limit / len } else { 0.0 };
+        [
+            trial[0] * k - f_s[0],
+            trial[1] * k - f_s[1],
+            trial[2] * k - f_s[2],
+        ]
+    } else {
+        df_s
+    }
+}
+
+/// The step in which a contact breaks. In tension it lets go at once (forces
+/// and history zero). Decision: a contact that breaks while closed and in
+/// compression (a shear failure) keeps its compressive normal law and
+/// becomes frictional, as the paper says ("under compression … pure
+/// friction"); SPEC §5.4 governs every later step.
+#[inline(always)]
+fn on_break(
+    law: &ContactLaw,
+    geom: &ContactGeometry,
+    st: &mut ContactState,
+    df_n: f64,
+    df_s: [f64; 3],
+) {
+    let f_n = st.normal.force[0] + df_n;
+    if st.opening < 0.0 && f_n < 0.0 {
+        law.gk.commit(&mut st.normal, 1.0 / geom.scale, [df_n]);
+        if law.has_shear() {
+            let s_s = geom.scale * law.shear_ratio;
+            let df = capped_shear_increment(st.shear.force, df_s, law.friction * f_n.abs());
+            law.gk.commit(&mut st.shear, 1.0 / s_s, df);
+        }
+    } else {
+        st.normal.clear();
+        st.shear.clear();
+    }
+}
+
+/// A broken or cohesionless contact (SPEC §5.4): while open (`u_n ≥ 0`) it
+/// carries nothing and keeps no history; while closed, the normal law runs
+/// from zero history on the part of the increment below `u_n = 0`, tension is
+/// never carried, and shear is limited to `μ·|F_n|` (eq. 18).
+#[inline(always)]
+fn frictional_step(
+    law: &ContactLaw,
+    geom: &ContactGeometry,
+    st: &mut ContactState,
+    old_opening: f64,
+    inc: &ContactIncrement,
+) {
+    if st.opening >= 0.0 {
+        st.normal.clear();
+        st.shear.clear();
+        return;
+    }
+    let gk = &law.gk;
+    let du_n = st.opening - old_opening.min(0.0);
+    let df_n = gk.trial_increment(&st.normal, geom.scale, [du_n])[0];
+    let f_n = st.normal.force[0] + df_n;
+    if f_n >= 0.0 {
+        // Separating while still geometrically closed: no tension.
+        st.normal.clear();
+        st.shear.clear();
+        return;
+    }
+    gk.commit(&mut st.normal, 1.0 / geom.scale, [df_n]);
+    if law.has_shear() {
+        let s_s = geom.scale * law.shear_ratio;
+        let df_s = gk.trial_increment(&st.shear, s_s, inc.shear);
+        let df_s = capped_shear_increment(st.shear.force, df_s, law.friction * f_n.abs());
+        gk.commit(&mut st.shear, 1.0 / s_s, df_s);
+    }
+}

@@ -1,0 +1,149 @@
+//! The `gkdem` command line: parse, call the library, print.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context as _;
+use clap::{Parser, Subcommand};
+
+use gkdem::run::{Backend, RunOptions};
+
+#[derive(Parser)]
+#[command(
+    name = "gkdem",
+    version,
+    about = "DEM fracture simulation of asphalt materials (GK viscoelastic damage contacts)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scene and write its outputs under out/<scene name>/ (or --out).
+    Run {
+        /// The scene file (TOML).
+        scene: PathBuf,
+        /// Backend: auto (GPU if available, else CPU), cpu or gpu.
+        #[arg(long, value_enum, default_value_t = Backend::Auto)]
+        backend: Backend,
+        /// Output folder.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// No progress bar and no log lines.
+        #[arg(long)]
+        quiet: bool,
+        /// Override a scene key: --set key.path=VALUE (TOML syntax), repeatable.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+    /// Validate a scene file without running it.
+    Check {
+        /// The scene file (TOML).
+        scene: PathBuf,
+        /// Override a scene key: --set key.path=VALUE, repeatable.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+    /// Run a study (variants of scenes, in parallel) and plot them together.
+    Study {
+        /// The study file (TOML).
+        study: PathBuf,
+        /// Output folder (default out/<study name>/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Backend for every variant.
+        #[arg(long, value_enum, default_value_t = Backend::Auto)]
+        backend: Backend,
+        /// No per-variant lines.
+        #[arg(long)]
+        quiet: bool,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            let code = e
+                .downcast_ref::<gkdem::Error>()
+                .map(gkdem::Error::exit_code)
+                .unwrap_or(1);
+            eprintln!("error: {e:#}");
+            ExitCode::from(code as u8)
+        }
+    }
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Run {
+            scene,
+            backend,
+            out,
+            quiet,
+            set,
+        } => {
+            let sc = gkdem::scene::load(&scene, &set)?;
+            let opts = RunOptions {
+                backend,
+                out_dir: out,
+                quiet,
+            };
+            let report = gkdem::run::run_scene(&sc, &opts)?;
+            if !quiet {
+                let s = &report.summary;
+                println!(
+                    "{}: {} steps on {} ({}, Δt = {:.3e} s) in {:.2} s — peak {:.4} MPa at strain {:.5}, final strain {:.5}, damage {:.3} ({})",
+                    s.scene,
+                    s.steps,
+                    s.backend,
+                    s.precision,
+                    s.dt_s,
+                    s.wall_s,
+                    s.peak_stress_pa / 1e6,
+                    s.strain_at_peak,
+                    s.final_strain,
+                    s.final_damage,
+                    s.end_reason
+                );
+                println!("outputs in {}", report.out_dir.display());
+            }
+            Ok(())
+        }
+        Command::Check { scene, set } => {
+            let sc = gkdem::scene::load(&scene, &set)?;
+            for w in gkdem::run::scene_warnings(&sc) {
+                eprintln!("warning: {w}");
+            }
+            println!("{}: ok ({})", scene.display(), sc.name);
+            Ok(())
+        }
+        Command::Study {
+            study,
+            out,
+            backend,
+            quiet,
+        } => {
+            let st = gkdem::study::load(&study)?;
+            if !quiet {
+                eprintln!(
+                    "study {}: {} variants on {} threads",
+                    st.name,
+                    st.variants.len(),
+                    rayon::current_num_threads()
+                );
+            }
+            let (dir, _) = gkdem::study::run(&st, out.as_deref(), backend, quiet)
+                .with_context(|| format!("study {}", study.display()))?;
+            if !quiet {
+                let md = std::fs::read_to_string(dir.join("results.md")).unwrap_or_default();
+                println!("{md}");
+                println!("outputs in {}", dir.display());
+            }
+            Ok(())
+        }
+    }
+}

@@ -1,0 +1,236 @@
+//! The driver: backend choice, the run itself, warnings, and its outputs.
+
+mod progress;
+mod two_particle;
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use serde::Serialize;
+
+pub use progress::Progress;
+
+use crate::error::{Error, Result};
+use crate::law::Scheme;
+use crate::output;
+use crate::scene::{Scene, SceneKind};
+
+/// Which backend runs a scene.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Default)]
+pub enum Backend {
+    /// The best available: the GPU when there is one, else the CPU reference.
+    #[default]
+    Auto,
+    /// The f64 CPU reference.
+    Cpu,
+    /// The wgpu compute path.
+    Gpu,
+}
+
+/// How to run.
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// Backend requested.
+    pub backend: Backend,
+    /// Output folder; default `out/<scene name>/`.
+    pub out_dir: Option<PathBuf>,
+    /// No progress bar, no log lines.
+    pub quiet: bool,
+}
+
+/// One written sample of a run.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Sample {
+    /// Time, s.
+    pub time_s: f64,
+    /// Strain (opening over initial centre distance, or wall displacement over height).
+    pub strain: f64,
+    /// Stress, Pa.
+    pub stress_pa: f64,
+    /// Damage measure (SPEC §6).
+    pub damage: f64,
+}
+
+/// The result of a two-particle run.
+#[derive(Clone, Debug)]
+pub struct TwoParticleResult {
+    /// Written samples (every `sample_every` steps, the break step and the last).
+    pub samples: Vec<Sample>,
+    /// Steps run.
+    pub steps: u64,
+    /// Peak stress over every step (not only the samples), Pa.
+    pub peak_stress_pa: f64,
+    /// Strain at the peak.
+    pub strain_at_peak: f64,
+    /// Strain at the end of the run.
+    pub final_strain: f64,
+    /// Damage at the end of the run.
+    pub final_damage: f64,
+    /// The step at which the contact broke, if it did.
+    pub broken_at_step: Option<u64>,
+    /// Sample interval in steps.
+    pub sample_every: u64,
+}
+
+/// `summary.json`.
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    /// Scene name.
+    pub scene: String,
+    /// Scene file.
+    pub scene_file: String,
+    /// `"cpu"` or `"gpu"`.
+    pub backend: String,
+    /// The device that ran it.
+    pub adapter: String,
+    /// Floating-point precision of the state.
+    pub precision: String,
+    /// Why the backend differs from the one requested, if it does.
+    pub backend_note: Option<String>,
+    /// Time step, s.
+    pub dt_s: f64,
+    /// Critical time step estimate, s (none for a kinematically driven test).
+    pub dt_critical_s: Option<f64>,
+    /// Mass (density) scaling factor.
+    pub mass_scaling: f64,
+    /// Steps run.
+    pub steps: u64,
+    /// Wall-clock run time of the stepping, s.
+    pub wall_s: f64,
+    /// Loading velocity, m/s.
+    pub velocity_m_per_s: f64,
+    /// Peak stress over every step, Pa.
+    pub peak_stress_pa: f64,
+    /// Strain at the peak.
+    pub strain_at_peak: f64,
+    /// Strain at the end.
+    pub final_strain: f64,
+    /// Damage measure at the end.
+    pub final_damage: f64,
+    /// Why the run ended.
+    pub end_reason: String,
+    /// Contact law of the tested contact type(s).
+    pub laws: Vec<String>,
+    /// GK scheme.
+    pub scheme: String,
+    /// Contact updates per second of wall time.
+    pub contact_updates_per_s: f64,
+    /// Warnings raised for this scene.
+    pub warnings: Vec<String>,
+}
+
+/// What a run produced.
+#[derive(Clone, Debug)]
+pub struct RunReport {
+    /// Where the outputs are.
+    pub out_dir: PathBuf,
+    /// The summary written.
+    pub summary: Summary,
+    /// The samples written.
+    pub samples: Vec<Sample>,
+}
+
+/// Warnings a scene deserves before it runs (SPEC §4: the paper scheme at
+/// Δt/τ_i ≥ 1 drops the Kelvin unit's compliance).
+pub fn scene_warnings(scene: &Scene) -> Vec<String> {
+    let mut w = Vec::new();
+    let types = [
+        ("mastic_mastic", &scene.contacts.mastic_mastic),
+        ("aggregate_mastic", &scene.contacts.aggregate_mastic),
+        ("aggregate_aggregate", &scene.contacts.aggregate_aggregate),
+    ];
+    for (name, m) in types {
+        let Some(m) = m else { continue };
+        if m.scheme != Scheme::Paper {
+            continue;
+        }
+        for (i, ratio) in m.gk.stiff_units(scene.dt, 1.0) {
+            w.push(format!(
+                "contacts.{name}.kelvin[{i}]: Δt/τ = {ratio:.3} ≥ 1 with the paper scheme: the unit's compliance \
+                 is lost (stress errors of several % seen at Δt/τ = 10–100); use scheme = \"exact\" or a smaller Δt"
+            ));
+        }
+    }
+    w
+}
+
+/// The default output folder of a scene: `out/<name>/`.
+pub fn default_out_dir(scene: &Scene) -> PathBuf {
+    Path::new("out").join(&scene.name)
+}
+
+/// Run a scene and write its outputs.
+pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport> {
+    let out_dir = opts
+        .out_dir
+        .clone()
+        .unwrap_or_else(|| default_out_dir(scene));
+    let (backend_note, adapter) = match opts.backend {
+        Backend::Cpu => (None, cpu_adapter()),
+        Backend::Auto => (
+            Some("the GPU path is not built into this version; ran on the CPU reference".to_string()),
+            cpu_adapter(),
+        ),
+        Backend::Gpu => {
+            return Err(Error::Run(
+                "--backend gpu: the GPU path is not available in this build yet; use --backend cpu or auto".into(),
+            ))
+        }
+    };
+    let warnings = scene_warnings(scene);
+    if !opts.quiet {
+        for w in &warnings {
+            eprintln!("warning: {w}");
+        }
+        if let Some(n) = &backend_note {
+            eprintln!("note: {n}");
+        }
+    }
+    let t0 = Instant::now();
+    let result = match &scene.kind {
+        SceneKind::TwoParticle(tp) => two_particle::run(scene, tp, opts.quiet)?,
+    };
+    let wall_s = t0.elapsed().as_secs_f64();
+    let model = scene.contacts.mastic_mastic.as_ref().expect("validated");
+    let end_reason = match result.broken_at_step {
+        Some(s) => format!("contact broke at step {s}"),
+        None => format!("reached time.end_strain = {}", scene.end_strain),
+    };
+    let summary = Summary {
+        scene: scene.name.clone(),
+        scene_file: scene.source.display().to_string(),
+        backend: "cpu".into(),
+        adapter,
+        precision: "f64".into(),
+        backend_note,
+        dt_s: scene.dt,
+        dt_critical_s: None,
+        mass_scaling: 1.0,
+        steps: result.steps,
+        wall_s,
+        velocity_m_per_s: scene.velocity,
+        peak_stress_pa: result.peak_stress_pa,
+        strain_at_peak: result.strain_at_peak,
+        final_strain: result.final_strain,
+        final_damage: result.final_damage,
+        end_reason,
+        laws: vec![model.kind.name().to_string()],
+        scheme: format!("{:?}", model.scheme).to_lowercase(),
+        contact_updates_per_s: result.steps as f64 / wall_s.max(1e-12),
+        warnings,
+    };
+    output::write_run_outputs(&out_dir, scene, &summary, &result.samples)?;
+    Ok(RunReport {
+        out_dir,
+        summary,
+        samples: result.samples,
+    })
+}
+
+fn cpu_adapter() -> String {
+    format!(
+        "CPU reference ({} threads, {})",
+        rayon::current_num_threads(),
+        std::env::consts::ARCH
+    )
+}

@@ -1,0 +1,93 @@
+//! The two-particle tensile test of §4 on the CPU reference (f64).
+//!
+//! The lower particle is fixed and the upper one moves at the prescribed
+//! velocity along the line of centres, so the motion is kinematic: each step
+//! the contact opens by `(v_rel·n)·Δt = v·Δt` (SPEC §2) with no shear, and the
+//! contact law alone decides the force. Stress = F_n/A_c; strain = opening /
+//! initial centre distance.
+
+use crate::error::Result;
+use crate::law::{step_contact, ContactGeometry, ContactIncrement, ContactState, StepEvent};
+use crate::scene::{Scene, TwoParticle};
+
+use super::progress::Progress;
+use super::{Sample, TwoParticleResult};
+
+/// Steps between progress updates (cheap enough to never show in a profile).
+const PROGRESS_EVERY: u64 = 1 << 16;
+
+/// Run the two-particle test of `scene` with set-up `tp`.
+pub fn run(scene: &Scene, tp: &TwoParticle, quiet: bool) -> Result<TwoParticleResult> {
+    let model = scene
+        .contacts
+        .mastic_mastic
+        .as_ref()
+        .expect("validated: a two-particle scene has a mastic–mastic contact");
+    let dt = scene.dt;
+    let law = model.law(dt);
+    let area = tp.contact_area();
+    let length = tp.contact_length();
+    let geom = ContactGeometry {
+        scale: model.adjustment * area / length,
+        area,
+    };
+    // Initial centre distance = L (the particles touch).
+    let d0 = length;
+    let du = scene.velocity * dt;
+    let total_steps = (scene.end_strain * d0 / du).ceil() as u64;
+    let sample_every = scene
+        .sample_every
+        .unwrap_or_else(|| (total_steps / crate::scene::DEFAULT_SAMPLES).max(1));
+
+    let mut st = ContactState::default();
+    let inc = ContactIncrement {
+        normal: du,
+        shear: [0.0; 3],
+    };
+    let mut samples = Vec::with_capacity((total_steps / sample_every + 2) as usize);
+    samples.push(Sample {
+        time_s: 0.0,
+        strain: 0.0,
+        stress_pa: 0.0,
+        damage: 0.0,
+    });
+    let mut peak = (0.0f64, 0.0f64);
+    let mut progress = Progress::new(total_steps, &scene.name, quiet);
+    let mut broke_at = None;
+    let mut steps = 0;
+    for step in 1..=total_steps {
+        let event = step_contact(&law, &geom, &mut st, &inc);
+        steps = step;
+        let stress = st.normal_force() / area;
+        if stress > peak.0 {
+            peak = (stress, step as f64 * du / d0);
+        }
+        let broke = event == StepEvent::Broke;
+        if broke || step % sample_every == 0 || step == total_steps {
+            samples.push(Sample {
+                time_s: step as f64 * dt,
+                strain: step as f64 * du / d0,
+                stress_pa: stress,
+                damage: st.damage,
+            });
+        }
+        if broke {
+            broke_at = Some(step);
+            break;
+        }
+        if step % PROGRESS_EVERY == 0 {
+            progress.set(step);
+        }
+    }
+    progress.finish();
+    Ok(TwoParticleResult {
+        samples,
+        steps,
+        peak_stress_pa: peak.0,
+        strain_at_peak: peak.1,
+        final_strain: steps as f64 * du / d0,
+        final_damage: st.damage,
+        broken_at_step: broke_at,
+        sample_every,
+    })
+}

@@ -1,0 +1,165 @@
+//! Scene files: reading, `--set` overrides, validation, defaults with reasons.
+//!
+//! A scene is read as TOML, overridden key by key from the command line,
+//! deserialized with unknown keys rejected (every error carries the key path),
+//! then validated into a [`Scene`] of plain SI values.
+
+mod raw;
+mod validate;
+
+use std::path::{Path, PathBuf};
+
+pub use raw::{AreaModel, RawContactModel, RawScene};
+pub use validate::{
+    ContactModel, ContactTypes, Scene, SceneKind, TwoParticle, DEFAULT_FRICTION, DEFAULT_SAMPLES,
+    DEFAULT_SHEAR_RATIO,
+};
+
+use crate::error::{Error, Result};
+
+/// Read, override and validate a scene file.
+pub fn load(path: &Path, overrides: &[String]) -> Result<Scene> {
+    let file = path.display().to_string();
+    let mut value = read_toml(path)?;
+    for o in overrides {
+        apply_override(&file, &mut value, o)?;
+    }
+    from_value(path, value)
+}
+
+/// Read a TOML file into a value tree.
+pub fn read_toml(path: &Path) -> Result<toml::Value> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    parse_toml(&path.display().to_string(), &text)
+}
+
+/// Validate a (possibly overridden) value tree read from `path`.
+pub fn from_value(path: &Path, value: toml::Value) -> Result<Scene> {
+    let file = path.display().to_string();
+    let raw: RawScene = deserialize(&file, value)?;
+    validate::validate(&file, path.to_path_buf(), raw)
+}
+
+/// Parse TOML text into a value tree, with the parser's line and column.
+pub fn parse_toml(file: &str, text: &str) -> Result<toml::Value> {
+    text.parse::<toml::Table>()
+        .map(toml::Value::Table)
+        .map_err(|e| {
+            let key = e
+                .span()
+                .map(|s| {
+                    let line = text[..s.start.min(text.len())].matches('\n').count() + 1;
+                    format!("line {line}")
+                })
+                .unwrap_or_else(|| "(file)".into());
+            Error::scene(file, key, format!("not valid TOML: {}", e.message()))
+        })
+}
+
+/// Deserialize a value tree, turning serde's error into one that names the key.
+pub fn deserialize<T: serde::de::DeserializeOwned>(file: &str, value: toml::Value) -> Result<T> {
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        let mut key = e.path().to_string();
+        let msg = e.inner().to_string();
+        // serde reports an unknown or missing key at its parent: name the key itself.
+        for marker in ["unknown field `", "missing field `"] {
+            if let Some(rest) = msg.strip_prefix(marker) {
+                if let Some(name) = rest.split('`').next() {
+                    key = if key == "." || key.is_empty() {
+                        name.to_string()
+                    } else {
+                        format!("{key}.{name}")
+                    };
+                }
+            }
+        }
+        if key == "." {
+            key = "(top level)".into();
+        }
+        Error::scene(file, key, msg)
+    })
+}
+
+/// Apply `key.path=VALUE` (VALUE in TOML syntax; a bare word that is not TOML
+/// is taken as a string, so `--set loading.velocity=4e-5 m/s` works unquoted).
+/// Numeric segments index arrays: `contacts.mastic_mastic.kelvin.0.modulus`.
+pub fn apply_override(file: &str, root: &mut toml::Value, assignment: &str) -> Result<()> {
+    let (key, text) = assignment
+        .split_once('=')
+        .ok_or_else(|| Error::Usage(format!("--set `{assignment}`: expected key.path=VALUE")))?;
+    set_value(file, root, key.trim(), parse_override_value(text.trim()))
+}
+
+/// Set the value at dotted `key` (creating tables on the way; numeric
+/// segments index arrays). Validation happens afterwards, as for the file.
+pub fn set_value(file: &str, root: &mut toml::Value, key: &str, value: toml::Value) -> Result<()> {
+    if key.is_empty() {
+        return Err(Error::Usage("--set: empty key".into()));
+    }
+    let segments: Vec<&str> = key.split('.').collect();
+    let mut node = root;
+    for (i, seg) in segments.iter().enumerate() {
+        let last = i + 1 == segments.len();
+        let here = segments[..=i].join(".");
+        node = match node {
+            toml::Value::Table(t) => {
+                if last {
+                    t.insert(seg.to_string(), value);
+                    return Ok(());
+                }
+                t.entry(seg.to_string())
+                    .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            }
+            toml::Value::Array(a) => {
+                let idx: usize = seg.parse().map_err(|_| {
+                    Error::scene(
+                        file,
+                        &here,
+                        format!("--set: `{seg}` is not an index into an array"),
+                    )
+                })?;
+                let len = a.len();
+                let slot = a.get_mut(idx).ok_or_else(|| {
+                    Error::scene(
+                        file,
+                        &here,
+                        format!("--set: index {idx} out of range (array has {len})"),
+                    )
+                })?;
+                if last {
+                    *slot = value;
+                    return Ok(());
+                }
+                slot
+            }
+            _ => {
+                return Err(Error::scene(
+                    file,
+                    &here,
+                    "--set: this key is a value, not a table or array",
+                ))
+            }
+        };
+    }
+    Ok(())
+}
+
+fn parse_override_value(text: &str) -> toml::Value {
+    let doc = format!("v = {text}");
+    match doc.parse::<toml::Table>() {
+        Ok(mut t) => t
+            .remove("v")
+            .unwrap_or(toml::Value::String(text.to_string())),
+        Err(_) => toml::Value::String(text.to_string()),
+    }
+}
+
+/// Resolve a path relative to the file that names it.
+pub fn relative_to(base_file: &Path, p: &str) -> PathBuf {
+    let p = Path::new(p);
+    if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        base_file.parent().unwrap_or(Path::new(".")).join(p)
+    }
+}

@@ -1,0 +1,430 @@
+//! From the file as written to a [`Scene`] of checked SI values.
+
+use std::path::PathBuf;
+
+use super::raw::{AreaModel, RawContactModel, RawLaw, RawScene, RawSpringDashpot};
+use crate::error::{Error, Result};
+use crate::law::{
+    ContactLaw, Damage, FractureEnergy, GkParameters, KelvinUnit, LawKind, Scheme, Strength,
+    MAX_KELVIN,
+};
+
+/// Friction coefficient when a scene gives none. The paper's value is missing
+/// from the text; SPEC §5 decides μ = 0.5 (the paper notes the shear
+/// strengths barely affect the tensile response).
+pub const DEFAULT_FRICTION: f64 = 0.5;
+
+/// Shear-to-normal ratio when a scene gives none: α = 0.10 (§5.3, chosen by
+/// the paper for a macroscopic Poisson ratio of about 0.40).
+pub const DEFAULT_SHEAR_RATIO: f64 = 0.10;
+
+/// About this many samples are written to the end strain when a scene does
+/// not set `output.sample_every`: enough for smooth curves, a small CSV.
+pub const DEFAULT_SAMPLES: u64 = 2000;
+
+/// A validated scene.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    /// Scene name (output folder).
+    pub name: String,
+    /// What it reproduces.
+    pub description: String,
+    /// The file it came from.
+    pub source: PathBuf,
+    /// The test set-up.
+    pub kind: SceneKind,
+    /// Time step Δt, s.
+    pub dt: f64,
+    /// The run ends at this strain.
+    pub end_strain: f64,
+    /// Run even if Δt exceeds the critical step.
+    pub allow_unstable_dt: bool,
+    /// Prescribed velocity, m/s.
+    pub velocity: f64,
+    /// Sample interval in steps, if the scene sets one.
+    pub sample_every: Option<u64>,
+    /// Contact models by type.
+    pub contacts: ContactTypes,
+}
+
+/// The test set-ups.
+#[derive(Debug, Clone)]
+pub enum SceneKind {
+    /// Two touching spheres, the upper one pulled along the line of centres (§4).
+    TwoParticle(TwoParticle),
+}
+
+/// The two-particle test (§4).
+#[derive(Debug, Clone, Copy)]
+pub struct TwoParticle {
+    /// Radius of both particles, m.
+    pub radius: f64,
+    /// How A_c is taken.
+    pub area_model: AreaModel,
+}
+
+impl TwoParticle {
+    /// Contact area A_c, m².
+    pub fn contact_area(&self) -> f64 {
+        match self.area_model {
+            AreaModel::SphereCrossSection => std::f64::consts::PI * self.radius * self.radius,
+        }
+    }
+    /// Contact length L = r_i + r_j, m (also the initial centre distance).
+    pub fn contact_length(&self) -> f64 {
+        2.0 * self.radius
+    }
+}
+
+/// The contact model of each type.
+#[derive(Debug, Clone, Default)]
+pub struct ContactTypes {
+    /// Mastic-to-mastic.
+    pub mastic_mastic: Option<ContactModel>,
+    /// Aggregate-to-mastic.
+    pub aggregate_mastic: Option<ContactModel>,
+    /// Aggregate-to-aggregate.
+    pub aggregate_aggregate: Option<ContactModel>,
+    /// Particle-to-wall.
+    pub wall: Option<ContactModel>,
+}
+
+/// A contact type's law with its macroscopic parameters, in SI.
+#[derive(Debug, Clone)]
+pub struct ContactModel {
+    /// Which law.
+    pub kind: LawKind,
+    /// GK integration scheme.
+    pub scheme: Scheme,
+    /// Adjustment coefficient δ (κ = E·A_c/L·δ).
+    pub adjustment: f64,
+    /// Shear ratio α.
+    pub shear_ratio: f64,
+    /// The viscoelastic (or elastic) parameters.
+    pub gk: GkParameters,
+    /// Strengths, for the damaging laws.
+    pub strength: Option<Strength>,
+    /// Fracture energies, for the softening laws.
+    pub energy: Option<FractureEnergy>,
+    /// Friction coefficient μ.
+    pub friction: f64,
+}
+
+impl ContactModel {
+    /// The law's step coefficients for time step `dt`, made on the host in f64.
+    pub fn law(&self, dt: f64) -> ContactLaw {
+        let damage = match self.kind {
+            LawKind::Gk | LawKind::Elastic | LawKind::Wall => Damage::None,
+            LawKind::GkBrittle | LawKind::Brm => Damage::Brittle(self.strength.expect("validated")),
+            LawKind::GkBilinear | LawKind::Bsm => Damage::Bilinear(
+                self.strength.expect("validated"),
+                self.energy.expect("validated"),
+            ),
+            LawKind::BrmNt => Damage::NoCohesion {
+                friction: self.friction,
+            },
+        };
+        ContactLaw {
+            kind: self.kind,
+            gk: self.gk.coefficients(dt, self.scheme),
+            shear_ratio: self.shear_ratio,
+            damage,
+            friction: self.friction,
+        }
+    }
+}
+
+struct Ctx<'a> {
+    file: &'a str,
+}
+
+impl Ctx<'_> {
+    fn err(&self, key: impl Into<String>, msg: impl Into<String>) -> Error {
+        Error::scene(self.file, key, msg)
+    }
+    fn positive(&self, key: &str, v: f64) -> Result<f64> {
+        if v > 0.0 && v.is_finite() {
+            Ok(v)
+        } else {
+            Err(self.err(key, format!("must be positive, got {v}")))
+        }
+    }
+    fn non_negative(&self, key: &str, v: f64) -> Result<f64> {
+        if v >= 0.0 && v.is_finite() {
+            Ok(v)
+        } else {
+            Err(self.err(key, format!("must be zero or positive, got {v}")))
+        }
+    }
+}
+
+pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Scene> {
+    let cx = Ctx { file };
+    let name = raw.scene.name.trim().to_string();
+    if name.is_empty()
+        || !name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '.')
+        || name.starts_with('.')
+    {
+        return Err(cx.err(
+            "scene.name",
+            format!("`{name}` must be a non-empty folder name of letters, digits, `_`, `-`, `.`"),
+        ));
+    }
+    let kind = match raw.two_particle {
+        Some(tp) => {
+            let d = cx.positive("two_particle.diameter", tp.diameter.si)?;
+            SceneKind::TwoParticle(TwoParticle {
+                radius: 0.5 * d,
+                area_model: tp.contact_area,
+            })
+        }
+        None => {
+            return Err(cx.err(
+                "two_particle",
+                "missing section: a scene needs a test set-up ([two_particle])",
+            ))
+        }
+    };
+    let dt = cx.positive("time.dt", raw.time.dt.si)?;
+    let end_strain = raw.time.end_strain.0;
+    if !(end_strain > 0.0) {
+        return Err(cx.err(
+            "time.end_strain",
+            format!("must be positive (the run starts at strain 0), got {end_strain}"),
+        ));
+    }
+    let velocity = cx.positive("loading.velocity", raw.loading.velocity.si)?;
+    let sample_every = match raw.output.sample_every {
+        None => None,
+        Some(n) if n >= 1 => Some(n as u64),
+        Some(n) => {
+            return Err(cx.err(
+                "output.sample_every",
+                format!("must be at least 1 step, got {n}"),
+            ))
+        }
+    };
+    let model = |key: &str, m: Option<RawContactModel>| -> Result<Option<ContactModel>> {
+        m.map(|m| contact_model(&cx, key, m)).transpose()
+    };
+    let contacts = ContactTypes {
+        mastic_mastic: model("contacts.mastic_mastic", raw.contacts.mastic_mastic)?,
+        aggregate_mastic: model("contacts.aggregate_mastic", raw.contacts.aggregate_mastic)?,
+        aggregate_aggregate: model(
+            "contacts.aggregate_aggregate",
+            raw.contacts.aggregate_aggregate,
+        )?,
+        wall: model("contacts.wall", raw.contacts.wall)?,
+    };
+    match kind {
+        SceneKind::TwoParticle(_) => {
+            if contacts.mastic_mastic.is_none() {
+                return Err(cx.err(
+                    "contacts.mastic_mastic",
+                    "missing section: the two-particle test's contact is a mastic–mastic contact",
+                ));
+            }
+        }
+    }
+    Ok(Scene {
+        name,
+        description: raw.scene.description,
+        source,
+        kind,
+        dt,
+        end_strain,
+        allow_unstable_dt: raw.time.allow_unstable_dt,
+        velocity,
+        sample_every,
+        contacts,
+    })
+}
+
+fn spring_dashpot(
+    cx: &Ctx,
+    key: &str,
+    sd: &RawSpringDashpot,
+    need_viscosity: bool,
+) -> Result<(f64, Option<f64>)> {
+    let e = cx.positive(&format!("{key}.modulus"), sd.modulus.si)?;
+    let c = match sd.viscosity {
+        Some(v) => Some(cx.positive(&format!("{key}.viscosity"), v.si)?),
+        None if need_viscosity => {
+            return Err(cx.err(
+                format!("{key}.viscosity"),
+                "missing: a Kelvin unit needs a viscosity",
+            ))
+        }
+        None => None,
+    };
+    Ok((e, c))
+}
+
+fn contact_model(cx: &Ctx, key: &str, m: RawContactModel) -> Result<ContactModel> {
+    let kind: LawKind = m.law.into();
+    let is_gk = matches!(m.law, RawLaw::Gk | RawLaw::GkBrittle | RawLaw::GkBilinear);
+    let k = |field: &str| format!("{key}.{field}");
+    let adjustment = cx.positive(&k("adjustment"), m.adjustment.map_or(1.0, |a| a.0))?;
+    let default_alpha = if kind == LawKind::Wall {
+        0.0
+    } else {
+        DEFAULT_SHEAR_RATIO
+    };
+    let shear_ratio = cx.non_negative(
+        &k("shear_ratio"),
+        m.shear_ratio.map_or(default_alpha, |a| a.0),
+    )?;
+    if kind == LawKind::Wall && shear_ratio != 0.0 {
+        return Err(cx.err(
+            k("shear_ratio"),
+            "wall contacts have zero shear stiffness (SPEC §5.3): leave it out or set 0",
+        ));
+    }
+    let friction = cx.non_negative(&k("friction"), m.friction.map_or(DEFAULT_FRICTION, |f| f.0))?;
+    let gk = if is_gk {
+        if m.modulus.is_some() {
+            return Err(cx.err(
+                k("modulus"),
+                format!(
+                    "a {} contact takes `maxwell` and `kelvin`, not `modulus`",
+                    kind.name()
+                ),
+            ));
+        }
+        let mx = m.maxwell.as_ref().ok_or_else(|| {
+            cx.err(
+                k("maxwell"),
+                format!("missing: the {} law needs a Maxwell pair", kind.name()),
+            )
+        })?;
+        let (em, cm) = spring_dashpot(cx, &k("maxwell"), mx, false)?;
+        if m.kelvin.len() > MAX_KELVIN {
+            return Err(cx.err(
+                k("kelvin"),
+                format!("at most {MAX_KELVIN} Kelvin units, got {}", m.kelvin.len()),
+            ));
+        }
+        let mut units = Vec::new();
+        for (i, u) in m.kelvin.iter().enumerate() {
+            let (e, c) = spring_dashpot(cx, &format!("{key}.kelvin[{i}]"), u, true)?;
+            units.push(KelvinUnit {
+                modulus: e,
+                viscosity: c.expect("checked"),
+            });
+        }
+        GkParameters::new(em, cm, &units).expect("length checked")
+    } else {
+        if m.maxwell.is_some() || !m.kelvin.is_empty() {
+            return Err(cx.err(
+                k("maxwell"),
+                format!(
+                    "the {} law is elastic: give `modulus`, not `maxwell`/`kelvin`",
+                    kind.name()
+                ),
+            ));
+        }
+        let e = m.modulus.ok_or_else(|| {
+            cx.err(
+                k("modulus"),
+                format!("missing: the {} law needs an elastic modulus", kind.name()),
+            )
+        })?;
+        GkParameters::elastic(cx.positive(&k("modulus"), e.si)?)
+    };
+    let damaging = matches!(
+        kind,
+        LawKind::GkBrittle | LawKind::GkBilinear | LawKind::Brm | LawKind::Bsm
+    );
+    let strength = if damaging {
+        let t = m.tensile_strength.ok_or_else(|| {
+            cx.err(
+                k("tensile_strength"),
+                format!("missing: the {} law needs σ_t", kind.name()),
+            )
+        })?;
+        let t = cx.positive(&k("tensile_strength"), t.si)?;
+        let c = match m.cohesion {
+            Some(c) => cx.positive(&k("cohesion"), c.si)?,
+            None if shear_ratio > 0.0 => {
+                return Err(cx.err(
+                    k("cohesion"),
+                    format!(
+                        "missing: a {} contact with shear (shear_ratio > 0) needs a cohesion τ",
+                        kind.name()
+                    ),
+                ))
+            }
+            None => 0.0,
+        };
+        Some(Strength {
+            tensile: t,
+            cohesion: c,
+            friction,
+        })
+    } else {
+        for (field, present) in [
+            ("tensile_strength", m.tensile_strength.is_some()),
+            ("cohesion", m.cohesion.is_some()),
+        ] {
+            if present {
+                return Err(cx.err(
+                    k(field),
+                    format!("the {} law has no strength: remove it", kind.name()),
+                ));
+            }
+        }
+        None
+    };
+    let softening = matches!(kind, LawKind::GkBilinear | LawKind::Bsm);
+    let energy = if softening {
+        let gi = m.fracture_energy_mode_i.ok_or_else(|| {
+            cx.err(
+                k("fracture_energy_mode_i"),
+                format!("missing: the {} law needs G_I", kind.name()),
+            )
+        })?;
+        let gi = cx.positive(&k("fracture_energy_mode_i"), gi.si)?;
+        let gii = match m.fracture_energy_mode_ii {
+            Some(g) => cx.positive(&k("fracture_energy_mode_ii"), g.si)?,
+            None if shear_ratio > 0.0 => {
+                return Err(cx.err(
+                    k("fracture_energy_mode_ii"),
+                    format!("missing: a {} contact with shear needs G_II", kind.name()),
+                ))
+            }
+            None => 0.0,
+        };
+        Some(FractureEnergy {
+            mode_i: gi,
+            mode_ii: gii,
+        })
+    } else {
+        for (field, present) in [
+            ("fracture_energy_mode_i", m.fracture_energy_mode_i.is_some()),
+            (
+                "fracture_energy_mode_ii",
+                m.fracture_energy_mode_ii.is_some(),
+            ),
+        ] {
+            if present {
+                return Err(cx.err(
+                    k(field),
+                    format!("the {} law has no softening: remove it", kind.name()),
+                ));
+            }
+        }
+        None
+    };
+    Ok(ContactModel {
+        kind,
+        scheme: m.scheme,
+        adjustment,
+        shear_ratio,
+        gk,
+        strength,
+        energy,
+        friction,
+    })
+}

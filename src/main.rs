@@ -23,8 +23,9 @@ struct Cli {
 enum Command {
     /// Run a scene and write its outputs under out/<scene name>/ (or --out).
     Run {
-        /// The scene file (TOML).
-        scene: PathBuf,
+        /// The scene file (TOML); without one, the embedded default (the
+        /// paper's two-particle GK-Bilinear test).
+        scene: Option<PathBuf>,
         /// Backend: auto (GPU if available, else CPU), cpu or gpu.
         #[arg(long, value_enum, default_value_t = Backend::Auto)]
         backend: Backend,
@@ -86,7 +87,10 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             quiet,
             set,
         } => {
-            let sc = gkdem::scene::load(&scene, &set)?;
+            let sc = match &scene {
+                Some(path) => gkdem::scene::load(path, &set)?,
+                None => gkdem::scene::load_default(&set)?,
+            };
             let opts = RunOptions {
                 backend,
                 out_dir: out,

@@ -226,8 +226,7 @@ pub fn parse_quantity(text: &str, expected: Dim) -> Result<f64, UnitError> {
         .char_indices()
         .map(|(i, _)| i)
         .chain(std::iter::once(t.len()))
-        .filter(|&i| t[..i].trim().parse::<f64>().is_ok())
-        .last()
+        .rfind(|&i| t[..i].trim().parse::<f64>().is_ok())
         .ok_or_else(|| UnitError::BadNumber(text.to_string()))?;
     let number: f64 = t[..split]
         .trim()

@@ -239,6 +239,7 @@ impl<const D: usize> GkHistory<D> {
     }
 }
 
+#[allow(clippy::needless_range_loop)] // index loops mirror the WGSL and vectorise
 impl GkCoefficients {
     /// The force increment for a displacement increment `du` (m), on a contact
     /// of stiffness scale `scale` (m). Does not change the history.

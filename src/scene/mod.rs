@@ -27,6 +27,22 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<Scene> {
     from_value(path, value)
 }
 
+/// The scene `gkdem run` uses when given none: the paper's two-particle
+/// GK-Bilinear test (§4, Tables 1–2), embedded in the binary.
+pub const DEFAULT_SCENE: &str = include_str!("../../scenarios/paper/two_particle/gk_bilinear.toml");
+
+/// The name the embedded default scene is reported under.
+pub const DEFAULT_SCENE_PATH: &str = "scenarios/paper/two_particle/gk_bilinear.toml (embedded)";
+
+/// Load the embedded default scene, with overrides.
+pub fn load_default(overrides: &[String]) -> Result<Scene> {
+    let mut value = parse_toml(DEFAULT_SCENE_PATH, DEFAULT_SCENE)?;
+    for o in overrides {
+        apply_override(DEFAULT_SCENE_PATH, &mut value, o)?;
+    }
+    from_value(Path::new(DEFAULT_SCENE_PATH), value)
+}
+
 /// Read a TOML file into a value tree.
 pub fn read_toml(path: &Path) -> Result<toml::Value> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
@@ -60,11 +76,21 @@ pub fn parse_toml(file: &str, text: &str) -> Result<toml::Value> {
 pub fn deserialize<T: serde::de::DeserializeOwned>(file: &str, value: toml::Value) -> Result<T> {
     serde_path_to_error::deserialize(value).map_err(|e| {
         let mut key = e.path().to_string();
-        let msg = e.inner().to_string();
+        let full = e.inner().to_string();
+        // toml appends "in `path`"; the key is named already.
+        let msg = full
+            .split("\nin `")
+            .next()
+            .unwrap_or(&full)
+            .trim()
+            .to_string();
         // serde reports an unknown or missing key at its parent: name the key itself.
         for marker in ["unknown field `", "missing field `"] {
             if let Some(rest) = msg.strip_prefix(marker) {
                 if let Some(name) = rest.split('`').next() {
+                    if key == name || key.ends_with(&format!(".{name}")) {
+                        continue;
+                    }
                     key = if key == "." || key.is_empty() {
                         name.to_string()
                     } else {

@@ -189,7 +189,7 @@ pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Sce
     };
     let dt = cx.positive("time.dt", raw.time.dt.si)?;
     let end_strain = raw.time.end_strain.0;
-    if !(end_strain > 0.0) {
+    if end_strain <= 0.0 {
         return Err(cx.err(
             "time.end_strain",
             format!("must be positive (the run starts at strain 0), got {end_strain}"),

@@ -8,7 +8,7 @@
 //! steps ([`run`]) → samples → outputs ([`output`]); [`study`] runs families
 //! of scenes. The physics contract is `../shared/SPEC.md`.
 #![warn(missing_docs)]
-#![deny(clippy::unwrap_used)]
+#![cfg_attr(not(test), deny(clippy::unwrap_used))]
 
 pub mod error;
 pub mod law;

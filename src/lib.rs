@@ -15,6 +15,7 @@ pub mod law;
 pub mod output;
 pub mod run;
 pub mod scene;
+pub mod specimen;
 pub mod study;
 pub mod units;
 

@@ -47,6 +47,20 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+    /// Generate (or load from out/cache/) the specimen of a scene and report its statistics.
+    Specimen {
+        /// The scene file (TOML) with a [specimen] section.
+        scene: PathBuf,
+        /// Output folder (default out/<scene name>/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Also write particles.vtk and contacts.vtk for ParaView.
+        #[arg(long)]
+        vtk: bool,
+        /// Override a scene key: --set key.path=VALUE, repeatable.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
     /// Run a study (variants of scenes, in parallel) and plot them together.
     Study {
         /// The study file (TOML).
@@ -123,6 +137,47 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 eprintln!("warning: {w}");
             }
             println!("{}: ok ({})", scene.display(), sc.name);
+            Ok(())
+        }
+        Command::Specimen {
+            scene,
+            out,
+            vtk,
+            set,
+        } => {
+            let sc = gkdem::scene::load(&scene, &set)?;
+            let gkdem::scene::SceneKind::Specimen(spec) = &sc.kind else {
+                return Err(gkdem::Error::Usage(format!(
+                    "{}: has no [specimen] section",
+                    scene.display()
+                ))
+                .into());
+            };
+            let (s, cached) =
+                gkdem::specimen::load_or_generate(spec, &gkdem::specimen::cache_dir())?;
+            let dir = out.unwrap_or_else(|| gkdem::run::default_out_dir(&sc));
+            gkdem::specimen::write_report(&dir, &s, cached, vtk)?;
+            let st = &s.stats;
+            println!(
+                "{}: {} particles, {} contacts, {} wall contacts ({:.2} per particle){}",
+                sc.name,
+                st.particles,
+                st.contacts,
+                st.wall_contacts,
+                st.mean_contacts_per_particle,
+                if cached { ", from the cache" } else { "" }
+            );
+            println!("  by type: {:?}", st.contacts_by_type);
+            println!(
+                "  cell volume error {:.1e}, face area asymmetry {:.1e}, overlap mean {:.3} max {:.3}, generation {:.2} s, tessellation {:.2} s",
+                st.cell_volume_rel_error,
+                st.face_area_max_rel_asymmetry,
+                st.mean_overlap_rel,
+                st.max_overlap_rel,
+                st.generation_s,
+                st.tessellation_s
+            );
+            println!("outputs in {}", dir.display());
             Ok(())
         }
         Command::Study {

@@ -51,6 +51,7 @@ impl fmt::Display for Dim {
             (DENSITY, "density (kg/m^3)"),
             (FORCE, "force (N)"),
             (AREA, "area (m^2)"),
+            (VOLUME, "volume (m^3)"),
             (MASS, "mass (kg)"),
         ];
         for (d, name) in named {
@@ -76,6 +77,8 @@ pub const MASS: Dim = Dim::new(1, 0, 0);
 pub const VELOCITY: Dim = Dim::new(0, 1, -1);
 /// Force, N.
 pub const FORCE: Dim = Dim::new(1, 1, -2);
+/// Volume, m³.
+pub const VOLUME: Dim = Dim::new(0, 3, 0);
 /// Pressure, stress and elastic modulus, Pa.
 pub const PRESSURE: Dim = Dim::new(1, -1, -2);
 /// Dynamic viscosity, Pa·s.
@@ -286,6 +289,8 @@ dimension!(/// N/m
     FractureEnergy, FRACTURE_ENERGY);
 dimension!(/// kg/m³
     Density, DENSITY);
+dimension!(/// m³
+    Volume, VOLUME);
 
 /// An SI value read from a scene file, checked against dimension `D`.
 #[derive(Clone, Copy, Debug, PartialEq)]

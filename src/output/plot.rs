@@ -12,7 +12,7 @@ use crate::run::Sample;
 
 const FONT: &str = "sans-serif";
 
-fn ensure_font() {
+pub(crate) fn ensure_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         for style in [

@@ -189,6 +189,18 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport> {
     let t0 = Instant::now();
     let result = match &scene.kind {
         SceneKind::TwoParticle(tp) => two_particle::run(scene, tp, opts.quiet)?,
+        SceneKind::Specimen(spec) => {
+            let (s, cached) =
+                crate::specimen::load_or_generate(spec, &crate::specimen::cache_dir())?;
+            return Err(Error::Run(format!(
+                "specimen {} ({} particles, {} contacts, {}) is ready, but the specimen stepper is not \
+                 implemented yet: only two-particle scenes run in this version",
+                scene.name,
+                s.stats.particles,
+                s.stats.contacts,
+                if cached { "from the cache" } else { "generated and cached" }
+            )));
+        }
     };
     let wall_s = t0.elapsed().as_secs_f64();
     let model = scene.contacts.mastic_mastic.as_ref().expect("validated");

@@ -4,7 +4,9 @@
 use serde::Deserialize;
 
 use crate::law::{LawKind, Scheme};
-use crate::units::{Finite, FractureEnergy, Length, Pressure, Quantity, Time, Velocity, Viscosity};
+use crate::units::{
+    Finite, FractureEnergy, Length, Pressure, Quantity, Time, Velocity, Viscosity, Volume,
+};
 
 /// A whole scene file.
 #[derive(Debug, Deserialize)]
@@ -14,6 +16,8 @@ pub struct RawScene {
     pub scene: RawMeta,
     /// The two-particle test of §4 (exactly one of `two_particle`, `specimen`).
     pub two_particle: Option<RawTwoParticle>,
+    /// A generated specimen of §5 (mastic or mixture).
+    pub specimen: Option<RawSpecimen>,
     /// Time stepping.
     pub time: RawTime,
     /// Loading.
@@ -57,6 +61,59 @@ pub struct RawTwoParticle {
 
 fn default_area() -> AreaModel {
     AreaModel::SphereCrossSection
+}
+
+/// Specimen material.
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum SpecimenKind {
+    /// Mastic only: space-filling spheres.
+    Mastic,
+    /// Asphalt mixture: aggregates largest first, then mastic (Table 5).
+    Mixture,
+}
+
+/// `[specimen]`
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSpecimen {
+    /// `mastic` or `mixture`.
+    pub kind: SpecimenKind,
+    /// Size across the notches (x), m.
+    pub width: Quantity<Length>,
+    /// Size through the thickness (y), m.
+    pub thickness: Quantity<Length>,
+    /// Size along the loading axis (z), m.
+    pub height: Quantity<Length>,
+    /// Random seed of the packing.
+    pub seed: Option<i64>,
+    /// Smallest mastic diameter (default 1.5 mm, §5.2.1).
+    pub mastic_diameter_min: Option<Quantity<Length>>,
+    /// Largest mastic diameter (default 2.0 mm).
+    pub mastic_diameter_max: Option<Quantity<Length>>,
+    /// Total mastic sphere volume (default: the box volume for a mastic; required for a mixture).
+    pub mastic_volume: Option<Quantity<Volume>>,
+    /// Notch depth from each side (default 8.0 mm; 0 = no notches).
+    pub notch_depth: Option<Quantity<Length>>,
+    /// Notch height (default 8.0 mm).
+    pub notch_height: Option<Quantity<Length>>,
+    /// Overlap relaxation sweeps.
+    pub relax_sweeps: Option<i64>,
+    /// Aggregate classes, largest first (Table 5).
+    #[serde(default)]
+    pub aggregate: Vec<RawAggregate>,
+}
+
+/// One aggregate class of Table 5.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawAggregate {
+    /// Sieve size (a label: the diameter comes from volume/count).
+    pub sieve: Quantity<Length>,
+    /// Number of particles.
+    pub count: i64,
+    /// Their total volume, m³.
+    pub volume: Quantity<Volume>,
 }
 
 /// `[time]`

@@ -2,12 +2,15 @@
 
 use std::path::PathBuf;
 
-use super::raw::{AreaModel, RawContactModel, RawLaw, RawScene, RawSpringDashpot};
+use super::raw::{
+    AreaModel, RawContactModel, RawLaw, RawScene, RawSpecimen, RawSpringDashpot, SpecimenKind,
+};
 use crate::error::{Error, Result};
 use crate::law::{
     ContactLaw, Damage, FractureEnergy, GkParameters, KelvinUnit, LawKind, Scheme, Strength,
     MAX_KELVIN,
 };
+use crate::specimen::SpecimenSpec;
 
 /// Friction coefficient when a scene gives none. The paper's value is missing
 /// from the text; SPEC §5 decides μ = 0.5 (the paper notes the shear
@@ -17,6 +20,10 @@ pub const DEFAULT_FRICTION: f64 = 0.5;
 /// Shear-to-normal ratio when a scene gives none: α = 0.10 (§5.3, chosen by
 /// the paper for a macroscopic Poisson ratio of about 0.40).
 pub const DEFAULT_SHEAR_RATIO: f64 = 0.10;
+
+/// Aggregate overlap allowed at placement, relative to the sum of radii
+/// (see [`SpecimenSpec::aggregate_overlap_max`]).
+pub const DEFAULT_AGGREGATE_OVERLAP: f64 = 0.2;
 
 /// About this many samples are written to the end strain when a scene does
 /// not set `output.sample_every`: enough for smooth curves, a small CSV.
@@ -52,6 +59,8 @@ pub struct Scene {
 pub enum SceneKind {
     /// Two touching spheres, the upper one pulled along the line of centres (§4).
     TwoParticle(TwoParticle),
+    /// A notched prism between two glued walls (§5).
+    Specimen(SpecimenSpec),
 }
 
 /// The two-particle test (§4).
@@ -108,6 +117,10 @@ pub struct ContactModel {
     pub energy: Option<FractureEnergy>,
     /// Friction coefficient μ.
     pub friction: f64,
+    /// Wall law without a `modulus`: SPEC §7's default, δ·E_m of the touching
+    /// mastic (E_a for an aggregate), resolved per contact by the stepper;
+    /// `gk` then holds no usable modulus.
+    pub modulus_is_default: bool,
 }
 
 impl ContactModel {
@@ -172,18 +185,25 @@ pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Sce
             format!("`{name}` must be a non-empty folder name of letters, digits, `_`, `-`, `.`"),
         ));
     }
-    let kind = match raw.two_particle {
-        Some(tp) => {
+    let kind = match (raw.two_particle, raw.specimen) {
+        (Some(tp), None) => {
             let d = cx.positive("two_particle.diameter", tp.diameter.si)?;
             SceneKind::TwoParticle(TwoParticle {
                 radius: 0.5 * d,
                 area_model: tp.contact_area,
             })
         }
-        None => {
+        (None, Some(sp)) => SceneKind::Specimen(specimen_spec(&cx, sp)?),
+        (Some(_), Some(_)) => {
+            return Err(cx.err(
+                "specimen",
+                "a scene has one test set-up: [two_particle] or [specimen], not both",
+            ))
+        }
+        (None, None) => {
             return Err(cx.err(
                 "two_particle",
-                "missing section: a scene needs a test set-up ([two_particle])",
+                "missing section: a scene needs a test set-up ([two_particle] or [specimen])",
             ))
         }
     };
@@ -218,14 +238,33 @@ pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Sce
         )?,
         wall: model("contacts.wall", raw.contacts.wall)?,
     };
-    match kind {
+    let required: &[(&str, bool)] = match &kind {
         SceneKind::TwoParticle(_) => {
-            if contacts.mastic_mastic.is_none() {
-                return Err(cx.err(
-                    "contacts.mastic_mastic",
-                    "missing section: the two-particle test's contact is a mastic–mastic contact",
-                ));
-            }
+            &[("contacts.mastic_mastic", contacts.mastic_mastic.is_some())]
+        }
+        SceneKind::Specimen(s) if s.aggregates.is_empty() => &[
+            ("contacts.mastic_mastic", contacts.mastic_mastic.is_some()),
+            ("contacts.wall", contacts.wall.is_some()),
+        ],
+        SceneKind::Specimen(_) => &[
+            ("contacts.mastic_mastic", contacts.mastic_mastic.is_some()),
+            (
+                "contacts.aggregate_mastic",
+                contacts.aggregate_mastic.is_some(),
+            ),
+            (
+                "contacts.aggregate_aggregate",
+                contacts.aggregate_aggregate.is_some(),
+            ),
+            ("contacts.wall", contacts.wall.is_some()),
+        ],
+    };
+    for (key, present) in required {
+        if !present {
+            return Err(cx.err(
+                *key,
+                "missing section: this scene has contacts of this type",
+            ));
         }
     }
     Ok(Scene {
@@ -240,6 +279,111 @@ pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Sce
         sample_every,
         contacts,
     })
+}
+
+fn specimen_spec(cx: &Ctx, sp: RawSpecimen) -> Result<SpecimenSpec> {
+    let size = [
+        cx.positive("specimen.width", sp.width.si)?,
+        cx.positive("specimen.thickness", sp.thickness.si)?,
+        cx.positive("specimen.height", sp.height.si)?,
+    ];
+    let dmin = cx.positive(
+        "specimen.mastic_diameter_min",
+        sp.mastic_diameter_min.map_or(1.5e-3, |q| q.si),
+    )?;
+    let dmax = cx.positive(
+        "specimen.mastic_diameter_max",
+        sp.mastic_diameter_max.map_or(2.0e-3, |q| q.si),
+    )?;
+    if dmin > dmax {
+        return Err(cx.err(
+            "specimen.mastic_diameter_min",
+            format!("{dmin} m is above mastic_diameter_max ({dmax} m)"),
+        ));
+    }
+    let vbox = size[0] * size[1] * size[2];
+    let mastic_volume = match (sp.kind, sp.mastic_volume) {
+        (_, Some(v)) => cx.positive("specimen.mastic_volume", v.si)?,
+        (SpecimenKind::Mastic, None) => vbox,
+        (SpecimenKind::Mixture, None) => {
+            return Err(cx.err(
+                "specimen.mastic_volume",
+                "missing: a mixture needs its mastic volume (Table 5)",
+            ))
+        }
+    };
+    let mut aggregates = Vec::new();
+    for (i, a) in sp.aggregate.iter().enumerate() {
+        let key = format!("specimen.aggregate[{i}]");
+        if a.count < 1 {
+            return Err(cx.err(
+                format!("{key}.count"),
+                format!("must be at least 1, got {}", a.count),
+            ));
+        }
+        cx.positive(&format!("{key}.sieve"), a.sieve.si)?;
+        let v = cx.positive(&format!("{key}.volume"), a.volume.si)? / a.count as f64;
+        // The diameter of a sphere of the class's mean volume.
+        aggregates.push(((6.0 * v / std::f64::consts::PI).cbrt(), a.count as usize));
+    }
+    if sp.kind == SpecimenKind::Mixture && aggregates.is_empty() {
+        return Err(cx.err(
+            "specimen.aggregate",
+            "missing: a mixture needs [[specimen.aggregate]] classes (Table 5)",
+        ));
+    }
+    if sp.kind == SpecimenKind::Mastic && !aggregates.is_empty() {
+        return Err(cx.err(
+            "specimen.aggregate",
+            "a mastic specimen has no aggregates: use kind = \"mixture\"",
+        ));
+    }
+    aggregates.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let notch_depth = cx.non_negative(
+        "specimen.notch_depth",
+        sp.notch_depth.map_or(8e-3, |q| q.si),
+    )?;
+    let notch_height = cx.non_negative(
+        "specimen.notch_height",
+        sp.notch_height.map_or(8e-3, |q| q.si),
+    )?;
+    let seed = match sp.seed {
+        Some(s) if s >= 0 => s as u64,
+        Some(s) => {
+            return Err(cx.err(
+                "specimen.seed",
+                format!("must be zero or positive, got {s}"),
+            ))
+        }
+        None => 1,
+    };
+    let relax_sweeps = match sp.relax_sweeps {
+        Some(s) if s >= 0 => s as usize,
+        Some(s) => {
+            return Err(cx.err(
+                "specimen.relax_sweeps",
+                format!("must be zero or positive, got {s}"),
+            ))
+        }
+        None => crate::specimen::packing::RELAX_SWEEPS,
+    };
+    let spec = SpecimenSpec {
+        kind: match sp.kind {
+            SpecimenKind::Mastic => "mastic".into(),
+            SpecimenKind::Mixture => "mixture".into(),
+        },
+        size,
+        seed,
+        mastic_diameter: [dmin, dmax],
+        mastic_volume,
+        aggregates,
+        notch_depth,
+        notch_height,
+        relax_sweeps,
+        aggregate_overlap_max: DEFAULT_AGGREGATE_OVERLAP,
+    };
+    spec.check(cx.file, "specimen")?;
+    Ok(spec)
 }
 
 fn spring_dashpot(
@@ -325,13 +469,18 @@ fn contact_model(cx: &Ctx, key: &str, m: RawContactModel) -> Result<ContactModel
                 ),
             ));
         }
-        let e = m.modulus.ok_or_else(|| {
-            cx.err(
-                k("modulus"),
-                format!("missing: the {} law needs an elastic modulus", kind.name()),
-            )
-        })?;
-        GkParameters::elastic(cx.positive(&k("modulus"), e.si)?)
+        match m.modulus {
+            Some(e) => GkParameters::elastic(cx.positive(&k("modulus"), e.si)?),
+            // SPEC §7: E_w defaults to δ·E_m of the touching mastic (E_a for
+            // an aggregate), which only the stepper knows per contact.
+            None if kind == LawKind::Wall => GkParameters::elastic(f64::NAN),
+            None => {
+                return Err(cx.err(
+                    k("modulus"),
+                    format!("missing: the {} law needs an elastic modulus", kind.name()),
+                ))
+            }
+        }
     };
     let damaging = matches!(
         kind,
@@ -418,6 +567,7 @@ fn contact_model(cx: &Ctx, key: &str, m: RawContactModel) -> Result<ContactModel
         None
     };
     Ok(ContactModel {
+        modulus_is_default: kind == LawKind::Wall && m.modulus.is_none(),
         kind,
         scheme: m.scheme,
         adjustment,

@@ -1,0 +1,542 @@
+//! Specimens (SPEC §8): seeded packings, the Laguerre tessellation, notches,
+//! the contact list with areas and contact points, glued wall contacts,
+//! statistics, and a cache of generated specimens.
+//!
+//! Axes: x across the width (50 mm, the notch depth direction), y through the
+//! thickness, z along the loading axis (80 mm). The bottom wall is z = 0, the
+//! top wall z = H.
+
+mod file;
+pub mod laguerre;
+pub mod packing;
+mod report;
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+pub use file::{read_specimen, write_specimen, FORMAT_VERSION};
+pub use packing::Phase;
+pub use report::write_report;
+
+use crate::error::{Error, Result};
+
+/// What a scene asks to generate.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SpecimenSpec {
+    /// `mastic` or `mixture` (for reports).
+    pub kind: String,
+    /// Box size (x width, y thickness, z height), m.
+    pub size: [f64; 3],
+    /// Random seed.
+    pub seed: u64,
+    /// Mastic diameters, uniform in [min, max], m.
+    pub mastic_diameter: [f64; 2],
+    /// Total mastic sphere volume, m³ (the box volume for a mastic specimen).
+    pub mastic_volume: f64,
+    /// Aggregate classes, largest first: (diameter m, count).
+    pub aggregates: Vec<(f64, usize)>,
+    /// Notch depth from each side along x, m (0 = no notch).
+    pub notch_depth: f64,
+    /// Notch height along z, centred at mid-height, m.
+    pub notch_height: f64,
+    /// Relaxation sweeps.
+    pub relax_sweeps: usize,
+    /// Largest overlap between aggregates at placement, relative to the sum
+    /// of radii. Table 5's aggregate volumes are 57 % of the box: more than
+    /// random sequential addition of hard spheres reaches (it jams at 249 of
+    /// the 298 4.75 mm particles), so aggregates may overlap a little; they
+    /// are Laguerre cells in the end (§5.2.2).
+    pub aggregate_overlap_max: f64,
+}
+
+impl SpecimenSpec {
+    /// Check what cannot be generated; `key` prefixes the key paths.
+    pub fn check(&self, file: &str, key: &str) -> Result<()> {
+        let [w, t, h] = self.size;
+        if self.notch_depth * 2.0 >= w {
+            return Err(Error::scene(
+                file,
+                format!("{key}.notch_depth"),
+                format!(
+                    "{:.3} mm is not less than half the width ({:.3} mm): nothing would be left",
+                    self.notch_depth * 1e3,
+                    w * 5e2
+                ),
+            ));
+        }
+        if self.notch_height >= h {
+            return Err(Error::scene(
+                file,
+                format!("{key}.notch_height"),
+                "notch as high as the specimen",
+            ));
+        }
+        let smallest = w.min(t).min(h);
+        if self.mastic_diameter[1] > smallest {
+            return Err(Error::scene(
+                file,
+                format!("{key}.mastic_diameter"),
+                format!(
+                    "a {:.3} mm particle is larger than the box's smallest side ({:.3} mm)",
+                    self.mastic_diameter[1] * 1e3,
+                    smallest * 1e3
+                ),
+            ));
+        }
+        if self.mastic_diameter[0] > self.mastic_diameter[1] || self.mastic_diameter[0] <= 0.0 {
+            return Err(Error::scene(
+                file,
+                format!("{key}.mastic_diameter"),
+                "need 0 < min ≤ max",
+            ));
+        }
+        let vbox = w * t * h;
+        let mut vagg = 0.0;
+        for (i, &(d, n)) in self.aggregates.iter().enumerate() {
+            if d > smallest {
+                return Err(Error::scene(
+                    file,
+                    format!("{key}.aggregates[{i}]"),
+                    format!(
+                        "a {:.3} mm aggregate is larger than the box's smallest side ({:.3} mm)",
+                        d * 1e3,
+                        smallest * 1e3
+                    ),
+                ));
+            }
+            vagg += n as f64 * std::f64::consts::PI / 6.0 * d * d * d;
+        }
+        // No packing of spheres exceeds random close packing (~64 %).
+        if vagg > 0.64 * vbox {
+            return Err(Error::scene(
+                file,
+                format!("{key}.aggregates"),
+                format!(
+                    "aggregate volume {:.0} mm³ is {:.0} % of the box ({:.0} mm³): more than spheres can fill without overlap (~64 %)",
+                    vagg * 1e9,
+                    100.0 * vagg / vbox,
+                    vbox * 1e9
+                ),
+            ));
+        }
+        if vagg + self.mastic_volume > 1.5 * vbox {
+            return Err(Error::scene(
+                file,
+                format!("{key}.mastic_volume"),
+                format!(
+                    "aggregate plus mastic volume is {:.0} % of the box",
+                    100.0 * (vagg + self.mastic_volume) / vbox
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Cache key: a hash of the generation parameters and the format version.
+    pub fn cache_key(&self) -> String {
+        use sha2::Digest;
+        let text = serde_json::to_string(&(FORMAT_VERSION, self)).unwrap_or_default();
+        let h = sha2::Sha256::digest(text.as_bytes());
+        h.iter().take(10).map(|b| format!("{b:02x}")).collect()
+    }
+
+    /// The notch-zone band: z within the notch height, x between the tips.
+    pub fn in_notch_zone(&self, p: [f64; 3]) -> bool {
+        let zc = 0.5 * self.size[2];
+        (p[2] - zc).abs() <= 0.5 * self.notch_height
+            && p[0] >= self.notch_depth
+            && p[0] <= self.size[0] - self.notch_depth
+    }
+
+    /// Whether a centre lies in one of the two notches.
+    pub fn in_notch(&self, p: [f64; 3]) -> bool {
+        let zc = 0.5 * self.size[2];
+        self.notch_depth > 0.0
+            && (p[2] - zc).abs() < 0.5 * self.notch_height
+            && (p[0] < self.notch_depth || p[0] > self.size[0] - self.notch_depth)
+    }
+}
+
+/// Contact types (Table 6).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+#[repr(u8)]
+pub enum ContactType {
+    /// Aggregate-to-aggregate.
+    AggregateAggregate = 0,
+    /// Aggregate-to-mastic.
+    AggregateMastic = 1,
+    /// Mastic-to-mastic.
+    MasticMastic = 2,
+    /// Aggregate-to-wall.
+    AggregateWall = 3,
+    /// Mastic-to-wall.
+    MasticWall = 4,
+}
+
+impl ContactType {
+    /// All types, in Table 6's order.
+    pub const ALL: [ContactType; 5] = [
+        ContactType::AggregateAggregate,
+        ContactType::AggregateMastic,
+        ContactType::MasticMastic,
+        ContactType::AggregateWall,
+        ContactType::MasticWall,
+    ];
+    /// Snake-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            ContactType::AggregateAggregate => "aggregate_aggregate",
+            ContactType::AggregateMastic => "aggregate_mastic",
+            ContactType::MasticMastic => "mastic_mastic",
+            ContactType::AggregateWall => "aggregate_wall",
+            ContactType::MasticWall => "mastic_wall",
+        }
+    }
+    fn between(a: Phase, b: Phase) -> Self {
+        match (a, b) {
+            (Phase::Aggregate, Phase::Aggregate) => ContactType::AggregateAggregate,
+            (Phase::Mastic, Phase::Mastic) => ContactType::MasticMastic,
+            _ => ContactType::AggregateMastic,
+        }
+    }
+    fn wall(a: Phase) -> Self {
+        match a {
+            Phase::Aggregate => ContactType::AggregateWall,
+            Phase::Mastic => ContactType::MasticWall,
+        }
+    }
+}
+
+/// A particle–particle contact: one shared Laguerre face.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Contact {
+    /// First particle (i < j).
+    pub i: u32,
+    /// Second particle.
+    pub j: u32,
+    /// Face area A_c, m².
+    pub area: f64,
+    /// Face centroid: the contact point, m.
+    pub point: [f64; 3],
+    /// Unit normal from i to j at creation.
+    pub normal: [f64; 3],
+    /// L = r_i + r_j, m.
+    pub length: f64,
+    /// Contact type.
+    pub kind: ContactType,
+    /// Contact point in the notch-zone band.
+    pub notch_zone: bool,
+}
+
+/// A glued particle–wall contact: a cell face on the bottom or top plane.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WallContact {
+    /// The particle.
+    pub particle: u32,
+    /// `false` = bottom (z = 0), `true` = top (z = H).
+    pub top: bool,
+    /// Face area, m².
+    pub area: f64,
+    /// Face centroid, m.
+    pub point: [f64; 3],
+    /// Contact type (aggregate or mastic to wall).
+    pub kind: ContactType,
+}
+
+/// A generated specimen.
+#[derive(Clone, Debug)]
+pub struct Specimen {
+    /// What it was generated from.
+    pub spec: SpecimenSpec,
+    /// Particle centres, m.
+    pub centres: Vec<[f64; 3]>,
+    /// Radii, m.
+    pub radii: Vec<f64>,
+    /// Phases.
+    pub phases: Vec<Phase>,
+    /// Particle–particle contacts.
+    pub contacts: Vec<Contact>,
+    /// Wall contacts.
+    pub wall_contacts: Vec<WallContact>,
+    /// Statistics of the generation.
+    pub stats: SpecimenStats,
+}
+
+/// `specimen_stats.json`.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct SpecimenStats {
+    /// Particles (after notch removal).
+    pub particles: usize,
+    /// Particle–particle contacts.
+    pub contacts: usize,
+    /// Wall contacts.
+    pub wall_contacts: usize,
+    /// Contacts by type.
+    pub contacts_by_type: std::collections::BTreeMap<String, usize>,
+    /// Particles by phase.
+    pub particles_by_phase: std::collections::BTreeMap<String, usize>,
+    /// 2 × contacts / particles.
+    pub mean_contacts_per_particle: f64,
+    /// |Σ cell volumes − box volume| / box volume (before notch removal).
+    pub cell_volume_rel_error: f64,
+    /// Largest |A_ij − A_ji| / max(A) over faces seen from both sides.
+    pub face_area_max_rel_asymmetry: f64,
+    /// Largest centroid mismatch between the two sides of a face, m.
+    pub face_centroid_max_mismatch_m: f64,
+    /// Faces seen from one side only (degenerate slivers), and their largest area.
+    pub one_sided_faces: usize,
+    /// Faces dropped as round-off slivers (area < 1e-9 × the mean face area).
+    pub sliver_faces: usize,
+    /// Largest area of a one-sided face, m².
+    pub one_sided_max_area_m2: f64,
+    /// Mean of max(0, r_i + r_j − d)/(r_i + r_j) over contacts.
+    pub mean_overlap_rel: f64,
+    /// Largest of the same.
+    pub max_overlap_rel: f64,
+    /// Particles removed by the notches.
+    pub removed_by_notches: usize,
+    /// Empty Laguerre cells (particles with no cell: left out).
+    pub empty_cells: usize,
+    /// Wall-clock time of the packing, s.
+    pub generation_s: f64,
+    /// Wall-clock time of the tessellation, s.
+    pub tessellation_s: f64,
+}
+
+/// Faces smaller than this fraction of the mean face area are slivers.
+pub const SLIVER_REL_AREA: f64 = 1e-9;
+
+/// Generate a specimen (no cache).
+pub fn generate(spec: &SpecimenSpec) -> Result<Specimen> {
+    let t0 = Instant::now();
+    let mut p = packing::Packing::default();
+    let mut rng = packing::rng(spec.seed);
+    for &(d, n) in &spec.aggregates {
+        packing::place_aggregates(
+            &mut p,
+            &mut rng,
+            spec.size,
+            0.5 * d,
+            n,
+            20_000,
+            spec.aggregate_overlap_max,
+        )
+        .map_err(|m| Error::scene("specimen", "specimen.aggregate", m))?;
+    }
+    packing::add_mastic(
+        &mut p,
+        &mut rng,
+        spec.size,
+        spec.mastic_diameter[0],
+        spec.mastic_diameter[1],
+        spec.mastic_volume,
+    );
+    packing::relax(&mut p, spec.size, spec.relax_sweeps);
+    let generation_s = t0.elapsed().as_secs_f64();
+
+    let t1 = Instant::now();
+    let grid_radius = spec.mastic_diameter[1];
+    let tess = laguerre::tessellate(&p.centres, &p.radii, [0.0; 3], spec.size, grid_radius);
+    let tessellation_s = t1.elapsed().as_secs_f64();
+    Ok(assemble(spec, p, &tess, generation_s, tessellation_s))
+}
+
+fn assemble(
+    spec: &SpecimenSpec,
+    p: packing::Packing,
+    tess: &laguerre::Tessellation,
+    generation_s: f64,
+    tessellation_s: f64,
+) -> Specimen {
+    let n = p.centres.len();
+    let vbox = spec.size[0] * spec.size[1] * spec.size[2];
+    let vsum: f64 = tess.volumes.iter().sum();
+    // Two-sided checks, before the notches remove anything.
+    let mut asym: f64 = 0.0;
+    let mut mismatch: f64 = 0.0;
+    let mut one_sided = 0;
+    let mut one_sided_max: f64 = 0.0;
+    let find = |a: usize, b: i64| tess.faces[a].iter().find(|f| f.neighbour == b);
+    // Faces below 1e-9 of the mean face area are round-off slivers (where
+    // four or more cells nearly meet): dropped from both sides, counted.
+    let (sum_a, count_a) = tess
+        .faces
+        .iter()
+        .flatten()
+        .filter(|f| f.neighbour >= 0)
+        .fold((0.0, 0usize), |(s, c), f| (s + f.area, c + 1));
+    let sliver = SLIVER_REL_AREA * sum_a / count_a.max(1) as f64;
+    let is_sliver = |i: usize, f: &laguerre::Face| {
+        let other = find(f.neighbour as usize, i as i64).map_or(0.0, |g| g.area);
+        f.area.max(other) < sliver
+    };
+    let mut slivers = 0;
+    for i in 0..n {
+        for f in &tess.faces[i] {
+            if f.neighbour < 0 {
+                continue;
+            }
+            let j = f.neighbour as usize;
+            if is_sliver(i, f) {
+                if i < j {
+                    slivers += 1;
+                }
+                continue;
+            }
+            match find(j, i as i64) {
+                Some(g) => {
+                    if i < j {
+                        asym = asym.max((f.area - g.area).abs() / f.area.max(g.area));
+                        let d = (0..3)
+                            .map(|k| (f.centroid[k] - g.centroid[k]).powi(2))
+                            .sum::<f64>()
+                            .sqrt();
+                        mismatch = mismatch.max(d);
+                    }
+                }
+                None => {
+                    one_sided += 1;
+                    one_sided_max = one_sided_max.max(f.area);
+                }
+            }
+        }
+    }
+    // Notches: remove particles, renumber.
+    let mut new_index = vec![u32::MAX; n];
+    let mut keep = Vec::with_capacity(n);
+    let mut empty = 0;
+    #[allow(clippy::needless_range_loop)] // i indexes three parallel arrays
+    for i in 0..n {
+        if spec.in_notch(p.centres[i]) {
+            continue;
+        }
+        if tess.faces[i].is_empty() {
+            empty += 1;
+            continue;
+        }
+        new_index[i] = keep.len() as u32;
+        keep.push(i);
+    }
+    let removed = n - keep.len() - empty;
+    let mut contacts = Vec::new();
+    let mut walls = Vec::new();
+    let mut overlap_sum = 0.0;
+    let mut overlap_max: f64 = 0.0;
+    for &i in &keep {
+        for f in &tess.faces[i] {
+            if f.neighbour >= 0 {
+                let j = f.neighbour as usize;
+                if j <= i || new_index[j] == u32::MAX || is_sliver(i, f) {
+                    continue;
+                }
+                // Average the two sides where both exist (equal to round-off).
+                let (area, point) = match find(j, i as i64) {
+                    Some(g) => (
+                        0.5 * (f.area + g.area),
+                        [0, 1, 2].map(|k| 0.5 * (f.centroid[k] + g.centroid[k])),
+                    ),
+                    None => (f.area, f.centroid),
+                };
+                let dv = [0, 1, 2].map(|k| p.centres[j][k] - p.centres[i][k]);
+                let d = (dv[0] * dv[0] + dv[1] * dv[1] + dv[2] * dv[2]).sqrt();
+                let length = p.radii[i] + p.radii[j];
+                let ov = ((length - d) / length).max(0.0);
+                overlap_sum += ov;
+                overlap_max = overlap_max.max(ov);
+                contacts.push(Contact {
+                    i: new_index[i],
+                    j: new_index[j],
+                    area,
+                    point,
+                    normal: [dv[0] / d, dv[1] / d, dv[2] / d],
+                    length,
+                    kind: ContactType::between(p.phases[i], p.phases[j]),
+                    notch_zone: spec.in_notch_zone(point),
+                });
+            } else if f.neighbour == laguerre::SIDE_BOTTOM || f.neighbour == laguerre::SIDE_TOP {
+                walls.push(WallContact {
+                    particle: new_index[i],
+                    top: f.neighbour == laguerre::SIDE_TOP,
+                    area: f.area,
+                    point: f.centroid,
+                    kind: ContactType::wall(p.phases[i]),
+                });
+            }
+        }
+    }
+    let centres: Vec<[f64; 3]> = keep.iter().map(|&i| p.centres[i]).collect();
+    let radii: Vec<f64> = keep.iter().map(|&i| p.radii[i]).collect();
+    let phases: Vec<Phase> = keep.iter().map(|&i| p.phases[i]).collect();
+    let mut by_type = std::collections::BTreeMap::new();
+    for t in ContactType::ALL {
+        by_type.insert(t.name().to_string(), 0usize);
+    }
+    for c in &contacts {
+        *by_type.entry(c.kind.name().to_string()).or_default() += 1;
+    }
+    for w in &walls {
+        *by_type.entry(w.kind.name().to_string()).or_default() += 1;
+    }
+    let mut by_phase = std::collections::BTreeMap::new();
+    by_phase.insert(
+        "mastic".to_string(),
+        phases.iter().filter(|p| **p == Phase::Mastic).count(),
+    );
+    by_phase.insert(
+        "aggregate".to_string(),
+        phases.iter().filter(|p| **p == Phase::Aggregate).count(),
+    );
+    let stats = SpecimenStats {
+        particles: centres.len(),
+        contacts: contacts.len(),
+        wall_contacts: walls.len(),
+        contacts_by_type: by_type,
+        particles_by_phase: by_phase,
+        mean_contacts_per_particle: 2.0 * contacts.len() as f64 / centres.len().max(1) as f64,
+        cell_volume_rel_error: (vsum - vbox).abs() / vbox,
+        face_area_max_rel_asymmetry: asym,
+        face_centroid_max_mismatch_m: mismatch,
+        one_sided_faces: one_sided,
+        sliver_faces: slivers,
+        one_sided_max_area_m2: one_sided_max,
+        mean_overlap_rel: overlap_sum / contacts.len().max(1) as f64,
+        max_overlap_rel: overlap_max,
+        removed_by_notches: removed,
+        empty_cells: empty,
+        generation_s,
+        tessellation_s,
+    };
+    Specimen {
+        spec: spec.clone(),
+        centres,
+        radii,
+        phases,
+        contacts,
+        wall_contacts: walls,
+        stats,
+    }
+}
+
+/// The cache folder: `out/cache/` (git-ignored).
+pub fn cache_dir() -> PathBuf {
+    Path::new("out").join("cache")
+}
+
+/// Load the specimen from the cache, or generate and cache it. Returns the
+/// specimen and whether it came from the cache.
+pub fn load_or_generate(spec: &SpecimenSpec, cache: &Path) -> Result<(Specimen, bool)> {
+    let path = cache.join(format!("{}.gkspec", spec.cache_key()));
+    if path.is_file() {
+        match read_specimen(&path) {
+            Ok(s) if s.spec == *spec => return Ok((s, true)),
+            // A stale or damaged cache entry is regenerated, not trusted.
+            _ => {}
+        }
+    }
+    let s = generate(spec)?;
+    crate::output::create_dir(cache)?;
+    write_specimen(&path, &s)?;
+    Ok((s, false))
+}

@@ -1,0 +1,150 @@
+//! `gkdem specimen`: statistics, VTK files for ParaView, a cross-section PNG.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use super::{Phase, Specimen};
+use crate::error::{Error, Result};
+use crate::output::{self, write_atomic};
+
+/// Write `specimen_stats.json` (with `from_cache`) and `cross_section.png`
+/// into `dir`, and the VTK files when `vtk` is set.
+pub fn write_report(dir: &Path, s: &Specimen, from_cache: bool, vtk: bool) -> Result<()> {
+    output::create_dir(dir)?;
+    let mut stats = serde_json::to_value(&s.stats).map_err(|e| Error::Output {
+        path: dir.join("specimen_stats.json"),
+        message: e.to_string(),
+    })?;
+    if let Some(m) = stats.as_object_mut() {
+        m.insert("from_cache".into(), from_cache.into());
+        m.insert(
+            "spec".into(),
+            serde_json::to_value(&s.spec).unwrap_or_default(),
+        );
+    }
+    output::write_json(&dir.join("specimen_stats.json"), &stats)?;
+    cross_section(&dir.join("cross_section.png"), s)?;
+    if vtk {
+        write_atomic(&dir.join("particles.vtk"), particles_vtk(s).as_bytes())?;
+        write_atomic(&dir.join("contacts.vtk"), contacts_vtk(s).as_bytes())?;
+    }
+    Ok(())
+}
+
+fn particles_vtk(s: &Specimen) -> String {
+    let n = s.centres.len();
+    let mut t = String::with_capacity(n * 80);
+    let _ = writeln!(
+        t,
+        "# vtk DataFile Version 3.0\ngkdem particles\nASCII\nDATASET POLYDATA\nPOINTS {n} double"
+    );
+    for c in &s.centres {
+        let _ = writeln!(t, "{:e} {:e} {:e}", c[0], c[1], c[2]);
+    }
+    let _ = writeln!(t, "VERTICES {n} {}", 2 * n);
+    for i in 0..n {
+        let _ = writeln!(t, "1 {i}");
+    }
+    let _ = writeln!(
+        t,
+        "POINT_DATA {n}\nSCALARS radius double 1\nLOOKUP_TABLE default"
+    );
+    for r in &s.radii {
+        let _ = writeln!(t, "{r:e}");
+    }
+    let _ = writeln!(t, "SCALARS phase int 1\nLOOKUP_TABLE default");
+    for p in &s.phases {
+        let _ = writeln!(t, "{}", *p as u8);
+    }
+    t
+}
+
+fn contacts_vtk(s: &Specimen) -> String {
+    let n = s.centres.len();
+    let m = s.contacts.len();
+    let mut t = String::with_capacity(n * 60 + m * 40);
+    let _ = writeln!(
+        t,
+        "# vtk DataFile Version 3.0\ngkdem contacts\nASCII\nDATASET POLYDATA\nPOINTS {n} double"
+    );
+    for c in &s.centres {
+        let _ = writeln!(t, "{:e} {:e} {:e}", c[0], c[1], c[2]);
+    }
+    let _ = writeln!(t, "LINES {m} {}", 3 * m);
+    for c in &s.contacts {
+        let _ = writeln!(t, "2 {} {}", c.i, c.j);
+    }
+    let _ = writeln!(
+        t,
+        "CELL_DATA {m}\nSCALARS area double 1\nLOOKUP_TABLE default"
+    );
+    for c in &s.contacts {
+        let _ = writeln!(t, "{:e}", c.area);
+    }
+    let _ = writeln!(t, "SCALARS type int 1\nLOOKUP_TABLE default");
+    for c in &s.contacts {
+        let _ = writeln!(t, "{}", c.kind as u8);
+    }
+    let _ = writeln!(t, "SCALARS notch_zone int 1\nLOOKUP_TABLE default");
+    for c in &s.contacts {
+        let _ = writeln!(t, "{}", c.notch_zone as u8);
+    }
+    t
+}
+
+/// The mid-thickness cross-section (plane y = T/2), spheres cut by it drawn
+/// as discs coloured by phase.
+fn cross_section(path: &Path, s: &Specimen) -> Result<()> {
+    crate::output::plot::ensure_font();
+    let [w, t, h] = s.spec.size;
+    let px_per_m = 560.0 / h;
+    let (wp, hp) = ((w * px_per_m) as u32 + 80, (h * px_per_m) as u32 + 60);
+    let err = |e: &dyn std::fmt::Display| Error::Output {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    };
+    let root = BitMapBackend::new(path, (wp, hp)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(&e))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("{} specimen, y = {:.2} mm", s.spec.kind, t * 500.0),
+            ("sans-serif", 16),
+        )
+        .margin(8)
+        .x_label_area_size(25)
+        .y_label_area_size(35)
+        .build_cartesian_2d(0.0..w * 1e3, 0.0..h * 1e3)
+        .map_err(|e| err(&e))?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .label_style(("sans-serif", 12))
+        .draw()
+        .map_err(|e| err(&e))?;
+    let y0 = 0.5 * t;
+    let discs = s
+        .centres
+        .iter()
+        .zip(&s.radii)
+        .zip(&s.phases)
+        .filter_map(|((c, &r), ph)| {
+            let dy = c[1] - y0;
+            (dy.abs() < r).then(|| {
+                let rr = (r * r - dy * dy).sqrt();
+                let colour = match ph {
+                    Phase::Mastic => RGBColor(205, 170, 110),
+                    Phase::Aggregate => RGBColor(110, 110, 120),
+                };
+                Circle::new(
+                    (c[0] * 1e3, c[2] * 1e3),
+                    ((rr * px_per_m).max(1.0)) as i32,
+                    colour.filled(),
+                )
+            })
+        });
+    chart.draw_series(discs).map_err(|e| err(&e))?;
+    root.present().map_err(|e| err(&e))?;
+    Ok(())
+}

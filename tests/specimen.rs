@@ -1,0 +1,162 @@
+//! Specimens on small boxes: the Laguerre tessellation's invariants,
+//! determinism, the grid search against brute force, the file and cache.
+
+use gkdem::specimen::{self, laguerre, packing, SpecimenSpec};
+
+fn small_mastic(seed: u64) -> SpecimenSpec {
+    SpecimenSpec {
+        kind: "mastic".into(),
+        size: [12e-3, 5e-3, 16e-3],
+        seed,
+        mastic_diameter: [1.5e-3, 2.0e-3],
+        mastic_volume: 12e-3 * 5e-3 * 16e-3,
+        aggregates: vec![],
+        notch_depth: 2e-3,
+        notch_height: 2e-3,
+        relax_sweeps: 60,
+        aggregate_overlap_max: 0.2,
+    }
+}
+
+fn small_mixture() -> SpecimenSpec {
+    SpecimenSpec {
+        kind: "mixture".into(),
+        size: [16e-3, 12e-3, 20e-3],
+        seed: 7,
+        mastic_diameter: [1.5e-3, 2.0e-3],
+        mastic_volume: 2.2e-6,
+        aggregates: vec![(8e-3, 2), (5e-3, 4), (2.8e-3, 20)],
+        notch_depth: 3e-3,
+        notch_height: 3e-3,
+        relax_sweeps: 60,
+        aggregate_overlap_max: 0.2,
+    }
+}
+
+#[test]
+fn laguerre_cells_fill_the_box_and_faces_match_from_both_sides() {
+    for spec in [small_mastic(3), small_mixture()] {
+        let s = specimen::generate(&spec).expect("generate");
+        let st = &s.stats;
+        assert!(
+            st.cell_volume_rel_error < 1e-9,
+            "volume error {}",
+            st.cell_volume_rel_error
+        );
+        assert!(
+            st.face_area_max_rel_asymmetry < 1e-9,
+            "asymmetry {}",
+            st.face_area_max_rel_asymmetry
+        );
+        assert!(
+            st.face_centroid_max_mismatch_m < 1e-12,
+            "centroid mismatch {}",
+            st.face_centroid_max_mismatch_m
+        );
+        assert_eq!(st.one_sided_faces, 0);
+        // Wall faces tile the bottom and the top plane.
+        let wall_area = spec.size[0] * spec.size[1];
+        for top in [false, true] {
+            let a: f64 = s
+                .wall_contacts
+                .iter()
+                .filter(|w| w.top == top)
+                .map(|w| w.area)
+                .sum();
+            assert!(
+                (a - wall_area).abs() / wall_area < 1e-9,
+                "wall (top={top}) area {a} vs {wall_area}"
+            );
+        }
+        // The notches removed particles and no contact refers to one.
+        assert!(st.removed_by_notches > 0);
+        assert!(s.centres.iter().all(|c| !spec.in_notch(*c)));
+        for c in &s.contacts {
+            assert!(c.i < c.j && (c.j as usize) < s.centres.len());
+            assert!(c.area > 0.0);
+        }
+    }
+}
+
+#[test]
+fn grid_search_finds_the_same_cells_as_checking_every_particle() {
+    // Aggregates larger than every grid particle exercise the non-monotone
+    // plane-distance bound.
+    let spec = small_mixture();
+    let mut p = packing::Packing::default();
+    let mut rng = packing::rng(spec.seed);
+    for &(d, n) in &spec.aggregates {
+        packing::place_aggregates(&mut p, &mut rng, spec.size, 0.5 * d, n, 20_000, 0.2)
+            .expect("place");
+    }
+    packing::add_mastic(
+        &mut p,
+        &mut rng,
+        spec.size,
+        1.5e-3,
+        2.0e-3,
+        spec.mastic_volume,
+    );
+    packing::relax(&mut p, spec.size, 30);
+    let grid = laguerre::tessellate(&p.centres, &p.radii, [0.0; 3], spec.size, 2.0e-3);
+    let brute = laguerre::tessellate(&p.centres, &p.radii, [0.0; 3], spec.size, 0.0);
+    for i in 0..p.centres.len() {
+        let mut a: Vec<_> = grid.faces[i].iter().filter(|f| f.area > 1e-18).collect();
+        let mut b: Vec<_> = brute.faces[i].iter().filter(|f| f.area > 1e-18).collect();
+        a.sort_by_key(|f| f.neighbour);
+        b.sort_by_key(|f| f.neighbour);
+        let na: Vec<i64> = a.iter().map(|f| f.neighbour).collect();
+        let nb: Vec<i64> = b.iter().map(|f| f.neighbour).collect();
+        assert_eq!(na, nb, "cell {i}: neighbour sets differ");
+        for (fa, fb) in a.iter().zip(&b) {
+            assert!(
+                (fa.area - fb.area).abs() <= 1e-9 * fa.area.max(fb.area),
+                "cell {i} face {}",
+                fa.neighbour
+            );
+        }
+    }
+}
+
+#[test]
+fn generation_is_reproducible_for_a_seed_and_any_thread_count() {
+    let spec = small_mastic(11);
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("pool")
+        .install(|| specimen::generate(&spec).expect("generate"));
+    let two = rayon::ThreadPoolBuilder::new()
+        .num_threads(2)
+        .build()
+        .expect("pool")
+        .install(|| specimen::generate(&spec).expect("generate"));
+    assert_eq!(one.centres, two.centres);
+    assert_eq!(one.contacts, two.contacts);
+    assert_eq!(one.wall_contacts, two.wall_contacts);
+    let again = specimen::generate(&spec).expect("generate");
+    assert_eq!(one.contacts, again.contacts);
+    let other = specimen::generate(&small_mastic(12)).expect("generate");
+    assert_ne!(one.centres, other.centres);
+}
+
+#[test]
+fn specimen_file_round_trips_and_the_cache_is_reused() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let spec = small_mastic(5);
+    let (a, cached) = specimen::load_or_generate(&spec, dir.path()).expect("first");
+    assert!(!cached);
+    let (b, cached) = specimen::load_or_generate(&spec, dir.path()).expect("second");
+    assert!(cached);
+    assert_eq!(a.centres, b.centres);
+    assert_eq!(a.contacts, b.contacts);
+    assert_eq!(a.wall_contacts, b.wall_contacts);
+    assert_eq!(a.stats, b.stats);
+    // A damaged cache file is regenerated, not trusted.
+    let path = dir.path().join(format!("{}.gkspec", spec.cache_key()));
+    std::fs::write(&path, b"GKSPEC\0\0garbage").expect("write");
+    let (c, cached) = specimen::load_or_generate(&spec, dir.path()).expect("third");
+    assert!(!cached);
+    assert_eq!(a.contacts, c.contacts);
+    assert!(specimen::read_specimen(&dir.path().join("missing.gkspec")).is_err());
+}

@@ -67,8 +67,15 @@ fn study_writes_overlay_csv_and_markdown_for_each_variant() {
 
 #[test]
 fn every_shipped_scene_and_study_is_valid() {
-    let dirs = ["scenarios/paper/two_particle", "scenarios/paper/mastic", "scenarios/paper/mixture"];
-    for e in dirs.iter().flat_map(|d| std::fs::read_dir(root().join(d)).expect("dir")) {
+    let dirs = [
+        "scenarios/paper/two_particle",
+        "scenarios/paper/mastic",
+        "scenarios/paper/mixture",
+    ];
+    for e in dirs
+        .iter()
+        .flat_map(|d| std::fs::read_dir(root().join(d)).expect("dir"))
+    {
         let p = e.expect("entry").path();
         let name = p.file_name().expect("name").to_string_lossy().to_string();
         if name.starts_with("fig") {

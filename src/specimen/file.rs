@@ -13,7 +13,7 @@ use crate::error::{Error, Result};
 
 /// Bumped whenever the layout or the generation algorithm changes, so cached
 /// specimens from an older version are regenerated.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 
 const MAGIC: &[u8; 8] = b"GKSPEC\0\0";
 

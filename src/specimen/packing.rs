@@ -31,6 +31,9 @@ pub struct Packing {
 /// settle (the mean changes < 1 % over the last 20 % of sweeps at 8k spheres).
 pub const RELAX_SWEEPS: usize = 120;
 
+/// Centres are kept this far inside the box faces, m.
+const INSET: f64 = 1e-9;
+
 /// Place `count` spheres of radius `r` in the box by random sequential
 /// addition, overlapping those already placed by at most `max_overlap_rel`
 /// of the sum of radii.
@@ -211,7 +214,8 @@ pub fn relax(p: &mut Packing, size: [f64; 3], sweeps: usize) {
             .collect();
         for (i, mv) in moves.iter().enumerate() {
             for d in 0..3 {
-                p.centres[i][d] = (p.centres[i][d] + mv[d]).clamp(0.0, size[d]);
+                // Strictly inside: a centre on the boundary is outside for voro++.
+                p.centres[i][d] = (p.centres[i][d] + mv[d]).clamp(INSET, size[d] - INSET);
             }
         }
     }

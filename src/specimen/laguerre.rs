@@ -214,7 +214,6 @@ impl Poly {
         let mut out = Vec::with_capacity(self.faces.len());
         for (label, idx) in &self.faces {
             let v0 = self.verts[idx[0] as usize];
-            let mut area_vec = [0.0; 3];
             let mut cen = [0.0; 3];
             let mut area = 0.0;
             for k in 1..idx.len() - 1 {
@@ -233,7 +232,6 @@ impl Poly {
                 }
                 vol += dot(v0, cross(va, vb)) / 6.0;
             }
-            let _ = area_vec;
             if area > 0.0 {
                 cen = [cen[0] / area, cen[1] / area, cen[2] / area];
             }

@@ -221,11 +221,6 @@ impl Poly {
                 let vb = self.verts[idx[k + 1] as usize];
                 let cr = cross(sub(va, v0), sub(vb, v0));
                 let a = 0.5 * dot(cr, cr).sqrt();
-                area_vec = [
-                    area_vec[0] + cr[0],
-                    area_vec[1] + cr[1],
-                    area_vec[2] + cr[2],
-                ];
                 area += a;
                 for d in 0..3 {
                     cen[d] += a * (v0[d] + va[d] + vb[d]) / 3.0;

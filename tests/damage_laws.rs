@@ -345,7 +345,7 @@ fn brm_nt_carries_no_tension_and_is_elastic_in_compression() {
     let l = law(
         LawKind::BrmNt,
         GkParameters::elastic(61e9),
-        Damage::NoCohesion { friction: 0.5 },
+        Damage::NoCohesion,
         0.1,
     );
     let k = 61e9 * SCALE;

@@ -54,12 +54,9 @@ pub enum Damage {
     Brittle(Strength),
     /// Bilinear softening (§5.2); `k_d` is the Maxwell (or elastic) spring.
     Bilinear(Strength, FractureEnergy),
-    /// No cohesion at all: behaves as a broken contact from the start, but is
-    /// not damage-capable (BRM-NT).
-    NoCohesion {
-        /// Friction coefficient μ.
-        friction: f64,
-    },
+    /// No cohesion at all: behaves as a broken contact from the start (with
+    /// the law's `friction`), but is not damage-capable (BRM-NT).
+    NoCohesion,
 }
 
 /// A contact law with its per-material coefficients (made once on the host).
@@ -204,25 +201,21 @@ pub fn step(
     if shear {
         st.shear_displacement = add3(st.shear_displacement, inc.shear);
     }
-    if st.broken || matches!(law.damage, Damage::NoCohesion { .. }) {
+    if st.broken || matches!(law.damage, Damage::NoCohesion) {
         frictional_step(law, geom, st, old_opening, inc);
         return StepEvent::None;
     }
-    let gk = &law.gk;
-    let s_n = geom.scale;
-    let s_s = geom.scale * law.shear_ratio;
-    let df_n = gk.trial_increment(&st.normal, s_n, [inc.normal])[0];
+    let (s_n, s_s) = scales(law, geom);
+    let df_n = law.gk.trial_increment(&st.normal, s_n, [inc.normal])[0];
     let df_s = if shear {
-        gk.trial_increment(&st.shear, s_s, inc.shear)
+        law.gk.trial_increment(&st.shear, s_s, inc.shear)
     } else {
         [0.0; 3]
     };
     match law.damage {
-        Damage::None | Damage::NoCohesion { .. } => {
-            gk.commit(&mut st.normal, 1.0 / s_n, [df_n]);
-            if shear {
-                gk.commit(&mut st.shear, 1.0 / s_s, df_s);
-            }
+        // NoCohesion took the frictional path above.
+        Damage::None | Damage::NoCohesion => {
+            commit(law, st, s_n, s_s, df_n, df_s);
             StepEvent::None
         }
         Damage::Brittle(strength) => {
@@ -234,20 +227,31 @@ pub fn step(
                 on_break(law, geom, st, df_n, df_s);
                 StepEvent::Broke
             } else {
-                gk.commit(&mut st.normal, 1.0 / s_n, [df_n]);
-                if shear {
-                    gk.commit(&mut st.shear, 1.0 / s_s, df_s);
-                }
+                commit(law, st, s_n, s_s, df_n, df_s);
                 StepEvent::None
             }
         }
         Damage::Bilinear(strength, energy) => {
-            bilinear_step(law, geom, st, strength, energy, df_n, df_s, s_n, s_s, shear)
+            bilinear_step(law, geom, st, strength, energy, df_n, df_s)
         }
     }
 }
 
-#[allow(clippy::too_many_arguments)]
+/// Normal and shear stiffness scales of a contact, m.
+#[inline(always)]
+fn scales(law: &ContactLaw, geom: &ContactGeometry) -> (f64, f64) {
+    (geom.scale, geom.scale * law.shear_ratio)
+}
+
+/// Advance both directions' histories with the applied increments.
+#[inline(always)]
+fn commit(law: &ContactLaw, st: &mut ContactState, s_n: f64, s_s: f64, df_n: f64, df_s: [f64; 3]) {
+    law.gk.commit(&mut st.normal, 1.0 / s_n, [df_n]);
+    if law.has_shear() {
+        law.gk.commit(&mut st.shear, 1.0 / s_s, df_s);
+    }
+}
+
 #[inline(always)]
 fn bilinear_step(
     law: &ContactLaw,
@@ -257,10 +261,9 @@ fn bilinear_step(
     energy: FractureEnergy,
     mut df_n: f64,
     mut df_s: [f64; 3],
-    s_n: f64,
-    s_s: f64,
-    shear: bool,
 ) -> StepEvent {
+    let shear = law.has_shear();
+    let (s_n, s_s) = scales(law, geom);
     let gk = &law.gk;
     let area = geom.area;
     // Damage from the largest displacement reached in each direction;
@@ -293,12 +296,12 @@ fn bilinear_step(
         // rest of the increment is damage opening.
         df_n = f_n_cap - st.normal.force[0];
     }
-    gk.commit(&mut st.normal, 1.0 / s_n, [df_n]);
     if shear {
-        let f_s_max = strength.shear_strength(area, intact, st.normal.force[0]);
+        // Eq. 15 with the capped normal force of this step.
+        let f_s_max = strength.shear_strength(area, intact, st.normal.force[0] + df_n);
         df_s = capped_shear_increment(st.shear.force, df_s, f_s_max);
-        gk.commit(&mut st.shear, 1.0 / s_s, df_s);
     }
+    commit(law, st, s_n, s_s, df_n, df_s);
     StepEvent::None
 }
 
@@ -337,7 +340,7 @@ fn on_break(
     if st.opening < 0.0 && f_n < 0.0 {
         law.gk.commit(&mut st.normal, 1.0 / geom.scale, [df_n]);
         if law.has_shear() {
-            let s_s = geom.scale * law.shear_ratio;
+            let (_, s_s) = scales(law, geom);
             let df = capped_shear_increment(st.shear.force, df_s, law.friction * f_n.abs());
             law.gk.commit(&mut st.shear, 1.0 / s_s, df);
         }
@@ -376,7 +379,7 @@ fn frictional_step(
     }
     gk.commit(&mut st.normal, 1.0 / geom.scale, [df_n]);
     if law.has_shear() {
-        let s_s = geom.scale * law.shear_ratio;
+        let (_, s_s) = scales(law, geom);
         let df_s = gk.trial_increment(&st.shear, s_s, inc.shear);
         let df_s = capped_shear_increment(st.shear.force, df_s, law.friction * f_n.abs());
         gk.commit(&mut st.shear, 1.0 / s_s, df_s);

@@ -133,9 +133,7 @@ impl ContactModel {
                 self.strength.expect("validated"),
                 self.energy.expect("validated"),
             ),
-            LawKind::BrmNt => Damage::NoCohesion {
-                friction: self.friction,
-            },
+            LawKind::BrmNt => Damage::NoCohesion,
         };
         ContactLaw {
             kind: self.kind,

@@ -390,6 +390,8 @@ fn cell_of(
     let c = grid.coord(xi);
     let max_k = grid.dims.iter().copied().max().unwrap_or(1) as i64;
     let mut k = 0;
+    // Largest vertex distance², updated only when a plane cuts.
+    let mut r2 = poly.max_radius_sq();
     loop {
         grid.shell(c, k, |j| {
             if let Some(p) = plane(j) {
@@ -401,10 +403,12 @@ fn cell_of(
             if poly.faces.is_empty() {
                 break;
             }
-            if h * h.abs() >= poly.max_radius_sq() && h > 0.0 {
+            if h > 0.0 && h * h >= r2 {
                 break;
             }
-            poly.clip(n, h, j as i64, eps, scratch);
+            if poly.clip(n, h, j as i64, eps, scratch) {
+                r2 = poly.max_radius_sq();
+            }
         }
         cand.clear();
         if poly.faces.is_empty() || k >= max_k {
@@ -420,7 +424,7 @@ fn cell_of(
         } else {
             f64::NEG_INFINITY
         };
-        if bound > 0.0 && bound * bound >= poly.max_radius_sq() {
+        if bound > 0.0 && bound * bound >= r2 {
             break;
         }
         k += 1;

@@ -353,12 +353,6 @@ fn assemble(
     let n = p.centres.len();
     let vbox = spec.size[0] * spec.size[1] * spec.size[2];
     let vsum: f64 = tess.volumes.iter().sum();
-    // Two-sided checks, before the notches remove anything.
-    let mut asym: f64 = 0.0;
-    let mut mismatch: f64 = 0.0;
-    let mut one_sided = 0;
-    let mut one_sided_max: f64 = 0.0;
-    let find = |a: usize, b: i64| tess.faces[a].iter().find(|f| f.neighbour == b);
     // Faces below 1e-9 of the mean face area are round-off slivers (where
     // four or more cells nearly meet): dropped from both sides, counted.
     let (sum_a, count_a) = tess
@@ -368,39 +362,46 @@ fn assemble(
         .filter(|f| f.neighbour >= 0)
         .fold((0.0, 0usize), |(s, c), f| (s + f.area, c + 1));
     let sliver = SLIVER_REL_AREA * sum_a / count_a.max(1) as f64;
-    let is_sliver = |i: usize, f: &laguerre::Face| {
-        let other = find(f.neighbour as usize, i as i64).map_or(0.0, |g| g.area);
-        f.area.max(other) < sliver
-    };
+    // One pass over the shared faces, each taken once with both of its
+    // sides: two-sided checks (before the notches remove anything), then
+    // one (i, j, area, point) per face, the two sides averaged.
+    let mut asym: f64 = 0.0;
+    let mut mismatch: f64 = 0.0;
+    let mut one_sided = 0;
+    let mut one_sided_max: f64 = 0.0;
     let mut slivers = 0;
-    for i in 0..n {
-        for f in &tess.faces[i] {
-            if f.neighbour < 0 {
-                continue;
-            }
+    let mut shared: Vec<(usize, usize, f64, [f64; 3])> = Vec::with_capacity(count_a / 2 + 1);
+    for (i, faces) in tess.faces.iter().enumerate() {
+        for f in faces.iter().filter(|f| f.neighbour >= 0) {
             let j = f.neighbour as usize;
-            if is_sliver(i, f) {
-                if i < j {
-                    slivers += 1;
-                }
+            let other = tess.faces[j].iter().find(|g| g.neighbour == i as i64);
+            if j < i && other.is_some() {
+                continue; // taken from the lower index
+            }
+            if f.area.max(other.map_or(0.0, |g| g.area)) < sliver {
+                slivers += 1;
                 continue;
             }
-            match find(j, i as i64) {
+            let (area, point) = match other {
                 Some(g) => {
-                    if i < j {
-                        asym = asym.max((f.area - g.area).abs() / f.area.max(g.area));
-                        let d = (0..3)
-                            .map(|k| (f.centroid[k] - g.centroid[k]).powi(2))
-                            .sum::<f64>()
-                            .sqrt();
-                        mismatch = mismatch.max(d);
-                    }
+                    asym = asym.max((f.area - g.area).abs() / f.area.max(g.area));
+                    let d = (0..3)
+                        .map(|k| (f.centroid[k] - g.centroid[k]).powi(2))
+                        .sum::<f64>()
+                        .sqrt();
+                    mismatch = mismatch.max(d);
+                    (
+                        0.5 * (f.area + g.area),
+                        [0, 1, 2].map(|k| 0.5 * (f.centroid[k] + g.centroid[k])),
+                    )
                 }
                 None => {
                     one_sided += 1;
                     one_sided_max = one_sided_max.max(f.area);
+                    (f.area, f.centroid)
                 }
-            }
+            };
+            shared.push((i.min(j), i.max(j), area, point));
         }
     }
     // Notches: remove particles, renumber.
@@ -424,38 +425,30 @@ fn assemble(
     let mut walls = Vec::new();
     let mut overlap_sum = 0.0;
     let mut overlap_max: f64 = 0.0;
+    for &(i, j, area, point) in &shared {
+        if new_index[i] == u32::MAX || new_index[j] == u32::MAX {
+            continue;
+        }
+        let dv = [0, 1, 2].map(|k| p.centres[j][k] - p.centres[i][k]);
+        let d = (dv[0] * dv[0] + dv[1] * dv[1] + dv[2] * dv[2]).sqrt();
+        let length = p.radii[i] + p.radii[j];
+        let ov = ((length - d) / length).max(0.0);
+        overlap_sum += ov;
+        overlap_max = overlap_max.max(ov);
+        contacts.push(Contact {
+            i: new_index[i],
+            j: new_index[j],
+            area,
+            point,
+            normal: [dv[0] / d, dv[1] / d, dv[2] / d],
+            length,
+            kind: ContactType::between(p.phases[i], p.phases[j]),
+            notch_zone: spec.in_notch_zone(point),
+        });
+    }
     for &i in &keep {
         for f in &tess.faces[i] {
-            if f.neighbour >= 0 {
-                let j = f.neighbour as usize;
-                if j <= i || new_index[j] == u32::MAX || is_sliver(i, f) {
-                    continue;
-                }
-                // Average the two sides where both exist (equal to round-off).
-                let (area, point) = match find(j, i as i64) {
-                    Some(g) => (
-                        0.5 * (f.area + g.area),
-                        [0, 1, 2].map(|k| 0.5 * (f.centroid[k] + g.centroid[k])),
-                    ),
-                    None => (f.area, f.centroid),
-                };
-                let dv = [0, 1, 2].map(|k| p.centres[j][k] - p.centres[i][k]);
-                let d = (dv[0] * dv[0] + dv[1] * dv[1] + dv[2] * dv[2]).sqrt();
-                let length = p.radii[i] + p.radii[j];
-                let ov = ((length - d) / length).max(0.0);
-                overlap_sum += ov;
-                overlap_max = overlap_max.max(ov);
-                contacts.push(Contact {
-                    i: new_index[i],
-                    j: new_index[j],
-                    area,
-                    point,
-                    normal: [dv[0] / d, dv[1] / d, dv[2] / d],
-                    length,
-                    kind: ContactType::between(p.phases[i], p.phases[j]),
-                    notch_zone: spec.in_notch_zone(point),
-                });
-            } else if f.neighbour == laguerre::SIDE_BOTTOM || f.neighbour == laguerre::SIDE_TOP {
+            if f.neighbour == laguerre::SIDE_BOTTOM || f.neighbour == laguerre::SIDE_TOP {
                 walls.push(WallContact {
                     particle: new_index[i],
                     top: f.neighbour == laguerre::SIDE_TOP,

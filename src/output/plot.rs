@@ -50,13 +50,12 @@ pub const PALETTE: [RGBColor; 10] = [
 
 /// Stress (MPa, left axis) and damage (right axis) against strain (%).
 pub fn stress_strain(path: &Path, title: &str, samples: &[Sample]) -> Result<()> {
-    let curves = [Curve {
-        label: "stress".into(),
-        samples: samples.to_vec(),
-    }];
     let panel = Panel {
         title: title.to_string(),
-        curves: curves.to_vec(),
+        curves: vec![Curve {
+            label: "stress".into(),
+            samples: samples.to_vec(),
+        }],
     };
     panels(path, "", &[panel], (900, 600))
 }

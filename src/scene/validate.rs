@@ -11,6 +11,7 @@ use crate::law::{
     MAX_KELVIN,
 };
 use crate::specimen::SpecimenSpec;
+use crate::units::{Dimension, Quantity};
 
 /// Friction coefficient when a scene gives none. The paper's value is missing
 /// from the text; SPEC §5 decides μ = 0.5 (the paper notes the shear
@@ -160,6 +161,24 @@ impl Ctx<'_> {
             Err(self.err(key, format!("must be positive, got {v}")))
         }
     }
+    /// A positive optional quantity, or its documented default (SI).
+    fn positive_or<D: Dimension>(
+        &self,
+        key: &str,
+        q: Option<Quantity<D>>,
+        default: f64,
+    ) -> Result<f64> {
+        self.positive(key, q.map_or(default, |q| q.si))
+    }
+    /// A non-negative optional quantity, or its documented default (SI).
+    fn non_negative_or<D: Dimension>(
+        &self,
+        key: &str,
+        q: Option<Quantity<D>>,
+        default: f64,
+    ) -> Result<f64> {
+        self.non_negative(key, q.map_or(default, |q| q.si))
+    }
     fn non_negative(&self, key: &str, v: f64) -> Result<f64> {
         if v >= 0.0 && v.is_finite() {
             Ok(v)
@@ -285,13 +304,15 @@ fn specimen_spec(cx: &Ctx, sp: RawSpecimen) -> Result<SpecimenSpec> {
         cx.positive("specimen.thickness", sp.thickness.si)?,
         cx.positive("specimen.height", sp.height.si)?,
     ];
-    let dmin = cx.positive(
+    let dmin = cx.positive_or(
         "specimen.mastic_diameter_min",
-        sp.mastic_diameter_min.map_or(1.5e-3, |q| q.si),
+        sp.mastic_diameter_min,
+        1.5e-3,
     )?;
-    let dmax = cx.positive(
+    let dmax = cx.positive_or(
         "specimen.mastic_diameter_max",
-        sp.mastic_diameter_max.map_or(2.0e-3, |q| q.si),
+        sp.mastic_diameter_max,
+        2.0e-3,
     )?;
     if dmin > dmax {
         return Err(cx.err(
@@ -337,14 +358,8 @@ fn specimen_spec(cx: &Ctx, sp: RawSpecimen) -> Result<SpecimenSpec> {
         ));
     }
     aggregates.sort_by(|a, b| b.0.total_cmp(&a.0));
-    let notch_depth = cx.non_negative(
-        "specimen.notch_depth",
-        sp.notch_depth.map_or(8e-3, |q| q.si),
-    )?;
-    let notch_height = cx.non_negative(
-        "specimen.notch_height",
-        sp.notch_height.map_or(8e-3, |q| q.si),
-    )?;
+    let notch_depth = cx.non_negative_or("specimen.notch_depth", sp.notch_depth, 8e-3)?;
+    let notch_height = cx.non_negative_or("specimen.notch_height", sp.notch_height, 8e-3)?;
     let seed = match sp.seed {
         Some(s) if s >= 0 => s as u64,
         Some(s) => {

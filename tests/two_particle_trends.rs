@@ -2,9 +2,13 @@
 
 use std::path::Path;
 
-use gkdem::run::{run_scene, Backend, RunOptions, Summary};
+use gkdem::run::{run_scene, Backend, RunOptions, RunReport, Summary};
 
 fn run(scene: &str, set: &[&str]) -> Summary {
+    run_report(scene, set).summary
+}
+
+fn run_report(scene: &str, set: &[&str]) -> RunReport {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("scenarios/paper/two_particle")
         .join(scene);
@@ -20,7 +24,7 @@ fn run(scene: &str, set: &[&str]) -> Summary {
     for f in ["stress_strain.csv", "summary.json", "stress_strain.png"] {
         assert!(dir.path().join(f).is_file(), "{f} missing");
     }
-    report.summary
+    report
 }
 
 const VELOCITIES: [&str; 3] = [
@@ -98,7 +102,17 @@ fn peak_is_taken_over_every_step_not_only_samples() {
     // With one sample every 10^6 steps the written curve misses the peak;
     // the summary must not.
     let dense = run("gk_bilinear.toml", &[]);
-    let sparse = run("gk_bilinear.toml", &["output.sample_every=1000000"]);
-    assert_eq!(dense.peak_stress_pa, sparse.peak_stress_pa);
-    assert_eq!(dense.strain_at_peak, sparse.strain_at_peak);
+    let sparse = run_report("gk_bilinear.toml", &["output.sample_every=1000000"]);
+    let sampled_max = sparse
+        .samples
+        .iter()
+        .map(|s| s.stress_pa)
+        .fold(0.0, f64::max);
+    assert!(
+        sampled_max < 0.99 * sparse.summary.peak_stress_pa,
+        "the sparse samples should miss the peak: {sampled_max} vs {}",
+        sparse.summary.peak_stress_pa
+    );
+    assert_eq!(dense.peak_stress_pa, sparse.summary.peak_stress_pa);
+    assert_eq!(dense.strain_at_peak, sparse.summary.strain_at_peak);
 }

@@ -30,6 +30,9 @@ pub enum Error {
     /// A run failed (numerical blow-up, unsupported setting, ...).
     #[error("{0}")]
     Run(String),
+    /// The run was interrupted (Ctrl-C) after writing a checkpoint and its outputs.
+    #[error("{0}")]
+    Interrupted(String),
     /// Writing an output (plot, JSON, ...) failed.
     #[error("output {}: {message}", path.display())]
     Output {
@@ -41,10 +44,13 @@ pub enum Error {
 }
 
 impl Error {
-    /// Process exit code: 2 for bad input (scene, study, arguments), 1 otherwise.
+    /// Process exit code: 2 for bad input (scene, study, arguments), 130 after
+    /// Ctrl-C, 1 otherwise.
     pub fn exit_code(&self) -> i32 {
         match self {
             Error::Scene { .. } | Error::Usage(_) => 2,
+            // The shell's convention for SIGINT.
+            Error::Interrupted(_) => 130,
             _ => 1,
         }
     }

@@ -38,6 +38,37 @@ enum Command {
         /// Override a scene key: --set key.path=VALUE (TOML syntax), repeatable.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// Specimen scenes: write a checkpoint every N steps (Ctrl-C always writes one).
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+        checkpoint_every: Option<u64>,
+    },
+    /// Continue an interrupted or checkpointed specimen run in DIR.
+    Resume {
+        /// The run's output folder (holding checkpoint.bin).
+        dir: PathBuf,
+        /// Backend: auto or cpu (the checkpoint is the CPU reference's state).
+        #[arg(long, value_enum, default_value_t = Backend::Auto)]
+        backend: Backend,
+        /// No progress bar and no log lines.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Time the stepper on a specimen scene: prints `contact_updates_per_s: X` last.
+    Bench {
+        /// The scene file (TOML) with a [specimen] section.
+        scene: PathBuf,
+        /// Backend: auto or cpu.
+        #[arg(long, value_enum, default_value_t = Backend::Auto)]
+        backend: Backend,
+        /// Steps to time (after a short warm-up).
+        #[arg(long, default_value_t = 2000, value_parser = clap::value_parser!(u64).range(1..))]
+        steps: u64,
+        /// Also write bench.json into this folder.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a scene key: --set key.path=VALUE, repeatable.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
     },
     /// Validate a scene file without running it.
     Check {
@@ -100,35 +131,70 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             out,
             quiet,
             set,
+            checkpoint_every,
         } => {
-            let sc = match &scene {
-                Some(path) => gkdem::scene::load(path, &set)?,
-                None => gkdem::scene::load_default(&set)?,
+            let (sc, scene_toml) = match &scene {
+                Some(path) => gkdem::scene::load_with_toml(path, &set)?,
+                None => gkdem::scene::load_default_with_toml(&set)?,
             };
             let opts = RunOptions {
                 backend,
                 out_dir: out,
                 quiet,
+                checkpoint_every,
+                scene_toml,
             };
             let report = gkdem::run::run_scene(&sc, &opts)?;
-            if !quiet {
-                let s = &report.summary;
-                println!(
-                    "{}: {} steps on {} ({}, Δt = {:.3e} s) in {:.2} s — peak {:.4} MPa at strain {:.5}, final strain {:.5}, damage {:.3} ({})",
-                    s.scene,
-                    s.steps,
-                    s.backend,
-                    s.precision,
-                    s.dt_s,
-                    s.wall_s,
-                    s.peak_stress_pa / 1e6,
-                    s.strain_at_peak,
-                    s.final_strain,
-                    s.final_damage,
-                    s.end_reason
-                );
-                println!("outputs in {}", report.out_dir.display());
+            print_report(&report, quiet);
+            Ok(())
+        }
+        Command::Resume {
+            dir,
+            backend,
+            quiet,
+        } => {
+            if backend == Backend::Gpu {
+                return Err(gkdem::Error::Usage(
+                    "resume: a checkpoint holds the CPU reference's state; use --backend cpu or auto".into(),
+                )
+                .into());
             }
+            let opts = RunOptions {
+                backend,
+                quiet,
+                ..Default::default()
+            };
+            let report = gkdem::run::specimen::resume(&dir, &opts, None)?;
+            print_report(&report, quiet);
+            Ok(())
+        }
+        Command::Bench {
+            scene,
+            backend,
+            steps,
+            out,
+            set,
+        } => {
+            if backend == Backend::Gpu {
+                return Err(gkdem::Error::Usage(
+                    "bench --backend gpu: the GPU path is not available in this build yet; use --backend cpu".into(),
+                )
+                .into());
+            }
+            let sc = gkdem::scene::load(&scene, &set)?;
+            let b = gkdem::run::bench::run(&sc, steps)?;
+            println!("scene: {}", sc.name);
+            println!("backend: cpu ({})", b.adapter);
+            println!("precision: f64");
+            println!("particles: {}", b.particles);
+            println!("contacts: {}", b.contacts);
+            println!("shear: {}, rotation: {}", b.shear, b.rotation);
+            println!("steps: {} in {:.3} s ({:.1} steps/s)", b.steps, b.wall_s, b.steps as f64 / b.wall_s);
+            if let Some(dir) = out {
+                gkdem::output::create_dir(&dir)?;
+                gkdem::output::write_json(&dir.join("bench.json"), &b)?;
+            }
+            println!("contact_updates_per_s: {:.4e}", b.contact_updates_per_s);
             Ok(())
         }
         Command::Check { scene, set } => {
@@ -204,5 +270,26 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
+    }
+}
+
+fn print_report(report: &gkdem::run::RunReport, quiet: bool) {
+    if !quiet {
+        let s = &report.summary;
+        println!(
+            "{}: {} steps on {} ({}, Δt = {:.3e} s) in {:.2} s — peak {:.4} MPa at strain {:.5}, final strain {:.5}, damage {:.3} ({})",
+            s.scene,
+            s.steps,
+            s.backend,
+            s.precision,
+            s.dt_s,
+            s.wall_s,
+            s.peak_stress_pa / 1e6,
+            s.strain_at_peak,
+            s.final_strain,
+            s.final_damage,
+            s.end_reason
+        );
+        println!("outputs in {}", report.out_dir.display());
     }
 }

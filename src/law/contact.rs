@@ -6,7 +6,9 @@
 //! (BRM, BRM-NT, BSM, wall) is a GK model with no dashpot and no Kelvin
 //! units, so one code path serves all, and the WGSL port mirrors it.
 
-use super::{breaks, FractureEnergy, GkCoefficients, GkHistory, SofteningBranch, Strength};
+use super::{
+    breaks, FractureEnergy, GkCoefficients, GkHistory, SofteningBranch, Strength, MAX_KELVIN,
+};
 
 /// Which contact model of the paper a law is (for reports and dispatch).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -127,7 +129,50 @@ pub struct ContactState {
     pub broken: bool,
 }
 
+/// Number of f64 words of a serialised [`ContactState`].
+pub const CONTACT_STATE_WORDS: usize = 28;
+
 impl ContactState {
+    /// The state as f64 words (checkpoints): exact, fixed order.
+    pub fn to_words(&self) -> [f64; CONTACT_STATE_WORDS] {
+        let mut w = [0.0; CONTACT_STATE_WORDS];
+        w[0] = self.normal.force[0];
+        for i in 0..MAX_KELVIN {
+            w[1 + i] = self.normal.kelvin[i][0];
+        }
+        w[5..8].copy_from_slice(&self.shear.force);
+        for i in 0..MAX_KELVIN {
+            w[8 + 3 * i..11 + 3 * i].copy_from_slice(&self.shear.kelvin[i]);
+        }
+        w[20] = self.opening;
+        w[21..24].copy_from_slice(&self.shear_displacement);
+        w[24] = self.max_opening;
+        w[25] = self.max_shear;
+        w[26] = self.damage;
+        w[27] = if self.broken { 1.0 } else { 0.0 };
+        w
+    }
+
+    /// The inverse of [`Self::to_words`].
+    pub fn from_words(w: &[f64; CONTACT_STATE_WORDS]) -> Self {
+        let mut s = Self::default();
+        s.normal.force[0] = w[0];
+        for i in 0..MAX_KELVIN {
+            s.normal.kelvin[i][0] = w[1 + i];
+        }
+        s.shear.force.copy_from_slice(&w[5..8]);
+        for i in 0..MAX_KELVIN {
+            s.shear.kelvin[i].copy_from_slice(&w[8 + 3 * i..11 + 3 * i]);
+        }
+        s.opening = w[20];
+        s.shear_displacement.copy_from_slice(&w[21..24]);
+        s.max_opening = w[24];
+        s.max_shear = w[25];
+        s.damage = w[26];
+        s.broken = w[27] != 0.0;
+        s
+    }
+
     /// Normal force, N (positive in tension).
     pub fn normal_force(&self) -> f64 {
         self.normal.force[0]
@@ -161,17 +206,25 @@ fn add3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 /// component along `n` and restore the magnitude (SPEC §2).
 #[inline(always)]
 pub fn rotate_into_plane(v: [f64; 3], n: [f64; 3]) -> [f64; 3] {
-    let len = norm3(v);
-    if len == 0.0 {
+    let len2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+    if len2 == 0.0 {
         return v;
     }
     let dot = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
     let p = [v[0] - dot * n[0], v[1] - dot * n[1], v[2] - dot * n[2]];
-    let plen = norm3(p);
-    if plen == 0.0 {
-        return [0.0; 3];
-    }
-    let s = len / plen;
+    // |v|/|p| = 1/sqrt(1 − ε) with ε = dot²/|v|². A step turns the normal by
+    // a tiny angle, so ε ~ 1e-10: the series 1 + ε/2 + 3ε²/8 is then exact
+    // to rounding (next term 5ε³/16 < 4e-19), with no square root.
+    let eps = dot * dot / len2;
+    let s = if eps < 1e-6 {
+        1.0 + eps * (0.5 + 0.375 * eps)
+    } else {
+        let plen2 = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
+        if plen2 == 0.0 {
+            return [0.0; 3];
+        }
+        (len2 / plen2).sqrt()
+    };
     [p[0] * s, p[1] * s, p[2] * s]
 }
 
@@ -195,14 +248,30 @@ pub fn step(
     st: &mut ContactState,
     inc: &ContactIncrement,
 ) -> StepEvent {
-    let shear = law.has_shear();
+    if law.has_shear() {
+        step_with::<true>(law, geom, st, inc)
+    } else {
+        step_with::<false>(law, geom, st, inc)
+    }
+}
+
+/// [`step`] with the shear direction decided at compile time: `SHEAR` must
+/// equal `law.has_shear()` (the stepper monomorphises its hot loop on it).
+#[inline(always)]
+pub fn step_with<const SHEAR: bool>(
+    law: &ContactLaw,
+    geom: &ContactGeometry,
+    st: &mut ContactState,
+    inc: &ContactIncrement,
+) -> StepEvent {
+    let shear = SHEAR;
     let old_opening = st.opening;
     st.opening += inc.normal;
     if shear {
         st.shear_displacement = add3(st.shear_displacement, inc.shear);
     }
     if st.broken || matches!(law.damage, Damage::NoCohesion) {
-        frictional_step(law, geom, st, old_opening, inc);
+        frictional_step::<SHEAR>(law, geom, st, old_opening, inc);
         return StepEvent::None;
     }
     let (s_n, s_s) = scales(law, geom);
@@ -215,7 +284,7 @@ pub fn step(
     match law.damage {
         // NoCohesion took the frictional path above.
         Damage::None | Damage::NoCohesion => {
-            commit(law, st, s_n, s_s, df_n, df_s);
+            commit::<SHEAR>(law, st, s_n, s_s, df_n, df_s);
             StepEvent::None
         }
         Damage::Brittle(strength) => {
@@ -224,15 +293,15 @@ pub fn step(
             if breaks(&strength, geom.area, f_n, norm3(f_s), shear) {
                 st.broken = true;
                 st.damage = 1.0;
-                on_break(law, geom, st, df_n, df_s);
+                on_break::<SHEAR>(law, geom, st, df_n, df_s);
                 StepEvent::Broke
             } else {
-                commit(law, st, s_n, s_s, df_n, df_s);
+                commit::<SHEAR>(law, st, s_n, s_s, df_n, df_s);
                 StepEvent::None
             }
         }
         Damage::Bilinear(strength, energy) => {
-            bilinear_step(law, geom, st, strength, energy, df_n, df_s)
+            bilinear_step::<SHEAR>(law, geom, st, strength, energy, df_n, df_s)
         }
     }
 }
@@ -245,15 +314,15 @@ fn scales(law: &ContactLaw, geom: &ContactGeometry) -> (f64, f64) {
 
 /// Advance both directions' histories with the applied increments.
 #[inline(always)]
-fn commit(law: &ContactLaw, st: &mut ContactState, s_n: f64, s_s: f64, df_n: f64, df_s: [f64; 3]) {
+fn commit<const SHEAR: bool>(law: &ContactLaw, st: &mut ContactState, s_n: f64, s_s: f64, df_n: f64, df_s: [f64; 3]) {
     law.gk.commit(&mut st.normal, 1.0 / s_n, [df_n]);
-    if law.has_shear() {
+    if SHEAR {
         law.gk.commit(&mut st.shear, 1.0 / s_s, df_s);
     }
 }
 
 #[inline(always)]
-fn bilinear_step(
+fn bilinear_step<const SHEAR: bool>(
     law: &ContactLaw,
     geom: &ContactGeometry,
     st: &mut ContactState,
@@ -262,7 +331,7 @@ fn bilinear_step(
     mut df_n: f64,
     mut df_s: [f64; 3],
 ) -> StepEvent {
-    let shear = law.has_shear();
+    let shear = SHEAR;
     let (s_n, s_s) = scales(law, geom);
     let gk = &law.gk;
     let area = geom.area;
@@ -271,13 +340,24 @@ fn bilinear_step(
     st.max_opening = st.max_opening.max(st.opening);
     let f_n_max = strength.tensile * area;
     let k_n = gk.maxwell_stiffness(s_n);
-    let mut d = SofteningBranch::new(f_n_max, k_n, energy.mode_i, area).damage(st.max_opening);
+    // Below u^max (= F^max/k) a direction adds no damage: test it with a
+    // product, and build the branch (two divisions) only past it.
+    let mut d = 0.0;
+    if st.max_opening * k_n >= f_n_max {
+        d = SofteningBranch::new(f_n_max, k_n, energy.mode_i, area).damage(st.max_opening);
+    }
     if shear {
-        st.max_shear = st.max_shear.max(norm3(st.shear_displacement));
+        let sd = st.shear_displacement;
+        let len2 = sd[0] * sd[0] + sd[1] * sd[1] + sd[2] * sd[2];
+        if len2 > st.max_shear * st.max_shear {
+            st.max_shear = len2.sqrt();
+        }
         let c_max = strength.cohesion * area;
         if c_max > 0.0 {
             let k_s = gk.maxwell_stiffness(s_s);
-            d += SofteningBranch::new(c_max, k_s, energy.mode_ii, area).damage(st.max_shear);
+            if st.max_shear * k_s >= c_max {
+                d += SofteningBranch::new(c_max, k_s, energy.mode_ii, area).damage(st.max_shear);
+            }
         }
     }
     // D never decreases.
@@ -285,7 +365,7 @@ fn bilinear_step(
     if st.damage >= 1.0 {
         st.broken = true;
         st.damage = 1.0;
-        on_break(law, geom, st, df_n, df_s);
+        on_break::<SHEAR>(law, geom, st, df_n, df_s);
         return StepEvent::Broke;
     }
     let intact = 1.0 - st.damage;
@@ -301,7 +381,7 @@ fn bilinear_step(
         let f_s_max = strength.shear_strength(area, intact, st.normal.force[0] + df_n);
         df_s = capped_shear_increment(st.shear.force, df_s, f_s_max);
     }
-    commit(law, st, s_n, s_s, df_n, df_s);
+    commit::<SHEAR>(law, st, s_n, s_s, df_n, df_s);
     StepEvent::None
 }
 
@@ -310,8 +390,10 @@ fn bilinear_step(
 #[inline(always)]
 fn capped_shear_increment(f_s: [f64; 3], df_s: [f64; 3], limit: f64) -> [f64; 3] {
     let trial = add3(f_s, df_s);
-    let len = norm3(trial);
-    if len > limit {
+    let len2 = trial[0] * trial[0] + trial[1] * trial[1] + trial[2] * trial[2];
+    // Compare squares: the square root only when the cap acts.
+    if len2 > limit * limit {
+        let len = len2.sqrt();
         let k = if len > 0.0 { limit / len } else { 0.0 };
         [
             trial[0] * k - f_s[0],
@@ -329,7 +411,7 @@ fn capped_shear_increment(f_s: [f64; 3], df_s: [f64; 3], limit: f64) -> [f64; 3]
 /// becomes frictional, as the paper says ("under compression … pure
 /// friction"); SPEC §5.4 governs every later step.
 #[inline(always)]
-fn on_break(
+fn on_break<const SHEAR: bool>(
     law: &ContactLaw,
     geom: &ContactGeometry,
     st: &mut ContactState,
@@ -339,7 +421,7 @@ fn on_break(
     let f_n = st.normal.force[0] + df_n;
     if st.opening < 0.0 && f_n < 0.0 {
         law.gk.commit(&mut st.normal, 1.0 / geom.scale, [df_n]);
-        if law.has_shear() {
+        if SHEAR {
             let (_, s_s) = scales(law, geom);
             let df = capped_shear_increment(st.shear.force, df_s, law.friction * f_n.abs());
             law.gk.commit(&mut st.shear, 1.0 / s_s, df);
@@ -355,7 +437,7 @@ fn on_break(
 /// from zero history on the part of the increment below `u_n = 0`, tension is
 /// never carried, and shear is limited to `μ·|F_n|` (eq. 18).
 #[inline(always)]
-fn frictional_step(
+fn frictional_step<const SHEAR: bool>(
     law: &ContactLaw,
     geom: &ContactGeometry,
     st: &mut ContactState,
@@ -378,7 +460,7 @@ fn frictional_step(
         return;
     }
     gk.commit(&mut st.normal, 1.0 / geom.scale, [df_n]);
-    if law.has_shear() {
+    if SHEAR {
         let (_, s_s) = scales(law, geom);
         let df_s = gk.trial_increment(&st.shear, s_s, inc.shear);
         let df_s = capped_shear_increment(st.shear.force, df_s, law.friction * f_n.abs());

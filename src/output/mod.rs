@@ -2,7 +2,9 @@
 //! Every file is written atomically.
 
 mod atomic;
+pub mod mcap;
 pub mod plot;
+pub mod specimen;
 
 use std::fmt::Write as _;
 use std::path::Path;

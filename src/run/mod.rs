@@ -1,6 +1,8 @@
 //! The driver: backend choice, the run itself, warnings, and its outputs.
 
 mod progress;
+pub mod bench;
+pub mod specimen;
 mod two_particle;
 
 use std::path::{Path, PathBuf};
@@ -36,6 +38,10 @@ pub struct RunOptions {
     pub out_dir: Option<PathBuf>,
     /// No progress bar, no log lines.
     pub quiet: bool,
+    /// Specimen runs: checkpoint every this many steps.
+    pub checkpoint_every: Option<u64>,
+    /// The scene after overrides as TOML text (stored in checkpoints).
+    pub scene_toml: String,
 }
 
 /// One written sample of a run.
@@ -190,16 +196,12 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport> {
     let result = match &scene.kind {
         SceneKind::TwoParticle(tp) => two_particle::run(scene, tp, opts.quiet)?,
         SceneKind::Specimen(spec) => {
-            let (s, cached) =
-                crate::specimen::load_or_generate(spec, &crate::specimen::cache_dir())?;
-            return Err(Error::Run(format!(
-                "specimen {} ({} particles, {} contacts, {}) is ready, but the specimen stepper is not \
-                 implemented yet: only two-particle scenes run in this version",
-                scene.name,
-                s.stats.particles,
-                s.stats.contacts,
-                if cached { "from the cache" } else { "generated and cached" }
-            )));
+            let sopts = specimen::SpecimenOptions {
+                checkpoint_every: opts.checkpoint_every,
+                scene_toml: opts.scene_toml.clone(),
+                stop_after: None,
+            };
+            return specimen::run(scene, spec, opts, &sopts, out_dir, backend_note);
         }
     };
     let wall_s = t0.elapsed().as_secs_f64();
@@ -239,7 +241,7 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport> {
     })
 }
 
-fn cpu_adapter() -> String {
+pub(crate) fn cpu_adapter() -> String {
     format!(
         "CPU reference ({} threads, {})",
         rayon::current_num_threads(),

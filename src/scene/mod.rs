@@ -11,20 +11,27 @@ use std::path::{Path, PathBuf};
 
 pub use raw::{AreaModel, RawContactModel, RawScene};
 pub use validate::{
-    ContactModel, ContactTypes, Scene, SceneKind, TwoParticle, DEFAULT_FRICTION, DEFAULT_SAMPLES,
-    DEFAULT_SHEAR_RATIO,
+    ContactModel, ContactTypes, Dynamics, Scene, SceneKind, TwoParticle, DEFAULT_FRICTION,
+    DEFAULT_SAMPLES, DEFAULT_SHEAR_RATIO,
 };
 
 use crate::error::{Error, Result};
 
 /// Read, override and validate a scene file.
 pub fn load(path: &Path, overrides: &[String]) -> Result<Scene> {
+    load_with_toml(path, overrides).map(|(s, _)| s)
+}
+
+/// [`load`], also returning the overridden scene as TOML text (what a
+/// checkpoint stores, so a resume does not depend on the file any more).
+pub fn load_with_toml(path: &Path, overrides: &[String]) -> Result<(Scene, String)> {
     let file = path.display().to_string();
     let mut value = read_toml(path)?;
     for o in overrides {
         apply_override(&file, &mut value, o)?;
     }
-    from_value(path, value)
+    let text = value.to_string();
+    Ok((from_value(path, value)?, text))
 }
 
 /// The scene `gkdem run` uses when given none: the paper's two-particle
@@ -36,11 +43,17 @@ pub const DEFAULT_SCENE_PATH: &str = "scenarios/paper/two_particle/gk_bilinear.t
 
 /// Load the embedded default scene, with overrides.
 pub fn load_default(overrides: &[String]) -> Result<Scene> {
+    load_default_with_toml(overrides).map(|(s, _)| s)
+}
+
+/// [`load_default`], also returning the overridden scene as TOML text.
+pub fn load_default_with_toml(overrides: &[String]) -> Result<(Scene, String)> {
     let mut value = parse_toml(DEFAULT_SCENE_PATH, DEFAULT_SCENE)?;
     for o in overrides {
         apply_override(DEFAULT_SCENE_PATH, &mut value, o)?;
     }
-    from_value(Path::new(DEFAULT_SCENE_PATH), value)
+    let text = value.to_string();
+    Ok((from_value(Path::new(DEFAULT_SCENE_PATH), value)?, text))
 }
 
 /// Read a TOML file into a value tree.

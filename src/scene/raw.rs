@@ -5,7 +5,7 @@ use serde::Deserialize;
 
 use crate::law::{LawKind, Scheme};
 use crate::units::{
-    Finite, FractureEnergy, Length, Pressure, Quantity, Time, Velocity, Viscosity, Volume,
+    Density, Finite, FractureEnergy, Length, Pressure, Quantity, Time, Velocity, Viscosity, Volume,
 };
 
 /// A whole scene file.
@@ -25,8 +25,25 @@ pub struct RawScene {
     /// Outputs.
     #[serde(default)]
     pub output: RawOutput,
+    /// Particle dynamics of specimen scenes (damping, rotation, densities).
+    #[serde(default)]
+    pub dynamics: RawDynamics,
     /// The contact law of each contact type.
     pub contacts: RawContacts,
+}
+
+impl RawScene {
+    /// Whether the file has a non-empty `[dynamics]` section.
+    pub fn dynamics_given(&self) -> bool {
+        let d = &self.dynamics;
+        d.damping.is_some()
+            || d.rotation.is_some()
+            || d.mastic_density.is_some()
+            || d.aggregate_density.is_some()
+            || d.initial_speed.is_some()
+            || d.initial_velocity_seed.is_some()
+            || d.watchdog_every.is_some()
+    }
 }
 
 /// `[scene]`
@@ -71,14 +88,20 @@ pub enum SpecimenKind {
     Mastic,
     /// Asphalt mixture: aggregates largest first, then mastic (Table 5).
     Mixture,
+    /// A simple-cubic bonded lattice of equal spheres (verification scenes).
+    Lattice,
 }
 
 /// `[specimen]`
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawSpecimen {
-    /// `mastic` or `mixture`.
+    /// `mastic`, `mixture` or `lattice`.
     pub kind: SpecimenKind,
+    /// Lattice spacing (= particle diameter) of a `lattice` specimen, m.
+    pub lattice_spacing: Option<Quantity<Length>>,
+    /// Glue the bottom and top layers to the walls (default true).
+    pub walls: Option<bool>,
     /// Size across the notches (x), m.
     pub width: Quantity<Length>,
     /// Size through the thickness (y), m.
@@ -123,10 +146,37 @@ pub struct RawTime {
     /// Time step Δt, s.
     pub dt: Quantity<Time>,
     /// The run ends at this strain (if nothing breaks first).
-    pub end_strain: Finite,
+    pub end_strain: Option<Finite>,
+    /// Or after exactly this many steps (verification scenes).
+    pub steps: Option<i64>,
+    /// Specimen runs also stop once the stress after the peak falls below
+    /// this fraction of the peak.
+    pub stop_below_peak_fraction: Option<Finite>,
+    /// Mass (density) scaling factor ≥ 1 (SPEC §7).
+    pub mass_scaling: Option<Finite>,
     /// Run even if Δt exceeds the critical step estimate.
     #[serde(default)]
     pub allow_unstable_dt: bool,
+}
+
+/// `[dynamics]`
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct RawDynamics {
+    /// Local non-viscous damping coefficient α in [0, 1).
+    pub damping: Option<Finite>,
+    /// Integrate particle rotations (default true).
+    pub rotation: Option<bool>,
+    /// Mastic density, kg/m³.
+    pub mastic_density: Option<Quantity<Density>>,
+    /// Aggregate density, kg/m³.
+    pub aggregate_density: Option<Quantity<Density>>,
+    /// Random initial particle speed (zero net momentum), m/s.
+    pub initial_speed: Option<Quantity<Velocity>>,
+    /// Seed of the initial velocities.
+    pub initial_velocity_seed: Option<i64>,
+    /// Steps between watchdog checks.
+    pub watchdog_every: Option<i64>,
 }
 
 /// `[loading]`
@@ -144,6 +194,9 @@ pub struct RawOutput {
     /// Write a sample every this many steps (default: about 2,000 samples
     /// to the end strain, enough for a smooth curve and a small CSV).
     pub sample_every: Option<i64>,
+    /// Write a particle/contact snapshot (VTK + MCAP) every this many steps
+    /// (default: about 20 over the run).
+    pub snapshot_every: Option<i64>,
 }
 
 /// `[contacts]`: one law per contact type (Table 7).

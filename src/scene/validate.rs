@@ -30,6 +30,46 @@ pub const DEFAULT_AGGREGATE_OVERLAP: f64 = 0.2;
 /// not set `output.sample_every`: enough for smooth curves, a small CSV.
 pub const DEFAULT_SAMPLES: u64 = 2000;
 
+/// Local damping of specimen scenes when the scene gives none: α = 0.7, the
+/// usual quasi-static choice (SPEC §7: the GK dashpots are in series with κ_m
+/// and do not damp the particles' high-frequency rattle).
+pub const DEFAULT_SPECIMEN_DAMPING: f64 = 0.7;
+
+/// Mastic density, kg/m³ (SPEC §7; the paper gives none).
+pub const DEFAULT_MASTIC_DENSITY: f64 = 2200.0;
+
+/// Granite aggregate density, kg/m³ (SPEC §7).
+pub const DEFAULT_AGGREGATE_DENSITY: f64 = 2650.0;
+
+/// Specimen runs stop once the stress after the peak is below this fraction
+/// of the peak: by then the specimen has separated and the curve is complete.
+pub const DEFAULT_STOP_BELOW_PEAK: f64 = 0.1;
+
+/// Steps between watchdog checks: rare enough to cost nothing, often enough
+/// that a blow-up is caught within microseconds of simulated time.
+pub const DEFAULT_WATCHDOG_EVERY: u64 = 1000;
+
+/// Particle dynamics of a specimen scene (SPEC §7).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Dynamics {
+    /// Local non-viscous damping α in [0, 1).
+    pub damping: f64,
+    /// Integrate rotations.
+    pub rotation: bool,
+    /// Mastic density, kg/m³.
+    pub mastic_density: f64,
+    /// Aggregate density, kg/m³.
+    pub aggregate_density: f64,
+    /// Mass scaling factor ≥ 1 (masses ×, time untouched).
+    pub mass_scaling: f64,
+    /// Random initial speed, m/s (0 = at rest).
+    pub initial_speed: f64,
+    /// Seed of the initial velocities.
+    pub initial_velocity_seed: u64,
+    /// Steps between watchdog checks.
+    pub watchdog_every: u64,
+}
+
 /// A validated scene.
 #[derive(Debug, Clone)]
 pub struct Scene {
@@ -43,8 +83,16 @@ pub struct Scene {
     pub kind: SceneKind,
     /// Time step Δt, s.
     pub dt: f64,
-    /// The run ends at this strain.
+    /// The run ends at this strain (infinite when the scene gives `time.steps`).
     pub end_strain: f64,
+    /// The run ends after this many steps, if the scene says so.
+    pub steps: Option<u64>,
+    /// Specimen runs stop once post-peak stress < this fraction of the peak (0 = never).
+    pub stop_below_peak_fraction: f64,
+    /// Particle dynamics (specimen scenes).
+    pub dynamics: Dynamics,
+    /// Snapshot interval in steps, if the scene sets one.
+    pub snapshot_every: Option<u64>,
     /// Run even if Δt exceeds the critical step.
     pub allow_unstable_dt: bool,
     /// Prescribed velocity, m/s.
@@ -190,6 +238,7 @@ impl Ctx<'_> {
 
 pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Scene> {
     let cx = Ctx { file };
+    let dynamics_given = raw.dynamics_given();
     let name = raw.scene.name.trim().to_string();
     if name.is_empty()
         || !name
@@ -225,24 +274,115 @@ pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Sce
         }
     };
     let dt = cx.positive("time.dt", raw.time.dt.si)?;
-    let end_strain = raw.time.end_strain.0;
-    if end_strain <= 0.0 {
-        return Err(cx.err(
-            "time.end_strain",
-            format!("must be positive (the run starts at strain 0), got {end_strain}"),
-        ));
-    }
-    let velocity = cx.positive("loading.velocity", raw.loading.velocity.si)?;
-    let sample_every = match raw.output.sample_every {
+    let steps = match raw.time.steps {
         None => None,
         Some(n) if n >= 1 => Some(n as u64),
-        Some(n) => {
+        Some(n) => return Err(cx.err("time.steps", format!("must be at least 1, got {n}"))),
+    };
+    let is_specimen = matches!(kind, SceneKind::Specimen(_));
+    if steps.is_some() && !is_specimen {
+        return Err(cx.err(
+            "time.steps",
+            "only specimen scenes run for a fixed number of steps; the two-particle test ends at time.end_strain",
+        ));
+    }
+    let end_strain = match (raw.time.end_strain, steps) {
+        (Some(e), _) if e.0 <= 0.0 => {
             return Err(cx.err(
-                "output.sample_every",
-                format!("must be at least 1 step, got {n}"),
+                "time.end_strain",
+                format!("must be positive (the run starts at strain 0), got {}", e.0),
+            ))
+        }
+        (Some(e), _) => e.0,
+        (None, Some(_)) => f64::INFINITY,
+        (None, None) => {
+            return Err(cx.err(
+                "time.end_strain",
+                "missing: the run needs an end (time.end_strain, or time.steps for a specimen)",
             ))
         }
     };
+    // A fixed-length run may hold the walls still (free vibration tests).
+    let velocity = if steps.is_some() {
+        cx.non_negative("loading.velocity", raw.loading.velocity.si)?
+    } else {
+        cx.positive("loading.velocity", raw.loading.velocity.si)?
+    };
+    let count = |key: &str, v: Option<i64>| -> Result<Option<u64>> {
+        match v {
+            None => Ok(None),
+            Some(n) if n >= 1 => Ok(Some(n as u64)),
+            Some(n) => Err(cx.err(key, format!("must be at least 1 step, got {n}"))),
+        }
+    };
+    let sample_every = count("output.sample_every", raw.output.sample_every)?;
+    let snapshot_every = count("output.snapshot_every", raw.output.snapshot_every)?;
+    let stop_below_peak_fraction = match raw.time.stop_below_peak_fraction {
+        None => DEFAULT_STOP_BELOW_PEAK,
+        Some(f) if (0.0..1.0).contains(&f.0) => f.0,
+        Some(f) => {
+            return Err(cx.err(
+                "time.stop_below_peak_fraction",
+                format!("must be in [0, 1) (0 = never stop early), got {}", f.0),
+            ))
+        }
+    };
+    let mass_scaling = match raw.time.mass_scaling {
+        None => 1.0,
+        Some(f) if f.0 >= 1.0 => f.0,
+        Some(f) => {
+            return Err(cx.err(
+                "time.mass_scaling",
+                format!("must be at least 1 (it scales masses up to allow a larger Δt), got {}", f.0),
+            ))
+        }
+    };
+    let d = &raw.dynamics;
+    let damping = match d.damping {
+        None if is_specimen => DEFAULT_SPECIMEN_DAMPING,
+        None => 0.0,
+        Some(a) if (0.0..1.0).contains(&a.0) => a.0,
+        Some(a) => {
+            return Err(cx.err(
+                "dynamics.damping",
+                format!("must be in [0, 1), got {}", a.0),
+            ))
+        }
+    };
+    let dynamics = Dynamics {
+        damping,
+        rotation: d.rotation.unwrap_or(true),
+        mastic_density: cx.positive_or(
+            "dynamics.mastic_density",
+            d.mastic_density,
+            DEFAULT_MASTIC_DENSITY,
+        )?,
+        aggregate_density: cx.positive_or(
+            "dynamics.aggregate_density",
+            d.aggregate_density,
+            DEFAULT_AGGREGATE_DENSITY,
+        )?,
+        mass_scaling,
+        initial_speed: cx.non_negative_or("dynamics.initial_speed", d.initial_speed, 0.0)?,
+        initial_velocity_seed: match d.initial_velocity_seed {
+            None => 1,
+            Some(s) if s >= 0 => s as u64,
+            Some(s) => {
+                return Err(cx.err(
+                    "dynamics.initial_velocity_seed",
+                    format!("must be zero or positive, got {s}"),
+                ))
+            }
+        },
+        watchdog_every: count("dynamics.watchdog_every", d.watchdog_every)?
+            .unwrap_or(DEFAULT_WATCHDOG_EVERY),
+    };
+    if !is_specimen && dynamics_given {
+        return Err(cx.err(
+            "dynamics",
+            "the two-particle test is kinematic: [dynamics] applies to specimen scenes only",
+        ));
+    }
     let model = |key: &str, m: Option<RawContactModel>| -> Result<Option<ContactModel>> {
         m.map(|m| contact_model(&cx, key, m)).transpose()
     };
@@ -291,6 +431,10 @@ pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Sce
         kind,
         dt,
         end_strain,
+        steps,
+        stop_below_peak_fraction,
+        dynamics,
+        snapshot_every,
         allow_unstable_dt: raw.time.allow_unstable_dt,
         velocity,
         sample_every,
@@ -321,9 +465,37 @@ fn specimen_spec(cx: &Ctx, sp: RawSpecimen) -> Result<SpecimenSpec> {
         ));
     }
     let vbox = size[0] * size[1] * size[2];
+    let lattice_spacing = match (sp.kind, sp.lattice_spacing) {
+        (SpecimenKind::Lattice, Some(d)) => {
+            let d = cx.positive("specimen.lattice_spacing", d.si)?;
+            for (axis, &len) in ["width", "thickness", "height"].iter().zip(&size) {
+                let n = len / d;
+                if n < 0.999 || (n - n.round()).abs() > 1e-6 * n {
+                    return Err(cx.err(
+                        format!("specimen.{axis}"),
+                        format!("{len} m is not a whole number of lattice spacings ({d} m)"),
+                    ));
+                }
+            }
+            Some(d)
+        }
+        (SpecimenKind::Lattice, None) => {
+            return Err(cx.err(
+                "specimen.lattice_spacing",
+                "missing: a lattice specimen needs its spacing",
+            ))
+        }
+        (_, Some(_)) => {
+            return Err(cx.err(
+                "specimen.lattice_spacing",
+                "only a kind = \"lattice\" specimen has a lattice spacing",
+            ))
+        }
+        (_, None) => None,
+    };
     let mastic_volume = match (sp.kind, sp.mastic_volume) {
         (_, Some(v)) => cx.positive("specimen.mastic_volume", v.si)?,
-        (SpecimenKind::Mastic, None) => vbox,
+        (SpecimenKind::Mastic | SpecimenKind::Lattice, None) => vbox,
         (SpecimenKind::Mixture, None) => {
             return Err(cx.err(
                 "specimen.mastic_volume",
@@ -358,8 +530,11 @@ fn specimen_spec(cx: &Ctx, sp: RawSpecimen) -> Result<SpecimenSpec> {
         ));
     }
     aggregates.sort_by(|a, b| b.0.total_cmp(&a.0));
-    let notch_depth = cx.non_negative_or("specimen.notch_depth", sp.notch_depth, 8e-3)?;
-    let notch_height = cx.non_negative_or("specimen.notch_height", sp.notch_height, 8e-3)?;
+    // A lattice is a verification set-up: no notches unless asked.
+    let default_notch = if sp.kind == SpecimenKind::Lattice { 0.0 } else { 8e-3 };
+    let notch_depth = cx.non_negative_or("specimen.notch_depth", sp.notch_depth, default_notch)?;
+    let notch_height =
+        cx.non_negative_or("specimen.notch_height", sp.notch_height, default_notch)?;
     let seed = match sp.seed {
         Some(s) if s >= 0 => s as u64,
         Some(s) => {
@@ -384,7 +559,10 @@ fn specimen_spec(cx: &Ctx, sp: RawSpecimen) -> Result<SpecimenSpec> {
         kind: match sp.kind {
             SpecimenKind::Mastic => "mastic".into(),
             SpecimenKind::Mixture => "mixture".into(),
+            SpecimenKind::Lattice => "lattice".into(),
         },
+        lattice_spacing,
+        walls: sp.walls.unwrap_or(true),
         size,
         seed,
         mastic_diameter: [dmin, dmax],

@@ -17,32 +17,34 @@ pub const FORMAT_VERSION: u32 = 2;
 
 const MAGIC: &[u8; 8] = b"GKSPEC\0\0";
 
-struct W(Vec<u8>);
+/// A little-endian byte writer (also used by checkpoints).
+pub(crate) struct W(pub(crate) Vec<u8>);
 impl W {
-    fn u8(&mut self, v: u8) {
+    pub(crate) fn u8(&mut self, v: u8) {
         self.0.push(v);
     }
-    fn u32(&mut self, v: u32) {
+    pub(crate) fn u32(&mut self, v: u32) {
         self.0.extend_from_slice(&v.to_le_bytes());
     }
-    fn u64(&mut self, v: u64) {
+    pub(crate) fn u64(&mut self, v: u64) {
         self.0.extend_from_slice(&v.to_le_bytes());
     }
-    fn f64(&mut self, v: f64) {
+    pub(crate) fn f64(&mut self, v: f64) {
         self.0.extend_from_slice(&v.to_le_bytes());
     }
-    fn bytes(&mut self, b: &[u8]) {
+    pub(crate) fn bytes(&mut self, b: &[u8]) {
         self.u64(b.len() as u64);
         self.0.extend_from_slice(b);
     }
 }
 
-struct R<'a> {
-    b: &'a [u8],
-    at: usize,
+/// A little-endian byte reader with bounds checks.
+pub(crate) struct R<'a> {
+    pub(crate) b: &'a [u8],
+    pub(crate) at: usize,
 }
 impl R<'_> {
-    fn take(&mut self, n: usize) -> std::result::Result<&[u8], String> {
+    pub(crate) fn take(&mut self, n: usize) -> std::result::Result<&[u8], String> {
         let end = self
             .at
             .checked_add(n)
@@ -52,25 +54,25 @@ impl R<'_> {
         self.at = end;
         Ok(s)
     }
-    fn u8(&mut self) -> std::result::Result<u8, String> {
+    pub(crate) fn u8(&mut self) -> std::result::Result<u8, String> {
         Ok(self.take(1)?[0])
     }
-    fn u32(&mut self) -> std::result::Result<u32, String> {
+    pub(crate) fn u32(&mut self) -> std::result::Result<u32, String> {
         Ok(u32::from_le_bytes(
             self.take(4)?.try_into().map_err(|_| "bad u32")?,
         ))
     }
-    fn u64(&mut self) -> std::result::Result<u64, String> {
+    pub(crate) fn u64(&mut self) -> std::result::Result<u64, String> {
         Ok(u64::from_le_bytes(
             self.take(8)?.try_into().map_err(|_| "bad u64")?,
         ))
     }
-    fn f64(&mut self) -> std::result::Result<f64, String> {
+    pub(crate) fn f64(&mut self) -> std::result::Result<f64, String> {
         Ok(f64::from_le_bytes(
             self.take(8)?.try_into().map_err(|_| "bad f64")?,
         ))
     }
-    fn bytes(&mut self) -> std::result::Result<&[u8], String> {
+    pub(crate) fn bytes(&mut self) -> std::result::Result<&[u8], String> {
         let n = self.u64()? as usize;
         self.take(n)
     }

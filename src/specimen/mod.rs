@@ -6,7 +6,7 @@
 //! thickness, z along the loading axis (80 mm). The bottom wall is z = 0, the
 //! top wall z = H.
 
-mod file;
+pub(crate) mod file;
 pub mod laguerre;
 pub mod packing;
 mod report;
@@ -49,6 +49,17 @@ pub struct SpecimenSpec {
     /// the 298 4.75 mm particles), so aggregates may overlap a little; they
     /// are Laguerre cells in the end (§5.2.2).
     pub aggregate_overlap_max: f64,
+    /// A simple-cubic lattice of this spacing instead of a random packing
+    /// (verification scenes), m.
+    #[serde(default)]
+    pub lattice_spacing: Option<f64>,
+    /// Glue the bottom and top faces to the walls.
+    #[serde(default = "yes")]
+    pub walls: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 impl SpecimenSpec {
@@ -312,6 +323,25 @@ pub const SLIVER_REL_AREA: f64 = 1e-9;
 pub fn generate(spec: &SpecimenSpec) -> Result<Specimen> {
     let t0 = Instant::now();
     let mut p = packing::Packing::default();
+    if let Some(d) = spec.lattice_spacing {
+        // Simple cubic: every cell is a d-cube, every face a d² contact
+        // (edge and corner neighbours give zero-area slivers, dropped).
+        let n = spec.size.map(|l| (l / d).round() as usize);
+        for k in 0..n[2] {
+            for j in 0..n[1] {
+                for i in 0..n[0] {
+                    p.centres
+                        .push([i, j, k].map(|c| (c as f64 + 0.5) * d));
+                    p.radii.push(0.5 * d);
+                    p.phases.push(Phase::Mastic);
+                }
+            }
+        }
+        let generation_s = t0.elapsed().as_secs_f64();
+        let t1 = Instant::now();
+        let tess = laguerre::tessellate(&p.centres, &p.radii, [0.0; 3], spec.size, d);
+        return Ok(assemble(spec, p, &tess, generation_s, t1.elapsed().as_secs_f64()));
+    }
     let mut rng = packing::rng(spec.seed);
     for &(d, n) in &spec.aggregates {
         packing::place_aggregates(
@@ -446,7 +476,7 @@ fn assemble(
             notch_zone: spec.in_notch_zone(point),
         });
     }
-    for &i in &keep {
+    for &i in keep.iter().filter(|_| spec.walls) {
         for f in &tess.faces[i] {
             if f.neighbour == laguerre::SIDE_BOTTOM || f.neighbour == laguerre::SIDE_TOP {
                 walls.push(WallContact {

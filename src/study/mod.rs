@@ -182,6 +182,7 @@ pub fn run(
                 backend,
                 out_dir: Some(dir.join(&v.scene.name)),
                 quiet: true,
+                ..Default::default()
             };
             let report = run::run_scene(&v.scene, &opts)?;
             if !quiet {

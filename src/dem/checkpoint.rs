@@ -1,0 +1,114 @@
+//! Checkpoints: the whole [`State`] bit for bit, plus the run's own
+//! bookkeeping as JSON (samples, peak, the scene it belongs to), so that
+//! `N steps + checkpoint + resume + N steps` equals `2N steps` exactly.
+//!
+//! Layout: magic `GKCKPT\0\0`, version (u32), metadata JSON
+//! (length-prefixed), step (u64), wall work (f64), particle count (u64),
+//! x, v, ω (3 f64 each), contact count (u64), each contact's state words.
+//! Written atomically (temporary file, then rename).
+
+use std::path::Path;
+
+use super::State;
+use crate::error::{Error, Result};
+use crate::law::{ContactState, CONTACT_STATE_WORDS};
+use crate::specimen::file::{R, W};
+
+const MAGIC: &[u8; 8] = b"GKCKPT\0\0";
+/// Bumped when the layout changes.
+pub const CHECKPOINT_VERSION: u32 = 1;
+
+/// Write a checkpoint with `meta` (any JSON) to `path`, atomically.
+pub fn write(path: &Path, meta: &serde_json::Value, state: &State) -> Result<()> {
+    let mut w = W(Vec::with_capacity(
+        64 + state.x.len() * 72 + state.contacts.len() * CONTACT_STATE_WORDS * 8,
+    ));
+    w.0.extend_from_slice(MAGIC);
+    w.u32(CHECKPOINT_VERSION);
+    let text = serde_json::to_vec(meta).map_err(|e| Error::Output {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    w.bytes(&text);
+    w.u64(state.step);
+    w.f64(state.wall_work);
+    w.u64(state.x.len() as u64);
+    for arr in [&state.x, &state.v, &state.w] {
+        for p in arr.iter() {
+            for &c in p {
+                w.f64(c);
+            }
+        }
+    }
+    w.u64(state.contacts.len() as u64);
+    for c in &state.contacts {
+        for v in c.to_words() {
+            w.f64(v);
+        }
+    }
+    crate::output::write_atomic(path, &w.0)
+}
+
+/// Read a checkpoint: its metadata and state.
+pub fn read(path: &Path) -> Result<(serde_json::Value, State)> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    parse(&bytes).map_err(|m| {
+        Error::Run(format!("{}: not a usable checkpoint: {m}", path.display()))
+    })
+}
+
+fn parse(bytes: &[u8]) -> std::result::Result<(serde_json::Value, State), String> {
+    let mut r = R { b: bytes, at: 0 };
+    if r.take(8)? != MAGIC {
+        return Err("not a gkdem checkpoint (bad magic)".into());
+    }
+    let v = r.u32()?;
+    if v != CHECKPOINT_VERSION {
+        return Err(format!(
+            "checkpoint version {v}, this build reads {CHECKPOINT_VERSION}"
+        ));
+    }
+    let meta: serde_json::Value =
+        serde_json::from_slice(r.bytes()?).map_err(|e| format!("metadata: {e}"))?;
+    let step = r.u64()?;
+    let wall_work = r.f64()?;
+    let n = r.u64()? as usize;
+    if n.saturating_mul(72) > bytes.len() {
+        return Err("particle count larger than the file".into());
+    }
+    let mut arrays = [vec![[0.0; 3]; n], vec![[0.0; 3]; n], vec![[0.0; 3]; n]];
+    for arr in arrays.iter_mut() {
+        for p in arr.iter_mut() {
+            for c in p.iter_mut() {
+                *c = r.f64()?;
+            }
+        }
+    }
+    let m = r.u64()? as usize;
+    if m.saturating_mul(CONTACT_STATE_WORDS * 8) > bytes.len() {
+        return Err("contact count larger than the file".into());
+    }
+    let mut contacts = Vec::with_capacity(m);
+    for _ in 0..m {
+        let mut words = [0.0; CONTACT_STATE_WORDS];
+        for w in words.iter_mut() {
+            *w = r.f64()?;
+        }
+        contacts.push(ContactState::from_words(&words));
+    }
+    if r.at != bytes.len() {
+        return Err("trailing bytes".into());
+    }
+    let [x, v, w] = arrays;
+    Ok((
+        meta,
+        State {
+            step,
+            x,
+            v,
+            w,
+            contacts,
+            wall_work,
+        },
+    ))
+}

@@ -1,0 +1,365 @@
+//! The f64 CPU reference stepper (SPEC §7): central differences (leapfrog)
+//! for translation and rotation, the contact pass over all contacts, then
+//! the per-particle gather over the CSR lists with walls and local damping.
+//!
+//! One step from time `t_n` (positions `x_n`, velocities `v_{n−½}`):
+//! 1. every contact: normal from `x_n`, increments `v_rel·Δt` (SPEC §2),
+//!    shear history rotated into the new plane, the contact law, the force
+//!    on `i` (and the torques) stored per contact;
+//! 2. every particle: the sum of its contact forces in CSR order (the same
+//!    bits for any thread count), the wall springs, damping, then
+//!    `v_{n+½} = v_{n−½} + F/m·Δt`, `x_{n+1} = x_n + v_{n+½}·Δt`.
+//!
+//! The hot loops are monomorphised on shear and rotation, and allocate nothing.
+
+use rand::Rng as _;
+use rayon::prelude::*;
+
+use super::model::{Model, SIDE_J};
+use crate::law::{step_contact_with, ContactIncrement, ContactState};
+
+/// Contacts per parallel task: large enough to amortise the scheduling,
+/// small enough to balance two to sixteen threads on the specimens.
+const CONTACT_CHUNK: usize = 2048;
+/// Particles per parallel task.
+const PARTICLE_CHUNK: usize = 512;
+
+/// What a contact hands to the gather: the force on `i` (`j` gets minus it)
+/// and, with rotation, the torques on both.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ContactOut {
+    /// Force on particle i, N.
+    pub force: [f64; 3],
+    /// Torque on i about its centre, N·m.
+    pub torque_i: [f64; 3],
+    /// Torque on j about its centre, N·m.
+    pub torque_j: [f64; 3],
+}
+
+/// The evolving state of a run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct State {
+    /// Steps done; the positions are at time `step·Δt`.
+    pub step: u64,
+    /// Centres, m.
+    pub x: Vec<[f64; 3]>,
+    /// Velocities at the half step before `x`, m/s.
+    pub v: Vec<[f64; 3]>,
+    /// Angular velocities at the half step, rad/s.
+    pub w: Vec<[f64; 3]>,
+    /// Contact states.
+    pub contacts: Vec<ContactState>,
+    /// Work done on the specimen by the top wall, J.
+    pub wall_work: f64,
+}
+
+/// The forces at the wall plates at one time, N (tension positive).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct WallForces {
+    /// The pull of the top plate on the specimen (the load cell), N.
+    pub top: f64,
+    /// The pull of the bottom plate, N (downwards positive).
+    pub bottom: f64,
+}
+
+/// The CPU stepper: model, state and the per-contact scratch.
+pub struct CpuStepper {
+    /// The fixed model.
+    pub model: Model,
+    /// The state.
+    pub state: State,
+    out: Vec<ContactOut>,
+}
+
+#[inline(always)]
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+#[inline(always)]
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+#[inline(always)]
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+impl CpuStepper {
+    /// A stepper at rest in the reference configuration (or with the
+    /// scene's random initial velocities, zero net momentum).
+    pub fn new(model: Model) -> Self {
+        let n = model.particles();
+        let mut v = vec![[0.0; 3]; n];
+        let speed = model.dynamics.initial_speed;
+        if speed > 0.0 {
+            let mut rng = crate::specimen::packing::rng(model.dynamics.initial_velocity_seed);
+            let mut momentum = [0.0; 3];
+            let mut mass = 0.0;
+            for (p, vp) in v.iter_mut().enumerate() {
+                // A uniform direction: normalised Gaussian-free rejection sample.
+                let dir = loop {
+                    let d: [f64; 3] = [0, 1, 2].map(|_| rng.random_range(-1.0..1.0));
+                    let l2 = dot(d, d);
+                    if l2 > 1e-6 && l2 <= 1.0 {
+                        let s = 1.0 / l2.sqrt();
+                        break [d[0] * s, d[1] * s, d[2] * s];
+                    }
+                };
+                *vp = dir.map(|c| c * speed);
+                for k in 0..3 {
+                    momentum[k] += model.mass[p] * vp[k];
+                }
+                mass += model.mass[p];
+            }
+            for vp in &mut v {
+                for k in 0..3 {
+                    vp[k] -= momentum[k] / mass;
+                }
+            }
+        }
+        let state = State {
+            step: 0,
+            x: model.reference.clone(),
+            v,
+            w: vec![[0.0; 3]; n],
+            contacts: vec![ContactState::default(); model.contacts()],
+            wall_work: 0.0,
+        };
+        let out = vec![ContactOut::default(); model.contacts()];
+        Self { model, state, out }
+    }
+
+    /// Replace the state (resume from a checkpoint).
+    pub fn set_state(&mut self, state: State) {
+        self.state = state;
+    }
+
+    /// Displacement of the top wall at the current time, m.
+    pub fn wall_displacement(&self) -> f64 {
+        self.model.velocity * self.state.step as f64 * self.model.dt
+    }
+
+    /// Wall forces at the current positions.
+    pub fn wall_forces(&self) -> WallForces {
+        let m = &self.model;
+        let s = &self.state;
+        let w = self.wall_displacement();
+        let mut f = WallForces::default();
+        for &p in &m.top_particles {
+            let p = p as usize;
+            f.top += m.k_top[p] * (w - (s.x[p][2] - m.reference[p][2]));
+        }
+        for &p in &m.bottom_particles {
+            let p = p as usize;
+            f.bottom += m.k_bottom[p] * (s.x[p][2] - m.reference[p][2]);
+        }
+        f
+    }
+
+    /// Kinetic energy with the half-step velocities, J.
+    pub fn kinetic_energy(&self) -> f64 {
+        let m = &self.model;
+        let s = &self.state;
+        let mut e = 0.0;
+        for p in 0..m.particles() {
+            e += 0.5 * m.mass[p] * dot(s.v[p], s.v[p]);
+            e += 0.5 * m.inertia[p] * dot(s.w[p], s.w[p]);
+        }
+        e
+    }
+
+    /// The force on `i` and torques of every contact from the last step.
+    pub fn contact_out(&self) -> &[ContactOut] {
+        &self.out
+    }
+
+    /// Advance one step. Returns the wall forces at the step's start time
+    /// (the load-cell reading at `t_n`).
+    pub fn step(&mut self) -> WallForces {
+        match (self.model.shear, self.model.dynamics.rotation) {
+            (true, true) => self.step_with::<true, true>(),
+            (true, false) => self.step_with::<true, false>(),
+            (false, true) => self.step_with::<false, true>(),
+            (false, false) => self.step_with::<false, false>(),
+        }
+    }
+
+    fn step_with<const SHEAR: bool, const ROT: bool>(&mut self) -> WallForces {
+        let m = &self.model;
+        {
+            let s = &mut self.state;
+            let (x, v, w) = (&s.x, &s.v, &s.w);
+            s.contacts
+                .par_chunks_mut(CONTACT_CHUNK)
+                .zip(self.out.par_chunks_mut(CONTACT_CHUNK))
+                .enumerate()
+                .for_each(|(k, (cs, out))| {
+                    contact_kernel::<SHEAR, ROT>(m, x, v, w, cs, out, k * CONTACT_CHUNK)
+                });
+        }
+        let forces = self.wall_forces();
+        let wall = self.wall_displacement();
+        let s = &mut self.state;
+        let out = &self.out;
+        s.x.par_chunks_mut(PARTICLE_CHUNK)
+            .zip(s.v.par_chunks_mut(PARTICLE_CHUNK))
+            .zip(s.w.par_chunks_mut(PARTICLE_CHUNK))
+            .enumerate()
+            .for_each(|(k, ((x, v), w))| {
+                particle_kernel::<ROT>(m, out, wall, x, v, w, k * PARTICLE_CHUNK)
+            });
+        s.wall_work += forces.top * m.velocity * m.dt;
+        s.step += 1;
+        forces
+    }
+}
+
+/// Rotate, step the law, and store the force of every contact in `cs`
+/// (contacts `base..base + cs.len()`).
+#[inline(always)]
+fn contact_kernel<const SHEAR: bool, const ROT: bool>(
+    m: &Model,
+    x: &[[f64; 3]],
+    v: &[[f64; 3]],
+    w: &[[f64; 3]],
+    cs: &mut [ContactState],
+    out: &mut [ContactOut],
+    base: usize,
+) {
+    let dt = m.dt;
+    for (k, (st, o)) in cs.iter_mut().zip(out.iter_mut()).enumerate() {
+        let c = base + k;
+        let [i, j] = m.pair[c];
+        let (i, j) = (i as usize, j as usize);
+        let d = sub(x[j], x[i]);
+        let dist2 = dot(d, d);
+        let dist = dist2.sqrt();
+        let inv = 1.0 / dist;
+        let n = [d[0] * inv, d[1] * inv, d[2] * inv];
+        let mut vrel = sub(v[j], v[i]);
+        let (mut a_i, mut a_j) = (0.0, 0.0);
+        if ROT {
+            // Contact point on the radical plane (SPEC §2).
+            let (ri, rj) = (m.radius[i], m.radius[j]);
+            a_i = (dist2 + ri * ri - rj * rj) * 0.5 * inv;
+            a_j = dist - a_i;
+            let wi = cross(w[i], n);
+            let wj = cross(w[j], n);
+            for q in 0..3 {
+                vrel[q] += -a_j * wj[q] - a_i * wi[q];
+            }
+        }
+        let vn = dot(vrel, n);
+        let mut inc = ContactIncrement {
+            normal: vn * dt,
+            shear: [0.0; 3],
+        };
+        let law = m.law(c);
+        if SHEAR {
+            inc.shear = [
+                (vrel[0] - vn * n[0]) * dt,
+                (vrel[1] - vn * n[1]) * dt,
+                (vrel[2] - vn * n[2]) * dt,
+            ];
+            st.rotate_shear(n, law.gk.n_kelvin);
+        }
+        step_contact_with::<SHEAR>(law, &m.geom[c], st, &inc);
+        let f_n = st.normal.force[0];
+        let mut f = [n[0] * f_n, n[1] * f_n, n[2] * f_n];
+        if SHEAR {
+            let fs = st.shear.force;
+            f = [f[0] + fs[0], f[1] + fs[1], f[2] + fs[2]];
+        }
+        o.force = f;
+        if ROT {
+            // Only the shear part has a moment about the centres.
+            let nf = cross(n, f);
+            o.torque_i = [nf[0] * a_i, nf[1] * a_i, nf[2] * a_i];
+            o.torque_j = [nf[0] * a_j, nf[1] * a_j, nf[2] * a_j];
+        }
+    }
+}
+
+/// Cundall's local damping of one component: `F − α·|F|·sign(v)`.
+#[inline(always)]
+fn damp(f: f64, v: f64, alpha: f64) -> f64 {
+    if v > 0.0 {
+        f - alpha * f.abs()
+    } else if v < 0.0 {
+        f + alpha * f.abs()
+    } else {
+        f
+    }
+}
+
+/// Gather, walls, damping and integration of particles `base..base + x.len()`.
+#[inline(always)]
+fn particle_kernel<const ROT: bool>(
+    m: &Model,
+    out: &[ContactOut],
+    wall: f64,
+    x: &mut [[f64; 3]],
+    v: &mut [[f64; 3]],
+    w: &mut [[f64; 3]],
+    base: usize,
+) {
+    let dt = m.dt;
+    let alpha = m.dynamics.damping;
+    for k in 0..x.len() {
+        let p = base + k;
+        let mut f = [0.0; 3];
+        let mut t = [0.0; 3];
+        let (a, b) = (m.csr_start[p] as usize, m.csr_start[p + 1] as usize);
+        for &e in &m.csr[a..b] {
+            let c = (e & !SIDE_J) as usize;
+            let o = &out[c];
+            if e & SIDE_J != 0 {
+                for q in 0..3 {
+                    f[q] -= o.force[q];
+                }
+                if ROT {
+                    for q in 0..3 {
+                        t[q] += o.torque_j[q];
+                    }
+                }
+            } else {
+                for q in 0..3 {
+                    f[q] += o.force[q];
+                }
+                if ROT {
+                    for q in 0..3 {
+                        t[q] += o.torque_i[q];
+                    }
+                }
+            }
+        }
+        // Glued wall springs act along the loading axis only (zero shear).
+        let uz = x[k][2] - m.reference[p][2];
+        f[2] += -m.k_bottom[p] * uz + m.k_top[p] * (wall - uz);
+        if alpha > 0.0 {
+            for q in 0..3 {
+                f[q] = damp(f[q], v[k][q], alpha);
+            }
+        }
+        let im = m.inv_mass[p];
+        for q in 0..3 {
+            v[k][q] += f[q] * im * dt;
+            x[k][q] += v[k][q] * dt;
+        }
+        if ROT {
+            if alpha > 0.0 {
+                for q in 0..3 {
+                    t[q] = damp(t[q], w[k][q], alpha);
+                }
+            }
+            let ii = m.inv_inertia[p];
+            for q in 0..3 {
+                w[k][q] += t[q] * ii * dt;
+            }
+        }
+    }
+}

@@ -1,0 +1,93 @@
+//! The specimen test on the CPU reference: the fixed [`model::Model`], the
+//! f64 stepper [`cpu::CpuStepper`], and the damage measures of SPEC §6.
+
+pub mod checkpoint;
+pub mod cpu;
+pub mod model;
+
+use serde::{Deserialize, Serialize};
+
+pub use cpu::{ContactOut, CpuStepper, State, WallForces};
+pub use model::{build, Model};
+
+use crate::law::ContactState;
+
+/// A contact counts as severely damaged above this D (Table 10, Figs. 16–24).
+pub const SEVERE_DAMAGE: f64 = 0.75;
+
+/// Damage tallies over a set of damage-capable contacts.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct DamageTally {
+    /// Damage-capable contacts in the set.
+    pub capable: u64,
+    /// Σ D.
+    pub damage_sum: f64,
+    /// Contacts with D > 0.75.
+    pub damaged_over_075: u64,
+    /// Broken contacts (D = 1).
+    pub broken: u64,
+}
+
+impl DamageTally {
+    fn add(&mut self, st: &ContactState) {
+        self.capable += 1;
+        self.damage_sum += st.damage;
+        if st.damage > SEVERE_DAMAGE {
+            self.damaged_over_075 += 1;
+        }
+        if st.broken {
+            self.broken += 1;
+        }
+    }
+
+    /// The damage measure of SPEC §6: ΣD over the damage-capable contacts
+    /// (GK-Bilinear); for brittle contacts D is 0 or 1, so this is also the
+    /// broken fraction of GK-Brittle scenes. 0 for an empty set.
+    pub fn measure(&self) -> f64 {
+        if self.capable == 0 {
+            0.0
+        } else {
+            self.damage_sum / self.capable as f64
+        }
+    }
+}
+
+/// The damage measures of a specimen at one time (SPEC §6, Table 10).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct DamageMeasures {
+    /// Aggregate–aggregate, aggregate–mastic, mastic–mastic, whole specimen.
+    pub whole: [DamageTally; 4],
+    /// The same in the notch zone.
+    pub notch_zone: [DamageTally; 4],
+}
+
+/// Names of the four tallies, in order.
+pub const TALLY_NAMES: [&str; 4] = [
+    "aggregate_aggregate",
+    "aggregate_mastic",
+    "mastic_mastic",
+    "all",
+];
+
+impl DamageMeasures {
+    /// Tally the damage of every damage-capable contact.
+    pub fn of(model: &Model, contacts: &[ContactState]) -> Self {
+        let mut m = Self::default();
+        if !model.damage {
+            return m;
+        }
+        for (c, st) in contacts.iter().enumerate() {
+            if !model.damage_capable(c) {
+                continue;
+            }
+            let t = model.law_of[c] as usize;
+            m.whole[t].add(st);
+            m.whole[3].add(st);
+            if model.notch_zone[c] {
+                m.notch_zone[t].add(st);
+                m.notch_zone[3].add(st);
+            }
+        }
+        m
+    }
+}

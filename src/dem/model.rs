@@ -1,0 +1,325 @@
+//! The fixed part of a specimen run: particles, contacts with their laws and
+//! geometry, the per-particle contact lists (CSR) and the wall springs,
+//! built once from a [`Scene`] and a [`Specimen`] (SPEC §2, §3, §7).
+
+use crate::error::{Error, Result};
+use crate::law::{ContactGeometry, ContactLaw, LawKind};
+use crate::scene::{ContactModel, Dynamics, Scene};
+use crate::specimen::{ContactType, Phase, Specimen};
+
+/// Which law table entry a contact uses: one per particle-pair type.
+pub const LAW_AGGREGATE_AGGREGATE: u8 = 0;
+/// Aggregate–mastic law index.
+pub const LAW_AGGREGATE_MASTIC: u8 = 1;
+/// Mastic–mastic law index.
+pub const LAW_MASTIC_MASTIC: u8 = 2;
+
+/// A CSR entry's side bit: set when the particle is the contact's `j`.
+pub const SIDE_J: u32 = 1 << 31;
+
+/// The fixed model of a run.
+#[derive(Clone, Debug)]
+pub struct Model {
+    /// Reference (initial) centres, m.
+    pub reference: Vec<[f64; 3]>,
+    /// Radii, m.
+    pub radius: Vec<f64>,
+    /// Phases.
+    pub phase: Vec<Phase>,
+    /// Masses (scaled), kg.
+    pub mass: Vec<f64>,
+    /// 1/m, 1/kg.
+    pub inv_mass: Vec<f64>,
+    /// Moment of inertia I = 2/5·m·r² (scaled), kg·m².
+    pub inertia: Vec<f64>,
+    /// 1/I.
+    pub inv_inertia: Vec<f64>,
+    /// Contact particle pairs (i, j), normal from i to j.
+    pub pair: Vec<[u32; 2]>,
+    /// Contact stiffness scale and area.
+    pub geom: Vec<ContactGeometry>,
+    /// Index into [`Model::laws`] per contact.
+    pub law_of: Vec<u8>,
+    /// Contact type per contact (Table 6).
+    pub kind: Vec<ContactType>,
+    /// Whether the contact point lies in the notch zone (SPEC §6).
+    pub notch_zone: Vec<bool>,
+    /// Contact points at creation, m (for maps).
+    pub point: Vec<[f64; 3]>,
+    /// Laws by index (aggregate–aggregate, aggregate–mastic, mastic–mastic);
+    /// `None` where the specimen has no contact of that type.
+    pub laws: [Option<ContactLaw>; 3],
+    /// CSR row starts, one per particle plus one.
+    pub csr_start: Vec<u32>,
+    /// CSR entries: contact index, with [`SIDE_J`] set when the particle is `j`.
+    pub csr: Vec<u32>,
+    /// Bottom-wall spring per particle (0 if none), N/m.
+    pub k_bottom: Vec<f64>,
+    /// Top-wall spring per particle (0 if none), N/m.
+    pub k_top: Vec<f64>,
+    /// Particles glued to the top wall.
+    pub top_particles: Vec<u32>,
+    /// Particles glued to the bottom wall.
+    pub bottom_particles: Vec<u32>,
+    /// Time step, s.
+    pub dt: f64,
+    /// Critical time step estimate, s, and the particle that sets it.
+    pub dt_critical: (f64, u32),
+    /// Dynamics settings.
+    pub dynamics: Dynamics,
+    /// Top-wall velocity, m/s.
+    pub velocity: f64,
+    /// Specimen height (loading axis), m.
+    pub height: f64,
+    /// Gross section area (width × thickness), m².
+    pub area_gross: f64,
+    /// Net (ligament) section area ((width − 2·notch) × thickness), m².
+    pub area_net: f64,
+    /// Any contact law has a shear direction.
+    pub shear: bool,
+    /// Any contact can damage.
+    pub damage: bool,
+}
+
+impl Model {
+    /// Number of particles.
+    pub fn particles(&self) -> usize {
+        self.reference.len()
+    }
+    /// Number of inter-particle contacts.
+    pub fn contacts(&self) -> usize {
+        self.pair.len()
+    }
+    /// The law of contact `c`.
+    #[inline(always)]
+    pub fn law(&self, c: usize) -> &ContactLaw {
+        // Every contact's law index points at a present law (built so).
+        match &self.laws[self.law_of[c] as usize] {
+            Some(l) => l,
+            None => unreachable!("contact law index without a law"),
+        }
+    }
+    /// Whether contact `c` counts in the damage measures.
+    pub fn damage_capable(&self, c: usize) -> bool {
+        self.law(c).damage_capable()
+    }
+}
+
+fn law_index(t: ContactType) -> u8 {
+    match t {
+        ContactType::AggregateAggregate => LAW_AGGREGATE_AGGREGATE,
+        ContactType::AggregateMastic => LAW_AGGREGATE_MASTIC,
+        _ => LAW_MASTIC_MASTIC,
+    }
+}
+
+/// The stiffness scale s of eq. 19/20: `κ = E·s`, `s = δ·A_c/L`.
+fn scale(m: &ContactModel, area: f64, length: f64) -> f64 {
+    m.adjustment * area / length
+}
+
+/// Build the model of `scene` on `specimen`.
+pub fn build(scene: &Scene, specimen: &Specimen) -> Result<Model> {
+    let file = scene.source.display().to_string();
+    let dynamics = scene.dynamics;
+    let n = specimen.centres.len();
+    if n == 0 {
+        return Err(Error::scene(&file, "specimen", "the specimen has no particles"));
+    }
+    let c = &scene.contacts;
+    let models: [Option<&ContactModel>; 3] = [
+        c.aggregate_aggregate.as_ref(),
+        c.aggregate_mastic.as_ref(),
+        c.mastic_mastic.as_ref(),
+    ];
+    let keys = [
+        "contacts.aggregate_aggregate",
+        "contacts.aggregate_mastic",
+        "contacts.mastic_mastic",
+    ];
+    for (k, m) in keys.iter().zip(&models) {
+        if let Some(m) = m {
+            if m.kind == LawKind::Wall {
+                return Err(Error::scene(
+                    &file,
+                    *k,
+                    "the wall law is for particle–wall contacts only",
+                ));
+            }
+        }
+    }
+    let mut present = [false; 3];
+    for ct in &specimen.contacts {
+        present[law_index(ct.kind) as usize] = true;
+    }
+    let mut laws: [Option<ContactLaw>; 3] = [None; 3];
+    for t in 0..3 {
+        if present[t] {
+            let m = models[t].ok_or_else(|| {
+                Error::scene(
+                    &file,
+                    keys[t],
+                    "missing section: the specimen has contacts of this type",
+                )
+            })?;
+            laws[t] = Some(m.law(scene.dt));
+        }
+    }
+    // Sort contacts by law so the branch on the law in the hot loop is
+    // predictable; the order is fixed by the specimen, so runs are repeatable.
+    let mut order: Vec<usize> = (0..specimen.contacts.len()).collect();
+    order.sort_by_key(|&k| law_index(specimen.contacts[k].kind));
+    let m_contacts = order.len();
+    let mut pair = Vec::with_capacity(m_contacts);
+    let mut geom = Vec::with_capacity(m_contacts);
+    let mut law_of = Vec::with_capacity(m_contacts);
+    let mut kind = Vec::with_capacity(m_contacts);
+    let mut notch_zone = Vec::with_capacity(m_contacts);
+    let mut point = Vec::with_capacity(m_contacts);
+    for &k in &order {
+        let ct = &specimen.contacts[k];
+        let li = law_index(ct.kind);
+        let model = models[li as usize].expect("checked above");
+        pair.push([ct.i, ct.j]);
+        geom.push(ContactGeometry {
+            scale: scale(model, ct.area, ct.length),
+            area: ct.area,
+        });
+        law_of.push(li);
+        kind.push(ct.kind);
+        notch_zone.push(ct.notch_zone);
+        point.push(ct.point);
+    }
+    // CSR: each particle's contacts in ascending contact order (the gather
+    // sums in this fixed order: the same bits for any thread count).
+    let mut count = vec![0u32; n + 1];
+    for p in &pair {
+        count[p[0] as usize + 1] += 1;
+        count[p[1] as usize + 1] += 1;
+    }
+    for i in 0..n {
+        count[i + 1] += count[i];
+    }
+    let csr_start = count.clone();
+    let mut fill = count;
+    let mut csr = vec![0u32; 2 * m_contacts];
+    for (ci, p) in pair.iter().enumerate() {
+        let a = p[0] as usize;
+        csr[fill[a] as usize] = ci as u32;
+        fill[a] += 1;
+        let b = p[1] as usize;
+        csr[fill[b] as usize] = ci as u32 | SIDE_J;
+        fill[b] += 1;
+    }
+    // Masses (SPEC §7: mass = density × sphere volume, × mass scaling).
+    let mut mass = Vec::with_capacity(n);
+    let mut inertia = Vec::with_capacity(n);
+    for i in 0..n {
+        let r = specimen.radii[i];
+        let rho = match specimen.phases[i] {
+            Phase::Mastic => dynamics.mastic_density,
+            Phase::Aggregate => dynamics.aggregate_density,
+        };
+        let m = rho * 4.0 / 3.0 * std::f64::consts::PI * r * r * r * dynamics.mass_scaling;
+        mass.push(m);
+        inertia.push(0.4 * m * r * r);
+    }
+    // Wall springs k_w = E_w·A_face/r_p (SPEC §7).
+    let wall_model = c.wall.as_ref();
+    let mut k_bottom = vec![0.0; n];
+    let mut k_top = vec![0.0; n];
+    if !specimen.wall_contacts.is_empty() {
+        let wm = wall_model.ok_or_else(|| {
+            Error::scene(&file, "contacts.wall", "missing section: the specimen has wall contacts")
+        })?;
+        for w in &specimen.wall_contacts {
+            let p = w.particle as usize;
+            let e_w = if wm.modulus_is_default {
+                match specimen.phases[p] {
+                    Phase::Mastic => {
+                        let mm = c.mastic_mastic.as_ref().ok_or_else(|| {
+                            Error::scene(
+                                &file,
+                                "contacts.wall.modulus",
+                                "the default wall modulus is δ·E_m of the mastic, but the scene has no contacts.mastic_mastic",
+                            )
+                        })?;
+                        mm.adjustment * mm.gk.maxwell_modulus
+                    }
+                    Phase::Aggregate => {
+                        let aa = c.aggregate_aggregate.as_ref().ok_or_else(|| {
+                            Error::scene(
+                                &file,
+                                "contacts.wall.modulus",
+                                "the default wall modulus of an aggregate is E_a, but the scene has no contacts.aggregate_aggregate",
+                            )
+                        })?;
+                        aa.gk.maxwell_modulus
+                    }
+                }
+            } else {
+                wm.adjustment * wm.gk.maxwell_modulus
+            };
+            let k = e_w * w.area / specimen.radii[p];
+            if w.top {
+                k_top[p] += k;
+            } else {
+                k_bottom[p] += k;
+            }
+        }
+    }
+    let top_particles: Vec<u32> = (0..n as u32).filter(|&p| k_top[p as usize] > 0.0).collect();
+    let bottom_particles: Vec<u32> =
+        (0..n as u32).filter(|&p| k_bottom[p as usize] > 0.0).collect();
+    // Δt_c = min_p 2·sqrt(m_p/Σk) with the instantaneous stiffness κ_m.
+    let mut k_sum: Vec<f64> = (0..n).map(|p| k_bottom[p] + k_top[p]).collect();
+    for (ci, p) in pair.iter().enumerate() {
+        let law = laws[law_of[ci] as usize].as_ref().expect("present");
+        let k = law.gk.maxwell_stiffness(geom[ci].scale);
+        k_sum[p[0] as usize] += k;
+        k_sum[p[1] as usize] += k;
+    }
+    let mut dt_critical = (f64::INFINITY, 0u32);
+    for p in 0..n {
+        if k_sum[p] > 0.0 {
+            let t = 2.0 * (mass[p] / k_sum[p]).sqrt();
+            if t < dt_critical.0 {
+                dt_critical = (t, p as u32);
+            }
+        }
+    }
+    let [w, t, h] = specimen.spec.size;
+    let shear = laws.iter().flatten().any(|l| l.has_shear());
+    let damage = laws.iter().flatten().any(|l| l.damage_capable());
+    Ok(Model {
+        reference: specimen.centres.clone(),
+        radius: specimen.radii.clone(),
+        phase: specimen.phases.clone(),
+        inv_mass: mass.iter().map(|m| 1.0 / m).collect(),
+        inv_inertia: inertia.iter().map(|m| 1.0 / m).collect(),
+        mass,
+        inertia,
+        pair,
+        geom,
+        law_of,
+        kind,
+        notch_zone,
+        point,
+        laws,
+        csr_start,
+        csr,
+        k_bottom,
+        k_top,
+        top_particles,
+        bottom_particles,
+        dt: scene.dt,
+        dt_critical,
+        dynamics,
+        velocity: scene.velocity,
+        height: h,
+        area_gross: w * t,
+        area_net: (w - 2.0 * specimen.spec.notch_depth) * t,
+        shear,
+        damage,
+    })
+}

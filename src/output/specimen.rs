@@ -1,0 +1,394 @@
+//! Outputs of a specimen run: `stress_strain.csv` (stress, damage measures
+//! by type and notch zone), `summary.json`, `stress_strain.png` (stress and
+//! damage evolution, like Figs. 15 and 20–22), `damage_map.png` (contacts
+//! with D > 0.75 at the peak and at the end, like Figs. 16, 19, 23–24),
+//! `run.mcap` (Foxglove) and VTK snapshots under `vtk/` (ParaView).
+//! Every file is written atomically.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use plotters::prelude::*;
+
+use super::plot::{ensure_font, PALETTE};
+use super::{create_dir, write_atomic, write_json};
+use crate::dem::{CpuStepper, Model, SEVERE_DAMAGE};
+use crate::error::{Error, Result};
+use crate::run::specimen::{SpecimenSample, SpecimenSummary};
+use crate::scene::Scene;
+use crate::specimen::{ContactType, Specimen};
+
+const FONT: &str = "sans-serif";
+
+/// Bytes per point of the snapshot clouds: x, y, z, D (f32), r, g, b, a (u8).
+pub const CLOUD_STRIDE: usize = 20;
+
+/// Writes a specimen run's files as the run goes and at its end.
+pub struct Writer {
+    dir: PathBuf,
+    title: String,
+    size: [f64; 3],
+    notch: [f64; 2],
+}
+
+fn out_err(path: &Path, e: impl std::fmt::Display) -> Error {
+    Error::Output {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    }
+}
+
+/// Colour of a damage value: blue (intact) → red (D = 1).
+fn damage_colour(d: f64) -> [u8; 3] {
+    let d = d.clamp(0.0, 1.0);
+    [
+        (40.0 + 215.0 * d) as u8,
+        (90.0 * (1.0 - d) + 40.0) as u8,
+        (200.0 * (1.0 - d) + 30.0) as u8,
+    ]
+}
+
+/// Mean damage of each particle's damage-capable contacts.
+fn particle_damage(m: &Model, damage: &[f64]) -> Vec<f64> {
+    let mut sum = vec![0.0; m.particles()];
+    let mut cnt = vec![0u32; m.particles()];
+    for (c, &d) in damage.iter().enumerate() {
+        if !m.damage_capable(c) {
+            continue;
+        }
+        for p in m.pair[c] {
+            sum[p as usize] += d;
+            cnt[p as usize] += 1;
+        }
+    }
+    sum.iter()
+        .zip(&cnt)
+        .map(|(s, &c)| if c > 0 { s / c as f64 } else { 0.0 })
+        .collect()
+}
+
+impl Writer {
+    /// A writer into `dir` for `scene` on `specimen`.
+    pub fn new(dir: &Path, scene: &Scene, model: &Model, specimen: &Specimen) -> Result<Self> {
+        create_dir(dir)?;
+        let laws: Vec<&str> = model.laws.iter().flatten().map(|l| l.kind.name()).collect();
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            title: format!("{} — {}", scene.name, laws.join(", ")),
+            size: specimen.spec.size,
+            notch: [specimen.spec.notch_depth, specimen.spec.notch_height],
+        })
+    }
+
+    /// Write the snapshot of step `n`: VTK particles and contacts, and the
+    /// point cloud that `run.mcap` is built from.
+    pub fn snapshot(&mut self, st: &CpuStepper, n: u64) -> Result<()> {
+        let m = &st.model;
+        let s = &st.state;
+        let vtk = self.dir.join("vtk");
+        create_dir(&vtk)?;
+        let damage: Vec<f64> = s.contacts.iter().map(|c| c.damage).collect();
+        let pd = particle_damage(m, &damage);
+        // Particles: current centres, displacement, radius, phase, damage.
+        let np = m.particles();
+        let mut t = String::with_capacity(np * 120);
+        let _ = writeln!(
+            t,
+            "# vtk DataFile Version 3.0\ngkdem particles step {n} t = {:e} s\nASCII\nDATASET POLYDATA\nPOINTS {np} double",
+            n as f64 * m.dt
+        );
+        for x in &s.x {
+            let _ = writeln!(t, "{:e} {:e} {:e}", x[0], x[1], x[2]);
+        }
+        let _ = writeln!(t, "VERTICES {np} {}", 2 * np);
+        for i in 0..np {
+            let _ = writeln!(t, "1 {i}");
+        }
+        let _ = writeln!(t, "POINT_DATA {np}\nVECTORS displacement double");
+        for (x, x0) in s.x.iter().zip(&m.reference) {
+            let _ = writeln!(t, "{:e} {:e} {:e}", x[0] - x0[0], x[1] - x0[1], x[2] - x0[2]);
+        }
+        let _ = writeln!(t, "SCALARS radius double 1\nLOOKUP_TABLE default");
+        for r in &m.radius {
+            let _ = writeln!(t, "{r:e}");
+        }
+        let _ = writeln!(t, "SCALARS phase int 1\nLOOKUP_TABLE default");
+        for p in &m.phase {
+            let _ = writeln!(t, "{}", *p as u8);
+        }
+        let _ = writeln!(t, "SCALARS damage double 1\nLOOKUP_TABLE default");
+        for d in &pd {
+            let _ = writeln!(t, "{d:e}");
+        }
+        write_atomic(&vtk.join(format!("particles_{n:09}.vtk")), t.as_bytes())?;
+        // Contacts as lines between the current centres, with D and type.
+        let nc = m.contacts();
+        let mut t = String::with_capacity(np * 60 + nc * 40);
+        let _ = writeln!(
+            t,
+            "# vtk DataFile Version 3.0\ngkdem contacts step {n}\nASCII\nDATASET POLYDATA\nPOINTS {np} double"
+        );
+        for x in &s.x {
+            let _ = writeln!(t, "{:e} {:e} {:e}", x[0], x[1], x[2]);
+        }
+        let _ = writeln!(t, "LINES {nc} {}", 3 * nc);
+        for p in &m.pair {
+            let _ = writeln!(t, "2 {} {}", p[0], p[1]);
+        }
+        let _ = writeln!(t, "CELL_DATA {nc}\nSCALARS damage double 1\nLOOKUP_TABLE default");
+        for d in &damage {
+            let _ = writeln!(t, "{d:e}");
+        }
+        let _ = writeln!(t, "SCALARS type int 1\nLOOKUP_TABLE default");
+        for k in &m.kind {
+            let _ = writeln!(t, "{}", *k as u8);
+        }
+        let _ = writeln!(t, "SCALARS normal_force double 1\nLOOKUP_TABLE default");
+        for c in &s.contacts {
+            let _ = writeln!(t, "{:e}", c.normal.force[0]);
+        }
+        write_atomic(&vtk.join(format!("contacts_{n:09}.vtk")), t.as_bytes())?;
+        // The Foxglove point cloud, kept as a small binary beside the VTK.
+        let mut cloud = Vec::with_capacity(np * CLOUD_STRIDE);
+        for (x, d) in s.x.iter().zip(&pd) {
+            for c in x {
+                cloud.extend_from_slice(&(*c as f32).to_le_bytes());
+            }
+            cloud.extend_from_slice(&(*d as f32).to_le_bytes());
+            let rgb = damage_colour(*d);
+            cloud.extend_from_slice(&[rgb[0], rgb[1], rgb[2], 255]);
+        }
+        write_atomic(&vtk.join(format!("cloud_{n:09}.bin")), &cloud)
+    }
+
+    /// Rewrite `stress_strain.csv` from the samples.
+    pub fn write_csv(&self, samples: &[SpecimenSample]) -> Result<()> {
+        write_atomic(
+            &self.dir.join("stress_strain.csv"),
+            csv(samples).as_bytes(),
+        )
+    }
+
+    /// Write every end-of-run file.
+    pub fn finish(
+        &mut self,
+        summary: &SpecimenSummary,
+        samples: &[SpecimenSample],
+        st: &CpuStepper,
+        damage_at_peak: &[f32],
+        peak_step: u64,
+    ) -> Result<()> {
+        self.write_csv(samples)?;
+        write_json(&self.dir.join("summary.json"), summary)?;
+        let png = self.dir.join("stress_strain.png");
+        curves(&png, &self.title, samples).map_err(|e| out_err(&png, e))?;
+        let final_d: Vec<f32> = st.state.contacts.iter().map(|c| c.damage as f32).collect();
+        let map = self.dir.join("damage_map.png");
+        let mut states = Vec::new();
+        if damage_at_peak.len() == final_d.len() {
+            states.push((format!("at the peak (step {peak_step})"), damage_at_peak));
+        }
+        let last = format!("end (step {})", st.state.step.saturating_sub(1));
+        states.push((last, &final_d[..]));
+        damage_map(&map, &self.title, &st.model, &states, self.size, self.notch)
+            .map_err(|e| out_err(&map, e))?;
+        super::mcap::write_run(&self.dir, samples, st.model.particles(), st.model.dt)
+    }
+}
+
+/// The CSV text of the samples.
+pub fn csv(samples: &[SpecimenSample]) -> String {
+    let mut s = String::with_capacity(samples.len() * 260 + 300);
+    s.push_str(
+        "step,time_s,strain,stress_gross_pa,stress_net_pa,stress_bottom_pa,damage_aggregate_aggregate,\
+         damage_aggregate_mastic,damage_mastic_mastic,damage_all,damage_notch_zone,damaged_over_075,broken,\
+         kinetic_energy_j,wall_work_j\n",
+    );
+    for p in samples {
+        let _ = writeln!(
+            s,
+            "{},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{:.6e},{:.6e},{:.6e},{:.6e},{:.6e},{},{},{:.6e},{:.6e}",
+            p.step,
+            p.time_s,
+            p.strain,
+            p.stress_gross_pa,
+            p.stress_net_pa,
+            p.stress_bottom_pa,
+            p.damage[0],
+            p.damage[1],
+            p.damage[2],
+            p.damage[3],
+            p.damage_notch_zone,
+            p.damaged_over_075,
+            p.broken,
+            p.kinetic_energy_j,
+            p.wall_work_j
+        );
+    }
+    s
+}
+
+type DrawResult<DB> = std::result::Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+
+/// Stress (gross and net, MPa) and damage by type (%) against strain (%).
+fn curves(path: &Path, title: &str, samples: &[SpecimenSample]) -> std::result::Result<(), Box<dyn std::error::Error>> {
+    ensure_font();
+    let root = BitMapBackend::new(path, (1000, 620)).into_drawing_area();
+    root.fill(&WHITE)?;
+    draw_curves(&root, title, samples)?;
+    root.present()?;
+    Ok(())
+}
+
+fn draw_curves<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    samples: &[SpecimenSample],
+) -> DrawResult<DB> {
+    let x_max = samples.iter().map(|s| s.strain * 100.0).fold(0.0, f64::max).max(1e-9) * 1.02;
+    let y_max = samples
+        .iter()
+        .map(|s| s.stress_net_pa.max(s.stress_gross_pa) / 1e6)
+        .fold(0.0, f64::max)
+        .max(1e-9)
+        * 1.1;
+    let y_min = samples
+        .iter()
+        .map(|s| s.stress_gross_pa.min(s.stress_net_pa) / 1e6)
+        .fold(0.0, f64::min);
+    let d_max = samples
+        .iter()
+        .flat_map(|s| s.damage.iter().copied().chain([s.damage_notch_zone]))
+        .fold(0.0, f64::max);
+    let d_top = if d_max > 0.0 { (d_max * 100.0 * 1.1).min(105.0) } else { 1.0 };
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, (FONT, 22))
+        .margin(14)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .right_y_label_area_size(65)
+        .build_cartesian_2d(0.0..x_max, y_min..y_max)?
+        .set_secondary_coord(0.0..x_max, 0.0..d_top);
+    chart
+        .configure_mesh()
+        .x_desc("strain (%)")
+        .y_desc("stress (MPa)")
+        .label_style((FONT, 15))
+        .axis_desc_style((FONT, 17))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()?;
+    chart
+        .configure_secondary_axes()
+        .y_desc("contact damage (%, dashed)")
+        .label_style((FONT, 15))
+        .axis_desc_style((FONT, 17))
+        .draw()?;
+    let black = RGBColor(20, 20, 20);
+    chart
+        .draw_series(LineSeries::new(
+            samples.iter().map(|s| (s.strain * 100.0, s.stress_gross_pa / 1e6)),
+            black.stroke_width(2),
+        ))?
+        .label("stress, gross section")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], black.stroke_width(2)));
+    let grey = RGBColor(130, 130, 130);
+    chart
+        .draw_series(LineSeries::new(
+            samples.iter().map(|s| (s.strain * 100.0, s.stress_net_pa / 1e6)),
+            grey.stroke_width(1),
+        ))?
+        .label("stress, net section")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], grey.stroke_width(1)));
+    let names = ["aggregate–aggregate", "aggregate–mastic", "mastic–mastic", "all", "notch zone"];
+    for (k, name) in names.iter().enumerate() {
+        let series: Vec<(f64, f64)> = samples
+            .iter()
+            .map(|s| {
+                let d = if k < 4 { s.damage[k] } else { s.damage_notch_zone };
+                (s.strain * 100.0, d * 100.0)
+            })
+            .collect();
+        if series.iter().all(|p| p.1 == 0.0) && k != 3 {
+            continue;
+        }
+        let colour = PALETTE[k % PALETTE.len()];
+        chart
+            .draw_secondary_series(DashedLineSeries::new(series, 6, 4, colour.stroke_width(2)))?
+            .label(format!("damage, {name}"))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font((FONT, 14))
+        .draw()?;
+    Ok(())
+}
+
+/// Cross-sections (x across, z up) of the contacts with D > 0.75, one
+/// column per state, one row per layer through the thickness (three for a
+/// thick specimen, like Figs. 23–24), coloured by contact type.
+fn damage_map(
+    path: &Path,
+    title: &str,
+    m: &Model,
+    states: &[(String, &[f32])],
+    size: [f64; 3],
+    notch: [f64; 2],
+) -> std::result::Result<(), Box<dyn std::error::Error>> {
+    ensure_font();
+    let max_d = m.radius.iter().fold(0.0f64, |a, &r| a.max(2.0 * r));
+    let layers = if size[1] > 6.0 * max_d { 3 } else { 1 };
+    let cell = (420u32, (420.0 * size[2] / size[0]).clamp(200.0, 900.0) as u32);
+    let root = BitMapBackend::new(path, (cell.0 * states.len() as u32, cell.1 * layers as u32 + 50)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let root = root.titled(&format!("{title}: contacts with D > {SEVERE_DAMAGE}"), (FONT, 20))?;
+    let rows = root.split_evenly((layers, states.len()));
+    let type_colour = |t: ContactType| match t {
+        ContactType::AggregateAggregate => RGBColor(44, 160, 44),
+        ContactType::AggregateMastic => RGBColor(255, 127, 14),
+        _ => RGBColor(214, 39, 40),
+    };
+    for layer in 0..layers {
+        let (y0, y1) = (size[1] * layer as f64 / layers as f64, size[1] * (layer + 1) as f64 / layers as f64);
+        for (col, (label, d)) in states.iter().enumerate() {
+            let area = &rows[layer * states.len() + col];
+            let count = d.iter().enumerate().filter(|(c, &v)| f64::from(v) > SEVERE_DAMAGE && m.point[*c][1] >= y0 && m.point[*c][1] < y1).count();
+            let cap = if layers > 1 {
+                format!("{label}, y {:.1}–{:.1} mm: {count}", y0 * 1e3, y1 * 1e3)
+            } else {
+                format!("{label}: {count}")
+            };
+            let mut chart = ChartBuilder::on(area)
+                .caption(cap, (FONT, 15))
+                .margin(8)
+                .x_label_area_size(28)
+                .y_label_area_size(36)
+                .build_cartesian_2d(0.0..size[0] * 1e3, 0.0..size[2] * 1e3)?;
+            chart
+                .configure_mesh()
+                .disable_mesh()
+                .label_style((FONT, 12))
+                .draw()?;
+            // The notches.
+            let (nd, nh) = (notch[0] * 1e3, notch[1] * 1e3);
+            let zc = size[2] * 0.5e3;
+            if nd > 0.0 {
+                let g = RGBColor(200, 200, 200).filled();
+                chart.draw_series([
+                    Rectangle::new([(0.0, zc - nh / 2.0), (nd, zc + nh / 2.0)], g),
+                    Rectangle::new([(size[0] * 1e3 - nd, zc - nh / 2.0), (size[0] * 1e3, zc + nh / 2.0)], g),
+                ])?;
+            }
+            chart.draw_series(d.iter().enumerate().filter_map(|(c, &v)| {
+                let p = m.point[c];
+                (f64::from(v) > SEVERE_DAMAGE && p[1] >= y0 && p[1] < y1)
+                    .then(|| Circle::new((p[0] * 1e3, p[2] * 1e3), 2, type_colour(m.kind[c]).filled()))
+            }))?;
+        }
+    }
+    root.present()?;
+    Ok(())
+}

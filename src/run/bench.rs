@@ -1,0 +1,69 @@
+//! `gkdem bench` and `cargo bench --bench step`: time the stepper alone on a
+//! specimen scene (no sampling, no outputs) after a short warm-up.
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use super::cpu_adapter;
+use crate::dem::CpuStepper;
+use crate::error::{Error, Result};
+use crate::scene::{Scene, SceneKind};
+
+/// Steps run before timing: caches, page faults and rayon's threads settle.
+pub const WARM_UP_STEPS: u64 = 50;
+
+/// What a benchmark measured.
+#[derive(Clone, Debug, Serialize)]
+pub struct BenchResult {
+    /// Scene name.
+    pub scene: String,
+    /// The device.
+    pub adapter: String,
+    /// Particles.
+    pub particles: usize,
+    /// Inter-particle contacts.
+    pub contacts: usize,
+    /// Shear directions present.
+    pub shear: bool,
+    /// Rotations integrated.
+    pub rotation: bool,
+    /// Timed steps.
+    pub steps: u64,
+    /// Wall time of the timed steps, s.
+    pub wall_s: f64,
+    /// Contacts × steps / wall time.
+    pub contact_updates_per_s: f64,
+}
+
+/// Benchmark `steps` steps of a specimen scene on the CPU reference.
+pub fn run(scene: &Scene, steps: u64) -> Result<BenchResult> {
+    let SceneKind::Specimen(spec) = &scene.kind else {
+        return Err(Error::Usage(format!(
+            "bench: {} is a two-particle scene; benchmarks time specimen scenes",
+            scene.name
+        )));
+    };
+    let (_, model) = super::specimen::prepare(scene, spec, true)?;
+    let mut st = CpuStepper::new(model);
+    for _ in 0..WARM_UP_STEPS {
+        st.step();
+    }
+    let t0 = Instant::now();
+    for _ in 0..steps {
+        st.step();
+    }
+    let wall_s = t0.elapsed().as_secs_f64();
+    let m = &st.model;
+    Ok(BenchResult {
+        scene: scene.name.clone(),
+        adapter: cpu_adapter(),
+        particles: m.particles(),
+        contacts: m.contacts(),
+        shear: m.shear,
+        rotation: m.dynamics.rotation,
+        steps,
+        wall_s,
+        contact_updates_per_s: m.contacts() as f64 * steps as f64 / wall_s.max(1e-12),
+    })
+}

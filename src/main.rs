@@ -189,7 +189,12 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             println!("particles: {}", b.particles);
             println!("contacts: {}", b.contacts);
             println!("shear: {}, rotation: {}", b.shear, b.rotation);
-            println!("steps: {} in {:.3} s ({:.1} steps/s)", b.steps, b.wall_s, b.steps as f64 / b.wall_s);
+            println!(
+                "steps: {} in {:.3} s ({:.1} steps/s)",
+                b.steps,
+                b.wall_s,
+                b.steps as f64 / b.wall_s
+            );
             if let Some(dir) = out {
                 gkdem::output::create_dir(&dir)?;
                 gkdem::output::write_json(&dir.join("bench.json"), &b)?;

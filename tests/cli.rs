@@ -116,3 +116,186 @@ fn paper_scheme_with_dt_beyond_a_retardation_time_warns() {
     let o = gkdem().arg("check").arg(&scene).output().expect("spawn");
     assert!(!String::from_utf8_lossy(&o.stderr).contains("warning"));
 }
+
+/// A small notched mastic scene for end-to-end specimen runs.
+fn small_specimen_args() -> Vec<String> {
+    [
+        "specimen.width=\"12 mm\"",
+        "specimen.height=\"16 mm\"",
+        "specimen.notch_depth=\"2 mm\"",
+        "specimen.notch_height=\"2 mm\"",
+        "loading.velocity=\"0.5 m/s\"",
+    ]
+    .iter()
+    .flat_map(|s| ["--set".to_string(), s.to_string()])
+    .collect()
+}
+
+#[test]
+fn specimen_run_writes_every_output_and_the_summary_keys() {
+    let out = tempfile::tempdir().expect("tempdir");
+    let o = gkdem()
+        .args(["run", "--quiet", "--backend", "cpu", "--out"])
+        .arg(out.path())
+        .arg(root().join("scenarios/paper/mastic/reduced_gk_brittle.toml"))
+        .args(small_specimen_args())
+        .args(["--set", "time.end_strain=0.0005"])
+        .output()
+        .expect("spawn");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in [
+        "stress_strain.csv",
+        "summary.json",
+        "stress_strain.png",
+        "damage_map.png",
+        "run.mcap",
+    ] {
+        assert!(out.path().join(f).is_file(), "{f} missing");
+    }
+    let vtk: Vec<_> = std::fs::read_dir(out.path().join("vtk"))
+        .expect("vtk folder")
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().to_string())
+        .collect();
+    assert!(vtk.iter().any(|f| f.starts_with("particles_")));
+    assert!(vtk.iter().any(|f| f.starts_with("contacts_")));
+    let s: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.path().join("summary.json")).expect("summary"),
+    )
+    .expect("json");
+    for key in [
+        "peak_stress_pa",
+        "peak_stress_net_pa",
+        "contacts_by_type",
+        "table10_whole",
+        "table10_notch_zone",
+        "dt_critical_s",
+        "mass_scaling",
+        "contact_updates_per_s",
+    ] {
+        assert!(s.get(key).is_some(), "summary.json lacks {key}");
+    }
+    // Net section = (12 − 2·2) mm of 12 mm: the net stress is 1.5× the gross.
+    let ratio = s["peak_stress_net_pa"].as_f64().expect("net")
+        / s["peak_stress_pa"].as_f64().expect("gross");
+    assert!((ratio - 1.5).abs() < 1e-9, "net/gross {ratio}");
+    // The MCAP file starts and ends with its magic.
+    let mcap = std::fs::read(out.path().join("run.mcap")).expect("mcap");
+    assert!(mcap.starts_with(b"\x89MCAP0\r\n") && mcap.ends_with(b"\x89MCAP0\r\n"));
+    let csv = std::fs::read_to_string(out.path().join("stress_strain.csv")).expect("csv");
+    let header = csv.lines().next().expect("header");
+    for col in [
+        "stress_net_pa",
+        "damage_mastic_mastic",
+        "damage_notch_zone",
+        "broken",
+    ] {
+        assert!(header.contains(col), "CSV lacks {col}");
+    }
+}
+
+#[test]
+fn a_time_step_beyond_the_critical_one_is_refused_with_both_numbers() {
+    let o = gkdem()
+        .args(["run", "--quiet", "--backend", "cpu"])
+        .arg(root().join("scenarios/paper/mastic/reduced_gk_brittle.toml"))
+        .args(small_specimen_args())
+        .args(["--set", "time.dt=\"2e-6 s\""])
+        .output()
+        .expect("spawn");
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("time.dt") && err.contains("Δt_c") && err.contains("particle"),
+        "{err}"
+    );
+}
+
+#[test]
+fn bench_prints_contact_updates_per_second_last() {
+    let o = gkdem()
+        .args(["bench", "--backend", "cpu", "--steps", "20"])
+        .arg(root().join("scenarios/paper/mastic/reduced_gk_brittle.toml"))
+        .args(small_specimen_args())
+        .output()
+        .expect("spawn");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = String::from_utf8_lossy(&o.stdout);
+    let last = out.lines().last().expect("output");
+    let v: f64 = last
+        .strip_prefix("contact_updates_per_s: ")
+        .expect("last line")
+        .parse()
+        .expect("a number");
+    assert!(v > 0.0);
+}
+
+/// Ctrl-C writes a checkpoint and the outputs, exits 130, and `gkdem resume`
+/// finishes the run.
+#[cfg(unix)]
+#[test]
+fn interrupt_checkpoints_and_resume_finishes() {
+    let out = tempfile::tempdir().expect("tempdir");
+    let mut child = gkdem()
+        .args(["run", "--quiet", "--backend", "cpu", "--out"])
+        .arg(out.path())
+        .arg(root().join("scenarios/paper/mastic/reduced_gk_brittle.toml"))
+        .args(small_specimen_args())
+        // Long enough to still be running when interrupted.
+        .args([
+            "--set",
+            "time.end_strain=0.05",
+            "--set",
+            "time.stop_below_peak_fraction=0.0",
+        ])
+        .spawn()
+        .expect("spawn");
+    // Wait until stepping has begun (the CSV is written within a minute,
+    // the VTK folder at the first step).
+    let t0 = std::time::Instant::now();
+    while !out.path().join("vtk").is_dir() && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(status.success());
+    let code = child.wait().expect("wait").code();
+    assert_eq!(code, Some(130));
+    for f in [
+        "checkpoint.bin",
+        "stress_strain.csv",
+        "summary.json",
+        "run.mcap",
+    ] {
+        assert!(out.path().join(f).is_file(), "{f} missing after Ctrl-C");
+    }
+    let s: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.path().join("summary.json")).expect("summary"),
+    )
+    .expect("json");
+    assert!(s["end_reason"]
+        .as_str()
+        .expect("reason")
+        .contains("interrupted"));
+    let o = gkdem()
+        .args(["resume", "--quiet"])
+        .arg(out.path())
+        .output()
+        .expect("spawn");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.path().join("summary.json")).expect("summary"),
+    )
+    .expect("json");
+    assert!(
+        s["end_reason"]
+            .as_str()
+            .expect("reason")
+            .contains("end_strain"),
+        "{}",
+        s["end_reason"]
+    );
+}

@@ -35,14 +35,16 @@ fn law(kind: LawKind, gk: GkParameters, damage: Damage, shear_ratio: f64) -> Con
         shear_ratio,
         damage,
         friction: 0.5,
+        inv_shear_ratio: if shear_ratio > 0.0 {
+            1.0 / shear_ratio
+        } else {
+            0.0
+        },
     }
 }
 
 fn geom() -> ContactGeometry {
-    ContactGeometry {
-        scale: SCALE,
-        area: AREA,
-    }
+    ContactGeometry::new(SCALE, AREA)
 }
 
 fn normal(du: f64) -> ContactIncrement {

@@ -52,9 +52,8 @@ pub fn write(path: &Path, meta: &serde_json::Value, state: &State) -> Result<()>
 /// Read a checkpoint: its metadata and state.
 pub fn read(path: &Path) -> Result<(serde_json::Value, State)> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    parse(&bytes).map_err(|m| {
-        Error::Run(format!("{}: not a usable checkpoint: {m}", path.display()))
-    })
+    parse(&bytes)
+        .map_err(|m| Error::Run(format!("{}: not a usable checkpoint: {m}", path.display())))
 }
 
 fn parse(bytes: &[u8]) -> std::result::Result<(serde_json::Value, State), String> {

@@ -177,6 +177,52 @@ impl CpuStepper {
         &self.out
     }
 
+    /// The net force on every particle from the last step's contact forces
+    /// and the wall springs at positions `x` with the top wall at `wall` (m):
+    /// the gather of the particle pass, without damping or integration
+    /// (verification: equilibrium checks).
+    pub fn gather_forces(&self, x: &[[f64; 3]], wall: f64) -> Vec<[f64; 3]> {
+        let m = &self.model;
+        (0..m.particles())
+            .map(|p| {
+                let mut f = [0.0; 3];
+                for &e in &m.csr[m.csr_start[p] as usize..m.csr_start[p + 1] as usize] {
+                    let o = &self.out[(e & !SIDE_J) as usize];
+                    let sign = if e & SIDE_J != 0 { -1.0 } else { 1.0 };
+                    for q in 0..3 {
+                        f[q] += sign * o.force[q];
+                    }
+                }
+                let uz = x[p][2] - m.reference[p][2];
+                f[2] += -m.k_bottom[p] * uz + m.k_top[p] * (wall - uz);
+                f
+            })
+            .collect()
+    }
+
+    /// Elastic energy stored in the contacts and wall springs at positions
+    /// `x` with the top wall at `wall`, J. Exact for the elastic laws
+    /// (`½F²/k` per direction); the GK laws' dashpots store nothing, so this
+    /// is a lower bound there.
+    pub fn elastic_energy(&self, x: &[[f64; 3]], wall: f64) -> f64 {
+        let m = &self.model;
+        let mut e = 0.0;
+        for (c, st) in self.state.contacts.iter().enumerate() {
+            let law = m.law(c);
+            let k_n = law.gk.maxwell_stiffness(m.geom[c].scale);
+            e += 0.5 * st.normal.force[0] * st.normal.force[0] / k_n;
+            if law.has_shear() {
+                let k_s = k_n * law.shear_ratio;
+                e += 0.5 * dot(st.shear.force, st.shear.force) / k_s;
+            }
+        }
+        for p in 0..m.particles() {
+            let uz = x[p][2] - m.reference[p][2];
+            e += 0.5 * m.k_bottom[p] * uz * uz + 0.5 * m.k_top[p] * (wall - uz) * (wall - uz);
+        }
+        e
+    }
+
     /// Advance one step. Returns the wall forces at the step's start time
     /// (the load-cell reading at `t_n`).
     pub fn step(&mut self) -> WallForces {
@@ -254,20 +300,15 @@ fn contact_kernel<const SHEAR: bool, const ROT: bool>(
             }
         }
         let vn = dot(vrel, n);
-        let mut inc = ContactIncrement {
-            normal: vn * dt,
-            shear: [0.0; 3],
-        };
         let law = m.law(c);
-        if SHEAR {
-            inc.shear = [
-                (vrel[0] - vn * n[0]) * dt,
-                (vrel[1] - vn * n[1]) * dt,
-                (vrel[2] - vn * n[2]) * dt,
-            ];
-            st.rotate_shear(n, law.gk.n_kelvin);
+        // The law's Kelvin count as a constant: unrolled GK loops.
+        match law.gk.n_kelvin {
+            0 => contact_law::<SHEAR, 0>(law, &m.geom[c], st, n, vrel, vn, dt),
+            1 => contact_law::<SHEAR, 1>(law, &m.geom[c], st, n, vrel, vn, dt),
+            2 => contact_law::<SHEAR, 2>(law, &m.geom[c], st, n, vrel, vn, dt),
+            3 => contact_law::<SHEAR, 3>(law, &m.geom[c], st, n, vrel, vn, dt),
+            _ => contact_law::<SHEAR, 4>(law, &m.geom[c], st, n, vrel, vn, dt),
         }
-        step_contact_with::<SHEAR>(law, &m.geom[c], st, &inc);
         let f_n = st.normal.force[0];
         let mut f = [n[0] * f_n, n[1] * f_n, n[2] * f_n];
         if SHEAR {
@@ -282,6 +323,32 @@ fn contact_kernel<const SHEAR: bool, const ROT: bool>(
             o.torque_j = [nf[0] * a_j, nf[1] * a_j, nf[2] * a_j];
         }
     }
+}
+
+/// Rotate the shear history, then step the law with this step's increments.
+#[inline(always)]
+fn contact_law<const SHEAR: bool, const K: usize>(
+    law: &crate::law::ContactLaw,
+    geom: &crate::law::ContactGeometry,
+    st: &mut ContactState,
+    n: [f64; 3],
+    vrel: [f64; 3],
+    vn: f64,
+    dt: f64,
+) {
+    let mut inc = ContactIncrement {
+        normal: vn * dt,
+        shear: [0.0; 3],
+    };
+    if SHEAR {
+        inc.shear = [
+            (vrel[0] - vn * n[0]) * dt,
+            (vrel[1] - vn * n[1]) * dt,
+            (vrel[2] - vn * n[2]) * dt,
+        ];
+        st.rotate_shear(n, K);
+    }
+    step_contact_with::<SHEAR, K>(law, geom, st, &inc);
 }
 
 /// Cundall's local damping of one component: `F − α·|F|·sign(v)`.

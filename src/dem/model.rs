@@ -118,13 +118,100 @@ fn scale(m: &ContactModel, area: f64, length: f64) -> f64 {
     m.adjustment * area / length
 }
 
+/// Interleave the low 21 bits of three integers (a Morton code).
+fn morton(c: [u32; 3]) -> u64 {
+    fn spread(v: u32) -> u64 {
+        let mut x = u64::from(v) & 0x1f_ffff;
+        x = (x | x << 32) & 0x1f00000000ffff;
+        x = (x | x << 16) & 0x1f0000ff0000ff;
+        x = (x | x << 8) & 0x100f00f00f00f00f;
+        x = (x | x << 4) & 0x10c30c30c30c30c3;
+        (x | x << 2) & 0x1249249249249249
+    }
+    spread(c[0]) | spread(c[1]) << 1 | spread(c[2]) << 2
+}
+
+/// Particles in Morton (Z-curve) order of their centres: neighbours sit
+/// close in memory, so the contact pass's gathers of both particles hit the
+/// cache. Returns the new index of every specimen particle.
+fn spatial_order(specimen: &Specimen) -> Vec<u32> {
+    let size = specimen.spec.size;
+    let cell = specimen
+        .radii
+        .iter()
+        .fold(f64::INFINITY, |a, &r| a.min(r))
+        .max(1e-12);
+    let mut keyed: Vec<(u64, u32)> = specimen
+        .centres
+        .iter()
+        .enumerate()
+        .map(|(p, c)| {
+            let q = [0, 1, 2].map(|k| ((c[k].clamp(0.0, size[k]) / cell) as u32).min(0x1f_ffff));
+            (morton(q), p as u32)
+        })
+        .collect();
+    keyed.sort_unstable();
+    let mut new_index = vec![0u32; keyed.len()];
+    for (new, &(_, old)) in keyed.iter().enumerate() {
+        new_index[old as usize] = new as u32;
+    }
+    new_index
+}
+
 /// Build the model of `scene` on `specimen`.
 pub fn build(scene: &Scene, specimen: &Specimen) -> Result<Model> {
+    let order = spatial_order(specimen);
+    build_in_order(scene, &reordered(specimen, &order))
+}
+
+/// The specimen with its particles renumbered by `new_index`, contacts
+/// with `i < j` and sorted by `(i, j)`.
+fn reordered(s: &Specimen, new_index: &[u32]) -> Specimen {
+    let n = s.centres.len();
+    let mut old_of = vec![0usize; n];
+    for (old, &new) in new_index.iter().enumerate() {
+        old_of[new as usize] = old;
+    }
+    let mut contacts = s.contacts.clone();
+    for c in &mut contacts {
+        let (a, b) = (new_index[c.i as usize], new_index[c.j as usize]);
+        if a > b {
+            // The normal points from i to j: flip it with the pair.
+            c.normal = c.normal.map(|v| -v);
+            c.i = b;
+            c.j = a;
+        } else {
+            c.i = a;
+            c.j = b;
+        }
+    }
+    contacts.sort_by_key(|c| (c.i, c.j));
+    let mut walls = s.wall_contacts.clone();
+    for w in &mut walls {
+        w.particle = new_index[w.particle as usize];
+    }
+    walls.sort_by_key(|w| (w.particle, w.top));
+    Specimen {
+        spec: s.spec.clone(),
+        centres: old_of.iter().map(|&o| s.centres[o]).collect(),
+        radii: old_of.iter().map(|&o| s.radii[o]).collect(),
+        phases: old_of.iter().map(|&o| s.phases[o]).collect(),
+        contacts,
+        wall_contacts: walls,
+        stats: s.stats.clone(),
+    }
+}
+
+fn build_in_order(scene: &Scene, specimen: &Specimen) -> Result<Model> {
     let file = scene.source.display().to_string();
     let dynamics = scene.dynamics;
     let n = specimen.centres.len();
     if n == 0 {
-        return Err(Error::scene(&file, "specimen", "the specimen has no particles"));
+        return Err(Error::scene(
+            &file,
+            "specimen",
+            "the specimen has no particles",
+        ));
     }
     let c = &scene.contacts;
     let models: [Option<&ContactModel>; 3] = [
@@ -181,10 +268,10 @@ pub fn build(scene: &Scene, specimen: &Specimen) -> Result<Model> {
         let li = law_index(ct.kind);
         let model = models[li as usize].expect("checked above");
         pair.push([ct.i, ct.j]);
-        geom.push(ContactGeometry {
-            scale: scale(model, ct.area, ct.length),
-            area: ct.area,
-        });
+        geom.push(ContactGeometry::new(
+            scale(model, ct.area, ct.length),
+            ct.area,
+        ));
         law_of.push(li);
         kind.push(ct.kind);
         notch_zone.push(ct.notch_zone);
@@ -230,7 +317,11 @@ pub fn build(scene: &Scene, specimen: &Specimen) -> Result<Model> {
     let mut k_top = vec![0.0; n];
     if !specimen.wall_contacts.is_empty() {
         let wm = wall_model.ok_or_else(|| {
-            Error::scene(&file, "contacts.wall", "missing section: the specimen has wall contacts")
+            Error::scene(
+                &file,
+                "contacts.wall",
+                "missing section: the specimen has wall contacts",
+            )
         })?;
         for w in &specimen.wall_contacts {
             let p = w.particle as usize;
@@ -269,8 +360,9 @@ pub fn build(scene: &Scene, specimen: &Specimen) -> Result<Model> {
         }
     }
     let top_particles: Vec<u32> = (0..n as u32).filter(|&p| k_top[p as usize] > 0.0).collect();
-    let bottom_particles: Vec<u32> =
-        (0..n as u32).filter(|&p| k_bottom[p as usize] > 0.0).collect();
+    let bottom_particles: Vec<u32> = (0..n as u32)
+        .filter(|&p| k_bottom[p as usize] > 0.0)
+        .collect();
     // Δt_c = min_p 2·sqrt(m_p/Σk) with the instantaneous stiffness κ_m.
     let mut k_sum: Vec<f64> = (0..n).map(|p| k_bottom[p] + k_top[p]).collect();
     for (ci, p) in pair.iter().enumerate() {

@@ -75,6 +75,8 @@ pub struct ContactLaw {
     pub damage: Damage,
     /// Friction coefficient of the broken (or cohesionless) state.
     pub friction: f64,
+    /// `1/α` (0 without shear), kept so the step divides nothing by α.
+    pub inv_shear_ratio: f64,
 }
 
 impl ContactLaw {
@@ -97,6 +99,19 @@ pub struct ContactGeometry {
     pub scale: f64,
     /// Contact area A_c, m².
     pub area: f64,
+    /// `1/s`, 1/m (the history update divides by the scale every step).
+    pub inv_scale: f64,
+}
+
+impl ContactGeometry {
+    /// The geometry of a contact of stiffness scale `scale` (m) and area `area` (m²).
+    pub fn new(scale: f64, area: f64) -> Self {
+        Self {
+            scale,
+            area,
+            inv_scale: 1.0 / scale,
+        }
+    }
 }
 
 /// Displacement increments of one step at the contact point, m.
@@ -213,8 +228,9 @@ pub fn rotate_into_plane(v: [f64; 3], n: [f64; 3]) -> [f64; 3] {
     let dot = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
     let p = [v[0] - dot * n[0], v[1] - dot * n[1], v[2] - dot * n[2]];
     // |v|/|p| = 1/sqrt(1 − ε) with ε = dot²/|v|². A step turns the normal by
-    // a tiny angle, so ε ~ 1e-10: the series 1 + ε/2 + 3ε²/8 is then exact
-    // to rounding (next term 5ε³/16 < 4e-19), with no square root.
+    // a tiny angle, so ε ~ 1e-12: the series 1 + ε/2 + 3ε²/8 is then exact
+    // to rounding (next term 5ε³/16 < 4e-19 at the 1e-6 cut), with no
+    // square root.
     let eps = dot * dot / len2;
     let s = if eps < 1e-6 {
         1.0 + eps * (0.5 + 0.375 * eps)
@@ -230,6 +246,7 @@ pub fn rotate_into_plane(v: [f64; 3], n: [f64; 3]) -> [f64; 3] {
 
 impl ContactState {
     /// Rotate every shear history vector into the current contact plane.
+    #[inline(always)]
     pub fn rotate_shear(&mut self, n: [f64; 3], n_kelvin: usize) {
         self.shear.force = rotate_into_plane(self.shear.force, n);
         for i in 0..n_kelvin {
@@ -248,17 +265,25 @@ pub fn step(
     st: &mut ContactState,
     inc: &ContactIncrement,
 ) -> StepEvent {
-    if law.has_shear() {
-        step_with::<true>(law, geom, st, inc)
-    } else {
-        step_with::<false>(law, geom, st, inc)
+    match (law.has_shear(), law.gk.n_kelvin) {
+        (true, 0) => step_with::<true, 0>(law, geom, st, inc),
+        (true, 1) => step_with::<true, 1>(law, geom, st, inc),
+        (true, 2) => step_with::<true, 2>(law, geom, st, inc),
+        (true, 3) => step_with::<true, 3>(law, geom, st, inc),
+        (true, _) => step_with::<true, 4>(law, geom, st, inc),
+        (false, 0) => step_with::<false, 0>(law, geom, st, inc),
+        (false, 1) => step_with::<false, 1>(law, geom, st, inc),
+        (false, 2) => step_with::<false, 2>(law, geom, st, inc),
+        (false, 3) => step_with::<false, 3>(law, geom, st, inc),
+        (false, _) => step_with::<false, 4>(law, geom, st, inc),
     }
 }
 
-/// [`step`] with the shear direction decided at compile time: `SHEAR` must
-/// equal `law.has_shear()` (the stepper monomorphises its hot loop on it).
+/// [`step`] with the shear direction and the number of Kelvin units decided
+/// at compile time: `SHEAR` must equal `law.has_shear()` and `K` must equal
+/// `law.gk.n_kelvin` (the stepper monomorphises its hot loop on both).
 #[inline(always)]
-pub fn step_with<const SHEAR: bool>(
+pub fn step_with<const SHEAR: bool, const K: usize>(
     law: &ContactLaw,
     geom: &ContactGeometry,
     st: &mut ContactState,
@@ -271,20 +296,22 @@ pub fn step_with<const SHEAR: bool>(
         st.shear_displacement = add3(st.shear_displacement, inc.shear);
     }
     if st.broken || matches!(law.damage, Damage::NoCohesion) {
-        frictional_step::<SHEAR>(law, geom, st, old_opening, inc);
+        frictional_step::<SHEAR, K>(law, geom, st, old_opening, inc);
         return StepEvent::None;
     }
     let (s_n, s_s) = scales(law, geom);
-    let df_n = law.gk.trial_increment(&st.normal, s_n, [inc.normal])[0];
+    let df_n = law
+        .gk
+        .trial_increment_k::<_, K>(&st.normal, s_n, [inc.normal])[0];
     let df_s = if shear {
-        law.gk.trial_increment(&st.shear, s_s, inc.shear)
+        law.gk.trial_increment_k::<_, K>(&st.shear, s_s, inc.shear)
     } else {
         [0.0; 3]
     };
     match law.damage {
         // NoCohesion took the frictional path above.
         Damage::None | Damage::NoCohesion => {
-            commit::<SHEAR>(law, st, s_n, s_s, df_n, df_s);
+            commit::<SHEAR, K>(law, geom, st, df_n, df_s);
             StepEvent::None
         }
         Damage::Brittle(strength) => {
@@ -293,17 +320,23 @@ pub fn step_with<const SHEAR: bool>(
             if breaks(&strength, geom.area, f_n, norm3(f_s), shear) {
                 st.broken = true;
                 st.damage = 1.0;
-                on_break::<SHEAR>(law, geom, st, df_n, df_s);
+                on_break::<SHEAR, K>(law, geom, st, df_n, df_s);
                 StepEvent::Broke
             } else {
-                commit::<SHEAR>(law, st, s_n, s_s, df_n, df_s);
+                commit::<SHEAR, K>(law, geom, st, df_n, df_s);
                 StepEvent::None
             }
         }
         Damage::Bilinear(strength, energy) => {
-            bilinear_step::<SHEAR>(law, geom, st, strength, energy, df_n, df_s)
+            bilinear_step::<SHEAR, K>(law, geom, st, strength, energy, df_n, df_s)
         }
     }
+}
+
+/// `1/s_s` of a contact, 1/m, from the stored inverses (no division).
+#[inline(always)]
+fn inv_shear_scale(law: &ContactLaw, geom: &ContactGeometry) -> f64 {
+    geom.inv_scale * law.inv_shear_ratio
 }
 
 /// Normal and shear stiffness scales of a contact, m.
@@ -314,15 +347,23 @@ fn scales(law: &ContactLaw, geom: &ContactGeometry) -> (f64, f64) {
 
 /// Advance both directions' histories with the applied increments.
 #[inline(always)]
-fn commit<const SHEAR: bool>(law: &ContactLaw, st: &mut ContactState, s_n: f64, s_s: f64, df_n: f64, df_s: [f64; 3]) {
-    law.gk.commit(&mut st.normal, 1.0 / s_n, [df_n]);
+fn commit<const SHEAR: bool, const K: usize>(
+    law: &ContactLaw,
+    geom: &ContactGeometry,
+    st: &mut ContactState,
+    df_n: f64,
+    df_s: [f64; 3],
+) {
+    law.gk
+        .commit_k::<_, K>(&mut st.normal, geom.inv_scale, [df_n]);
     if SHEAR {
-        law.gk.commit(&mut st.shear, 1.0 / s_s, df_s);
+        law.gk
+            .commit_k::<_, K>(&mut st.shear, inv_shear_scale(law, geom), df_s);
     }
 }
 
 #[inline(always)]
-fn bilinear_step<const SHEAR: bool>(
+fn bilinear_step<const SHEAR: bool, const K: usize>(
     law: &ContactLaw,
     geom: &ContactGeometry,
     st: &mut ContactState,
@@ -365,7 +406,7 @@ fn bilinear_step<const SHEAR: bool>(
     if st.damage >= 1.0 {
         st.broken = true;
         st.damage = 1.0;
-        on_break::<SHEAR>(law, geom, st, df_n, df_s);
+        on_break::<SHEAR, K>(law, geom, st, df_n, df_s);
         return StepEvent::Broke;
     }
     let intact = 1.0 - st.damage;
@@ -381,7 +422,7 @@ fn bilinear_step<const SHEAR: bool>(
         let f_s_max = strength.shear_strength(area, intact, st.normal.force[0] + df_n);
         df_s = capped_shear_increment(st.shear.force, df_s, f_s_max);
     }
-    commit::<SHEAR>(law, st, s_n, s_s, df_n, df_s);
+    commit::<SHEAR, K>(law, geom, st, df_n, df_s);
     StepEvent::None
 }
 
@@ -411,7 +452,7 @@ fn capped_shear_increment(f_s: [f64; 3], df_s: [f64; 3], limit: f64) -> [f64; 3]
 /// becomes frictional, as the paper says ("under compression … pure
 /// friction"); SPEC §5.4 governs every later step.
 #[inline(always)]
-fn on_break<const SHEAR: bool>(
+fn on_break<const SHEAR: bool, const K: usize>(
     law: &ContactLaw,
     geom: &ContactGeometry,
     st: &mut ContactState,
@@ -420,11 +461,12 @@ fn on_break<const SHEAR: bool>(
 ) {
     let f_n = st.normal.force[0] + df_n;
     if st.opening < 0.0 && f_n < 0.0 {
-        law.gk.commit(&mut st.normal, 1.0 / geom.scale, [df_n]);
+        law.gk
+            .commit_k::<_, K>(&mut st.normal, geom.inv_scale, [df_n]);
         if SHEAR {
-            let (_, s_s) = scales(law, geom);
             let df = capped_shear_increment(st.shear.force, df_s, law.friction * f_n.abs());
-            law.gk.commit(&mut st.shear, 1.0 / s_s, df);
+            law.gk
+                .commit_k::<_, K>(&mut st.shear, inv_shear_scale(law, geom), df);
         }
     } else {
         st.normal.clear();
@@ -437,7 +479,7 @@ fn on_break<const SHEAR: bool>(
 /// from zero history on the part of the increment below `u_n = 0`, tension is
 /// never carried, and shear is limited to `μ·|F_n|` (eq. 18).
 #[inline(always)]
-fn frictional_step<const SHEAR: bool>(
+fn frictional_step<const SHEAR: bool, const K: usize>(
     law: &ContactLaw,
     geom: &ContactGeometry,
     st: &mut ContactState,
@@ -451,7 +493,7 @@ fn frictional_step<const SHEAR: bool>(
     }
     let gk = &law.gk;
     let du_n = st.opening - old_opening.min(0.0);
-    let df_n = gk.trial_increment(&st.normal, geom.scale, [du_n])[0];
+    let df_n = gk.trial_increment_k::<_, K>(&st.normal, geom.scale, [du_n])[0];
     let f_n = st.normal.force[0] + df_n;
     if f_n >= 0.0 {
         // Separating while still geometrically closed: no tension.
@@ -459,11 +501,11 @@ fn frictional_step<const SHEAR: bool>(
         st.shear.clear();
         return;
     }
-    gk.commit(&mut st.normal, 1.0 / geom.scale, [df_n]);
+    gk.commit_k::<_, K>(&mut st.normal, geom.inv_scale, [df_n]);
     if SHEAR {
         let (_, s_s) = scales(law, geom);
-        let df_s = gk.trial_increment(&st.shear, s_s, inc.shear);
+        let df_s = gk.trial_increment_k::<_, K>(&st.shear, s_s, inc.shear);
         let df_s = capped_shear_increment(st.shear.force, df_s, law.friction * f_n.abs());
-        gk.commit(&mut st.shear, 1.0 / s_s, df_s);
+        gk.commit_k::<_, K>(&mut st.shear, inv_shear_scale(law, geom), df_s);
     }
 }

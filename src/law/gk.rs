@@ -261,6 +261,48 @@ impl GkCoefficients {
         df
     }
 
+    /// [`Self::trial_increment`] with `K = n_kelvin` known at compile time
+    /// (unrolled loops in the stepper's hot path).
+    #[inline(always)]
+    pub fn trial_increment_k<const D: usize, const K: usize>(
+        &self,
+        h: &GkHistory<D>,
+        scale: f64,
+        du: [f64; D],
+    ) -> [f64; D] {
+        debug_assert_eq!(K, self.n_kelvin);
+        let mut df = [0.0; D];
+        for d in 0..D {
+            let mut relax = 0.0;
+            for i in 0..K {
+                relax += self.a_minus_1[i] * h.kelvin[i][d];
+            }
+            df[d] = (scale * (du[d] - relax) - h.force[d] * self.b_old_sum) * self.inv_denominator;
+        }
+        df
+    }
+
+    /// [`Self::commit`] with `K = n_kelvin` known at compile time.
+    #[inline(always)]
+    pub fn commit_k<const D: usize, const K: usize>(
+        &self,
+        h: &mut GkHistory<D>,
+        inv_scale: f64,
+        df: [f64; D],
+    ) {
+        debug_assert_eq!(K, self.n_kelvin);
+        for d in 0..D {
+            let f = h.force[d];
+            for i in 0..K {
+                let u = h.kelvin[i][d];
+                h.kelvin[i][d] = u
+                    + self.a_minus_1[i] * u
+                    + (self.b_old[i] * f + self.b_inc[i] * df[d]) * inv_scale;
+            }
+            h.force[d] = f + df[d];
+        }
+    }
+
     /// Advance the history with the force increment `df` actually applied
     /// (the trial one, or a capped one: SPEC §5.2 force consistency).
     #[inline(always)]

@@ -9,8 +9,8 @@ mod gk;
 pub use bilinear::SofteningBranch;
 pub use brittle::breaks;
 pub use contact::{
-    rotate_into_plane, step as step_contact, step_with as step_contact_with, ContactGeometry, ContactIncrement, ContactLaw,
-    ContactState, Damage, LawKind, StepEvent, CONTACT_STATE_WORDS,
+    rotate_into_plane, step as step_contact, step_with as step_contact_with, ContactGeometry,
+    ContactIncrement, ContactLaw, ContactState, Damage, LawKind, StepEvent, CONTACT_STATE_WORDS,
 };
 pub use gk::{GkCoefficients, GkHistory, GkParameters, KelvinUnit, Scheme, MAX_KELVIN};
 

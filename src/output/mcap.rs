@@ -80,27 +80,38 @@ pub fn write_run(dir: &Path, samples: &[SpecimenSample], particles: usize, dt: f
         )
         .map_err(e)?;
         let meta = BTreeMap::new();
-        let s1 = w.add_schema("gkdem.StressStrain", "jsonschema", SAMPLE_SCHEMA.as_bytes()).map_err(e)?;
-        let c1 = w.add_channel(s1, "/stress_strain", "json", &meta).map_err(e)?;
-        let s2 = w.add_schema("gkdem.Damage", "jsonschema", DAMAGE_SCHEMA.as_bytes()).map_err(e)?;
+        let s1 = w
+            .add_schema("gkdem.StressStrain", "jsonschema", SAMPLE_SCHEMA.as_bytes())
+            .map_err(e)?;
+        let c1 = w
+            .add_channel(s1, "/stress_strain", "json", &meta)
+            .map_err(e)?;
+        let s2 = w
+            .add_schema("gkdem.Damage", "jsonschema", DAMAGE_SCHEMA.as_bytes())
+            .map_err(e)?;
         let c2 = w.add_channel(s2, "/damage", "json", &meta).map_err(e)?;
         let s3 = w
-            .add_schema("foxglove.PointCloud", "jsonschema", POINT_CLOUD_SCHEMA.as_bytes())
+            .add_schema(
+                "foxglove.PointCloud",
+                "jsonschema",
+                POINT_CLOUD_SCHEMA.as_bytes(),
+            )
             .map_err(e)?;
         let c3 = w.add_channel(s3, "/particles", "json", &meta).map_err(e)?;
         let mut seq = 0u32;
-        let mut put = |w: &mut mcap::Writer<&mut Cursor<Vec<u8>>>, ch: u16, t: u64, v: serde_json::Value| {
-            seq += 1;
-            w.write_to_known_channel(
-                &mcap::records::MessageHeader {
-                    channel_id: ch,
-                    sequence: seq,
-                    log_time: t,
-                    publish_time: t,
-                },
-                v.to_string().as_bytes(),
-            )
-        };
+        let mut put =
+            |w: &mut mcap::Writer<&mut Cursor<Vec<u8>>>, ch: u16, t: u64, v: serde_json::Value| {
+                seq += 1;
+                w.write_to_known_channel(
+                    &mcap::records::MessageHeader {
+                        channel_id: ch,
+                        sequence: seq,
+                        log_time: t,
+                        publish_time: t,
+                    },
+                    v.to_string().as_bytes(),
+                )
+            };
         let last_step = samples.last().map_or(0, |s| s.step);
         let clouds = clouds(dir, particles, last_step);
         let mut ci = 0;

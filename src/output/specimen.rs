@@ -106,7 +106,13 @@ impl Writer {
         }
         let _ = writeln!(t, "POINT_DATA {np}\nVECTORS displacement double");
         for (x, x0) in s.x.iter().zip(&m.reference) {
-            let _ = writeln!(t, "{:e} {:e} {:e}", x[0] - x0[0], x[1] - x0[1], x[2] - x0[2]);
+            let _ = writeln!(
+                t,
+                "{:e} {:e} {:e}",
+                x[0] - x0[0],
+                x[1] - x0[1],
+                x[2] - x0[2]
+            );
         }
         let _ = writeln!(t, "SCALARS radius double 1\nLOOKUP_TABLE default");
         for r in &m.radius {
@@ -135,7 +141,10 @@ impl Writer {
         for p in &m.pair {
             let _ = writeln!(t, "2 {} {}", p[0], p[1]);
         }
-        let _ = writeln!(t, "CELL_DATA {nc}\nSCALARS damage double 1\nLOOKUP_TABLE default");
+        let _ = writeln!(
+            t,
+            "CELL_DATA {nc}\nSCALARS damage double 1\nLOOKUP_TABLE default"
+        );
         for d in &damage {
             let _ = writeln!(t, "{d:e}");
         }
@@ -163,10 +172,7 @@ impl Writer {
 
     /// Rewrite `stress_strain.csv` from the samples.
     pub fn write_csv(&self, samples: &[SpecimenSample]) -> Result<()> {
-        write_atomic(
-            &self.dir.join("stress_strain.csv"),
-            csv(samples).as_bytes(),
-        )
+        write_atomic(&self.dir.join("stress_strain.csv"), csv(samples).as_bytes())
     }
 
     /// Write every end-of-run file.
@@ -228,10 +234,15 @@ pub fn csv(samples: &[SpecimenSample]) -> String {
     s
 }
 
-type DrawResult<DB> = std::result::Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+type DrawResult<DB> =
+    std::result::Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
 
 /// Stress (gross and net, MPa) and damage by type (%) against strain (%).
-fn curves(path: &Path, title: &str, samples: &[SpecimenSample]) -> std::result::Result<(), Box<dyn std::error::Error>> {
+fn curves(
+    path: &Path,
+    title: &str,
+    samples: &[SpecimenSample],
+) -> std::result::Result<(), Box<dyn std::error::Error>> {
     ensure_font();
     let root = BitMapBackend::new(path, (1000, 620)).into_drawing_area();
     root.fill(&WHITE)?;
@@ -245,7 +256,12 @@ fn draw_curves<DB: DrawingBackend>(
     title: &str,
     samples: &[SpecimenSample],
 ) -> DrawResult<DB> {
-    let x_max = samples.iter().map(|s| s.strain * 100.0).fold(0.0, f64::max).max(1e-9) * 1.02;
+    let x_max = samples
+        .iter()
+        .map(|s| s.strain * 100.0)
+        .fold(0.0, f64::max)
+        .max(1e-9)
+        * 1.02;
     let y_max = samples
         .iter()
         .map(|s| s.stress_net_pa.max(s.stress_gross_pa) / 1e6)
@@ -260,7 +276,11 @@ fn draw_curves<DB: DrawingBackend>(
         .iter()
         .flat_map(|s| s.damage.iter().copied().chain([s.damage_notch_zone]))
         .fold(0.0, f64::max);
-    let d_top = if d_max > 0.0 { (d_max * 100.0 * 1.1).min(105.0) } else { 1.0 };
+    let d_top = if d_max > 0.0 {
+        (d_max * 100.0 * 1.1).min(105.0)
+    } else {
+        1.0
+    };
     let mut chart = ChartBuilder::on(area)
         .caption(title, (FONT, 22))
         .margin(14)
@@ -286,7 +306,9 @@ fn draw_curves<DB: DrawingBackend>(
     let black = RGBColor(20, 20, 20);
     chart
         .draw_series(LineSeries::new(
-            samples.iter().map(|s| (s.strain * 100.0, s.stress_gross_pa / 1e6)),
+            samples
+                .iter()
+                .map(|s| (s.strain * 100.0, s.stress_gross_pa / 1e6)),
             black.stroke_width(2),
         ))?
         .label("stress, gross section")
@@ -294,17 +316,29 @@ fn draw_curves<DB: DrawingBackend>(
     let grey = RGBColor(130, 130, 130);
     chart
         .draw_series(LineSeries::new(
-            samples.iter().map(|s| (s.strain * 100.0, s.stress_net_pa / 1e6)),
+            samples
+                .iter()
+                .map(|s| (s.strain * 100.0, s.stress_net_pa / 1e6)),
             grey.stroke_width(1),
         ))?
         .label("stress, net section")
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], grey.stroke_width(1)));
-    let names = ["aggregate–aggregate", "aggregate–mastic", "mastic–mastic", "all", "notch zone"];
+    let names = [
+        "aggregate–aggregate",
+        "aggregate–mastic",
+        "mastic–mastic",
+        "all",
+        "notch zone",
+    ];
     for (k, name) in names.iter().enumerate() {
         let series: Vec<(f64, f64)> = samples
             .iter()
             .map(|s| {
-                let d = if k < 4 { s.damage[k] } else { s.damage_notch_zone };
+                let d = if k < 4 {
+                    s.damage[k]
+                } else {
+                    s.damage_notch_zone
+                };
                 (s.strain * 100.0, d * 100.0)
             })
             .collect();
@@ -315,7 +349,9 @@ fn draw_curves<DB: DrawingBackend>(
         chart
             .draw_secondary_series(DashedLineSeries::new(series, 6, 4, colour.stroke_width(2)))?
             .label(format!("damage, {name}"))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+            });
     }
     chart
         .configure_series_labels()
@@ -341,10 +377,20 @@ fn damage_map(
     ensure_font();
     let max_d = m.radius.iter().fold(0.0f64, |a, &r| a.max(2.0 * r));
     let layers = if size[1] > 6.0 * max_d { 3 } else { 1 };
-    let cell = (420u32, (420.0 * size[2] / size[0]).clamp(200.0, 900.0) as u32);
-    let root = BitMapBackend::new(path, (cell.0 * states.len() as u32, cell.1 * layers as u32 + 50)).into_drawing_area();
+    let cell = (
+        420u32,
+        (420.0 * size[2] / size[0]).clamp(200.0, 900.0) as u32,
+    );
+    let root = BitMapBackend::new(
+        path,
+        (cell.0 * states.len() as u32, cell.1 * layers as u32 + 50),
+    )
+    .into_drawing_area();
     root.fill(&WHITE)?;
-    let root = root.titled(&format!("{title}: contacts with D > {SEVERE_DAMAGE}"), (FONT, 20))?;
+    let root = root.titled(
+        &format!("{title}: contacts with D > {SEVERE_DAMAGE}"),
+        (FONT, 20),
+    )?;
     let rows = root.split_evenly((layers, states.len()));
     let type_colour = |t: ContactType| match t {
         ContactType::AggregateAggregate => RGBColor(44, 160, 44),
@@ -352,10 +398,19 @@ fn damage_map(
         _ => RGBColor(214, 39, 40),
     };
     for layer in 0..layers {
-        let (y0, y1) = (size[1] * layer as f64 / layers as f64, size[1] * (layer + 1) as f64 / layers as f64);
+        let (y0, y1) = (
+            size[1] * layer as f64 / layers as f64,
+            size[1] * (layer + 1) as f64 / layers as f64,
+        );
         for (col, (label, d)) in states.iter().enumerate() {
             let area = &rows[layer * states.len() + col];
-            let count = d.iter().enumerate().filter(|(c, &v)| f64::from(v) > SEVERE_DAMAGE && m.point[*c][1] >= y0 && m.point[*c][1] < y1).count();
+            let count = d
+                .iter()
+                .enumerate()
+                .filter(|(c, &v)| {
+                    f64::from(v) > SEVERE_DAMAGE && m.point[*c][1] >= y0 && m.point[*c][1] < y1
+                })
+                .count();
             let cap = if layers > 1 {
                 format!("{label}, y {:.1}–{:.1} mm: {count}", y0 * 1e3, y1 * 1e3)
             } else {
@@ -379,13 +434,20 @@ fn damage_map(
                 let g = RGBColor(200, 200, 200).filled();
                 chart.draw_series([
                     Rectangle::new([(0.0, zc - nh / 2.0), (nd, zc + nh / 2.0)], g),
-                    Rectangle::new([(size[0] * 1e3 - nd, zc - nh / 2.0), (size[0] * 1e3, zc + nh / 2.0)], g),
+                    Rectangle::new(
+                        [
+                            (size[0] * 1e3 - nd, zc - nh / 2.0),
+                            (size[0] * 1e3, zc + nh / 2.0),
+                        ],
+                        g,
+                    ),
                 ])?;
             }
             chart.draw_series(d.iter().enumerate().filter_map(|(c, &v)| {
                 let p = m.point[c];
-                (f64::from(v) > SEVERE_DAMAGE && p[1] >= y0 && p[1] < y1)
-                    .then(|| Circle::new((p[0] * 1e3, p[2] * 1e3), 2, type_colour(m.kind[c]).filled()))
+                (f64::from(v) > SEVERE_DAMAGE && p[1] >= y0 && p[1] < y1).then(|| {
+                    Circle::new((p[0] * 1e3, p[2] * 1e3), 2, type_colour(m.kind[c]).filled())
+                })
             }))?;
         }
     }

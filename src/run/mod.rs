@@ -1,7 +1,7 @@
 //! The driver: backend choice, the run itself, warnings, and its outputs.
 
-mod progress;
 pub mod bench;
+mod progress;
 pub mod specimen;
 mod two_particle;
 

@@ -131,7 +131,8 @@ pub struct SpecimenOptions {
 
 /// Build the stepper of a scene on its specimen, with the Δt check (SPEC §7).
 pub fn prepare(scene: &Scene, spec: &SpecimenSpec, quiet: bool) -> Result<(Specimen, Model)> {
-    let (specimen, cached) = crate::specimen::load_or_generate(spec, &crate::specimen::cache_dir())?;
+    let (specimen, cached) =
+        crate::specimen::load_or_generate(spec, &crate::specimen::cache_dir())?;
     let model = dem::build(scene, &specimen)?;
     let (dtc, p) = model.dt_critical;
     if !quiet {
@@ -184,7 +185,14 @@ fn plan(scene: &Scene, model: &Model, checkpoint_every: Option<u64>) -> Plan {
 }
 
 /// Run a specimen scene from the start.
-pub fn run(scene: &Scene, spec: &SpecimenSpec, opts: &RunOptions, sopts: &SpecimenOptions, out_dir: PathBuf, backend_note: Option<String>) -> Result<RunReport> {
+pub fn run(
+    scene: &Scene,
+    spec: &SpecimenSpec,
+    opts: &RunOptions,
+    sopts: &SpecimenOptions,
+    out_dir: PathBuf,
+    backend_note: Option<String>,
+) -> Result<RunReport> {
     let (specimen, model) = prepare(scene, spec, opts.quiet)?;
     let stepper = CpuStepper::new(model);
     let book = Book {
@@ -205,7 +213,16 @@ pub fn run(scene: &Scene, spec: &SpecimenSpec, opts: &RunOptions, sopts: &Specim
     if vtk_dir.is_dir() {
         std::fs::remove_dir_all(&vtk_dir).map_err(|e| Error::io(&vtk_dir, e))?;
     }
-    drive(scene, &specimen, stepper, book, opts, sopts, out_dir, backend_note)
+    drive(
+        scene,
+        &specimen,
+        stepper,
+        book,
+        opts,
+        sopts,
+        out_dir,
+        backend_note,
+    )
 }
 
 /// Continue the run whose checkpoint is in `dir` (`gkdem resume DIR`).
@@ -224,7 +241,10 @@ pub fn resume(dir: &Path, opts: &RunOptions, stop_after: Option<u64>) -> Result<
     let value = crate::scene::parse_toml(&meta.scene_file, &meta.scene_toml)?;
     let scene = crate::scene::from_value(&file, value)?;
     let crate::scene::SceneKind::Specimen(spec) = &scene.kind else {
-        return Err(Error::Run(format!("{}: the checkpoint's scene is not a specimen scene", path.display())));
+        return Err(Error::Run(format!(
+            "{}: the checkpoint's scene is not a specimen scene",
+            path.display()
+        )));
     };
     if spec.cache_key() != meta.specimen_key {
         return Err(Error::Run(format!(
@@ -235,7 +255,10 @@ pub fn resume(dir: &Path, opts: &RunOptions, stop_after: Option<u64>) -> Result<
         )));
     }
     let (specimen, model) = prepare(&scene, spec, opts.quiet)?;
-    if model.particles() != state.x.len() || model.contacts() != state.contacts.len() || model.dt != meta.dt_s {
+    if model.particles() != state.x.len()
+        || model.contacts() != state.contacts.len()
+        || model.dt != meta.dt_s
+    {
         return Err(Error::Run(format!(
             "{}: checkpoint has {} particles and {} contacts, the specimen {} and {}",
             path.display(),
@@ -254,9 +277,19 @@ pub fn resume(dir: &Path, opts: &RunOptions, stop_after: Option<u64>) -> Result<
         scene_toml: meta.scene_toml,
         stop_after,
     };
-    let note = (opts.backend == super::Backend::Auto)
-        .then(|| "the GPU path is not built into this version; ran on the CPU reference".to_string());
-    drive(&scene, &specimen, stepper, book, opts, &sopts, dir.to_path_buf(), note)
+    let note = (opts.backend == super::Backend::Auto).then(|| {
+        "the GPU path is not built into this version; ran on the CPU reference".to_string()
+    });
+    drive(
+        &scene,
+        &specimen,
+        stepper,
+        book,
+        opts,
+        &sopts,
+        dir.to_path_buf(),
+        note,
+    )
 }
 
 fn read_peak_damage(dir: &Path, n: usize) -> Vec<f32> {
@@ -315,7 +348,12 @@ fn watchdog(st: &CpuStepper, ke0: f64) -> std::result::Result<(), String> {
     let budget = s.wall_work.abs() + ke0;
     if ke > 2.0 * budget + 1e-18 {
         let (p, e) = (0..st.model.particles())
-            .map(|p| (p, 0.5 * st.model.mass[p] * s.v[p].iter().map(|c| c * c).sum::<f64>()))
+            .map(|p| {
+                (
+                    p,
+                    0.5 * st.model.mass[p] * s.v[p].iter().map(|c| c * c).sum::<f64>(),
+                )
+            })
             .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
         return Err(format!(
             "watchdog at step {step}: kinetic energy {ke:.4e} J exceeds twice the energy put in ({budget:.4e} J): \
@@ -349,7 +387,11 @@ fn drive(
         }
     }
     let mut out = output::specimen::Writer::new(&out_dir, scene, &st.model, specimen)?;
-    let ke0 = if st.state.step == 0 { st.kinetic_energy() } else { book.samples.first().map_or(0.0, |s| s.kinetic_energy_j) };
+    let ke0 = if st.state.step == 0 {
+        st.kinetic_energy()
+    } else {
+        book.samples.first().map_or(0.0, |s| s.kinetic_energy_j)
+    };
     let start_step = st.state.step;
     let mut progress = Progress::new(plan.total_steps, &scene.name, opts.quiet);
     progress.set(start_step);
@@ -380,7 +422,9 @@ fn drive(
             && book.peak_gross > 0.0
             && gross < frac * book.peak_gross
             && strain > POST_PEAK_STRAIN_FACTOR * book.strain_at_peak;
-        let stop_here = sopts.stop_after.is_some_and(|k| st.state.step - start_step >= k);
+        let stop_here = sopts
+            .stop_after
+            .is_some_and(|k| st.state.step - start_step >= k);
         let must_sample = n % plan.sample_every == 0 || at_end || post_peak || stop_here;
         if must_sample {
             let (s, _) = take_sample(&st, f);
@@ -468,7 +512,10 @@ fn drive(
         final_strain: m.velocity * (steps_total.saturating_sub(1)) as f64 * m.dt / m.height,
         final_damage: measures.whole[3].measure(),
         end_reason: if interrupted {
-            format!("interrupted (Ctrl-C) at step {steps_total}; resume with `gkdem resume {}`", out_dir.display())
+            format!(
+                "interrupted (Ctrl-C) at step {steps_total}; resume with `gkdem resume {}`",
+                out_dir.display()
+            )
         } else {
             end_reason.clone()
         },
@@ -477,8 +524,22 @@ fn drive(
         contact_updates_per_s: (m.contacts() as f64 * steps_here as f64) / wall_here.max(1e-12),
         warnings,
     };
-    let full = SpecimenSummary::new(summary.clone(), &book, m, specimen, &measures, plan.sample_every, plan.snapshot_every);
-    out.finish(&full, &book.samples, &st, &book.damage_at_peak, book.peak_step)?;
+    let full = SpecimenSummary::new(
+        summary.clone(),
+        &book,
+        m,
+        specimen,
+        &measures,
+        plan.sample_every,
+        plan.snapshot_every,
+    );
+    out.finish(
+        &full,
+        &book.samples,
+        &st,
+        &book.damage_at_peak,
+        book.peak_step,
+    )?;
     let generic: Vec<Sample> = book
         .samples
         .iter()
@@ -490,7 +551,10 @@ fn drive(
         })
         .collect();
     if let Some(e) = failure {
-        return Err(Error::Run(format!("{e} (outputs so far are in {})", out_dir.display())));
+        return Err(Error::Run(format!(
+            "{e} (outputs so far are in {})",
+            out_dir.display()
+        )));
     }
     if interrupted {
         return Err(Error::Interrupted(format!(
@@ -534,7 +598,11 @@ fn write_checkpoint(
         path: dir.join("checkpoint.bin"),
         message: e.to_string(),
     })?;
-    let bytes: Vec<u8> = book.damage_at_peak.iter().flat_map(|d| d.to_le_bytes()).collect();
+    let bytes: Vec<u8> = book
+        .damage_at_peak
+        .iter()
+        .flat_map(|d| d.to_le_bytes())
+        .collect();
     output::write_atomic(&dir.join("damage_at_peak.bin"), &bytes)?;
     checkpoint::write(&dir.join("checkpoint.bin"), &value, &st.state)
 }

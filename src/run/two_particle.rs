@@ -27,10 +27,7 @@ pub fn run(scene: &Scene, tp: &TwoParticle, quiet: bool) -> Result<TwoParticleRe
     let law = model.law(dt);
     let area = tp.contact_area();
     let length = tp.contact_length();
-    let geom = ContactGeometry {
-        scale: model.adjustment * area / length,
-        area,
-    };
+    let geom = ContactGeometry::new(model.adjustment * area / length, area);
     // Initial centre distance = L (the particles touch).
     let d0 = length;
     let du = scene.velocity * dt;

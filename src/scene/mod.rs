@@ -30,7 +30,7 @@ pub fn load_with_toml(path: &Path, overrides: &[String]) -> Result<(Scene, Strin
     for o in overrides {
         apply_override(&file, &mut value, o)?;
     }
-    let text = value.to_string();
+    let text = to_document(&file, &value)?;
     Ok((from_value(path, value)?, text))
 }
 
@@ -52,8 +52,14 @@ pub fn load_default_with_toml(overrides: &[String]) -> Result<(Scene, String)> {
     for o in overrides {
         apply_override(DEFAULT_SCENE_PATH, &mut value, o)?;
     }
-    let text = value.to_string();
+    let text = to_document(DEFAULT_SCENE_PATH, &value)?;
     Ok((from_value(Path::new(DEFAULT_SCENE_PATH), value)?, text))
+}
+
+/// A value tree as a TOML document (checkpoints store the scene this way).
+fn to_document(file: &str, value: &toml::Value) -> Result<String> {
+    toml::to_string(value)
+        .map_err(|e| Error::scene(file, "(file)", format!("cannot write back as TOML: {e}")))
 }
 
 /// Read a TOML file into a value tree.

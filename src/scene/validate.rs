@@ -190,6 +190,11 @@ impl ContactModel {
             shear_ratio: self.shear_ratio,
             damage,
             friction: self.friction,
+            inv_shear_ratio: if self.shear_ratio > 0.0 {
+                1.0 / self.shear_ratio
+            } else {
+                0.0
+            },
         }
     }
 }
@@ -333,7 +338,10 @@ pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Sce
         Some(f) => {
             return Err(cx.err(
                 "time.mass_scaling",
-                format!("must be at least 1 (it scales masses up to allow a larger Δt), got {}", f.0),
+                format!(
+                    "must be at least 1 (it scales masses up to allow a larger Δt), got {}",
+                    f.0
+                ),
             ))
         }
     };
@@ -531,7 +539,11 @@ fn specimen_spec(cx: &Ctx, sp: RawSpecimen) -> Result<SpecimenSpec> {
     }
     aggregates.sort_by(|a, b| b.0.total_cmp(&a.0));
     // A lattice is a verification set-up: no notches unless asked.
-    let default_notch = if sp.kind == SpecimenKind::Lattice { 0.0 } else { 8e-3 };
+    let default_notch = if sp.kind == SpecimenKind::Lattice {
+        0.0
+    } else {
+        8e-3
+    };
     let notch_depth = cx.non_negative_or("specimen.notch_depth", sp.notch_depth, default_notch)?;
     let notch_height =
         cx.non_negative_or("specimen.notch_height", sp.notch_height, default_notch)?;

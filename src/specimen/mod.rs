@@ -77,7 +77,7 @@ impl SpecimenSpec {
                 ),
             ));
         }
-        if self.notch_height >= h {
+        if self.notch_depth > 0.0 && self.notch_height >= h {
             return Err(Error::scene(
                 file,
                 format!("{key}.notch_height"),
@@ -330,8 +330,7 @@ pub fn generate(spec: &SpecimenSpec) -> Result<Specimen> {
         for k in 0..n[2] {
             for j in 0..n[1] {
                 for i in 0..n[0] {
-                    p.centres
-                        .push([i, j, k].map(|c| (c as f64 + 0.5) * d));
+                    p.centres.push([i, j, k].map(|c| (c as f64 + 0.5) * d));
                     p.radii.push(0.5 * d);
                     p.phases.push(Phase::Mastic);
                 }
@@ -340,7 +339,13 @@ pub fn generate(spec: &SpecimenSpec) -> Result<Specimen> {
         let generation_s = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
         let tess = laguerre::tessellate(&p.centres, &p.radii, [0.0; 3], spec.size, d);
-        return Ok(assemble(spec, p, &tess, generation_s, t1.elapsed().as_secs_f64()));
+        return Ok(assemble(
+            spec,
+            p,
+            &tess,
+            generation_s,
+            t1.elapsed().as_secs_f64(),
+        ));
     }
     let mut rng = packing::rng(spec.seed);
     for &(d, n) in &spec.aggregates {

@@ -299,3 +299,42 @@ fn interrupt_checkpoints_and_resume_finishes() {
         s["end_reason"]
     );
 }
+
+/// An unstable time step, allowed on purpose, is caught by the watchdog:
+/// the error names the step and the particle or contact, and the outputs
+/// written so far are kept.
+#[test]
+fn watchdog_stops_an_unstable_run_and_keeps_the_outputs() {
+    let out = tempfile::tempdir().expect("tempdir");
+    let o = gkdem()
+        .args(["run", "--quiet", "--backend", "cpu", "--out"])
+        .arg(out.path())
+        .arg(root().join("scenarios/paper/mastic/reduced_gk_brittle.toml"))
+        .args(small_specimen_args())
+        .args([
+            "--set",
+            "time.dt=\"3e-6 s\"",
+            "--set",
+            "time.allow_unstable_dt=true",
+            "--set",
+            "dynamics.watchdog_every=50",
+            "--set",
+            "dynamics.damping=0.0",
+            "--set",
+            "time.end_strain=0.5",
+            "--set",
+            "time.stop_below_peak_fraction=0.0",
+        ])
+        .output()
+        .expect("spawn");
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("watchdog at step"), "{err}");
+    assert!(err.contains("particle") || err.contains("contact"), "{err}");
+    for f in ["stress_strain.csv", "summary.json"] {
+        assert!(
+            out.path().join(f).is_file(),
+            "{f} missing after the watchdog"
+        );
+    }
+}

@@ -21,7 +21,12 @@ fn main() {
             std::process::exit(2);
         }
     };
-    match gkdem::run::bench::run(&sc, steps) {
+    match gkdem::run::bench::run(
+        &sc,
+        steps,
+        gkdem::run::Backend::Cpu,
+        gkdem::gpu::Precision::F32,
+    ) {
         Ok(b) => {
             println!(
                 "scene: {} ({} particles, {} contacts)",

@@ -12,6 +12,7 @@
 
 pub mod dem;
 pub mod error;
+pub mod gpu;
 pub mod law;
 pub mod output;
 pub mod run;

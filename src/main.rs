@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use anyhow::Context as _;
 use clap::{Parser, Subcommand};
 
+use gkdem::gpu::Precision;
 use gkdem::run::{Backend, RunOptions};
 
 #[derive(Parser)]
@@ -38,6 +39,9 @@ enum Command {
         /// Override a scene key: --set key.path=VALUE (TOML syntax), repeatable.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// GPU state precision (f64 needs an adapter with SHADER_F64).
+        #[arg(long, value_enum, default_value_t = Precision::F32)]
+        precision: Precision,
         /// Specimen scenes: write a checkpoint every N steps (Ctrl-C always writes one).
         #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
         checkpoint_every: Option<u64>,
@@ -46,9 +50,12 @@ enum Command {
     Resume {
         /// The run's output folder (holding checkpoint.bin).
         dir: PathBuf,
-        /// Backend: auto or cpu (the checkpoint is the CPU reference's state).
+        /// Backend: auto, cpu or gpu (a checkpoint is f64 and continues on either).
         #[arg(long, value_enum, default_value_t = Backend::Auto)]
         backend: Backend,
+        /// GPU state precision.
+        #[arg(long, value_enum, default_value_t = Precision::F32)]
+        precision: Precision,
         /// No progress bar and no log lines.
         #[arg(long)]
         quiet: bool,
@@ -57,9 +64,12 @@ enum Command {
     Bench {
         /// The scene file (TOML) with a [specimen] section.
         scene: PathBuf,
-        /// Backend: auto or cpu.
+        /// Backend: auto (hardware GPU if any, else CPU), cpu or gpu.
         #[arg(long, value_enum, default_value_t = Backend::Auto)]
         backend: Backend,
+        /// GPU state precision.
+        #[arg(long, value_enum, default_value_t = Precision::F32)]
+        precision: Precision,
         /// Steps to time (after a short warm-up).
         #[arg(long, default_value_t = 2000, value_parser = clap::value_parser!(u64).range(1..))]
         steps: u64,
@@ -70,6 +80,8 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },
+    /// List the GPU adapters with their backends, features and limits.
+    Info,
     /// Validate a scene file without running it.
     Check {
         /// The scene file (TOML).
@@ -131,6 +143,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             out,
             quiet,
             set,
+            precision,
             checkpoint_every,
         } => {
             let (sc, scene_toml) = match &scene {
@@ -143,6 +156,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 quiet,
                 checkpoint_every,
                 scene_toml,
+                precision,
             };
             let report = gkdem::run::run_scene(&sc, &opts)?;
             print_report(&report, quiet);
@@ -151,17 +165,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Resume {
             dir,
             backend,
+            precision,
             quiet,
         } => {
-            if backend == Backend::Gpu {
-                return Err(gkdem::Error::Usage(
-                    "resume: a checkpoint holds the CPU reference's state; use --backend cpu or auto".into(),
-                )
-                .into());
-            }
             let opts = RunOptions {
                 backend,
                 quiet,
+                precision,
                 ..Default::default()
             };
             let report = gkdem::run::specimen::resume(&dir, &opts, None)?;
@@ -171,21 +181,16 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Bench {
             scene,
             backend,
+            precision,
             steps,
             out,
             set,
         } => {
-            if backend == Backend::Gpu {
-                return Err(gkdem::Error::Usage(
-                    "bench --backend gpu: the GPU path is not available in this build yet; use --backend cpu".into(),
-                )
-                .into());
-            }
             let sc = gkdem::scene::load(&scene, &set)?;
-            let b = gkdem::run::bench::run(&sc, steps)?;
+            let b = gkdem::run::bench::run(&sc, steps, backend, precision)?;
             println!("scene: {}", sc.name);
-            println!("backend: cpu ({})", b.adapter);
-            println!("precision: f64");
+            println!("backend: {} ({})", b.backend, b.adapter);
+            println!("precision: {}", b.precision);
             println!("particles: {}", b.particles);
             println!("contacts: {}", b.contacts);
             println!("shear: {}, rotation: {}", b.shear, b.rotation);
@@ -200,6 +205,36 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 gkdem::output::write_json(&dir.join("bench.json"), &b)?;
             }
             println!("contact_updates_per_s: {:.4e}", b.contact_updates_per_s);
+            Ok(())
+        }
+        Command::Info => {
+            println!(
+                "gkdem {} — CPU reference: {}",
+                env!("CARGO_PKG_VERSION"),
+                gkdem::run::cpu_adapter()
+            );
+            let adapters = gkdem::gpu::adapters();
+            if adapters.is_empty() {
+                println!("no GPU adapter found (Vulkan/Metal/DX12); install a driver, e.g. `apt-get install mesa-vulkan-drivers libvulkan1` for lavapipe");
+            }
+            for a in adapters {
+                println!(
+                    "{} — {} {} ({})",
+                    a.name, a.backend, a.device_type, a.driver
+                );
+                println!(
+                    "  f64: {}  float atomics: {}  timestamp queries: {}",
+                    a.f64, a.float_atomics, a.timestamp_queries
+                );
+                println!(
+                    "  max storage binding {} MiB, {} storage buffers per stage, max buffer {} MiB, {} workgroups per dimension, {} invocations per workgroup",
+                    a.max_storage_buffer_binding_size >> 20,
+                    a.max_storage_buffers_per_shader_stage,
+                    a.max_buffer_size >> 20,
+                    a.max_compute_workgroups_per_dimension,
+                    a.max_compute_invocations_per_workgroup
+                );
+            }
             Ok(())
         }
         Command::Check { scene, set } => {

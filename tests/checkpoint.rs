@@ -42,7 +42,7 @@ fn run_for(dir: &Path, steps: u64) {
         scene_toml: toml,
         stop_after: Some(steps),
     };
-    specimen::run(&sc, spec, &opts, &sopts, dir.to_path_buf(), None).expect("runs");
+    specimen::run(&sc, spec, &opts, &sopts, dir.to_path_buf()).expect("runs");
 }
 
 #[test]

@@ -162,14 +162,7 @@ impl CpuStepper {
 
     /// Kinetic energy with the half-step velocities, J.
     pub fn kinetic_energy(&self) -> f64 {
-        let m = &self.model;
-        let s = &self.state;
-        let mut e = 0.0;
-        for p in 0..m.particles() {
-            e += 0.5 * m.mass[p] * dot(s.v[p], s.v[p]);
-            e += 0.5 * m.inertia[p] * dot(s.w[p], s.w[p]);
-        }
-        e
+        kinetic_energy(&self.model, &self.state)
     }
 
     /// The force on `i` and torques of every contact from the last step.
@@ -264,6 +257,17 @@ impl CpuStepper {
     }
 }
 
+/// Kinetic energy (translation and rotation) of `state` with the half-step
+/// velocities, J.
+pub fn kinetic_energy(m: &Model, s: &State) -> f64 {
+    let mut e = 0.0;
+    for p in 0..m.particles() {
+        e += 0.5 * m.mass[p] * dot(s.v[p], s.v[p]);
+        e += 0.5 * m.inertia[p] * dot(s.w[p], s.w[p]);
+    }
+    e
+}
+
 /// Rotate, step the law, and store the force of every contact in `cs`
 /// (contacts `base..base + cs.len()`).
 #[inline(always)]
@@ -301,13 +305,20 @@ fn contact_kernel<const SHEAR: bool, const ROT: bool>(
         }
         let vn = dot(vrel, n);
         let law = m.law(c);
-        // The law's Kelvin count as a constant: unrolled GK loops.
-        match law.gk.n_kelvin {
-            0 => contact_law::<SHEAR, 0>(law, &m.geom[c], st, n, vrel, vn, dt),
-            1 => contact_law::<SHEAR, 1>(law, &m.geom[c], st, n, vrel, vn, dt),
-            2 => contact_law::<SHEAR, 2>(law, &m.geom[c], st, n, vrel, vn, dt),
-            3 => contact_law::<SHEAR, 3>(law, &m.geom[c], st, n, vrel, vn, dt),
-            _ => contact_law::<SHEAR, 4>(law, &m.geom[c], st, n, vrel, vn, dt),
+        // The law's shear and Kelvin count as constants: unrolled GK loops.
+        // (A scene may mix laws with and without shear.)
+        let g = &m.geom[c];
+        match (SHEAR && law.has_shear(), law.gk.n_kelvin) {
+            (true, 0) => contact_law::<true, 0>(law, g, st, n, vrel, vn, dt),
+            (true, 1) => contact_law::<true, 1>(law, g, st, n, vrel, vn, dt),
+            (true, 2) => contact_law::<true, 2>(law, g, st, n, vrel, vn, dt),
+            (true, 3) => contact_law::<true, 3>(law, g, st, n, vrel, vn, dt),
+            (true, _) => contact_law::<true, 4>(law, g, st, n, vrel, vn, dt),
+            (false, 0) => contact_law::<false, 0>(law, g, st, n, vrel, vn, dt),
+            (false, 1) => contact_law::<false, 1>(law, g, st, n, vrel, vn, dt),
+            (false, 2) => contact_law::<false, 2>(law, g, st, n, vrel, vn, dt),
+            (false, 3) => contact_law::<false, 3>(law, g, st, n, vrel, vn, dt),
+            (false, _) => contact_law::<false, 4>(law, g, st, n, vrel, vn, dt),
         }
         let f_n = st.normal.force[0];
         let mut f = [n[0] * f_n, n[1] * f_n, n[2] * f_n];

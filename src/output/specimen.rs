@@ -12,7 +12,7 @@ use plotters::prelude::*;
 
 use super::plot::{ensure_font, PALETTE};
 use super::{create_dir, write_atomic, write_json};
-use crate::dem::{CpuStepper, Model, SEVERE_DAMAGE};
+use crate::dem::{Model, State, SEVERE_DAMAGE};
 use crate::error::{Error, Result};
 use crate::run::specimen::{SpecimenSample, SpecimenSummary};
 use crate::scene::Scene;
@@ -82,9 +82,7 @@ impl Writer {
 
     /// Write the snapshot of step `n`: VTK particles and contacts, and the
     /// point cloud that `run.mcap` is built from.
-    pub fn snapshot(&mut self, st: &CpuStepper, n: u64) -> Result<()> {
-        let m = &st.model;
-        let s = &st.state;
+    pub fn snapshot(&mut self, m: &Model, s: &State, n: u64) -> Result<()> {
         let vtk = self.dir.join("vtk");
         create_dir(&vtk)?;
         let damage: Vec<f64> = s.contacts.iter().map(|c| c.damage).collect();
@@ -180,7 +178,8 @@ impl Writer {
         &mut self,
         summary: &SpecimenSummary,
         samples: &[SpecimenSample],
-        st: &CpuStepper,
+        model: &Model,
+        state: &State,
         damage_at_peak: &[f32],
         peak_step: u64,
     ) -> Result<()> {
@@ -188,17 +187,17 @@ impl Writer {
         write_json(&self.dir.join("summary.json"), summary)?;
         let png = self.dir.join("stress_strain.png");
         curves(&png, &self.title, samples).map_err(|e| out_err(&png, e))?;
-        let final_d: Vec<f32> = st.state.contacts.iter().map(|c| c.damage as f32).collect();
+        let final_d: Vec<f32> = state.contacts.iter().map(|c| c.damage as f32).collect();
         let map = self.dir.join("damage_map.png");
         let mut states = Vec::new();
         if damage_at_peak.len() == final_d.len() {
             states.push((format!("at the peak (step {peak_step})"), damage_at_peak));
         }
-        let last = format!("end (step {})", st.state.step.saturating_sub(1));
+        let last = format!("end (step {})", state.step.saturating_sub(1));
         states.push((last, &final_d[..]));
-        damage_map(&map, &self.title, &st.model, &states, self.size, self.notch)
+        damage_map(&map, &self.title, model, &states, self.size, self.notch)
             .map_err(|e| out_err(&map, e))?;
-        super::mcap::write_run(&self.dir, samples, st.model.particles(), st.model.dt)
+        super::mcap::write_run(&self.dir, samples, model.particles(), model.dt)
     }
 }
 

@@ -5,9 +5,11 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use super::cpu_adapter;
+use super::engine::Engine;
+use super::{Backend, RunOptions};
 use crate::dem::CpuStepper;
 use crate::error::{Error, Result};
+use crate::gpu::{GpuStepper, Precision};
 use crate::scene::{Scene, SceneKind};
 
 /// Steps run before timing: caches, page faults and rayon's threads settle.
@@ -18,6 +20,10 @@ pub const WARM_UP_STEPS: u64 = 50;
 pub struct BenchResult {
     /// Scene name.
     pub scene: String,
+    /// `cpu` or `gpu`.
+    pub backend: String,
+    /// State precision.
+    pub precision: String,
     /// The device.
     pub adapter: String,
     /// Particles.
@@ -36,8 +42,13 @@ pub struct BenchResult {
     pub contact_updates_per_s: f64,
 }
 
-/// Benchmark `steps` steps of a specimen scene on the CPU reference.
-pub fn run(scene: &Scene, steps: u64) -> Result<BenchResult> {
+/// Benchmark `steps` steps of a specimen scene on `backend`.
+pub fn run(
+    scene: &Scene,
+    steps: u64,
+    backend: Backend,
+    precision: Precision,
+) -> Result<BenchResult> {
     let SceneKind::Specimen(spec) = &scene.kind else {
         return Err(Error::Usage(format!(
             "bench: {} is a two-particle scene; benchmarks time specimen scenes",
@@ -45,19 +56,35 @@ pub fn run(scene: &Scene, steps: u64) -> Result<BenchResult> {
         )));
     };
     let (_, model) = super::specimen::prepare(scene, spec, true)?;
-    let mut st = CpuStepper::new(model);
-    for _ in 0..WARM_UP_STEPS {
-        st.step();
-    }
+    let opts = RunOptions {
+        backend,
+        precision,
+        ..Default::default()
+    };
+    let (gpu, _) = super::specimen::choose_gpu(&opts)?;
+    let mut forces = Vec::new();
+    let cpu = CpuStepper::new(model);
+    let mut st = match &gpu {
+        None => Engine::Cpu(Box::new(cpu)),
+        Some(g) => {
+            let CpuStepper { model, state, .. } = cpu;
+            Engine::Gpu {
+                stepper: Box::new(GpuStepper::new(g, model, &state, precision)?),
+                cache: None,
+                adapter: g.describe(),
+            }
+        }
+    };
+    st.advance(WARM_UP_STEPS, &mut forces)?;
     let t0 = Instant::now();
-    for _ in 0..steps {
-        st.step();
-    }
+    st.advance(steps, &mut forces)?;
     let wall_s = t0.elapsed().as_secs_f64();
-    let m = &st.model;
+    let m = st.model();
     Ok(BenchResult {
         scene: scene.name.clone(),
-        adapter: cpu_adapter(),
+        backend: st.backend().to_string(),
+        precision: st.precision().to_string(),
+        adapter: st.adapter(),
         particles: m.particles(),
         contacts: m.contacts(),
         shear: m.shear,

@@ -1,6 +1,7 @@
 //! The driver: backend choice, the run itself, warnings, and its outputs.
 
 pub mod bench;
+pub mod engine;
 mod progress;
 pub mod specimen;
 mod two_particle;
@@ -42,6 +43,8 @@ pub struct RunOptions {
     pub checkpoint_every: Option<u64>,
     /// The scene after overrides as TOML text (stored in checkpoints).
     pub scene_toml: String,
+    /// GPU state precision.
+    pub precision: crate::gpu::Precision,
 }
 
 /// One written sample of a run.
@@ -171,15 +174,25 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport> {
         .out_dir
         .clone()
         .unwrap_or_else(|| default_out_dir(scene));
+    if let SceneKind::Specimen(spec) = &scene.kind {
+        let sopts = specimen::SpecimenOptions {
+            checkpoint_every: opts.checkpoint_every,
+            scene_toml: opts.scene_toml.clone(),
+            stop_after: None,
+        };
+        return specimen::run(scene, spec, opts, &sopts, out_dir);
+    }
+    // The two-particle test is kinematic with a single contact: the CPU
+    // reference runs it in well under a second, so it never goes to the GPU.
     let (backend_note, adapter) = match opts.backend {
         Backend::Cpu => (None, cpu_adapter()),
         Backend::Auto => (
-            Some("the GPU path is not built into this version; ran on the CPU reference".to_string()),
+            Some("the two-particle test (one contact, kinematic) runs on the CPU reference".to_string()),
             cpu_adapter(),
         ),
         Backend::Gpu => {
-            return Err(Error::Run(
-                "--backend gpu: the GPU path is not available in this build yet; use --backend cpu or auto".into(),
+            return Err(Error::Usage(
+                "--backend gpu: the two-particle test runs on the CPU reference only in this version; use --backend cpu or auto (specimen scenes run on the GPU)".into(),
             ))
         }
     };
@@ -195,14 +208,7 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport> {
     let t0 = Instant::now();
     let result = match &scene.kind {
         SceneKind::TwoParticle(tp) => two_particle::run(scene, tp, opts.quiet)?,
-        SceneKind::Specimen(spec) => {
-            let sopts = specimen::SpecimenOptions {
-                checkpoint_every: opts.checkpoint_every,
-                scene_toml: opts.scene_toml.clone(),
-                stop_after: None,
-            };
-            return specimen::run(scene, spec, opts, &sopts, out_dir, backend_note);
-        }
+        SceneKind::Specimen(_) => unreachable!("handled above"),
     };
     let wall_s = t0.elapsed().as_secs_f64();
     let model = scene.contacts.mastic_mastic.as_ref().expect("validated");
@@ -241,7 +247,8 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport> {
     })
 }
 
-pub(crate) fn cpu_adapter() -> String {
+/// A description of the CPU reference's device.
+pub fn cpu_adapter() -> String {
     format!(
         "CPU reference ({} threads, {})",
         rayon::current_num_threads(),

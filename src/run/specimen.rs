@@ -9,8 +9,9 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
+use super::engine::Engine;
 use super::progress::Progress;
-use super::{cpu_adapter, scene_warnings, RunOptions, RunReport, Sample, Summary};
+use super::{scene_warnings, Backend, RunOptions, RunReport, Sample, Summary};
 use crate::dem::{self, checkpoint, CpuStepper, DamageMeasures, Model, State};
 use crate::error::{Error, Result};
 use crate::output;
@@ -191,10 +192,11 @@ pub fn run(
     opts: &RunOptions,
     sopts: &SpecimenOptions,
     out_dir: PathBuf,
-    backend_note: Option<String>,
 ) -> Result<RunReport> {
     let (specimen, model) = prepare(scene, spec, opts.quiet)?;
-    let stepper = CpuStepper::new(model);
+    let (gpu, backend_note) = choose_gpu(opts)?;
+    let cpu = CpuStepper::new(model);
+    let stepper = engine(gpu.as_ref(), cpu, opts.precision)?;
     let book = Book {
         samples: Vec::new(),
         peak_gross: 0.0,
@@ -223,6 +225,48 @@ pub fn run(
         out_dir,
         backend_note,
     )
+}
+
+/// The GPU a run asks for: none for `cpu`; the adapter or an error for
+/// `gpu`; for `auto`, a hardware adapter if there is one (a software one
+/// such as lavapipe is slower than the CPU reference), with the reason
+/// when it falls back to the CPU.
+pub fn choose_gpu(opts: &RunOptions) -> Result<(Option<crate::gpu::Gpu>, Option<String>)> {
+    match opts.backend {
+        Backend::Cpu => Ok((None, None)),
+        Backend::Gpu => Ok((Some(crate::gpu::open(opts.precision)?), None)),
+        Backend::Auto => match crate::gpu::open(opts.precision) {
+            Ok(g) if g.info.device_type == wgpu::DeviceType::Cpu => Ok((
+                None,
+                Some(format!(
+                    "the only GPU adapter is the software one ({}); ran on the CPU reference (use --backend gpu to force it)",
+                    g.info.name
+                )),
+            )),
+            Ok(g) => Ok((Some(g), None)),
+            Err(e) => Ok((None, Some(format!("{e}; ran on the CPU reference")))),
+        },
+    }
+}
+
+/// The engine for `gpu` (or the CPU when none), starting from `cpu`'s state.
+fn engine(
+    gpu: Option<&crate::gpu::Gpu>,
+    cpu: CpuStepper,
+    precision: crate::gpu::Precision,
+) -> Result<Engine<'_>> {
+    match gpu {
+        None => Ok(Engine::Cpu(Box::new(cpu))),
+        Some(g) => {
+            let CpuStepper { model, state, .. } = cpu;
+            let stepper = crate::gpu::GpuStepper::new(g, model, &state, precision)?;
+            Ok(Engine::Gpu {
+                stepper: Box::new(stepper),
+                cache: None,
+                adapter: g.describe(),
+            })
+        }
+    }
 }
 
 /// Continue the run whose checkpoint is in `dir` (`gkdem resume DIR`).
@@ -268,18 +312,17 @@ pub fn resume(dir: &Path, opts: &RunOptions, stop_after: Option<u64>) -> Result<
             model.contacts()
         )));
     }
-    let mut stepper = CpuStepper::new(model);
-    stepper.set_state(state);
+    let mut cpu = CpuStepper::new(model);
+    cpu.set_state(state);
     let mut book = meta.book;
-    book.damage_at_peak = read_peak_damage(dir, stepper.model.contacts());
+    book.damage_at_peak = read_peak_damage(dir, cpu.model.contacts());
+    let (gpu, note) = choose_gpu(opts)?;
+    let stepper = engine(gpu.as_ref(), cpu, opts.precision)?;
     let sopts = SpecimenOptions {
         checkpoint_every: meta.checkpoint_every,
         scene_toml: meta.scene_toml,
         stop_after,
     };
-    let note = (opts.backend == super::Backend::Auto).then(|| {
-        "the GPU path is not built into this version; ran on the CPU reference".to_string()
-    });
     drive(
         &scene,
         &specimen,
@@ -302,11 +345,10 @@ fn read_peak_damage(dir: &Path, n: usize) -> Vec<f32> {
     }
 }
 
-fn take_sample(st: &CpuStepper, f: dem::WallForces) -> (SpecimenSample, DamageMeasures) {
-    let m = &st.model;
-    let n = st.state.step - 1;
-    let d = DamageMeasures::of(m, &st.state.contacts);
-    let s = SpecimenSample {
+fn take_sample(m: &Model, state: &State, f: dem::WallForces) -> SpecimenSample {
+    let n = state.step - 1;
+    let d = DamageMeasures::of(m, &state.contacts);
+    SpecimenSample {
         step: n,
         time_s: n as f64 * m.dt,
         strain: m.velocity * n as f64 * m.dt / m.height,
@@ -317,15 +359,13 @@ fn take_sample(st: &CpuStepper, f: dem::WallForces) -> (SpecimenSample, DamageMe
         damage_notch_zone: d.notch_zone[3].measure(),
         damaged_over_075: d.whole[3].damaged_over_075,
         broken: d.whole[3].broken,
-        kinetic_energy_j: st.kinetic_energy(),
-        wall_work_j: st.state.wall_work,
-    };
-    (s, d)
+        kinetic_energy_j: dem::kinetic_energy(m, state),
+        wall_work_j: state.wall_work,
+    }
 }
 
 /// Non-finite values or kinetic energy beyond what the walls put in.
-fn watchdog(st: &CpuStepper, ke0: f64) -> std::result::Result<(), String> {
-    let s = &st.state;
+fn watchdog(model: &Model, s: &State, ke0: f64) -> std::result::Result<(), String> {
     let step = s.step;
     for (p, ((x, v), w)) in s.x.iter().zip(&s.v).zip(&s.w).enumerate() {
         if !(x.iter().chain(v).chain(w).all(|c| c.is_finite())) {
@@ -338,20 +378,20 @@ fn watchdog(st: &CpuStepper, ke0: f64) -> std::result::Result<(), String> {
         let f = cs.normal.force[0];
         let fs = cs.shear.force;
         if !(f.is_finite() && fs.iter().all(|c| c.is_finite())) {
-            let [i, j] = st.model.pair[c];
+            let [i, j] = model.pair[c];
             return Err(format!(
                 "watchdog at step {step}: contact {c} ({i}–{j}) force is not finite (F_n = {f} N, F_s = {fs:?} N)"
             ));
         }
     }
-    let ke = st.kinetic_energy();
+    let ke = dem::kinetic_energy(model, s);
     let budget = s.wall_work.abs() + ke0;
     if ke > 2.0 * budget + 1e-18 {
-        let (p, e) = (0..st.model.particles())
+        let (p, e) = (0..model.particles())
             .map(|p| {
                 (
                     p,
-                    0.5 * st.model.mass[p] * s.v[p].iter().map(|c| c * c).sum::<f64>(),
+                    0.5 * model.mass[p] * s.v[p].iter().map(|c| c * c).sum::<f64>(),
                 )
             })
             .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
@@ -367,7 +407,7 @@ fn watchdog(st: &CpuStepper, ke0: f64) -> std::result::Result<(), String> {
 fn drive(
     scene: &Scene,
     specimen: &Specimen,
-    mut st: CpuStepper,
+    mut st: Engine,
     mut book: Book,
     opts: &RunOptions,
     sopts: &SpecimenOptions,
@@ -376,7 +416,7 @@ fn drive(
 ) -> Result<RunReport> {
     install_interrupt_handler();
     INTERRUPTED.store(false, Ordering::SeqCst);
-    let plan = plan(scene, &st.model, sopts.checkpoint_every);
+    let plan = plan(scene, st.model(), sopts.checkpoint_every);
     let warnings = scene_warnings(scene);
     if !opts.quiet {
         for w in &warnings {
@@ -386,13 +426,14 @@ fn drive(
             eprintln!("note: {n}");
         }
     }
-    let mut out = output::specimen::Writer::new(&out_dir, scene, &st.model, specimen)?;
-    let ke0 = if st.state.step == 0 {
-        st.kinetic_energy()
+    let mut out = output::specimen::Writer::new(&out_dir, scene, st.model(), specimen)?;
+    let ke0 = if st.step_count() == 0 {
+        let (m, s) = st.parts()?;
+        dem::kinetic_energy(m, s)
     } else {
         book.samples.first().map_or(0.0, |s| s.kinetic_energy_j)
     };
-    let start_step = st.state.step;
+    let start_step = st.step_count();
     let mut progress = Progress::new(plan.total_steps, &scene.name, opts.quiet);
     progress.set(start_step);
     let t0 = Instant::now();
@@ -401,63 +442,91 @@ fn drive(
     let mut end_reason = String::new();
     let mut failure: Option<Error> = None;
     let mut interrupted = false;
+    let watch_every = st.model().dynamics.watchdog_every;
+    // Steps are indexed by n, the time t_n = n·Δt whose wall forces a step
+    // returns; after it the engine has done n + 1 steps. Events fall on n.
+    let event = |n: u64, every: u64| every > 0 && n % every == 0;
+    let mut forces = Vec::new();
+    let mut post_peak = false;
     loop {
         if INTERRUPTED.load(Ordering::Relaxed) {
             interrupted = true;
             break;
         }
-        let f = st.step();
-        let n = st.state.step - 1;
-        let m = &st.model;
-        let strain = m.velocity * n as f64 * m.dt / m.height;
-        let gross = f.top / m.area_gross;
-        if gross > book.peak_gross {
-            book.peak_gross = gross;
-            book.peak_net = f.top / m.area_net;
-            book.strain_at_peak = strain;
-            book.peak_step = n;
+        // Run to the next event: a sample, snapshot, watchdog or checkpoint
+        // step, the end, or a progress/interrupt check every 4096 steps.
+        let first = st.step_count();
+        let mut last = first;
+        loop {
+            let n = last;
+            let done = n + 1;
+            if event(n, plan.sample_every)
+                || event(n, plan.snapshot_every)
+                || event(n, watch_every)
+                || plan.checkpoint_every.is_some_and(|ce| done % ce == 0)
+                || done >= plan.total_steps
+                || sopts.stop_after.is_some_and(|k| done - start_step >= k)
+                || done - first >= 4096
+            {
+                break;
+            }
+            last += 1;
         }
+        st.advance(last - first + 1, &mut forces)?;
+        let m = st.model();
+        for (k, f) in forces.iter().enumerate() {
+            let n = first + k as u64;
+            let strain = m.velocity * n as f64 * m.dt / m.height;
+            let gross = f.top / m.area_gross;
+            if gross > book.peak_gross {
+                book.peak_gross = gross;
+                book.peak_net = f.top / m.area_net;
+                book.strain_at_peak = strain;
+                book.peak_step = n;
+            }
+            post_peak |= frac > 0.0
+                && book.peak_gross > 0.0
+                && gross < frac * book.peak_gross
+                && strain > POST_PEAK_STRAIN_FACTOR * book.strain_at_peak;
+        }
+        let n = last;
+        let f = *forces.last().expect("at least one step");
         let at_end = n + 1 >= plan.total_steps;
-        let post_peak = frac > 0.0
-            && book.peak_gross > 0.0
-            && gross < frac * book.peak_gross
-            && strain > POST_PEAK_STRAIN_FACTOR * book.strain_at_peak;
-        let stop_here = sopts
-            .stop_after
-            .is_some_and(|k| st.state.step - start_step >= k);
-        let must_sample = n % plan.sample_every == 0 || at_end || post_peak || stop_here;
-        if must_sample {
-            let (s, _) = take_sample(&st, f);
+        let stop_here = sopts.stop_after.is_some_and(|k| n + 1 - start_step >= k);
+        if event(n, plan.sample_every) || at_end || post_peak || stop_here {
+            let (m, state) = st.parts()?;
+            let s = take_sample(m, state, f);
             if s.stress_gross_pa > book.peak_sample_gross {
                 book.peak_sample_gross = s.stress_gross_pa;
                 book.damage_at_peak.clear();
                 book.damage_at_peak
-                    .extend(st.state.contacts.iter().map(|c| c.damage as f32));
+                    .extend(state.contacts.iter().map(|c| c.damage as f32));
             }
             book.samples.push(s);
         }
-        if n % plan.snapshot_every == 0 || at_end || post_peak {
-            out.snapshot(&st, n)?;
+        if event(n, plan.snapshot_every) || at_end || post_peak {
+            let (m, state) = st.parts()?;
+            out.snapshot(m, state, n)?;
             book.snapshots.push(n);
         }
-        if n % st.model.dynamics.watchdog_every == 0 || at_end {
-            if let Err(msg) = watchdog(&st, ke0) {
+        if event(n, watch_every) || at_end {
+            let (m, state) = st.parts()?;
+            if let Err(msg) = watchdog(m, state, ke0) {
                 failure = Some(Error::Run(msg));
                 end_reason = "watchdog".into();
                 break;
             }
         }
         if let Some(ce) = plan.checkpoint_every {
-            if st.state.step % ce == 0 {
-                write_checkpoint(&out_dir, scene, sopts, &st, &book, t0)?;
+            if (n + 1) % ce == 0 {
+                let (m, state) = st.parts()?;
+                write_checkpoint(&out_dir, scene, sopts, m, state, &book, t0)?;
             }
         }
-        if n % 4096 == 0 {
-            progress.set(st.state.step);
-            if last_flush.elapsed().as_secs_f64() > FLUSH_EVERY_S {
-                out.write_csv(&book.samples)?;
-                last_flush = Instant::now();
-            }
+        progress.set(n + 1);
+        if last_flush.elapsed().as_secs_f64() > FLUSH_EVERY_S {
+            out.write_csv(&book.samples)?;
+            last_flush = Instant::now();
         }
         if post_peak {
             end_reason = format!(
@@ -481,13 +550,15 @@ fn drive(
     progress.finish();
     let wall_here = t0.elapsed().as_secs_f64();
     if interrupted || sopts.stop_after.is_some() || plan.checkpoint_every.is_some() {
-        write_checkpoint(&out_dir, scene, sopts, &st, &book, t0)?;
+        let (m, state) = st.parts()?;
+        write_checkpoint(&out_dir, scene, sopts, m, state, &book, t0)?;
     }
-    let steps_here = st.state.step - start_step;
+    let steps_here = st.step_count() - start_step;
     let wall_s = book.wall_s_before + wall_here;
-    let steps_total = st.state.step;
-    let m = &st.model;
-    let measures = DamageMeasures::of(m, &st.state.contacts);
+    let steps_total = st.step_count();
+    let (backend, precision, adapter) = (st.backend(), st.precision(), st.adapter());
+    let (m, state) = st.parts()?;
+    let measures = DamageMeasures::of(m, &state.contacts);
     let laws: Vec<String> = ["aggregate_aggregate", "aggregate_mastic", "mastic_mastic"]
         .iter()
         .zip(&m.laws)
@@ -497,9 +568,9 @@ fn drive(
     let summary = Summary {
         scene: scene.name.clone(),
         scene_file: scene.source.display().to_string(),
-        backend: "cpu".into(),
-        adapter: cpu_adapter(),
-        precision: "f64".into(),
+        backend: backend.into(),
+        adapter,
+        precision: precision.into(),
         backend_note,
         dt_s: m.dt,
         dt_critical_s: Some(m.dt_critical.0),
@@ -536,7 +607,8 @@ fn drive(
     out.finish(
         &full,
         &book.samples,
-        &st,
+        m,
+        state,
         &book.damage_at_peak,
         book.peak_step,
     )?;
@@ -574,7 +646,8 @@ fn write_checkpoint(
     dir: &Path,
     scene: &Scene,
     sopts: &SpecimenOptions,
-    st: &CpuStepper,
+    model: &Model,
+    state: &State,
     book: &Book,
     t0: Instant,
 ) -> Result<()> {
@@ -588,9 +661,9 @@ fn write_checkpoint(
         scene_file: scene.source.display().to_string(),
         scene_toml: sopts.scene_toml.clone(),
         specimen_key: spec.cache_key(),
-        particles: st.model.particles(),
-        contacts: st.model.contacts(),
-        dt_s: st.model.dt,
+        particles: model.particles(),
+        contacts: model.contacts(),
+        dt_s: model.dt,
         checkpoint_every: sopts.checkpoint_every,
         book: b,
     };
@@ -604,7 +677,7 @@ fn write_checkpoint(
         .flat_map(|d| d.to_le_bytes())
         .collect();
     output::write_atomic(&dir.join("damage_at_peak.bin"), &bytes)?;
-    checkpoint::write(&dir.join("checkpoint.bin"), &value, &st.state)
+    checkpoint::write(&dir.join("checkpoint.bin"), &value, state)
 }
 
 /// Table 10 counts of one set of contacts.

@@ -1,0 +1,75 @@
+// The particle pass: one invocation per particle. The sum of its contact
+// forces in CSR order (deterministic), the glued wall springs, Cundall's
+// local damping, then leapfrog: v += F/m·Δt, u += v·Δt (and ω likewise).
+// CPU mirror: dem::cpu::particle_kernel.
+
+@group(0) @binding(0) var<uniform> params: Params;
+@group(0) @binding(1) var<storage, read> clock: array<u32>;
+@group(0) @binding(2) var<storage, read> csr_start: array<u32>;
+@group(0) @binding(3) var<storage, read> csr: array<u32>;
+@group(0) @binding(4) var<storage, read> fo: array<vec4<real>>;
+@group(0) @binding(5) var<storage, read> nf: array<vec4<real>>;
+@group(0) @binding(6) var<storage, read> body: array<vec4<real>>;
+@group(0) @binding(7) var<storage, read_write> disp: array<vec4<real>>;
+@group(0) @binding(8) var<storage, read_write> vel: array<vec4<real>>;
+@group(0) @binding(9) var<storage, read_write> omega: array<vec4<real>>;
+
+const SIDE_J: u32 = 0x80000000u;
+
+fn damp(f: real, v: real, alpha: real) -> real {
+    if (v > 0.0) {
+        return f - alpha * abs(f);
+    } else if (v < 0.0) {
+        return f + alpha * abs(f);
+    }
+    return f;
+}
+
+@compute @workgroup_size(WG)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+    let p = gid.x;
+    if (p >= params.n_particles) {
+        return;
+    }
+    var f = vec3<real>(0.0);
+    var t = vec3<real>(0.0);
+    for (var e = csr_start[p]; e < csr_start[p + 1u]; e++) {
+        let entry = csr[e];
+        let c = entry & ~SIDE_J;
+        let o = fo[c];
+        if ((entry & SIDE_J) != 0u) {
+            f -= o.xyz;
+            if (ROTATION) {
+                let m = nf[c];
+                t += m.xyz * m.w;
+            }
+        } else {
+            f += o.xyz;
+            if (ROTATION) {
+                t += nf[c].xyz * o.w;
+            }
+        }
+    }
+    let b = body[p];
+    let dt = params.dt;
+    let wall = params.velocity * real(clock[0]) * dt;
+    var u = disp[p].xyz;
+    f.z += -b.z * u.z + b.w * (wall - u.z);
+    var v = vel[p].xyz;
+    let alpha = params.damping;
+    if (DAMPING) {
+        f = vec3<real>(damp(f.x, v.x, alpha), damp(f.y, v.y, alpha), damp(f.z, v.z, alpha));
+    }
+    v += f * b.x * dt;
+    u += v * dt;
+    vel[p] = vec4<real>(v, 0.0);
+    disp[p] = vec4<real>(u, 0.0);
+    if (ROTATION) {
+        var w = omega[p].xyz;
+        if (DAMPING) {
+            t = vec3<real>(damp(t.x, w.x, alpha), damp(t.y, w.y, alpha), damp(t.z, w.z, alpha));
+        }
+        w += t * b.y * dt;
+        omega[p] = vec4<real>(w, 0.0);
+    }
+}

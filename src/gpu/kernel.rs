@@ -1,0 +1,130 @@
+//! One contact-law step on the GPU for given states and increments
+//! (`shaders/law_test.wgsl`), for the GPU-vs-CPU kernel tests.
+
+use super::layout::law_table;
+use super::stepper::{pipeline, read_buffer, storage};
+use super::{pack, unpack, Gpu, Precision};
+use crate::error::Result;
+use crate::law::{ContactGeometry, ContactIncrement, ContactLaw, ContactState};
+
+/// State vec4s per case (law_test.wgsl's CASE_WORDS).
+const CASE_WORDS: usize = 8;
+
+/// One kernel case: law index into the table, geometry, state, increment.
+#[derive(Clone, Copy, Debug)]
+pub struct LawCase {
+    /// Index into the law table.
+    pub law: usize,
+    /// Contact geometry.
+    pub geom: ContactGeometry,
+    /// State before the step.
+    pub state: ContactState,
+    /// This step's increments.
+    pub inc: ContactIncrement,
+}
+
+/// Step every case once on the GPU; the states after the step. `laws` may
+/// mix shear and no shear; K is the largest Kelvin count.
+pub fn step_laws(
+    gpu: &Gpu,
+    precision: Precision,
+    laws: &[ContactLaw],
+    cases: &[LawCase],
+) -> Result<Vec<ContactState>> {
+    let table: Vec<Option<ContactLaw>> = laws.iter().copied().map(Some).collect();
+    let k = laws.iter().map(|l| l.gk.n_kelvin).max().unwrap_or(0);
+    let shear = laws.iter().any(|l| l.has_shear());
+    let mut input = Vec::with_capacity(cases.len() * 8);
+    let mut words = Vec::with_capacity(cases.len() * CASE_WORDS * 4);
+    for c in cases {
+        input.extend_from_slice(&[c.geom.scale, c.geom.area, c.geom.inv_scale, c.law as f64]);
+        input.extend_from_slice(&[c.inc.normal, c.inc.shear[0], c.inc.shear[1], c.inc.shear[2]]);
+        let s = &c.state;
+        words.extend_from_slice(&[s.normal.force[0], s.opening, s.max_opening, s.damage]);
+        let kn = &s.normal.kelvin;
+        words.extend_from_slice(&[kn[0][0], kn[1][0], kn[2][0], kn[3][0]]);
+        let sd = s.shear_displacement;
+        words.extend_from_slice(&[sd[0], sd[1], sd[2], s.max_shear]);
+        let f = s.shear.force;
+        words.extend_from_slice(&[f[0], f[1], f[2], 0.0]);
+        for u in &s.shear.kelvin {
+            words.extend_from_slice(&[u[0], u[1], u[2], 0.0]);
+        }
+    }
+    let b = |v: bool| if v { 1.0 } else { 0.0 };
+    let p = pipeline(
+        gpu,
+        precision,
+        "law_test",
+        &[("K", k as f64), ("SHEAR", b(shear))],
+    )?;
+    let laws_buf = storage(gpu, "laws", &pack(&law_table(&table), precision));
+    let input_buf = storage(gpu, "input", &pack(&input, precision));
+    let case_bytes = pack(&words, precision);
+    let cases_buf = storage(gpu, "cases", &case_bytes);
+    let layout = p.get_bind_group_layout(0);
+    let group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("law_test"),
+        layout: &layout,
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: laws_buf.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: input_buf.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: cases_buf.as_entire_binding(),
+            },
+        ],
+    });
+    let mut enc = gpu
+        .device
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("law_test"),
+        });
+    {
+        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("law_test"),
+            timestamp_writes: None,
+        });
+        pass.set_pipeline(&p);
+        pass.set_bind_group(0, &group, &[]);
+        pass.dispatch_workgroups((cases.len() as u32).div_ceil(64).max(1), 1, 1);
+    }
+    gpu.queue.submit([enc.finish()]);
+    let staging = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("law_test staging"),
+        size: case_bytes.len().max(16) as u64,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let out = unpack(
+        &read_buffer(gpu, &cases_buf, &staging, case_bytes.len() as u64)?,
+        precision,
+    );
+    Ok(out
+        .chunks_exact(CASE_WORDS * 4)
+        .map(|w| {
+            let mut s = ContactState::default();
+            s.normal.force[0] = w[0];
+            s.opening = w[1];
+            s.max_opening = w[2];
+            s.damage = w[3];
+            s.broken = w[3] >= 1.0;
+            for i in 0..4 {
+                s.normal.kelvin[i][0] = w[4 + i];
+            }
+            s.shear_displacement = [w[8], w[9], w[10]];
+            s.max_shear = w[11];
+            s.shear.force = [w[12], w[13], w[14]];
+            for i in 0..4 {
+                s.shear.kelvin[i] = [w[16 + 4 * i], w[17 + 4 * i], w[18 + 4 * i]];
+            }
+            s
+        })
+        .collect())
+}

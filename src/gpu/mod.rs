@@ -1,0 +1,228 @@
+//! The GPU path through wgpu: device setup, the WGSL passes of `shaders/`
+//! specialised per scene with `override` constants, and the stepper that
+//! runs many steps per submit and reads back only at sample steps.
+//!
+//! Precision: f32 state by default, f64 where the adapter has SHADER_F64.
+//! Law coefficients are made on the host in f64 (SPEC §4) and rounded once.
+//! Positions are displacements from the reference configuration, and each
+//! contact keeps its reference separation, so f32 never subtracts large
+//! absolute coordinates.
+
+pub mod kernel;
+pub mod layout;
+pub mod stepper;
+
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+
+pub use stepper::GpuStepper;
+
+/// Floating-point precision of the GPU state.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Precision {
+    /// 32-bit floats (every adapter).
+    #[default]
+    F32,
+    /// 64-bit floats (adapters with SHADER_F64).
+    F64,
+}
+
+impl Precision {
+    /// `"f32"` or `"f64"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Precision::F32 => "f32",
+            Precision::F64 => "f64",
+        }
+    }
+    /// Bytes per real.
+    pub fn size(self) -> usize {
+        match self {
+            Precision::F32 => 4,
+            Precision::F64 => 8,
+        }
+    }
+}
+
+/// An open device.
+pub struct Gpu {
+    /// The adapter.
+    pub adapter: wgpu::Adapter,
+    /// The device.
+    pub device: wgpu::Device,
+    /// Its queue.
+    pub queue: wgpu::Queue,
+    /// Adapter name, backend and driver.
+    pub info: wgpu::AdapterInfo,
+    /// The device has SHADER_F64.
+    pub has_f64: bool,
+}
+
+impl Gpu {
+    /// A one-line description: name, backend, driver.
+    pub fn describe(&self) -> String {
+        format!(
+            "{} ({:?}, {} {})",
+            self.info.name, self.info.backend, self.info.driver, self.info.driver_info
+        )
+    }
+}
+
+fn instance() -> wgpu::Instance {
+    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+    // WGPU_BACKEND (from_env) may narrow it; otherwise Vulkan/Metal/DX12.
+    if desc.backends.is_empty() || desc.backends == wgpu::Backends::all() {
+        desc.backends = wgpu::Backends::PRIMARY;
+    }
+    wgpu::Instance::new(desc)
+}
+
+/// Open the best adapter (high performance first) with the features this
+/// program uses and the adapter's own limits (lavapipe and real GPUs both
+/// exceed WebGPU's default storage-buffer counts).
+pub fn open(precision: Precision) -> Result<Gpu> {
+    let instance = instance();
+    let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+        power_preference: wgpu::PowerPreference::HighPerformance,
+        ..Default::default()
+    }))
+    .map_err(|e| {
+        Error::Run(format!(
+            "no GPU adapter ({e}); install a Vulkan driver (e.g. `apt-get install mesa-vulkan-drivers libvulkan1` for lavapipe) or use --backend cpu"
+        ))
+    })?;
+    let info = adapter.get_info();
+    let has_f64 = adapter.features().contains(wgpu::Features::SHADER_F64);
+    if precision == Precision::F64 && !has_f64 {
+        return Err(Error::Usage(format!(
+            "--precision f64: the adapter {} has no SHADER_F64; use --precision f32",
+            info.name
+        )));
+    }
+    let mut features = wgpu::Features::empty();
+    if has_f64 {
+        features |= wgpu::Features::SHADER_F64;
+    }
+    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+        label: Some("gkdem"),
+        required_features: features,
+        required_limits: adapter.limits(),
+        ..Default::default()
+    }))
+    .map_err(|e| Error::Run(format!("GPU device on {}: {e}", info.name)))?;
+    Ok(Gpu {
+        adapter,
+        device,
+        queue,
+        info,
+        has_f64,
+    })
+}
+
+/// What `gkdem info` reports for one adapter.
+#[derive(Clone, Debug, Serialize)]
+pub struct AdapterReport {
+    /// Adapter name.
+    pub name: String,
+    /// Backend (Vulkan, Metal, DX12).
+    pub backend: String,
+    /// Device type (discrete, integrated, CPU).
+    pub device_type: String,
+    /// Driver and its version.
+    pub driver: String,
+    /// SHADER_F64.
+    pub f64: bool,
+    /// Float atomics on storage buffers.
+    pub float_atomics: bool,
+    /// Timestamp queries.
+    pub timestamp_queries: bool,
+    /// Largest storage buffer binding, bytes.
+    pub max_storage_buffer_binding_size: u64,
+    /// Storage buffers per shader stage.
+    pub max_storage_buffers_per_shader_stage: u32,
+    /// Largest buffer, bytes.
+    pub max_buffer_size: u64,
+    /// Workgroups per dispatch dimension.
+    pub max_compute_workgroups_per_dimension: u32,
+    /// Invocations per workgroup.
+    pub max_compute_invocations_per_workgroup: u32,
+}
+
+/// Every adapter wgpu finds.
+pub fn adapters() -> Vec<AdapterReport> {
+    let instance = instance();
+    pollster::block_on(instance.enumerate_adapters(wgpu::Backends::PRIMARY))
+        .into_iter()
+        .map(|a| {
+            let i = a.get_info();
+            let f = a.features();
+            let l = a.limits();
+            AdapterReport {
+                name: i.name,
+                backend: format!("{:?}", i.backend),
+                device_type: format!("{:?}", i.device_type),
+                driver: format!("{} {}", i.driver, i.driver_info),
+                f64: f.contains(wgpu::Features::SHADER_F64),
+                float_atomics: f.contains(wgpu::Features::SHADER_FLOAT32_ATOMIC),
+                timestamp_queries: f.contains(wgpu::Features::TIMESTAMP_QUERY),
+                max_storage_buffer_binding_size: u64::from(l.max_storage_buffer_binding_size),
+                max_storage_buffers_per_shader_stage: l.max_storage_buffers_per_shader_stage,
+                max_buffer_size: l.max_buffer_size,
+                max_compute_workgroups_per_dimension: l.max_compute_workgroups_per_dimension,
+                max_compute_invocations_per_workgroup: l.max_compute_invocations_per_workgroup,
+            }
+        })
+        .collect()
+}
+
+/// The WGSL source of a pass: the prelude (`real`, override constants),
+/// the shared files, then the entry file.
+pub fn shader_source(precision: Precision, entry: &str) -> String {
+    let real = precision.name();
+    let mut s = format!(
+        "// gkdem: generated prelude\nalias real = {real};\n\
+         override K: u32 = 3u;\noverride SHEAR: bool = true;\noverride ROTATION: bool = true;\n\
+         override DAMPING: bool = true;\noverride WG: u32 = 64u;\n\n"
+    );
+    s.push_str(include_str!("../../shaders/common/params.wgsl"));
+    match entry {
+        "contact" | "law_test" => s.push_str(include_str!("../../shaders/common/law.wgsl")),
+        _ => {}
+    }
+    s.push_str(match entry {
+        "contact" => include_str!("../../shaders/contact.wgsl"),
+        "particle" => include_str!("../../shaders/particle.wgsl"),
+        "wall" => include_str!("../../shaders/wall.wgsl"),
+        "tick" => include_str!("../../shaders/tick.wgsl"),
+        "law_test" => include_str!("../../shaders/law_test.wgsl"),
+        other => unreachable!("no shader {other}"),
+    });
+    s
+}
+
+/// Round f64 values to the GPU precision, as bytes.
+pub fn pack(values: &[f64], precision: Precision) -> Vec<u8> {
+    match precision {
+        Precision::F32 => values
+            .iter()
+            .flat_map(|v| (*v as f32).to_le_bytes())
+            .collect(),
+        Precision::F64 => values.iter().flat_map(|v| v.to_le_bytes()).collect(),
+    }
+}
+
+/// The inverse of [`pack`].
+pub fn unpack(bytes: &[u8], precision: Precision) -> Vec<f64> {
+    match precision {
+        Precision::F32 => bytes
+            .chunks_exact(4)
+            .map(|c| f64::from(f32::from_le_bytes([c[0], c[1], c[2], c[3]])))
+            .collect(),
+        Precision::F64 => bytes
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]))
+            .collect(),
+    }
+}

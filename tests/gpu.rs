@@ -1,0 +1,412 @@
+//! The GPU path against the CPU reference (issue 5). Without an adapter the
+//! tests say so and pass, unless `GKDEM_REQUIRE_GPU=1` (CI sets it, with
+//! lavapipe installed), which turns a missing adapter into a failure.
+
+use gkdem::gpu::kernel::{step_laws, LawCase};
+use gkdem::gpu::{self, Gpu, Precision};
+use gkdem::law::{
+    step_contact, ContactGeometry, ContactIncrement, ContactLaw, ContactState, Damage,
+    FractureEnergy, GkParameters, KelvinUnit, LawKind, Scheme, Strength,
+};
+use rand::{Rng, SeedableRng};
+
+fn open(precision: Precision) -> Option<Gpu> {
+    match gpu::open(precision) {
+        Ok(g) => Some(g),
+        Err(e) => {
+            if std::env::var("GKDEM_REQUIRE_GPU").as_deref() == Ok("1") {
+                panic!("GKDEM_REQUIRE_GPU=1 but no usable GPU: {e}");
+            }
+            eprintln!("skipped: {e}");
+            None
+        }
+    }
+}
+
+/// Table 8's GK material.
+fn table8() -> GkParameters {
+    let k = |e: f64, c: f64| KelvinUnit {
+        modulus: e * 1e3,
+        viscosity: c * 1e3,
+    };
+    GkParameters::new(
+        3.12e9,
+        Some(3.14e8),
+        &[k(1.90e5, 6.71e6), k(8.00e5, 4.27e6), k(2.15e7, 8.36e5)],
+    )
+    .expect("three units")
+}
+
+fn law(kind: LawKind, gk: GkParameters, damage: Damage, alpha: f64) -> ContactLaw {
+    ContactLaw {
+        kind,
+        gk: gk.coefficients(3.77e-7, Scheme::Paper),
+        shear_ratio: alpha,
+        damage,
+        friction: 0.5,
+        inv_shear_ratio: if alpha > 0.0 { 1.0 / alpha } else { 0.0 },
+    }
+}
+
+/// Every law of SPEC §4–5, with shear (α = 0.1) and, for GK-Bilinear, without.
+fn laws() -> Vec<ContactLaw> {
+    let s = Strength {
+        tensile: 6.12e6,
+        cohesion: 24.48e6,
+        friction: 0.5,
+    };
+    let g = FractureEnergy {
+        mode_i: 350.0,
+        mode_ii: 56440.0,
+    };
+    let e = GkParameters::elastic(61e9);
+    vec![
+        law(LawKind::Gk, table8(), Damage::None, 0.1),
+        law(LawKind::GkBrittle, table8(), Damage::Brittle(s), 0.1),
+        law(LawKind::GkBilinear, table8(), Damage::Bilinear(s, g), 0.1),
+        law(LawKind::GkBilinear, table8(), Damage::Bilinear(s, g), 0.0),
+        law(LawKind::Brm, e, Damage::Brittle(s), 0.1),
+        law(LawKind::BrmNt, e, Damage::NoCohesion, 0.1),
+        law(LawKind::Bsm, e, Damage::Bilinear(s, g), 0.1),
+        law(LawKind::Elastic, e, Damage::None, 0.1),
+    ]
+}
+
+/// Round a value to f32 (the GPU's inputs at f32).
+fn r32(v: f64) -> f64 {
+    f64::from(v as f32)
+}
+
+/// Random but plausible states and increments for `law`: forces of the
+/// order of the strength, some contacts softened, some broken.
+fn cases(laws: &[ContactLaw], per_law: usize, round: bool) -> Vec<LawCase> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(42);
+    let q = |v: f64| if round { r32(v) } else { v };
+    let mut out = Vec::new();
+    for (li, l) in laws.iter().enumerate() {
+        for _ in 0..per_law {
+            let area = q(rng.random_range(1.0e-6..4.0e-6));
+            let scale = q(1.88 * area / rng.random_range(1.5e-3..2.0e-3));
+            let geom = ContactGeometry {
+                scale,
+                area,
+                inv_scale: q(1.0 / scale),
+            };
+            let k = l.gk.maxwell_stiffness(scale);
+            let f_max = 6.12e6 * area;
+            let mut st = ContactState::default();
+            st.opening = q(rng.random_range(-0.5..1.2) * f_max / k);
+            st.normal.force[0] = q(rng.random_range(-0.8..0.95) * f_max);
+            for i in 0..l.gk.n_kelvin {
+                st.normal.kelvin[i][0] = q(rng.random_range(-1.0..1.0) * 0.2 * f_max / k);
+                for d in 0..3 {
+                    st.shear.kelvin[i][d] = q(rng.random_range(-1.0..1.0) * 0.5 * f_max / k);
+                }
+            }
+            if l.has_shear() {
+                for d in 0..3 {
+                    st.shear.force[d] = q(rng.random_range(-1.0..1.0) * 0.3 * f_max);
+                    st.shear_displacement[d] = q(rng.random_range(-1.0..1.0) * 3.0 * f_max / k);
+                }
+            }
+            st.max_opening = q(st.opening.max(0.0) * rng.random_range(1.0..1.5));
+            let sd = st.shear_displacement;
+            st.max_shear = q((sd[0] * sd[0] + sd[1] * sd[1] + sd[2] * sd[2]).sqrt() * 1.2);
+            if l.damage_capable() {
+                match rng.random_range(0..10) {
+                    0 => {
+                        st.broken = true;
+                        st.damage = 1.0;
+                    }
+                    1..=3 if matches!(l.damage, Damage::Bilinear(..)) => {
+                        st.damage = q(rng.random_range(0.0..0.99));
+                    }
+                    _ => {}
+                }
+            }
+            let big = rng.random_range(0..8) == 0;
+            let span = if big {
+                0.3 * f_max / k
+            } else {
+                2e-3 * f_max / k
+            };
+            let inc = ContactIncrement {
+                normal: q(rng.random_range(-1.0..1.0) * span),
+                shear: if l.has_shear() {
+                    [0, 1, 2].map(|_| q(rng.random_range(-1.0..1.0) * span))
+                } else {
+                    [0.0; 3]
+                },
+            };
+            out.push(LawCase {
+                law: li,
+                geom,
+                state: st,
+                inc,
+            });
+        }
+    }
+    out
+}
+
+/// The largest difference of every state field, relative to that field's
+/// scale over all cases of the law.
+fn compare(laws: &[ContactLaw], cases: &[LawCase], gpu: &[ContactState], tol: f64) -> (f64, usize) {
+    let mut worst: f64 = 0.0;
+    let mut bad = 0;
+    for li in 0..laws.len() {
+        let idx: Vec<usize> = (0..cases.len()).filter(|&c| cases[c].law == li).collect();
+        let cpu: Vec<ContactState> = idx
+            .iter()
+            .map(|&c| {
+                let mut s = cases[c].state;
+                step_contact(&laws[li], &cases[c].geom, &mut s, &cases[c].inc);
+                s
+            })
+            .collect();
+        let fields = |s: &ContactState| -> Vec<f64> {
+            let mut v = vec![
+                s.normal.force[0],
+                s.opening,
+                s.max_opening,
+                s.damage,
+                s.max_shear,
+            ];
+            v.extend(s.normal.kelvin.iter().map(|k| k[0]));
+            v.extend_from_slice(&s.shear.force);
+            v.extend_from_slice(&s.shear_displacement);
+            for k in &s.shear.kelvin {
+                v.extend_from_slice(k);
+            }
+            v
+        };
+        let nf = fields(&cpu[0]).len();
+        let mut scale = vec![0.0f64; nf];
+        for s in &cpu {
+            for (a, b) in scale.iter_mut().zip(fields(s)) {
+                *a = a.max(b.abs());
+            }
+        }
+        for (n, &c) in idx.iter().enumerate() {
+            let a = fields(&cpu[n]);
+            let b = fields(&gpu[c]);
+            let mut case_worst: f64 = 0.0;
+            for f in 0..nf {
+                if scale[f] > 0.0 {
+                    case_worst = case_worst.max((a[f] - b[f]).abs() / scale[f]);
+                }
+            }
+            if cpu[n].broken != gpu[c].broken {
+                case_worst = case_worst.max(1.0);
+            }
+            if case_worst > tol {
+                bad += 1;
+            }
+            worst = worst.max(case_worst);
+        }
+    }
+    (worst, bad)
+}
+
+#[test]
+fn law_kernel_f64_matches_the_cpu_to_1e_12() {
+    let Some(g) = open(Precision::F64) else {
+        return;
+    };
+    if !g.has_f64 {
+        eprintln!("skipped: {} has no SHADER_F64", g.info.name);
+        return;
+    }
+    let laws = laws();
+    let cases = cases(&laws, 1250, false);
+    assert!(cases.len() >= 10_000);
+    let out = step_laws(&g, Precision::F64, &laws, &cases).expect("kernel runs");
+    let (worst, bad) = compare(&laws, &cases, &out, 1e-12);
+    eprintln!(
+        "f64 kernel: {} cases, worst relative difference {worst:.3e}",
+        cases.len()
+    );
+    assert_eq!(bad, 0, "{bad} cases beyond 1e-12 (worst {worst:e})");
+}
+
+#[test]
+fn law_kernel_f32_matches_the_cpu_to_f32_rounding() {
+    let Some(g) = open(Precision::F32) else {
+        return;
+    };
+    let laws = laws();
+    // Inputs rounded to f32 for both, so only the arithmetic differs.
+    let cases = cases(&laws, 1250, true);
+    let out = step_laws(&g, Precision::F32, &laws, &cases).expect("kernel runs");
+    // A few hundred f32 roundings of O(1) relative error each; decisions
+    // taken within f32 rounding of a threshold (break or not, cap or not)
+    // may differ: allow them in at most 0.5 % of the cases.
+    let (worst, bad) = compare(&laws, &cases, &out, 2e-4);
+    eprintln!(
+        "f32 kernel: {} cases, {bad} beyond 2e-4 of the field scale, worst {worst:.3e}",
+        cases.len()
+    );
+    assert!(
+        bad * 200 <= cases.len(),
+        "{bad} of {} cases beyond 2e-4",
+        cases.len()
+    );
+}
+
+/// A small notched mastic (about 1,300 particles) of `law`, pulled fast.
+fn small_model_of(law: &str, extra: &[&str]) -> gkdem::dem::Model {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join(format!("scenarios/paper/mastic/reduced_{law}.toml"));
+    let mut o: Vec<String> = [
+        "specimen.width=\"20 mm\"",
+        "specimen.height=\"30 mm\"",
+        "specimen.notch_depth=\"3 mm\"",
+        "specimen.notch_height=\"3 mm\"",
+        "loading.velocity=\"0.5 m/s\"",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    o.extend(extra.iter().map(|s| s.to_string()));
+    let sc = gkdem::scene::load(&path, &o).expect("scene");
+    let gkdem::scene::SceneKind::Specimen(spec) = &sc.kind else {
+        panic!("specimen")
+    };
+    let s = gkdem::specimen::generate(spec).expect("specimen");
+    gkdem::dem::build(&sc, &s).expect("model")
+}
+
+fn small_model(extra: &[&str]) -> gkdem::dem::Model {
+    small_model_of("gk_brittle", extra)
+}
+
+fn max_force_diff(a: &gkdem::dem::State, b: &gkdem::dem::State) -> (f64, f64) {
+    let mut fmax: f64 = 0.0;
+    let mut diff: f64 = 0.0;
+    for (x, y) in a.contacts.iter().zip(&b.contacts) {
+        let fx = [
+            x.normal.force[0],
+            x.shear.force[0],
+            x.shear.force[1],
+            x.shear.force[2],
+        ];
+        let fy = [
+            y.normal.force[0],
+            y.shear.force[0],
+            y.shear.force[1],
+            y.shear.force[2],
+        ];
+        for k in 0..4 {
+            fmax = fmax.max(fx[k].abs());
+            diff = diff.max((fx[k] - fy[k]).abs());
+        }
+    }
+    (diff, fmax)
+}
+
+/// GPU against CPU on a small notched specimen: forces after one step and
+/// after 100 steps from the same loaded state, and the peak stress of a run.
+fn specimen_cross_check(precision: Precision, tol_1: f64, tol_100: f64, tol_peak: f64) {
+    let Some(g) = open(precision) else { return };
+    if precision == Precision::F64 && !g.has_f64 {
+        eprintln!("skipped: no SHADER_F64");
+        return;
+    }
+    // Forces are compared before anything breaks and without local damping:
+    // both are discontinuous (a break decided within rounding of the
+    // strength; α·|F|·sign(v) jumps by 2α|F| when rounding flips the sign
+    // of a velocity near zero), so they amplify rounding differences to
+    // O(F) within a few steps. The peak is compared after a full damped run
+    // to failure.
+    let slow = small_model(&["loading.velocity=\"0.05 m/s\"", "dynamics.damping=0.0"]);
+    assert!(
+        (1000..2000).contains(&slow.particles()),
+        "{} particles",
+        slow.particles()
+    );
+    let mut cpu = gkdem::dem::CpuStepper::new(slow.clone());
+    // Load it first, so every contact carries force and history.
+    for _ in 0..150 {
+        cpu.step();
+    }
+    let start = cpu.state.clone();
+    let mut gpu = gkdem::gpu::GpuStepper::new(&g, slow, &start, precision).expect("upload");
+    cpu.step();
+    gpu.advance(1).expect("step");
+    let (d1, f1) = max_force_diff(&cpu.state, &gpu.read_state().expect("read"));
+    for _ in 0..99 {
+        cpu.step();
+    }
+    gpu.advance(99).expect("steps");
+    let (d100, f100) = max_force_diff(&cpu.state, &gpu.read_state().expect("read"));
+    eprintln!(
+        "{}: after 1 step max |ΔF|/max|F| = {:.2e}, after 100 steps {:.2e}",
+        precision.name(),
+        d1 / f1,
+        d100 / f100
+    );
+    assert!(
+        f1 > 0.0 && d1 <= tol_1 * f1,
+        "after one step {d1:e} of {f1:e} N"
+    );
+    assert!(
+        d100 <= tol_100 * f100,
+        "after 100 steps {d100:e} of {f100:e} N"
+    );
+    assert!(
+        !cpu.state.contacts.iter().any(|c| c.broken),
+        "nothing may break yet"
+    );
+    // A whole damped run from rest to past the peak. GK-Bilinear: a brittle
+    // cascade is chaotic (its peak moves by 1–2 % between any two roundings,
+    // f64 included), softening is not.
+    let model = small_model_of("gk_bilinear", &["loading.velocity=\"0.1 m/s\""]);
+    let steps = 3000;
+    let mut cpu = gkdem::dem::CpuStepper::new(model.clone());
+    let peak_cpu = (0..steps).map(|_| cpu.step().top).fold(0.0, f64::max);
+    let start = gkdem::dem::CpuStepper::new(model.clone()).state;
+    let mut gpu = gkdem::gpu::GpuStepper::new(&g, model, &start, precision).expect("upload");
+    let peak_gpu = gpu
+        .advance(steps)
+        .expect("run")
+        .iter()
+        .map(|f| f.top)
+        .fold(0.0, f64::max);
+    let rel = (peak_gpu - peak_cpu).abs() / peak_cpu;
+    eprintln!(
+        "{}: peak wall force CPU {peak_cpu:.6e} N, GPU {peak_gpu:.6e} N, rel {rel:.2e}",
+        precision.name()
+    );
+    assert!(rel <= tol_peak, "peak differs by {rel:e}");
+    let damaged = cpu.state.contacts.iter().filter(|c| c.damage > 0.0).count();
+    assert!(damaged > 0, "the run should damage contacts by its peak");
+}
+
+#[test]
+fn small_specimen_gpu_f32_matches_the_cpu() {
+    specimen_cross_check(Precision::F32, 1e-5, 1e-4, 1e-2);
+}
+
+#[test]
+fn small_specimen_gpu_f64_matches_the_cpu() {
+    specimen_cross_check(Precision::F64, 1e-12, 1e-9, 1e-2);
+}
+
+#[test]
+fn two_gpu_runs_give_identical_results() {
+    let Some(g) = open(Precision::F32) else {
+        return;
+    };
+    let model = small_model(&["dynamics.damping=0.7"]);
+    let start = gkdem::dem::CpuStepper::new(model.clone()).state;
+    let run = || {
+        let mut s =
+            gkdem::gpu::GpuStepper::new(&g, model.clone(), &start, Precision::F32).expect("upload");
+        let f = s.advance(300).expect("run");
+        (f, s.read_state().expect("read"))
+    };
+    let (fa, a) = run();
+    let (fb, b) = run();
+    assert_eq!(fa, fb);
+    assert_eq!(a, b);
+}

@@ -59,6 +59,10 @@ enum Command {
         /// No progress bar and no log lines.
         #[arg(long)]
         quiet: bool,
+        /// Change when the run ends or what it writes: time.end_strain,
+        /// time.stop_below_peak_fraction, output.* (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
     },
     /// Time the stepper on a specimen scene: prints `contact_updates_per_s: X` last.
     Bench {
@@ -82,6 +86,21 @@ enum Command {
     },
     /// List the GPU adapters with their backends, features and limits.
     Info,
+    /// Compare faster settings (2Δt, 4Δt with mass scaling, GPU f32/f64) with
+    /// the CPU f64 reference: table and plot of error against run time.
+    ErrorVsTime {
+        /// The scene file (TOML).
+        scene: PathBuf,
+        /// Output folder (default out/<scene name>_error_vs_time/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a scene key: --set key.path=VALUE, repeatable.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// No per-setting lines.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Validate a scene file without running it.
     Check {
         /// The scene file (TOML).
@@ -167,6 +186,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             backend,
             precision,
             quiet,
+            set,
         } => {
             let opts = RunOptions {
                 backend,
@@ -174,7 +194,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 precision,
                 ..Default::default()
             };
-            let report = gkdem::run::specimen::resume(&dir, &opts, None)?;
+            let report = gkdem::run::specimen::resume_with(&dir, &opts, None, &set)?;
             print_report(&report, quiet);
             Ok(())
         }
@@ -205,6 +225,20 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 gkdem::output::write_json(&dir.join("bench.json"), &b)?;
             }
             println!("contact_updates_per_s: {:.4e}", b.contact_updates_per_s);
+            Ok(())
+        }
+        Command::ErrorVsTime {
+            scene,
+            out,
+            set,
+            quiet,
+        } => {
+            let (dir, _) = gkdem::study::error_vs_time::run(&scene, &set, out.as_deref(), quiet)?;
+            if !quiet {
+                let md = std::fs::read_to_string(dir.join("errors.md")).unwrap_or_default();
+                println!("{md}");
+                println!("outputs in {}", dir.display());
+            }
             Ok(())
         }
         Command::Info => {

@@ -410,3 +410,72 @@ fn two_gpu_runs_give_identical_results() {
     assert_eq!(fa, fb);
     assert_eq!(a, b);
 }
+
+fn two_particle(
+    scene: &str,
+    backend: gkdem::run::Backend,
+    precision: Precision,
+    extra: &[&str],
+) -> gkdem::run::Summary {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios/paper/two_particle")
+        .join(scene);
+    let o: Vec<String> = extra.iter().map(|s| s.to_string()).collect();
+    let sc = gkdem::scene::load(&path, &o).expect("scene");
+    let dir = tempfile::tempdir().expect("tempdir");
+    let opts = gkdem::run::RunOptions {
+        backend,
+        precision,
+        quiet: true,
+        out_dir: Some(dir.path().to_path_buf()),
+        ..Default::default()
+    };
+    gkdem::run::run_scene(&sc, &opts).expect("runs").summary
+}
+
+/// Both two-particle scenes: GPU f64 equals the CPU to 1e-9 (same break
+/// step), GPU f32 within 0.1 % of the peak. The GK-Brittle scene at
+/// 2e-5 m/s creeps towards a steady stress 1 % above its strength, which
+/// f32 cannot resolve (it stays 1.5 % below, never breaking): f32 is checked
+/// at Figure 6's 8e-5 m/s instead, and the error-vs-time study reports the
+/// slow case.
+#[test]
+fn two_particle_scenes_on_the_gpu_match_the_cpu() {
+    let Some(g) = open(Precision::F32) else {
+        return;
+    };
+    use gkdem::run::Backend::{Cpu, Gpu};
+    for (scene, extra) in [("gk_bilinear.toml", &[][..]), ("gk_brittle.toml", &[][..])] {
+        let cpu = two_particle(scene, Cpu, Precision::F64, extra);
+        if g.has_f64 {
+            let gpu = two_particle(scene, Gpu, Precision::F64, extra);
+            let rel = (gpu.peak_stress_pa - cpu.peak_stress_pa).abs() / cpu.peak_stress_pa;
+            eprintln!(
+                "{scene} f64: peak {:.6} vs {:.6} MPa, rel {rel:.1e}",
+                gpu.peak_stress_pa / 1e6,
+                cpu.peak_stress_pa / 1e6
+            );
+            assert!(rel < 1e-9, "{scene}: f64 peak off by {rel:e}");
+            assert_eq!(gpu.steps, cpu.steps, "{scene}: f64 break step");
+        }
+    }
+    for (scene, extra) in [
+        ("gk_bilinear.toml", &[][..]),
+        ("gk_brittle.toml", &["loading.velocity=\"8e-5 m/s\""][..]),
+    ] {
+        let cpu = two_particle(scene, Cpu, Precision::F64, extra);
+        let gpu = two_particle(scene, Gpu, Precision::F32, extra);
+        let rel = (gpu.peak_stress_pa - cpu.peak_stress_pa).abs() / cpu.peak_stress_pa;
+        let rel_strain = (gpu.strain_at_peak - cpu.strain_at_peak).abs() / cpu.strain_at_peak;
+        eprintln!(
+            "{scene} f32: peak {:.6} vs {:.6} MPa (rel {rel:.1e}), strain at peak rel {rel_strain:.1e}",
+            gpu.peak_stress_pa / 1e6,
+            cpu.peak_stress_pa / 1e6
+        );
+        assert!(rel < 1e-3, "{scene}: f32 peak off by {rel:e}");
+        assert!(
+            rel_strain < 1e-2,
+            "{scene}: f32 strain at peak off by {rel_strain:e}"
+        );
+    }
+}

@@ -57,6 +57,12 @@ fn load_law(l: u32) -> LawC {
 // every path that breaks a contact sets D = 1 and D = 1 breaks it.
 struct CState {
     f_n: real,
+    // Kahan compensations of f_n and the normal Kelvin displacements, used
+    // at f32 only (SINGLE): there ΔF and Δu_i fall far below the ulp of F
+    // and u_i at small Δt/τ (Δt/τ_1 = 1e-8 for Table 8), and plain addition
+    // stalls the slow units. Callers that persist them keep full creep.
+    f_n_c: real,
+    k_n_c: array<real, 4>,
     k_n: array<real, 4>,
     f_s: vec3<real>,
     k_s: array<vec3<real>, 4>,
@@ -140,11 +146,27 @@ fn trial_s(law: LawC, st: CState, scale: real, du: vec3<real>) -> vec3<real> {
 
 fn commit_n(law: LawC, st: ptr<function, CState>, inv_scale: real, df: real) {
     let f = (*st).f_n;
+    if (!SINGLE) {
+        // f64: the CPU reference's operations, in its order.
+        for (var i = 0u; i < K; i++) {
+            let u = (*st).k_n[i];
+            (*st).k_n[i] = u + law.am1[i] * u + (law.b_old[i] * f + law.b_inc[i] * df) * inv_scale;
+        }
+        (*st).f_n = f + df;
+        return;
+    }
     for (var i = 0u; i < K; i++) {
         let u = (*st).k_n[i];
-        (*st).k_n[i] = u + law.am1[i] * u + (law.b_old[i] * f + law.b_inc[i] * df) * inv_scale;
+        let inc = law.am1[i] * u + (law.b_old[i] * f + law.b_inc[i] * df) * inv_scale;
+        let y = inc - (*st).k_n_c[i];
+        let t = u + y;
+        (*st).k_n_c[i] = (t - u) - y;
+        (*st).k_n[i] = t;
     }
-    (*st).f_n = f + df;
+    let y = df - (*st).f_n_c;
+    let t = f + y;
+    (*st).f_n_c = (t - f) - y;
+    (*st).f_n = t;
 }
 
 fn commit_s(law: LawC, st: ptr<function, CState>, inv_scale: real, df: vec3<real>) {
@@ -158,6 +180,8 @@ fn commit_s(law: LawC, st: ptr<function, CState>, inv_scale: real, df: vec3<real
 
 fn clear_history(st: ptr<function, CState>) {
     (*st).f_n = 0.0;
+    (*st).f_n_c = 0.0;
+    (*st).k_n_c = array<real, 4>(0.0, 0.0, 0.0, 0.0);
     (*st).f_s = vec3<real>(0.0);
     for (var i = 0u; i < 4u; i++) {
         (*st).k_n[i] = 0.0;

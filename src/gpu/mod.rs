@@ -11,6 +11,7 @@
 pub mod kernel;
 pub mod layout;
 pub mod stepper;
+pub mod two_particle;
 
 use serde::Serialize;
 
@@ -184,11 +185,16 @@ pub fn shader_source(precision: Precision, entry: &str) -> String {
     let mut s = format!(
         "// gkdem: generated prelude\nalias real = {real};\n\
          override K: u32 = 3u;\noverride SHEAR: bool = true;\noverride ROTATION: bool = true;\n\
-         override DAMPING: bool = true;\noverride WG: u32 = 64u;\n\n"
+         override DAMPING: bool = true;\noverride WG: u32 = 64u;\n\n\
+         // f32 state: compensated sums where they matter (law.wgsl).\n\
+         const SINGLE: bool = {single};\n\n",
+        single = precision == Precision::F32
     );
     s.push_str(include_str!("../../shaders/common/params.wgsl"));
     match entry {
-        "contact" | "law_test" => s.push_str(include_str!("../../shaders/common/law.wgsl")),
+        "contact" | "law_test" | "two_particle" => {
+            s.push_str(include_str!("../../shaders/common/law.wgsl"))
+        }
         _ => {}
     }
     s.push_str(match entry {
@@ -197,6 +203,7 @@ pub fn shader_source(precision: Precision, entry: &str) -> String {
         "wall" => include_str!("../../shaders/wall.wgsl"),
         "tick" => include_str!("../../shaders/tick.wgsl"),
         "law_test" => include_str!("../../shaders/law_test.wgsl"),
+        "two_particle" => include_str!("../../shaders/two_particle.wgsl"),
         other => unreachable!("no shader {other}"),
     });
     s

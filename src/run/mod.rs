@@ -13,7 +13,7 @@ use serde::Serialize;
 
 pub use progress::Progress;
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::law::Scheme;
 use crate::output;
 use crate::scene::{Scene, SceneKind};
@@ -48,7 +48,7 @@ pub struct RunOptions {
 }
 
 /// One written sample of a run.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct Sample {
     /// Time, s.
     pub time_s: f64,
@@ -183,18 +183,22 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport> {
         return specimen::run(scene, spec, opts, &sopts, out_dir);
     }
     // The two-particle test is kinematic with a single contact: the CPU
-    // reference runs it in well under a second, so it never goes to the GPU.
-    let (backend_note, adapter) = match opts.backend {
-        Backend::Cpu => (None, cpu_adapter()),
-        Backend::Auto => (
-            Some("the two-particle test (one contact, kinematic) runs on the CPU reference".to_string()),
+    // reference runs it in well under a second, so `auto` keeps it there;
+    // `gpu` runs the WGSL law on it (a cross-check of the port).
+    let gpu = match opts.backend {
+        Backend::Gpu => Some(crate::gpu::open(opts.precision)?),
+        _ => None,
+    };
+    let (backend_note, adapter) = match (&gpu, opts.backend) {
+        (Some(g), _) => (None, g.describe()),
+        (None, Backend::Auto) => (
+            Some(
+                "the two-particle test (one contact, kinematic) runs on the CPU reference"
+                    .to_string(),
+            ),
             cpu_adapter(),
         ),
-        Backend::Gpu => {
-            return Err(Error::Usage(
-                "--backend gpu: the two-particle test runs on the CPU reference only in this version; use --backend cpu or auto (specimen scenes run on the GPU)".into(),
-            ))
-        }
+        (None, _) => (None, cpu_adapter()),
     };
     let warnings = scene_warnings(scene);
     if !opts.quiet {
@@ -207,7 +211,10 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport> {
     }
     let t0 = Instant::now();
     let result = match &scene.kind {
-        SceneKind::TwoParticle(tp) => two_particle::run(scene, tp, opts.quiet)?,
+        SceneKind::TwoParticle(tp) => match &gpu {
+            Some(g) => two_particle::run_gpu(scene, tp, g, opts.precision)?,
+            None => two_particle::run(scene, tp, opts.quiet)?,
+        },
         SceneKind::Specimen(_) => unreachable!("handled above"),
     };
     let wall_s = t0.elapsed().as_secs_f64();
@@ -219,9 +226,14 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport> {
     let summary = Summary {
         scene: scene.name.clone(),
         scene_file: scene.source.display().to_string(),
-        backend: "cpu".into(),
+        backend: if gpu.is_some() { "gpu" } else { "cpu" }.into(),
         adapter,
-        precision: "f64".into(),
+        precision: if gpu.is_some() {
+            opts.precision.name()
+        } else {
+            "f64"
+        }
+        .into(),
         backend_note,
         dt_s: scene.dt,
         dt_critical_s: None,

@@ -269,8 +269,39 @@ fn engine(
     }
 }
 
+/// Scene keys a resume may change: when and how the run ends and what it
+/// writes, never the physics (the state would not belong to the scene).
+pub const RESUME_KEYS: [&str; 3] = [
+    "time.end_strain",
+    "time.stop_below_peak_fraction",
+    "output.",
+];
+
 /// Continue the run whose checkpoint is in `dir` (`gkdem resume DIR`).
 pub fn resume(dir: &Path, opts: &RunOptions, stop_after: Option<u64>) -> Result<RunReport> {
+    resume_with(dir, opts, stop_after, &[])
+}
+
+/// [`resume`] with `--set` overrides of the [`RESUME_KEYS`] (e.g. a larger
+/// `time.end_strain` to continue a finished run, or a smaller one).
+pub fn resume_with(
+    dir: &Path,
+    opts: &RunOptions,
+    stop_after: Option<u64>,
+    overrides: &[String],
+) -> Result<RunReport> {
+    for o in overrides {
+        let key = o.split('=').next().unwrap_or("").trim();
+        if !RESUME_KEYS
+            .iter()
+            .any(|k| key == *k || (k.ends_with('.') && key.starts_with(k)))
+        {
+            return Err(Error::Usage(format!(
+                "resume --set {key}: only {} can change on resume (the state belongs to the scene's physics)",
+                RESUME_KEYS.join(", ")
+            )));
+        }
+    }
     let path = dir.join("checkpoint.bin");
     if !path.is_file() {
         return Err(Error::Usage(format!(
@@ -282,7 +313,24 @@ pub fn resume(dir: &Path, opts: &RunOptions, stop_after: Option<u64>) -> Result<
     let meta: Meta = serde_json::from_value(meta)
         .map_err(|e| Error::Run(format!("{}: checkpoint metadata: {e}", path.display())))?;
     let file = PathBuf::from(&meta.scene_file);
-    let value = crate::scene::parse_toml(&meta.scene_file, &meta.scene_toml)?;
+    let mut value = match crate::scene::parse_toml(&meta.scene_file, &meta.scene_toml) {
+        Ok(v) => v,
+        // Checkpoints of the first builds stored the scene as one inline table.
+        Err(e) => {
+            crate::scene::parse_toml(&meta.scene_file, &format!("root = {}", meta.scene_toml))
+                .ok()
+                .and_then(|mut v| v.as_table_mut().and_then(|t| t.remove("root")))
+                .ok_or(e)?
+        }
+    };
+    for o in overrides {
+        crate::scene::apply_override(&meta.scene_file, &mut value, o)?;
+    }
+    let scene_toml = if overrides.is_empty() {
+        meta.scene_toml.clone()
+    } else {
+        toml::to_string(&value).map_err(|e| Error::Run(format!("scene back to TOML: {e}")))?
+    };
     let scene = crate::scene::from_value(&file, value)?;
     let crate::scene::SceneKind::Specimen(spec) = &scene.kind else {
         return Err(Error::Run(format!(
@@ -320,7 +368,7 @@ pub fn resume(dir: &Path, opts: &RunOptions, stop_after: Option<u64>) -> Result<
     let stepper = engine(gpu.as_ref(), cpu, opts.precision)?;
     let sopts = SpecimenOptions {
         checkpoint_every: meta.checkpoint_every,
-        scene_toml: meta.scene_toml,
+        scene_toml,
         stop_after,
     };
     drive(

@@ -88,3 +88,62 @@ pub fn run(scene: &Scene, tp: &TwoParticle, quiet: bool) -> Result<TwoParticleRe
         sample_every,
     })
 }
+
+/// The same test on the GPU: one invocation steps the contact (the law is
+/// the WGSL port), with the peak over every step as on the CPU.
+pub fn run_gpu(
+    scene: &Scene,
+    tp: &TwoParticle,
+    gpu: &crate::gpu::Gpu,
+    precision: crate::gpu::Precision,
+) -> Result<TwoParticleResult> {
+    let model = scene
+        .contacts
+        .mastic_mastic
+        .as_ref()
+        .expect("validated: a two-particle scene has a mastic–mastic contact");
+    let dt = scene.dt;
+    let law = model.law(dt);
+    let area = tp.contact_area();
+    let length = tp.contact_length();
+    let geom = ContactGeometry::new(model.adjustment * area / length, area);
+    let d0 = length;
+    let du = scene.velocity * dt;
+    let total_steps = (scene.end_strain * d0 / du).ceil() as u64;
+    let sample_every = scene
+        .sample_every
+        .unwrap_or_else(|| (total_steps / crate::scene::DEFAULT_SAMPLES).max(1));
+    let r =
+        crate::gpu::two_particle::run(gpu, precision, &law, &geom, du, total_steps, sample_every)?;
+    let strain = |s: u64| s as f64 * du / d0;
+    let mut samples = vec![Sample {
+        time_s: 0.0,
+        strain: 0.0,
+        stress_pa: 0.0,
+        damage: 0.0,
+    }];
+    samples.extend(r.samples.iter().map(|&(s, stress, damage)| Sample {
+        time_s: s as f64 * dt,
+        strain: strain(s),
+        stress_pa: stress,
+        damage,
+    }));
+    if r.steps % sample_every != 0 {
+        samples.push(Sample {
+            time_s: r.steps as f64 * dt,
+            strain: strain(r.steps),
+            stress_pa: r.last.0,
+            damage: r.last.1,
+        });
+    }
+    Ok(TwoParticleResult {
+        samples,
+        steps: r.steps,
+        peak_stress_pa: r.peak.0,
+        strain_at_peak: strain(r.peak.1),
+        final_strain: strain(r.steps),
+        final_damage: r.last.1,
+        broken_at_step: r.broken_at,
+        sample_every,
+    })
+}

@@ -3,6 +3,8 @@
 //! the study writes an overlay plot like the paper's figure, a CSV and a
 //! markdown table of peak stress, strain at peak and final strain.
 
+pub mod error_vs_time;
+
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};

@@ -1,0 +1,152 @@
+//! The two-particle test (§4) on the GPU (`shaders/two_particle.wgsl`).
+
+use super::layout::law_table;
+use super::stepper::{pipeline, read_buffer, storage};
+use super::{pack, unpack, Gpu, Precision};
+use crate::error::{Error, Result};
+use crate::law::{ContactGeometry, ContactLaw};
+
+/// Steps per dispatch: long enough to amortise a submit, short enough to
+/// stay far from a driver's watchdog.
+pub const CHUNK: u32 = 65_536;
+
+/// What the GPU run returns: the peak over every step and the samples.
+#[derive(Clone, Debug)]
+pub struct GpuTwoParticle {
+    /// Steps run.
+    pub steps: u64,
+    /// Break step, if it broke.
+    pub broken_at: Option<u64>,
+    /// Peak stress, Pa, and its step.
+    pub peak: (f64, u64),
+    /// (step, stress Pa, damage) every `sample_every` steps.
+    pub samples: Vec<(u64, f64, f64)>,
+    /// Stress and damage at the last step.
+    pub last: (f64, f64),
+}
+
+/// Run `total` steps of opening `du` (m) on one contact of `law`.
+pub fn run(
+    gpu: &Gpu,
+    precision: Precision,
+    law: &ContactLaw,
+    geom: &ContactGeometry,
+    du: f64,
+    total: u64,
+    sample_every: u64,
+) -> Result<GpuTwoParticle> {
+    let total32 = u32::try_from(total)
+        .map_err(|_| Error::Run("two-particle GPU run: more than 2^32 steps".into()))?;
+    let every = u32::try_from(sample_every.max(1)).unwrap_or(u32::MAX);
+    let p = precision;
+    let constants = [
+        ("K", law.gk.n_kelvin as f64),
+        ("SHEAR", 0.0),
+        ("CHUNK", f64::from(CHUNK)),
+    ];
+    let pl = pipeline(gpu, p, "two_particle", &constants)?;
+    let laws = storage(gpu, "laws", &pack(&law_table(&[Some(*law)]), p));
+    let geo = storage(
+        gpu,
+        "geo",
+        &pack(
+            &[
+                geom.scale,
+                geom.area,
+                geom.inv_scale,
+                0.0,
+                du,
+                0.0,
+                0.0,
+                0.0,
+            ],
+            p,
+        ),
+    );
+    let state = storage(gpu, "state", &pack(&[0.0; 16], p));
+    let ctl = storage(
+        gpu,
+        "ctl",
+        bytemuck::cast_slice(&[total32, every, 0, u32::MAX, 0, 0, 0, 0]),
+    );
+    let peak = storage(gpu, "peak", &pack(&[0.0; 4], p));
+    let n_samples = (total / sample_every.max(1) + 2) as usize;
+    let samples = storage(gpu, "samples", &pack(&vec![0.0; 2 * n_samples], p));
+    let layout = pl.get_bind_group_layout(0);
+    let bufs = [&laws, &geo, &state, &ctl, &peak, &samples];
+    let entries: Vec<wgpu::BindGroupEntry> = bufs
+        .iter()
+        .enumerate()
+        .map(|(i, b)| wgpu::BindGroupEntry {
+            binding: i as u32,
+            resource: b.as_entire_binding(),
+        })
+        .collect();
+    let group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("two_particle"),
+        layout: &layout,
+        entries: &entries,
+    });
+    let staging = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("two_particle staging"),
+        size: (2 * n_samples * p.size()).max(64) as u64,
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let read_ctl = || -> Result<Vec<u32>> {
+        let b = read_buffer(gpu, &ctl, &staging, 32)?;
+        Ok(bytemuck::cast_slice::<u8, u32>(&b).to_vec())
+    };
+    // Dispatch in batches; check the counters between them.
+    let per_submit = 16u64;
+    loop {
+        let mut enc = gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("two_particle"),
+            });
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("two_particle"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&pl);
+            pass.set_bind_group(0, &group, &[]);
+            for _ in 0..per_submit {
+                pass.dispatch_workgroups(1, 1, 1);
+            }
+        }
+        gpu.queue.submit([enc.finish()]);
+        let c = read_ctl()?;
+        if c[2] >= total32 || c[3] != u32::MAX {
+            break;
+        }
+    }
+    let c = read_ctl()?;
+    let pk = unpack(
+        &read_buffer(gpu, &peak, &staging, (4 * p.size()) as u64)?,
+        p,
+    );
+    let st = unpack(
+        &read_buffer(gpu, &state, &staging, (8 * p.size()) as u64)?,
+        p,
+    );
+    let sm = unpack(
+        &read_buffer(gpu, &samples, &staging, (2 * n_samples * p.size()) as u64)?,
+        p,
+    );
+    let steps = u64::from(c[2]);
+    let samples = (1..=steps / sample_every.max(1))
+        .map(|k| {
+            let s = k * sample_every.max(1);
+            (s, sm[2 * k as usize], sm[2 * k as usize + 1])
+        })
+        .collect();
+    Ok(GpuTwoParticle {
+        steps,
+        broken_at: (c[3] != u32::MAX).then_some(u64::from(c[3])),
+        peak: (pk[0], u64::from(c[4])),
+        samples,
+        last: (st[0] / geom.area, st[3]),
+    })
+}

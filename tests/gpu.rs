@@ -1,6 +1,7 @@
 //! The GPU path against the CPU reference (issue 5). Without an adapter the
 //! tests say so and pass, unless `GKDEM_REQUIRE_GPU=1` (CI sets it, with
 //! lavapipe installed), which turns a missing adapter into a failure.
+#![allow(clippy::field_reassign_with_default, clippy::needless_range_loop)]
 
 use gkdem::gpu::kernel::{step_laws, LawCase};
 use gkdem::gpu::{self, Gpu, Precision};

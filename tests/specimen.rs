@@ -15,6 +15,8 @@ fn small_mastic(seed: u64) -> SpecimenSpec {
         notch_height: 2e-3,
         relax_sweeps: 60,
         aggregate_overlap_max: 0.2,
+        lattice_spacing: None,
+        walls: true,
     }
 }
 
@@ -30,6 +32,8 @@ fn small_mixture() -> SpecimenSpec {
         notch_height: 3e-3,
         relax_sweeps: 60,
         aggregate_overlap_max: 0.2,
+        lattice_spacing: None,
+        walls: true,
     }
 }
 

@@ -19,6 +19,7 @@ fn run_report(scene: &str, set: &[&str]) -> RunReport {
         backend: Backend::Cpu,
         out_dir: Some(dir.path().to_path_buf()),
         quiet: true,
+        ..Default::default()
     };
     let report = run_scene(&sc, &opts).expect("run");
     for f in ["stress_strain.csv", "summary.json", "stress_strain.png"] {

@@ -1,6 +1,7 @@
 //! The verification scenes of `scenarios/verify/`, checked against closed
 //! forms and conservation laws (issue 4, item 7), plus the stepper's
 //! determinism across thread counts.
+#![allow(clippy::needless_range_loop)] // particle indices across parallel arrays
 
 use std::path::Path;
 

@@ -174,6 +174,7 @@ impl CpuStepper {
     /// and the wall springs at positions `x` with the top wall at `wall` (m):
     /// the gather of the particle pass, without damping or integration
     /// (verification: equilibrium checks).
+    #[allow(clippy::needless_range_loop)] // index loops mirror the WGSL
     pub fn gather_forces(&self, x: &[[f64; 3]], wall: f64) -> Vec<[f64; 3]> {
         let m = &self.model;
         (0..m.particles())
@@ -197,6 +198,7 @@ impl CpuStepper {
     /// `x` with the top wall at `wall`, J. Exact for the elastic laws
     /// (`½F²/k` per direction); the GK laws' dashpots store nothing, so this
     /// is a lower bound there.
+    #[allow(clippy::needless_range_loop)]
     pub fn elastic_energy(&self, x: &[[f64; 3]], wall: f64) -> f64 {
         let m = &self.model;
         let mut e = 0.0;
@@ -374,6 +376,7 @@ fn damp(f: f64, v: f64, alpha: f64) -> f64 {
     }
 }
 
+#[allow(clippy::needless_range_loop)] // index loops mirror the WGSL
 /// Gather, walls, damping and integration of particles `base..base + x.len()`.
 #[inline(always)]
 fn particle_kernel<const ROT: bool>(

@@ -168,7 +168,7 @@ pub fn adapters() -> Vec<AdapterReport> {
                 f64: f.contains(wgpu::Features::SHADER_F64),
                 float_atomics: f.contains(wgpu::Features::SHADER_FLOAT32_ATOMIC),
                 timestamp_queries: f.contains(wgpu::Features::TIMESTAMP_QUERY),
-                max_storage_buffer_binding_size: u64::from(l.max_storage_buffer_binding_size),
+                max_storage_buffer_binding_size: l.max_storage_buffer_binding_size,
                 max_storage_buffers_per_shader_stage: l.max_storage_buffers_per_shader_stage,
                 max_buffer_size: l.max_buffer_size,
                 max_compute_workgroups_per_dimension: l.max_compute_workgroups_per_dimension,

@@ -530,6 +530,7 @@ impl<'g> GpuStepper<'g> {
     }
 
     /// The whole state, in the CPU reference's form.
+    #[allow(clippy::needless_range_loop)]
     pub fn read_state(&self) -> Result<State> {
         let n = self.model.particles();
         let m = self.model.contacts();

@@ -1,0 +1,104 @@
+//! The `#[repr(C)]` host structs against naga's layout of the WGSL they
+//! mirror: sizes and member offsets, at f32 and at f64 (no GPU needed).
+
+use gkdem::gpu::layout::{ParamsF32, ParamsF64};
+use gkdem::gpu::{shader_source, Precision};
+use std::mem::{offset_of, size_of};
+
+/// (size, [(member name, offset)]) of WGSL struct `name` in `source`.
+fn wgsl_layout(source: &str, name: &str) -> (u32, Vec<(String, u32)>) {
+    let module = naga::front::wgsl::parse_str(source).expect("the shader parses");
+    let mut layouter = naga::proc::Layouter::default();
+    layouter.update(module.to_ctx()).expect("layout");
+    for (handle, ty) in module.types.iter() {
+        if ty.name.as_deref() == Some(name) {
+            if let naga::TypeInner::Struct { members, span } = &ty.inner {
+                assert_eq!(layouter[handle].size, *span);
+                let m = members
+                    .iter()
+                    .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
+                    .collect();
+                return (*span, m);
+            }
+        }
+    }
+    panic!("no struct {name}");
+}
+
+macro_rules! offsets {
+    ($t:ty, $($f:ident),*) => {
+        vec![$((stringify!($f).to_string(), offset_of!($t, $f) as u32)),*]
+    };
+}
+
+#[test]
+fn params_match_the_wgsl_layout_at_both_precisions() {
+    for precision in [Precision::F32, Precision::F64] {
+        let src = shader_source(precision, "particle");
+        let (size, members) = wgsl_layout(&src, "Params");
+        let (host_size, host) = match precision {
+            Precision::F32 => (
+                size_of::<ParamsF32>(),
+                offsets!(
+                    ParamsF32,
+                    dt,
+                    damping,
+                    velocity,
+                    spare,
+                    n_contacts,
+                    n_particles,
+                    n_top,
+                    n_bottom,
+                    hist_len,
+                    spare1,
+                    spare2,
+                    spare3
+                ),
+            ),
+            Precision::F64 => (
+                size_of::<ParamsF64>(),
+                offsets!(
+                    ParamsF64,
+                    dt,
+                    damping,
+                    velocity,
+                    spare,
+                    n_contacts,
+                    n_particles,
+                    n_top,
+                    n_bottom,
+                    hist_len,
+                    spare1,
+                    spare2,
+                    spare3
+                ),
+            ),
+        };
+        assert_eq!(size as usize, host_size, "{precision:?}: size");
+        assert_eq!(members, host, "{precision:?}: member offsets");
+    }
+}
+
+/// Every pass parses and validates at both precisions (f64 with the
+/// FLOAT64 capability), so a shader error shows up without a GPU.
+#[test]
+fn every_shader_validates() {
+    for precision in [Precision::F32, Precision::F64] {
+        for entry in [
+            "contact",
+            "particle",
+            "wall",
+            "tick",
+            "law_test",
+            "two_particle",
+        ] {
+            let src = shader_source(precision, entry);
+            let module = naga::front::wgsl::parse_str(&src)
+                .unwrap_or_else(|e| panic!("{entry} ({precision:?}): {}", e.emit_to_string(&src)));
+            let caps = naga::valid::Capabilities::FLOAT64;
+            naga::valid::Validator::new(naga::valid::ValidationFlags::all(), caps)
+                .validate(&module)
+                .unwrap_or_else(|e| panic!("{entry} ({precision:?}): {e:?}"));
+        }
+    }
+}

@@ -101,6 +101,12 @@ fn lattice_affine_strain_gives_the_exact_stress() {
     // Net force on every particle (contacts + walls) zero to round-off.
     let net = st.gather_forces(&x, wall);
     let worst = net.iter().map(|f| norm(*f)).fold(0.0, f64::max);
+    eprintln!(
+        "lattice: σ/(k/d·ε) − 1 = {:.2e}, bottom {:.2e}, largest net force / bond force = {:.2e}",
+        sigma / sigma_exact - 1.0,
+        sigma_bottom / sigma_exact - 1.0,
+        worst / f_bond
+    );
     assert!(
         worst < 1e-10 * f_bond,
         "largest net force {worst:e} N vs bond force {f_bond:e} N"
@@ -153,6 +159,7 @@ fn energy_drift(dt_factor: f64) -> f64 {
 fn undamped_elastic_packing_conserves_energy_to_second_order() {
     let coarse = energy_drift(1.0);
     let fine = energy_drift(0.5);
+    eprintln!("energy: |ΔE|/E = {coarse:.3e} at Δt, {fine:.3e} at Δt/2 (ratio {:.2})", coarse / fine);
     assert!(coarse < 1e-4, "|ΔE|/E = {coarse:e} over 1e5 steps");
     let ratio = coarse / fine;
     assert!(
@@ -228,6 +235,7 @@ fn brittle_bond_breaks_with_energy_conserved() {
         "released {released:e} J, F_max²/2k = {:e} J",
         f_max * f_max / (2.0 * k)
     );
+    eprintln!("brittle bond: broke at step {n}, released {released:.4e} J, H drift before {worst_before:.2e}, balance {worst:.2e}");
     assert!(n > 100, "broke at step {n}");
     assert!(
         worst_before < 1e-9,

@@ -24,16 +24,25 @@ const CONTACT_CHUNK: usize = 2048;
 /// Particles per parallel task.
 const PARTICLE_CHUNK: usize = 512;
 
-/// What a contact hands to the gather: the force on `i` (`j` gets minus it)
-/// and, with rotation, the torques on both.
+/// What a contact hands to the gather: the force on `i` (`j` gets minus
+/// it) and the distance from i's centre to the contact point.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ContactOut {
     /// Force on particle i, N.
     pub force: [f64; 3],
-    /// Torque on i about its centre, N·m.
-    pub torque_i: [f64; 3],
-    /// Torque on j about its centre, N·m.
-    pub torque_j: [f64; 3],
+    /// Distance from i's centre to the contact point along n, m.
+    pub arm_i: f64,
+}
+
+/// With rotation: `n × F` and the distance from j's centre to the contact
+/// point. The torques are `arm_i·(n × F)` on i and `arm_j·(n × F)` on j
+/// (only the shear part has a moment about the centres).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ContactMoment {
+    /// `n × F`, N.
+    pub n_cross_f: [f64; 3],
+    /// Distance from j's centre to the contact point, m.
+    pub arm_j: f64,
 }
 
 /// The evolving state of a run.
@@ -69,6 +78,7 @@ pub struct CpuStepper {
     /// The state.
     pub state: State,
     out: Vec<ContactOut>,
+    moment: Vec<ContactMoment>,
 }
 
 #[inline(always)]
@@ -130,7 +140,13 @@ impl CpuStepper {
             wall_work: 0.0,
         };
         let out = vec![ContactOut::default(); model.contacts()];
-        Self { model, state, out }
+        // Without rotation no moments are needed: one stub entry per chunk.
+        let moment = if model.dynamics.rotation {
+            vec![ContactMoment::default(); model.contacts()]
+        } else {
+            vec![ContactMoment::default(); model.contacts().div_ceil(CONTACT_CHUNK).max(1)]
+        };
+        Self { model, state, out, moment }
     }
 
     /// Replace the state (resume from a checkpoint).
@@ -234,24 +250,27 @@ impl CpuStepper {
         {
             let s = &mut self.state;
             let (x, v, w) = (&s.x, &s.v, &s.w);
+            let moment_chunk = if ROT { CONTACT_CHUNK } else { 1 };
             s.contacts
                 .par_chunks_mut(CONTACT_CHUNK)
                 .zip(self.out.par_chunks_mut(CONTACT_CHUNK))
+                .zip(self.moment.par_chunks_mut(moment_chunk))
                 .enumerate()
-                .for_each(|(k, (cs, out))| {
-                    contact_kernel::<SHEAR, ROT>(m, x, v, w, cs, out, k * CONTACT_CHUNK)
+                .for_each(|(k, ((cs, out), mo))| {
+                    contact_kernel::<SHEAR, ROT>(m, x, v, w, cs, out, mo, k * CONTACT_CHUNK)
                 });
         }
         let forces = self.wall_forces();
         let wall = self.wall_displacement();
         let s = &mut self.state;
         let out = &self.out;
+        let moment = &self.moment;
         s.x.par_chunks_mut(PARTICLE_CHUNK)
             .zip(s.v.par_chunks_mut(PARTICLE_CHUNK))
             .zip(s.w.par_chunks_mut(PARTICLE_CHUNK))
             .enumerate()
             .for_each(|(k, ((x, v), w))| {
-                particle_kernel::<ROT>(m, out, wall, x, v, w, k * PARTICLE_CHUNK)
+                particle_kernel::<ROT>(m, out, moment, wall, x, v, w, k * PARTICLE_CHUNK)
             });
         s.wall_work += forces.top * m.velocity * m.dt;
         s.step += 1;
@@ -280,6 +299,7 @@ fn contact_kernel<const SHEAR: bool, const ROT: bool>(
     w: &[[f64; 3]],
     cs: &mut [ContactState],
     out: &mut [ContactOut],
+    moment: &mut [ContactMoment],
     base: usize,
 ) {
     let dt = m.dt;
@@ -329,11 +349,12 @@ fn contact_kernel<const SHEAR: bool, const ROT: bool>(
             f = [f[0] + fs[0], f[1] + fs[1], f[2] + fs[2]];
         }
         o.force = f;
+        o.arm_i = a_i;
         if ROT {
-            // Only the shear part has a moment about the centres.
-            let nf = cross(n, f);
-            o.torque_i = [nf[0] * a_i, nf[1] * a_i, nf[2] * a_i];
-            o.torque_j = [nf[0] * a_j, nf[1] * a_j, nf[2] * a_j];
+            moment[k] = ContactMoment {
+                n_cross_f: cross(n, f),
+                arm_j: a_j,
+            };
         }
     }
 }
@@ -382,6 +403,7 @@ fn damp(f: f64, v: f64, alpha: f64) -> f64 {
 fn particle_kernel<const ROT: bool>(
     m: &Model,
     out: &[ContactOut],
+    moment: &[ContactMoment],
     wall: f64,
     x: &mut [[f64; 3]],
     v: &mut [[f64; 3]],
@@ -403,8 +425,9 @@ fn particle_kernel<const ROT: bool>(
                     f[q] -= o.force[q];
                 }
                 if ROT {
+                    let mo = &moment[c];
                     for q in 0..3 {
-                        t[q] += o.torque_j[q];
+                        t[q] += mo.n_cross_f[q] * mo.arm_j;
                     }
                 }
             } else {
@@ -412,8 +435,9 @@ fn particle_kernel<const ROT: bool>(
                     f[q] += o.force[q];
                 }
                 if ROT {
+                    let mo = &moment[c];
                     for q in 0..3 {
-                        t[q] += o.torque_i[q];
+                        t[q] += mo.n_cross_f[q] * o.arm_i;
                     }
                 }
             }

@@ -7,7 +7,7 @@ pub mod model;
 
 use serde::{Deserialize, Serialize};
 
-pub use cpu::{kinetic_energy, ContactOut, CpuStepper, State, WallForces};
+pub use cpu::{kinetic_energy, ContactMoment, ContactOut, CpuStepper, State, WallForces};
 pub use model::{build, Model};
 
 use crate::law::ContactState;

@@ -380,7 +380,7 @@ fn contact_law<const SHEAR: bool, const K: usize>(
             (vrel[1] - vn * n[1]) * dt,
             (vrel[2] - vn * n[2]) * dt,
         ];
-        st.rotate_shear(n, K);
+        st.rotate_shear_fast::<K>(n);
     }
     step_contact_with::<SHEAR, K>(law, geom, st, &inc);
 }

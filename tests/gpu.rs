@@ -480,3 +480,61 @@ fn two_particle_scenes_on_the_gpu_match_the_cpu() {
         );
     }
 }
+
+/// A small mixture (Case 4: GK-Bilinear mastic contacts, BSM between
+/// aggregates, elastic walls of two moduli) exercises the law table with
+/// three laws: forces after one and 100 undamped steps against the CPU.
+#[test]
+fn small_mixture_with_three_laws_matches_the_cpu() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios/paper/mixture/case4_gk_bilinear_bsm.toml");
+    let o: Vec<String> = [
+        "specimen.width=\"20 mm\"",
+        "specimen.thickness=\"12 mm\"",
+        "specimen.height=\"24 mm\"",
+        "specimen.notch_depth=\"3 mm\"",
+        "specimen.notch_height=\"3 mm\"",
+        "specimen.mastic_volume=\"4900 mm^3\"",
+        "specimen.aggregate=[{sieve=\"4.75 mm\", count=12, volume=\"500 mm^3\"}, {sieve=\"2.0 mm\", count=60, volume=\"350 mm^3\"}]",
+        "loading.velocity=\"0.05 m/s\"",
+        "dynamics.damping=0.0",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let sc = gkdem::scene::load(&path, &o).expect("scene");
+    let gkdem::scene::SceneKind::Specimen(spec) = &sc.kind else {
+        panic!("specimen")
+    };
+    let model =
+        gkdem::dem::build(&sc, &gkdem::specimen::generate(spec).expect("specimen")).expect("model");
+    assert_eq!(model.laws.iter().flatten().count(), 3, "three contact laws");
+    for (precision, tol_1, tol_100) in [(Precision::F32, 1e-5, 1e-4), (Precision::F64, 1e-12, 1e-9)]
+    {
+        let Some(g) = open(precision) else { return };
+        if precision == Precision::F64 && !g.has_f64 {
+            continue;
+        }
+        let mut cpu = gkdem::dem::CpuStepper::new(model.clone());
+        for _ in 0..100 {
+            cpu.step();
+        }
+        let mut gpu =
+            gkdem::gpu::GpuStepper::new(&g, model.clone(), &cpu.state, precision).expect("upload");
+        cpu.step();
+        gpu.advance(1).expect("step");
+        let (d1, f1) = max_force_diff(&cpu.state, &gpu.read_state().expect("read"));
+        for _ in 0..99 {
+            cpu.step();
+        }
+        gpu.advance(99).expect("steps");
+        let (d100, f100) = max_force_diff(&cpu.state, &gpu.read_state().expect("read"));
+        eprintln!(
+            "mixture {}: after 1 step {:.2e}, after 100 steps {:.2e} of max |F|",
+            precision.name(),
+            d1 / f1,
+            d100 / f100
+        );
+        assert!(d1 <= tol_1 * f1 && d100 <= tol_100 * f100);
+    }
+}

@@ -159,7 +159,10 @@ fn energy_drift(dt_factor: f64) -> f64 {
 fn undamped_elastic_packing_conserves_energy_to_second_order() {
     let coarse = energy_drift(1.0);
     let fine = energy_drift(0.5);
-    eprintln!("energy: |ΔE|/E = {coarse:.3e} at Δt, {fine:.3e} at Δt/2 (ratio {:.2})", coarse / fine);
+    eprintln!(
+        "energy: |ΔE|/E = {coarse:.3e} at Δt, {fine:.3e} at Δt/2 (ratio {:.2})",
+        coarse / fine
+    );
     assert!(coarse < 1e-4, "|ΔE|/E = {coarse:e} over 1e5 steps");
     let ratio = coarse / fine;
     assert!(

@@ -146,7 +146,12 @@ impl CpuStepper {
         } else {
             vec![ContactMoment::default(); model.contacts().div_ceil(CONTACT_CHUNK).max(1)]
         };
-        Self { model, state, out, moment }
+        Self {
+            model,
+            state,
+            out,
+            moment,
+        }
     }
 
     /// Replace the state (resume from a checkpoint).

@@ -4,13 +4,29 @@
 # benchmark the reduced and full mastic GK-Bilinear scenes on GPU f32, GPU
 # f64 and the CPU, and print a table. Under 8 minutes in all.
 #
-#   scripts/gpu-check.sh            # results also in $OUT (or out/gpu-check)
+#   scripts/gpu-check.sh --prepare  # here: stripped release binaries into gpu-bundle/
+#   scripts/gpu-check.sh            # there: results also in $OUT (or out/gpu-check)
+#
+# The device machine has no network, so it cannot fetch crates: prepare the
+# bundle here and carry `gpu-bundle` (about 30 MiB, git-ignored) with the run.
 #
 # Vulkan comes from the NVIDIA driver (its ICD json); if the Vulkan loader
 # (libvulkan.so.1) is missing, Debian packages under shared/debs/ are
 # unpacked locally and put on LD_LIBRARY_PATH.
 set -uo pipefail
 cd "$(dirname "$0")/.."
+if [ "${1:-}" = "--prepare" ]; then
+    export CARGO_PROFILE_RELEASE_DEBUG=0 CARGO_PROFILE_RELEASE_STRIP=true
+    cargo build --release --locked || exit 1
+    test_bin=$(cargo test --release --locked --test gpu --no-run --message-format=json 2>/dev/null \
+        | grep -o '"executable":"[^"]*"' | tail -1 | cut -d'"' -f4)
+    mkdir -p gpu-bundle
+    cp target/release/gkdem gpu-bundle/gkdem
+    [ -n "$test_bin" ] && cp "$test_bin" gpu-bundle/gpu-tests
+    ls -la gpu-bundle
+    echo "carry: gpu-bundle"
+    exit 0
+fi
 OUT="${OUT:-out/gpu-check}"
 mkdir -p "$OUT"
 log() { echo "== $*" | tee -a "$OUT/gpu-check.log"; }
@@ -25,19 +41,21 @@ if ! ldconfig -p 2>/dev/null | grep -q 'libvulkan.so.1'; then
     export LD_LIBRARY_PATH="$PWD/$OUT/vulkan-root/usr/lib/x86_64-linux-gnu:${LD_LIBRARY_PATH:-}"
 fi
 export GKDEM_REQUIRE_GPU=1
+export GKDEM_ROOT="$PWD"
 export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-$(mktemp -d)}"
 
-BIN=target/release/gkdem
-if command -v cargo >/dev/null && cargo build --release --offline --locked 2>>"$OUT/gpu-check.log"; then
+BIN=gpu-bundle/gkdem
+if [ -x "$BIN" ]; then
+    log "using the carried bundle"
+    ( cd . && GKDEM_REQUIRE_GPU=1 gpu-bundle/gpu-tests --nocapture 2>&1 ) | tee "$OUT/gpu-tests.txt" \
+        | grep -E 'kernel:|f32:|f64:|mixture|test result|FAILED'
+elif command -v cargo >/dev/null && cargo build --release --offline --locked 2>>"$OUT/gpu-check.log"; then
+    BIN=target/release/gkdem
     log "built in release ($(( $(date +%s) - start )) s)"
-    cargo test --release --offline --locked --test gpu -- --nocapture 2>&1 | tee "$OUT/gpu-tests.txt" | grep -E 'kernel:|f32:|f64:|test result|FAILED'
-elif [ -x "$BIN" ]; then
-    log "no toolchain or offline build failed: using the carried $BIN"
-    for t in target/release/deps/gpu-*; do
-        [ -x "$t" ] && "$t" --nocapture 2>&1 | tee "$OUT/gpu-tests.txt" | grep -E 'kernel:|f32:|f64:|test result|FAILED'
-    done
+    cargo test --release --offline --locked --test gpu -- --nocapture 2>&1 | tee "$OUT/gpu-tests.txt" \
+        | grep -E 'kernel:|f32:|f64:|mixture|test result|FAILED'
 else
-    log "no binary: build here with 'cargo build --release' and carry target/release"; exit 1
+    log "no bundle and no offline build: run 'scripts/gpu-check.sh --prepare' here and carry gpu-bundle"; exit 1
 fi
 
 "$BIN" info | tee "$OUT/info.txt"

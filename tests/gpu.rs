@@ -11,6 +11,14 @@ use gkdem::law::{
 };
 use rand::{Rng, SeedableRng};
 
+/// The repository root: `GKDEM_ROOT` when a prebuilt test binary runs
+/// elsewhere (scripts/gpu-check.sh), else the crate's directory.
+fn root() -> std::path::PathBuf {
+    std::env::var_os("GKDEM_ROOT")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")))
+}
+
 fn open(precision: Precision) -> Option<Gpu> {
     match gpu::open(precision) {
         Ok(g) => Some(g),
@@ -256,8 +264,7 @@ fn law_kernel_f32_matches_the_cpu_to_f32_rounding() {
 
 /// A small notched mastic (about 1,300 particles) of `law`, pulled fast.
 fn small_model_of(law: &str, extra: &[&str]) -> gkdem::dem::Model {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join(format!("scenarios/paper/mastic/reduced_{law}.toml"));
+    let path = root().join(format!("scenarios/paper/mastic/reduced_{law}.toml"));
     let mut o: Vec<String> = [
         "specimen.width=\"20 mm\"",
         "specimen.height=\"30 mm\"",
@@ -418,9 +425,7 @@ fn two_particle(
     precision: Precision,
     extra: &[&str],
 ) -> gkdem::run::Summary {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenarios/paper/two_particle")
-        .join(scene);
+    let path = root().join("scenarios/paper/two_particle").join(scene);
     let o: Vec<String> = extra.iter().map(|s| s.to_string()).collect();
     let sc = gkdem::scene::load(&path, &o).expect("scene");
     let dir = tempfile::tempdir().expect("tempdir");
@@ -486,8 +491,7 @@ fn two_particle_scenes_on_the_gpu_match_the_cpu() {
 /// three laws: forces after one and 100 undamped steps against the CPU.
 #[test]
 fn small_mixture_with_three_laws_matches_the_cpu() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("scenarios/paper/mixture/case4_gk_bilinear_bsm.toml");
+    let path = root().join("scenarios/paper/mixture/case4_gk_bilinear_bsm.toml");
     let o: Vec<String> = [
         "specimen.width=\"20 mm\"",
         "specimen.thickness=\"12 mm\"",

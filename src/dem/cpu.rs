@@ -297,6 +297,7 @@ pub fn kinetic_energy(m: &Model, s: &State) -> f64 {
 /// Rotate, step the law, and store the force of every contact in `cs`
 /// (contacts `base..base + cs.len()`).
 #[inline(always)]
+#[allow(clippy::too_many_arguments)] // the pass's slices, as the WGSL bindings
 fn contact_kernel<const SHEAR: bool, const ROT: bool>(
     m: &Model,
     x: &[[f64; 3]],
@@ -402,9 +403,9 @@ fn damp(f: f64, v: f64, alpha: f64) -> f64 {
     }
 }
 
-#[allow(clippy::needless_range_loop)] // index loops mirror the WGSL
 /// Gather, walls, damping and integration of particles `base..base + x.len()`.
 #[inline(always)]
+#[allow(clippy::needless_range_loop, clippy::too_many_arguments)] // mirrors the WGSL
 fn particle_kernel<const ROT: bool>(
     m: &Model,
     out: &[ContactOut],

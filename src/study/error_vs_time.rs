@@ -361,7 +361,8 @@ fn plot(
         .collect();
     let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
     root.fill(&WHITE)?;
-    // Errors on a log axis; an exact match is drawn at the floor.
+    // Errors on a log axis; an exact match (GPU f64 on the two-particle
+    // test) is drawn at the floor.
     let floor = 1e-12;
     let t_min = rows
         .iter()
@@ -395,6 +396,8 @@ fn plot(
         .configure_mesh()
         .x_desc("wall time (s)")
         .y_desc("error (relative to the reference peak)")
+        .x_label_formatter(&|v| format!("{v:.2}"))
+        .y_label_formatter(&|v| format!("{v:.0e}"))
         .label_style(("sans-serif", 14))
         .axis_desc_style(("sans-serif", 16))
         .draw()?;

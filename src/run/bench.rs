@@ -5,11 +5,11 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use super::engine::Engine;
+use super::engine::engine;
 use super::{Backend, RunOptions};
 use crate::dem::CpuStepper;
 use crate::error::{Error, Result};
-use crate::gpu::{GpuStepper, Precision};
+use crate::gpu::Precision;
 use crate::scene::{Scene, SceneKind};
 
 /// Steps run before timing: caches, page faults and rayon's threads settle.
@@ -63,18 +63,7 @@ pub fn run(
     };
     let (gpu, _) = super::specimen::choose_gpu(&opts)?;
     let mut forces = Vec::new();
-    let cpu = CpuStepper::new(model);
-    let mut st = match &gpu {
-        None => Engine::Cpu(Box::new(cpu)),
-        Some(g) => {
-            let CpuStepper { model, state, .. } = cpu;
-            Engine::Gpu {
-                stepper: Box::new(GpuStepper::new(g, model, &state, precision)?),
-                cache: None,
-                adapter: g.describe(),
-            }
-        }
-    };
+    let mut st = engine(gpu.as_ref(), CpuStepper::new(model), precision)?;
     st.advance(WARM_UP_STEPS, &mut forces)?;
     let t0 = Instant::now();
     st.advance(steps, &mut forces)?;

@@ -3,7 +3,7 @@
 
 use crate::dem::{CpuStepper, Model, State, WallForces};
 use crate::error::Result;
-use crate::gpu::{GpuStepper, Precision};
+use crate::gpu::{Gpu, GpuStepper, Precision};
 
 /// A stepper the run loop can drive.
 pub enum Engine<'g> {
@@ -96,7 +96,18 @@ impl Engine<'_> {
     }
 }
 
-/// Which precision a GPU run uses, for reports.
-pub fn precision_name(p: Precision) -> &'static str {
-    p.name()
+/// The engine on `gpu` (or the CPU reference when none), starting from
+/// `cpu`'s state, so both backends start from the same bits.
+pub fn engine(gpu: Option<&Gpu>, cpu: CpuStepper, precision: Precision) -> Result<Engine<'_>> {
+    match gpu {
+        None => Ok(Engine::Cpu(Box::new(cpu))),
+        Some(g) => {
+            let CpuStepper { model, state, .. } = cpu;
+            Ok(Engine::Gpu {
+                stepper: Box::new(GpuStepper::new(g, model, &state, precision)?),
+                cache: None,
+                adapter: g.describe(),
+            })
+        }
+    }
 }

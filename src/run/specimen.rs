@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use super::engine::Engine;
+use super::engine::{engine, Engine};
 use super::progress::Progress;
 use super::{scene_warnings, Backend, RunOptions, RunReport, Sample, Summary};
 use crate::dem::{self, checkpoint, CpuStepper, DamageMeasures, Model, State};
@@ -246,26 +246,6 @@ pub fn choose_gpu(opts: &RunOptions) -> Result<(Option<crate::gpu::Gpu>, Option<
             Ok(g) => Ok((Some(g), None)),
             Err(e) => Ok((None, Some(format!("{e}; ran on the CPU reference")))),
         },
-    }
-}
-
-/// The engine for `gpu` (or the CPU when none), starting from `cpu`'s state.
-fn engine(
-    gpu: Option<&crate::gpu::Gpu>,
-    cpu: CpuStepper,
-    precision: crate::gpu::Precision,
-) -> Result<Engine<'_>> {
-    match gpu {
-        None => Ok(Engine::Cpu(Box::new(cpu))),
-        Some(g) => {
-            let CpuStepper { model, state, .. } = cpu;
-            let stepper = crate::gpu::GpuStepper::new(g, model, &state, precision)?;
-            Ok(Engine::Gpu {
-                stepper: Box::new(stepper),
-                cache: None,
-                adapter: g.describe(),
-            })
-        }
     }
 }
 
@@ -824,14 +804,4 @@ impl SpecimenSummary {
             wall_work_j: book.samples.last().map_or(0.0, |s| s.wall_work_j),
         }
     }
-}
-
-/// The state after running a scene's stepper `steps` steps with no outputs
-/// (tests and benchmarks).
-pub fn run_steps(model: Model, steps: u64) -> State {
-    let mut st = CpuStepper::new(model);
-    for _ in 0..steps {
-        st.step();
-    }
-    st.state
 }

@@ -16,25 +16,57 @@ use super::{Sample, TwoParticleResult};
 /// Steps between progress updates (cheap enough to never show in a profile).
 const PROGRESS_EVERY: u64 = 1 << 16;
 
-/// Run the two-particle test of `scene` with set-up `tp`.
-pub fn run(scene: &Scene, tp: &TwoParticle, quiet: bool) -> Result<TwoParticleResult> {
+/// What both backends derive from the scene: the law, the contact, the
+/// opening per step and the step counts.
+struct Setup {
+    law: crate::law::ContactLaw,
+    geom: ContactGeometry,
+    area: f64,
+    /// Initial centre distance = L (the particles touch), m.
+    d0: f64,
+    du: f64,
+    dt: f64,
+    total_steps: u64,
+    sample_every: u64,
+}
+
+fn setup(scene: &Scene, tp: &TwoParticle) -> Setup {
     let model = scene
         .contacts
         .mastic_mastic
         .as_ref()
         .expect("validated: a two-particle scene has a mastic–mastic contact");
     let dt = scene.dt;
-    let law = model.law(dt);
     let area = tp.contact_area();
     let length = tp.contact_length();
-    let geom = ContactGeometry::new(model.adjustment * area / length, area);
-    // Initial centre distance = L (the particles touch).
-    let d0 = length;
     let du = scene.velocity * dt;
-    let total_steps = (scene.end_strain * d0 / du).ceil() as u64;
-    let sample_every = scene
-        .sample_every
-        .unwrap_or_else(|| (total_steps / crate::scene::DEFAULT_SAMPLES).max(1));
+    let total_steps = (scene.end_strain * length / du).ceil() as u64;
+    Setup {
+        law: model.law(dt),
+        geom: ContactGeometry::new(model.adjustment * area / length, area),
+        area,
+        d0: length,
+        du,
+        dt,
+        total_steps,
+        sample_every: scene
+            .sample_every
+            .unwrap_or_else(|| (total_steps / crate::scene::DEFAULT_SAMPLES).max(1)),
+    }
+}
+
+/// Run the two-particle test of `scene` with set-up `tp`.
+pub fn run(scene: &Scene, tp: &TwoParticle, quiet: bool) -> Result<TwoParticleResult> {
+    let Setup {
+        law,
+        geom,
+        area,
+        d0,
+        du,
+        dt,
+        total_steps,
+        sample_every,
+    } = setup(scene, tp);
 
     let mut st = ContactState::default();
     let inc = ContactIncrement {
@@ -97,22 +129,16 @@ pub fn run_gpu(
     gpu: &crate::gpu::Gpu,
     precision: crate::gpu::Precision,
 ) -> Result<TwoParticleResult> {
-    let model = scene
-        .contacts
-        .mastic_mastic
-        .as_ref()
-        .expect("validated: a two-particle scene has a mastic–mastic contact");
-    let dt = scene.dt;
-    let law = model.law(dt);
-    let area = tp.contact_area();
-    let length = tp.contact_length();
-    let geom = ContactGeometry::new(model.adjustment * area / length, area);
-    let d0 = length;
-    let du = scene.velocity * dt;
-    let total_steps = (scene.end_strain * d0 / du).ceil() as u64;
-    let sample_every = scene
-        .sample_every
-        .unwrap_or_else(|| (total_steps / crate::scene::DEFAULT_SAMPLES).max(1));
+    let Setup {
+        law,
+        geom,
+        d0,
+        du,
+        dt,
+        total_steps,
+        sample_every,
+        ..
+    } = setup(scene, tp);
     let r =
         crate::gpu::two_particle::run(gpu, precision, &law, &geom, du, total_steps, sample_every)?;
     let strain = |s: u64| s as f64 * du / d0;

@@ -13,6 +13,7 @@
 pub mod dem;
 pub mod error;
 pub mod gpu;
+pub mod io;
 pub mod law;
 pub mod output;
 pub mod run;

@@ -329,7 +329,16 @@ fn watchdog_stops_an_unstable_run_and_keeps_the_outputs() {
         .expect("spawn");
     assert_eq!(o.status.code(), Some(1));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("watchdog at step"), "{err}");
+    assert!(err.contains("watchdog: step"), "{err}");
+    let summary = std::fs::read_to_string(out.path().join("summary.json")).expect("summary");
+    assert!(
+        summary.contains("\"end_reason\": \"unstable: "),
+        "{summary}"
+    );
+    assert!(
+        summary.contains("\"unstable_dt_allowed\": true"),
+        "{summary}"
+    );
     assert!(err.contains("particle") || err.contains("contact"), "{err}");
     for f in ["stress_strain.csv", "summary.json"] {
         assert!(

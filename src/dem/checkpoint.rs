@@ -2,29 +2,28 @@
 //! bookkeeping as JSON (samples, peak, the scene it belongs to), so that
 //! `N steps + checkpoint + resume + N steps` equals `2N steps` exactly.
 //!
-//! Layout: magic `GKCKPT\0\0`, version (u32), metadata JSON
-//! (length-prefixed), step (u64), wall work (f64), particle count (u64),
-//! x, v, ω (3 f64 each), contact count (u64), each contact's state words.
-//! Written atomically (temporary file, then rename).
+//! Layout: a [`crate::io::binary`] frame (magic `GKCKPT\0\0`, version,
+//! length, SHA-256) around the metadata JSON (length-prefixed), step (u64),
+//! wall work (f64), particle count (u64), x, v, ω (3 f64 each), contact
+//! count (u64), each contact's state words. Written atomically; a damaged
+//! checkpoint is refused (exit 2, naming the file), never used.
 
 use std::path::Path;
 
 use super::State;
 use crate::error::{Error, Result};
+use crate::io::binary::{self, R, W};
 use crate::law::{ContactState, CONTACT_STATE_WORDS};
-use crate::specimen::file::{R, W};
 
 const MAGIC: &[u8; 8] = b"GKCKPT\0\0";
 /// Bumped when the layout changes.
-pub const CHECKPOINT_VERSION: u32 = 1;
+pub const CHECKPOINT_VERSION: u32 = 2;
 
 /// Write a checkpoint with `meta` (any JSON) to `path`, atomically.
 pub fn write(path: &Path, meta: &serde_json::Value, state: &State) -> Result<()> {
     let mut w = W(Vec::with_capacity(
         64 + state.x.len() * 72 + state.contacts.len() * CONTACT_STATE_WORDS * 8,
     ));
-    w.0.extend_from_slice(MAGIC);
-    w.u32(CHECKPOINT_VERSION);
     let text = serde_json::to_vec(meta).map_err(|e| Error::Output {
         path: path.to_path_buf(),
         message: e.to_string(),
@@ -46,35 +45,33 @@ pub fn write(path: &Path, meta: &serde_json::Value, state: &State) -> Result<()>
             w.f64(v);
         }
     }
-    crate::output::write_atomic(path, &w.0)
+    crate::io::write_atomic(path, &binary::frame(MAGIC, CHECKPOINT_VERSION, &w.0))
 }
 
 /// Read a checkpoint: its metadata and state.
 pub fn read(path: &Path) -> Result<(serde_json::Value, State)> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    parse(&bytes)
-        .map_err(|m| Error::Run(format!("{}: not a usable checkpoint: {m}", path.display())))
+    parse(&bytes).map_err(|m| {
+        Error::Usage(format!(
+            "{}: not a usable checkpoint ({m}); it is not used: rerun the scene, or restore the file",
+            path.display()
+        ))
+    })
 }
 
 fn parse(bytes: &[u8]) -> std::result::Result<(serde_json::Value, State), String> {
-    let mut r = R { b: bytes, at: 0 };
-    if r.take(8)? != MAGIC {
-        return Err("not a gkdem checkpoint (bad magic)".into());
-    }
-    let v = r.u32()?;
-    if v != CHECKPOINT_VERSION {
-        return Err(format!(
-            "checkpoint version {v}, this build reads {CHECKPOINT_VERSION}"
-        ));
-    }
+    let payload = binary::unframe(bytes, MAGIC, CHECKPOINT_VERSION).map_err(|e| match e {
+        binary::FrameError::Version(v) => {
+            format!("checkpoint version {v}, this build reads {CHECKPOINT_VERSION}")
+        }
+        e => e.to_string(),
+    })?;
+    let mut r = R::new(payload);
     let meta: serde_json::Value =
         serde_json::from_slice(r.bytes()?).map_err(|e| format!("metadata: {e}"))?;
     let step = r.u64()?;
     let wall_work = r.f64()?;
-    let n = r.u64()? as usize;
-    if n.saturating_mul(72) > bytes.len() {
-        return Err("particle count larger than the file".into());
-    }
+    let n = r.count(72)?;
     let mut arrays = [vec![[0.0; 3]; n], vec![[0.0; 3]; n], vec![[0.0; 3]; n]];
     for arr in arrays.iter_mut() {
         for p in arr.iter_mut() {
@@ -83,10 +80,7 @@ fn parse(bytes: &[u8]) -> std::result::Result<(serde_json::Value, State), String
             }
         }
     }
-    let m = r.u64()? as usize;
-    if m.saturating_mul(CONTACT_STATE_WORDS * 8) > bytes.len() {
-        return Err("contact count larger than the file".into());
-    }
+    let m = r.count(CONTACT_STATE_WORDS * 8)?;
     let mut contacts = Vec::with_capacity(m);
     for _ in 0..m {
         let mut words = [0.0; CONTACT_STATE_WORDS];
@@ -95,9 +89,7 @@ fn parse(bytes: &[u8]) -> std::result::Result<(serde_json::Value, State), String
         }
         contacts.push(ContactState::from_words(&words));
     }
-    if r.at != bytes.len() {
-        return Err("trailing bytes".into());
-    }
+    r.finish()?;
     let [x, v, w] = arrays;
     Ok((
         meta,

@@ -4,6 +4,7 @@
 pub mod checkpoint;
 pub mod cpu;
 pub mod model;
+pub mod stability;
 
 use serde::{Deserialize, Serialize};
 

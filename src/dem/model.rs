@@ -363,27 +363,10 @@ fn build_in_order(scene: &Scene, specimen: &Specimen) -> Result<Model> {
     let bottom_particles: Vec<u32> = (0..n as u32)
         .filter(|&p| k_bottom[p as usize] > 0.0)
         .collect();
-    // Δt_c = min_p 2·sqrt(m_p/Σk) with the instantaneous stiffness κ_m.
-    let mut k_sum: Vec<f64> = (0..n).map(|p| k_bottom[p] + k_top[p]).collect();
-    for (ci, p) in pair.iter().enumerate() {
-        let law = laws[law_of[ci] as usize].as_ref().expect("present");
-        let k = law.gk.maxwell_stiffness(geom[ci].scale);
-        k_sum[p[0] as usize] += k;
-        k_sum[p[1] as usize] += k;
-    }
-    let mut dt_critical = (f64::INFINITY, 0u32);
-    for p in 0..n {
-        if k_sum[p] > 0.0 {
-            let t = 2.0 * (mass[p] / k_sum[p]).sqrt();
-            if t < dt_critical.0 {
-                dt_critical = (t, p as u32);
-            }
-        }
-    }
     let [w, t, h] = specimen.spec.size;
     let shear = laws.iter().flatten().any(|l| l.has_shear());
     let damage = laws.iter().flatten().any(|l| l.damage_capable());
-    Ok(Model {
+    let mut model = Model {
         reference: specimen.centres.clone(),
         radius: specimen.radii.clone(),
         phase: specimen.phases.clone(),
@@ -405,7 +388,7 @@ fn build_in_order(scene: &Scene, specimen: &Specimen) -> Result<Model> {
         top_particles,
         bottom_particles,
         dt: scene.dt,
-        dt_critical,
+        dt_critical: (f64::INFINITY, 0),
         dynamics,
         velocity: scene.velocity,
         height: h,
@@ -413,5 +396,7 @@ fn build_in_order(scene: &Scene, specimen: &Specimen) -> Result<Model> {
         area_net: (w - 2.0 * specimen.spec.notch_depth) * t,
         shear,
         damage,
-    })
+    };
+    model.dt_critical = super::stability::critical_step(&model);
+    Ok(model)
 }

@@ -1,7 +1,6 @@
 //! Outputs of a run: `stress_strain.csv`, `summary.json`, `stress_strain.png`.
 //! Every file is written atomically.
 
-mod atomic;
 pub mod mcap;
 pub mod plot;
 pub mod specimen;
@@ -9,9 +8,9 @@ pub mod specimen;
 use std::fmt::Write as _;
 use std::path::Path;
 
-pub use atomic::{create_dir, write_atomic};
+pub use crate::io::{create_dir, write_atomic, write_json};
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::run::{Sample, Summary};
 use crate::scene::Scene;
 
@@ -45,13 +44,4 @@ pub fn stress_strain_csv(samples: &[Sample]) -> String {
         );
     }
     s
-}
-
-/// Write a value as pretty JSON, atomically.
-pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
-    let text = serde_json::to_string_pretty(value).map_err(|e| Error::Output {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    })?;
-    write_atomic(path, text.as_bytes())
 }

@@ -3,6 +3,7 @@
 pub mod bench;
 pub mod engine;
 mod progress;
+pub mod signal;
 pub mod specimen;
 mod two_particle;
 
@@ -82,7 +83,7 @@ pub struct TwoParticleResult {
 }
 
 /// `summary.json`.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, serde::Deserialize)]
 pub struct Summary {
     /// Scene name.
     pub scene: String,
@@ -102,6 +103,10 @@ pub struct Summary {
     pub dt_critical_s: Option<f64>,
     /// Mass (density) scaling factor.
     pub mass_scaling: f64,
+    /// `time.allow_unstable_dt` was set: the run may exceed the stability
+    /// bound and is only as good as the watchdog's checks.
+    #[serde(default)]
+    pub unstable_dt_allowed: bool,
     /// Steps run.
     pub steps: u64,
     /// Wall-clock run time of the stepping, s.
@@ -238,6 +243,7 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport> {
         dt_s: scene.dt,
         dt_critical_s: None,
         mass_scaling: 1.0,
+        unstable_dt_allowed: false,
         steps: result.steps,
         wall_s,
         velocity_m_per_s: scene.velocity,

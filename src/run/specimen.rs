@@ -1,19 +1,20 @@
-//! The specimen tensile test (§5–6) on the CPU reference: time-step check,
+//! The specimen tensile test (§5–6) on either backend: time-step check,
 //! the step loop with sampling, snapshots, watchdog, stop criteria,
-//! checkpoints and Ctrl-C, and every output of the run.
+//! checkpoints and signals, and every output of the run.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
 use super::engine::{engine, Engine};
 use super::progress::Progress;
+use super::signal;
 use super::{scene_warnings, Backend, RunOptions, RunReport, Sample, Summary};
-use crate::dem::{self, checkpoint, CpuStepper, DamageMeasures, Model, State};
+use crate::dem::{self, checkpoint, stability, CpuStepper, DamageMeasures, Model, State};
 use crate::error::{Error, Result};
+use crate::io::{binary, DirLock};
 use crate::output;
 use crate::scene::Scene;
 use crate::specimen::{ContactType, Specimen, SpecimenSpec};
@@ -31,22 +32,9 @@ const FLUSH_EVERY_S: f64 = 60.0;
 /// the peak, so start-up transients cannot end a run.
 const POST_PEAK_STRAIN_FACTOR: f64 = 1.2;
 
-static INTERRUPTED: AtomicBool = AtomicBool::new(false);
-
-/// Install the Ctrl-C handler once: it only raises a flag; the step loop
-/// checkpoints and flushes its outputs, then stops.
-pub fn install_interrupt_handler() {
-    static ONCE: std::sync::Once = std::sync::Once::new();
-    ONCE.call_once(|| {
-        // A second handler (tests) or no signal support only loses Ctrl-C saving.
-        let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::SeqCst));
-    });
-}
-
-/// Ask a running loop to stop as after Ctrl-C (tests, embedding).
-pub fn request_interrupt() {
-    INTERRUPTED.store(true, Ordering::SeqCst);
-}
+/// A wall stress beyond this multiple of the scene's largest contact
+/// strength (max of σ_t and τ) stops the run as unstable at once.
+const STRESS_FACTOR: f64 = 20.0;
 
 /// One written sample of a specimen run.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -109,6 +97,9 @@ struct Meta {
     dt_s: f64,
     checkpoint_every: Option<u64>,
     book: Book,
+    /// Why the run ended, once it has (a resume without a new end changes nothing).
+    #[serde(default)]
+    finished: Option<String>,
 }
 
 /// The fixed settings of a loop.
@@ -185,6 +176,37 @@ fn plan(scene: &Scene, model: &Model, checkpoint_every: Option<u64>) -> Plan {
     }
 }
 
+/// The files a specimen run writes into its folder: a new run removes any
+/// left by an earlier one first, so no stale checkpoint can be resumed over
+/// it and no old snapshot mixes with its own.
+const RUN_FILES: [&str; 7] = [
+    "checkpoint.bin",
+    "damage_at_peak.bin",
+    "stress_strain.csv",
+    "summary.json",
+    "stress_strain.png",
+    "damage_map.png",
+    "run.mcap",
+];
+
+/// Remove an earlier run's outputs from `dir` (the caller holds its lock).
+pub fn clear_run_folder(dir: &Path) -> Result<()> {
+    for f in RUN_FILES {
+        let p = dir.join(f);
+        match std::fs::remove_file(&p) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(Error::io(&p, e)),
+        }
+    }
+    let vtk_dir = dir.join("vtk");
+    if vtk_dir.is_dir() {
+        std::fs::remove_dir_all(&vtk_dir).map_err(|e| Error::io(&vtk_dir, e))?;
+    }
+    crate::io::remove_stale_temporaries(dir);
+    Ok(())
+}
+
 /// Run a specimen scene from the start.
 pub fn run(
     scene: &Scene,
@@ -193,6 +215,7 @@ pub fn run(
     sopts: &SpecimenOptions,
     out_dir: PathBuf,
 ) -> Result<RunReport> {
+    let lock = DirLock::acquire(&out_dir)?;
     let (specimen, model) = prepare(scene, spec, opts.quiet)?;
     let (gpu, backend_note) = choose_gpu(opts)?;
     let cpu = CpuStepper::new(model);
@@ -209,13 +232,8 @@ pub fn run(
         wall_s_before: 0.0,
         steps_before: 0,
     };
-    output::create_dir(&out_dir)?;
-    // A fresh run must not leave snapshots of an older run in the folder.
-    let vtk_dir = out_dir.join("vtk");
-    if vtk_dir.is_dir() {
-        std::fs::remove_dir_all(&vtk_dir).map_err(|e| Error::io(&vtk_dir, e))?;
-    }
-    drive(
+    clear_run_folder(&out_dir)?;
+    let report = drive(
         scene,
         &specimen,
         stepper,
@@ -224,7 +242,9 @@ pub fn run(
         sopts,
         out_dir,
         backend_note,
-    )
+    );
+    drop(lock);
+    report
 }
 
 /// The GPU a run asks for: none for `cpu`; the adapter or an error for
@@ -264,6 +284,10 @@ pub fn resume(dir: &Path, opts: &RunOptions, stop_after: Option<u64>) -> Result<
 
 /// [`resume`] with `--set` overrides of the [`RESUME_KEYS`] (e.g. a larger
 /// `time.end_strain` to continue a finished run, or a smaller one).
+///
+/// A finished run resumed without a new end changes nothing and says so; an
+/// end the run has already passed is refused (exit 2), as is a damaged
+/// checkpoint (it is never used).
 pub fn resume_with(
     dir: &Path,
     opts: &RunOptions,
@@ -282,27 +306,26 @@ pub fn resume_with(
             )));
         }
     }
+    if !dir.is_dir() {
+        return Err(Error::Usage(format!(
+            "{}: no such run folder",
+            dir.display()
+        )));
+    }
+    let lock = DirLock::acquire(dir)?;
     let path = dir.join("checkpoint.bin");
     if !path.is_file() {
         return Err(Error::Usage(format!(
-            "{}: no checkpoint.bin here; a run writes one with --checkpoint-every N or on Ctrl-C",
+            "{}: no checkpoint.bin here; a run writes one with --checkpoint-every N or when stopped by a signal",
             dir.display()
         )));
     }
     let (meta, state) = checkpoint::read(&path)?;
-    let meta: Meta = serde_json::from_value(meta)
-        .map_err(|e| Error::Run(format!("{}: checkpoint metadata: {e}", path.display())))?;
+    let refuse = |m: String| Error::Usage(format!("{}: {m}", path.display()));
+    let meta: Meta =
+        serde_json::from_value(meta).map_err(|e| refuse(format!("checkpoint metadata: {e}")))?;
     let file = PathBuf::from(&meta.scene_file);
-    let mut value = match crate::scene::parse_toml(&meta.scene_file, &meta.scene_toml) {
-        Ok(v) => v,
-        // Checkpoints of the first builds stored the scene as one inline table.
-        Err(e) => {
-            crate::scene::parse_toml(&meta.scene_file, &format!("root = {}", meta.scene_toml))
-                .ok()
-                .and_then(|mut v| v.as_table_mut().and_then(|t| t.remove("root")))
-                .ok_or(e)?
-        }
-    };
+    let mut value = crate::scene::parse_toml(&meta.scene_file, &meta.scene_toml)?;
     for o in overrides {
         crate::scene::apply_override(&meta.scene_file, &mut value, o)?;
     }
@@ -313,15 +336,13 @@ pub fn resume_with(
     };
     let scene = crate::scene::from_value(&file, value)?;
     let crate::scene::SceneKind::Specimen(spec) = &scene.kind else {
-        return Err(Error::Run(format!(
-            "{}: the checkpoint's scene is not a specimen scene",
-            path.display()
-        )));
+        return Err(refuse(
+            "the checkpoint's scene is not a specimen scene".into(),
+        ));
     };
     if spec.cache_key() != meta.specimen_key {
-        return Err(Error::Run(format!(
-            "{}: the checkpoint's specimen ({}) differs from its scene's ({})",
-            path.display(),
+        return Err(refuse(format!(
+            "the checkpoint's specimen ({}) differs from its scene's ({})",
             meta.specimen_key,
             spec.cache_key()
         )));
@@ -330,20 +351,61 @@ pub fn resume_with(
     if model.particles() != state.x.len()
         || model.contacts() != state.contacts.len()
         || model.dt != meta.dt_s
+        || meta.particles != state.x.len()
+        || meta.contacts != state.contacts.len()
     {
-        return Err(Error::Run(format!(
-            "{}: checkpoint has {} particles and {} contacts, the specimen {} and {}",
-            path.display(),
+        return Err(refuse(format!(
+            "checkpoint has {} particles and {} contacts, the specimen {} and {}",
             state.x.len(),
             state.contacts.len(),
             model.particles(),
             model.contacts()
         )));
     }
+    let plan = plan(&scene, &model, meta.checkpoint_every);
+    let strain_now = strain_at(&model, state.step.saturating_sub(1));
+    if let Some(reason) = &meta.finished {
+        if overrides.is_empty() {
+            let summary = read_summary(dir)?;
+            if !opts.quiet {
+                eprintln!(
+                    "{}: the run is finished ({reason}) at step {} (strain {strain_now:.5}); nothing changed. \
+                     To continue it, resume with --set time.end_strain=<a larger strain>",
+                    dir.display(),
+                    state.step
+                );
+            }
+            return Ok(RunReport {
+                out_dir: dir.to_path_buf(),
+                summary,
+                samples: Vec::new(),
+            });
+        }
+    }
+    if state.step >= plan.total_steps {
+        return Err(Error::Usage(format!(
+            "{}: the run is already at step {} (strain {strain_now:.5}), past the requested end ({}, step {}); nothing changed",
+            dir.display(),
+            state.step,
+            match scene.steps {
+                Some(k) => format!("time.steps = {k}"),
+                None => format!("time.end_strain = {}", scene.end_strain),
+            },
+            plan.total_steps
+        )));
+    }
+    if meta.finished.is_some() && post_peak_stop_holds(&scene, &meta.book) {
+        return Err(Error::Usage(format!(
+            "{}: the run stopped because the stress fell below {} of the peak, which still holds: \
+             also pass --set time.stop_below_peak_fraction=0 (never stop early) to continue it",
+            dir.display(),
+            scene.stop_below_peak_fraction
+        )));
+    }
     let mut cpu = CpuStepper::new(model);
     cpu.set_state(state);
     let mut book = meta.book;
-    book.damage_at_peak = read_peak_damage(dir, cpu.model.contacts());
+    book.damage_at_peak = read_peak_damage(dir, cpu.model.contacts())?;
     let (gpu, note) = choose_gpu(opts)?;
     let stepper = engine(gpu.as_ref(), cpu, opts.precision)?;
     let sopts = SpecimenOptions {
@@ -351,7 +413,7 @@ pub fn resume_with(
         scene_toml,
         stop_after,
     };
-    drive(
+    let report = drive(
         &scene,
         &specimen,
         stepper,
@@ -360,17 +422,96 @@ pub fn resume_with(
         &sopts,
         dir.to_path_buf(),
         note,
+    );
+    drop(lock);
+    report
+}
+
+/// Whether the post-peak stop of `scene` holds for the last sample of `book`.
+fn post_peak_stop_holds(scene: &Scene, book: &Book) -> bool {
+    let frac = scene.stop_below_peak_fraction;
+    book.samples.last().is_some_and(|s| {
+        frac > 0.0
+            && book.peak_gross > 0.0
+            && s.stress_gross_pa < frac * book.peak_gross
+            && s.strain > POST_PEAK_STRAIN_FACTOR * book.strain_at_peak
+    })
+}
+
+fn read_summary(dir: &Path) -> Result<Summary> {
+    let path = dir.join("summary.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+    serde_json::from_str(&text).map_err(|e| Error::Usage(format!("{}: {e}", path.display())))
+}
+
+/// The strain at step index `n` (time `n·Δt`): wall displacement over height.
+pub fn strain_at(m: &Model, n: u64) -> f64 {
+    m.velocity * n as f64 * m.dt / m.height
+}
+
+const PEAK_DAMAGE_MAGIC: &[u8; 8] = b"GKDPEAK\0";
+const PEAK_DAMAGE_VERSION: u32 = 1;
+
+fn write_peak_damage(dir: &Path, damage: &[f32]) -> Result<()> {
+    let mut w = binary::W::default();
+    w.u64(damage.len() as u64);
+    for &d in damage {
+        w.f32(d);
+    }
+    crate::io::write_atomic(
+        &dir.join("damage_at_peak.bin"),
+        &binary::frame(PEAK_DAMAGE_MAGIC, PEAK_DAMAGE_VERSION, &w.0),
     )
 }
 
-fn read_peak_damage(dir: &Path, n: usize) -> Vec<f32> {
-    match std::fs::read(dir.join("damage_at_peak.bin")) {
-        Ok(b) if b.len() == 4 * n => b
-            .chunks_exact(4)
-            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-            .collect(),
-        _ => Vec::new(),
-    }
+/// The damage of every contact at the peak sample, written beside every
+/// checkpoint; a damaged or mismatched file refuses the resume.
+fn read_peak_damage(dir: &Path, contacts: usize) -> Result<Vec<f32>> {
+    let path = dir.join("damage_at_peak.bin");
+    let bytes = std::fs::read(&path).map_err(|e| {
+        Error::Usage(format!(
+            "{}: {e}; it is written with every checkpoint and the resume needs it",
+            path.display()
+        ))
+    })?;
+    let parse = || -> std::result::Result<Vec<f32>, String> {
+        let payload = binary::unframe(&bytes, PEAK_DAMAGE_MAGIC, PEAK_DAMAGE_VERSION)
+            .map_err(|e| e.to_string())?;
+        let mut r = binary::R::new(payload);
+        let n = r.count(4)?;
+        if n != 0 && n != contacts {
+            return Err(format!("{n} contacts, the specimen has {contacts}"));
+        }
+        let d = (0..n)
+            .map(|_| r.f32())
+            .collect::<std::result::Result<Vec<_>, _>>()?;
+        r.finish()?;
+        Ok(d)
+    };
+    parse().map_err(|m| {
+        Error::Usage(format!(
+            "{}: not usable ({m}); it is not used: rerun the scene",
+            path.display()
+        ))
+    })
+}
+
+/// The wall particle whose glue spring carries the largest force.
+fn worst_wall_particle(m: &Model, s: &State) -> u32 {
+    let wall = m.velocity * s.step as f64 * m.dt;
+    let force = |p: u32| {
+        let p = p as usize;
+        let uz = s.x[p][2] - m.reference[p][2];
+        (m.k_top[p] * (wall - uz))
+            .abs()
+            .max((m.k_bottom[p] * uz).abs())
+    };
+    m.top_particles
+        .iter()
+        .chain(&m.bottom_particles)
+        .copied()
+        .max_by(|&a, &b| force(a).total_cmp(&force(b)))
+        .unwrap_or(0)
 }
 
 fn take_sample(m: &Model, state: &State, f: dem::WallForces) -> SpecimenSample {
@@ -379,7 +520,7 @@ fn take_sample(m: &Model, state: &State, f: dem::WallForces) -> SpecimenSample {
     SpecimenSample {
         step: n,
         time_s: n as f64 * m.dt,
-        strain: m.velocity * n as f64 * m.dt / m.height,
+        strain: strain_at(m, n),
         stress_gross_pa: f.top / m.area_gross,
         stress_net_pa: f.top / m.area_net,
         stress_bottom_pa: f.bottom / m.area_gross,
@@ -390,45 +531,6 @@ fn take_sample(m: &Model, state: &State, f: dem::WallForces) -> SpecimenSample {
         kinetic_energy_j: dem::kinetic_energy(m, state),
         wall_work_j: state.wall_work,
     }
-}
-
-/// Non-finite values or kinetic energy beyond what the walls put in.
-fn watchdog(model: &Model, s: &State, ke0: f64) -> std::result::Result<(), String> {
-    let step = s.step;
-    for (p, ((x, v), w)) in s.x.iter().zip(&s.v).zip(&s.w).enumerate() {
-        if !(x.iter().chain(v).chain(w).all(|c| c.is_finite())) {
-            return Err(format!(
-                "watchdog at step {step}: particle {p} is not finite (x = {x:?} m, v = {v:?} m/s, ω = {w:?} rad/s)"
-            ));
-        }
-    }
-    for (c, cs) in s.contacts.iter().enumerate() {
-        let f = cs.normal.force[0];
-        let fs = cs.shear.force;
-        if !(f.is_finite() && fs.iter().all(|c| c.is_finite())) {
-            let [i, j] = model.pair[c];
-            return Err(format!(
-                "watchdog at step {step}: contact {c} ({i}–{j}) force is not finite (F_n = {f} N, F_s = {fs:?} N)"
-            ));
-        }
-    }
-    let ke = dem::kinetic_energy(model, s);
-    let budget = s.wall_work.abs() + ke0;
-    if ke > 2.0 * budget + 1e-18 {
-        let (p, e) = (0..model.particles())
-            .map(|p| {
-                (
-                    p,
-                    0.5 * model.mass[p] * s.v[p].iter().map(|c| c * c).sum::<f64>(),
-                )
-            })
-            .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
-        return Err(format!(
-            "watchdog at step {step}: kinetic energy {ke:.4e} J exceeds twice the energy put in ({budget:.4e} J): \
-             the integration is unstable (fastest particle {p}, {e:.3e} J); lower time.dt or raise time.mass_scaling"
-        ));
-    }
-    Ok(())
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -442,10 +544,20 @@ fn drive(
     out_dir: PathBuf,
     backend_note: Option<String>,
 ) -> Result<RunReport> {
-    install_interrupt_handler();
-    INTERRUPTED.store(false, Ordering::SeqCst);
+    signal::install();
+    signal::reset();
     let plan = plan(scene, st.model(), sopts.checkpoint_every);
-    let warnings = scene_warnings(scene);
+    let mut warnings = scene_warnings(scene);
+    let dt_ratio = st.model().dt / st.model().dt_critical.0;
+    if scene.allow_unstable_dt && dt_ratio > 1.0 {
+        warnings.push(format!(
+            "time.allow_unstable_dt = true and Δt/Δt_c = {dt_ratio:.3} > 1: this run is outside the stability bound; \
+             only the watchdog's checks (non-finite values, energy, forces) stand between it and garbage"
+        ));
+    }
+    // A gross stress beyond this is a blow-up (tension cannot exceed about
+    // the strength; compression this large is not a tension test).
+    let stress_limit = stability::max_strength(st.model()).map(|s| STRESS_FACTOR * s);
     if !opts.quiet {
         for w in &warnings {
             eprintln!("warning: {w}");
@@ -468,7 +580,7 @@ fn drive(
     let mut last_flush = Instant::now();
     let frac = scene.stop_below_peak_fraction;
     let mut end_reason = String::new();
-    let mut failure: Option<Error> = None;
+    let mut failure: Option<String> = None;
     let mut interrupted = false;
     let watch_every = st.model().dynamics.watchdog_every;
     // Steps are indexed by n, the time t_n = n·Δt whose wall forces a step
@@ -476,8 +588,10 @@ fn drive(
     let event = |n: u64, every: u64| every > 0 && n % every == 0;
     let mut forces = Vec::new();
     let mut post_peak = false;
+    // The run reached its end (end strain, steps, or the post-peak drop).
+    let mut ended = false;
     loop {
-        if INTERRUPTED.load(Ordering::Relaxed) {
+        if signal::interrupted() {
             interrupted = true;
             break;
         }
@@ -504,8 +618,19 @@ fn drive(
         let m = st.model();
         for (k, f) in forces.iter().enumerate() {
             let n = first + k as u64;
-            let strain = m.velocity * n as f64 * m.dt / m.height;
+            let strain = strain_at(m, n);
             let gross = f.top / m.area_gross;
+            let bottom = f.bottom / m.area_gross;
+            if !(gross.is_finite() && bottom.is_finite())
+                || stress_limit.is_some_and(|l| gross.abs() > l || bottom.abs() > l)
+            {
+                failure = Some(format!(
+                    "step {n}: wall stress {gross:.4e} Pa (top), {bottom:.4e} Pa (bottom), beyond {STRESS_FACTOR}× the largest contact strength \
+                     ({:.4e} Pa) or not finite: the integration is unstable; lower time.dt or raise time.mass_scaling",
+                    stress_limit.unwrap_or(f64::NAN) / STRESS_FACTOR
+                ));
+                break;
+            }
             if gross > book.peak_gross {
                 book.peak_gross = gross;
                 book.peak_net = f.top / m.area_net;
@@ -516,6 +641,19 @@ fn drive(
                 && book.peak_gross > 0.0
                 && gross < frac * book.peak_gross
                 && strain > POST_PEAK_STRAIN_FACTOR * book.strain_at_peak;
+        }
+        if let Some(msg) = failure.take() {
+            // Name the particle: the state check usually finds it; else the
+            // wall particle pulling hardest.
+            let (m, state) = st.parts()?;
+            failure = Some(match stability::check(m, state, ke0) {
+                Err(more) => format!("{msg}; at the end of the chunk, {more}"),
+                Ok(()) => format!(
+                    "{msg} (hardest-pulled wall particle {})",
+                    worst_wall_particle(m, state)
+                ),
+            });
+            break;
         }
         let n = last;
         let f = *forces.last().expect("at least one step");
@@ -537,18 +675,17 @@ fn drive(
             out.snapshot(m, state, n)?;
             book.snapshots.push(n);
         }
-        if event(n, watch_every) || at_end {
+        if event(n, watch_every) || at_end || post_peak || stop_here {
             let (m, state) = st.parts()?;
-            if let Err(msg) = watchdog(m, state, ke0) {
-                failure = Some(Error::Run(msg));
-                end_reason = "watchdog".into();
+            if let Err(msg) = stability::check(m, state, ke0) {
+                failure = Some(msg);
                 break;
             }
         }
         if let Some(ce) = plan.checkpoint_every {
             if (n + 1) % ce == 0 {
                 let (m, state) = st.parts()?;
-                write_checkpoint(&out_dir, scene, sopts, m, state, &book, t0)?;
+                write_checkpoint(&out_dir, scene, sopts, m, state, &book, t0, None)?;
             }
         }
         progress.set(n + 1);
@@ -561,6 +698,7 @@ fn drive(
                 "stress fell below {frac} of the peak ({:.4} MPa) after the peak",
                 book.peak_gross / 1e6
             );
+            ended = true;
             break;
         }
         if at_end {
@@ -568,6 +706,7 @@ fn drive(
                 Some(k) => format!("ran time.steps = {k}"),
                 None => format!("reached time.end_strain = {}", scene.end_strain),
             };
+            ended = true;
             break;
         }
         if stop_here {
@@ -576,10 +715,22 @@ fn drive(
         }
     }
     progress.finish();
-    let wall_here = t0.elapsed().as_secs_f64();
-    if interrupted || sopts.stop_after.is_some() || plan.checkpoint_every.is_some() {
+    // No stop reason skips the watchdog: an interrupted run's state is
+    // checked before it becomes a checkpoint too.
+    if failure.is_none() {
         let (m, state) = st.parts()?;
-        write_checkpoint(&out_dir, scene, sopts, m, state, &book, t0)?;
+        if let Err(msg) = stability::check(m, state, ke0) {
+            failure = Some(msg);
+        }
+    }
+    let wall_here = t0.elapsed().as_secs_f64();
+    let finished = (ended && !interrupted && failure.is_none()).then(|| end_reason.clone());
+    // A failed run leaves its last good checkpoint, never the blown-up state.
+    if failure.is_none()
+        && (interrupted || sopts.stop_after.is_some() || plan.checkpoint_every.is_some())
+    {
+        let (m, state) = st.parts()?;
+        write_checkpoint(&out_dir, scene, sopts, m, state, &book, t0, finished)?;
     }
     let steps_here = st.step_count() - start_step;
     let wall_s = book.wall_s_before + wall_here;
@@ -603,16 +754,19 @@ fn drive(
         dt_s: m.dt,
         dt_critical_s: Some(m.dt_critical.0),
         mass_scaling: m.dynamics.mass_scaling,
+        unstable_dt_allowed: scene.allow_unstable_dt,
         steps: steps_total,
         wall_s,
         velocity_m_per_s: m.velocity,
         peak_stress_pa: book.peak_gross,
         strain_at_peak: book.strain_at_peak,
-        final_strain: m.velocity * (steps_total.saturating_sub(1)) as f64 * m.dt / m.height,
+        final_strain: strain_at(m, steps_total.saturating_sub(1)),
         final_damage: measures.whole[3].measure(),
-        end_reason: if interrupted {
+        end_reason: if let Some(msg) = &failure {
+            format!("unstable: {msg}")
+        } else if interrupted {
             format!(
-                "interrupted (Ctrl-C) at step {steps_total}; resume with `gkdem resume {}`",
+                "interrupted by a signal at step {steps_total}; resume with `gkdem resume {}`",
                 out_dir.display()
             )
         } else {
@@ -650,9 +804,9 @@ fn drive(
             damage: s.damage[3],
         })
         .collect();
-    if let Some(e) = failure {
+    if let Some(msg) = failure {
         return Err(Error::Run(format!(
-            "{e} (outputs so far are in {})",
+            "watchdog: {msg} (the outputs so far are in {}; summary.json says `unstable`)",
             out_dir.display()
         )));
     }
@@ -670,6 +824,7 @@ fn drive(
     })
 }
 
+#[allow(clippy::too_many_arguments)]
 fn write_checkpoint(
     dir: &Path,
     scene: &Scene,
@@ -678,6 +833,7 @@ fn write_checkpoint(
     state: &State,
     book: &Book,
     t0: Instant,
+    finished: Option<String>,
 ) -> Result<()> {
     let crate::scene::SceneKind::Specimen(spec) = &scene.kind else {
         return Ok(());
@@ -694,17 +850,13 @@ fn write_checkpoint(
         dt_s: model.dt,
         checkpoint_every: sopts.checkpoint_every,
         book: b,
+        finished,
     };
     let value = serde_json::to_value(&meta).map_err(|e| Error::Output {
         path: dir.join("checkpoint.bin"),
         message: e.to_string(),
     })?;
-    let bytes: Vec<u8> = book
-        .damage_at_peak
-        .iter()
-        .flat_map(|d| d.to_le_bytes())
-        .collect();
-    output::write_atomic(&dir.join("damage_at_peak.bin"), &bytes)?;
+    write_peak_damage(dir, &book.damage_at_peak)?;
     checkpoint::write(&dir.join("checkpoint.bin"), &value, state)
 }
 

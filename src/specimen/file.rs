@@ -1,7 +1,7 @@
 //! The specimen file: a compact, versioned little-endian binary.
 //!
-//! Layout: magic `GKSPEC\0\0`, format version (u32), the generation
-//! parameters and the statistics as JSON (length-prefixed), the counts (u64),
+//! Layout: a [`crate::io::binary`] frame (magic `GKSPEC\0\0`, format
+//! version, length, SHA-256) around the generation parameters and the statistics as JSON (length-prefixed), the counts (u64),
 //! then the particles (x, y, z, r as f64, phase u8), the contacts (i, j u32,
 //! area, point[3], normal[3], L as f64, type u8, notch-zone u8) and the wall
 //! contacts (particle u32, top u8, area, point[3] as f64, type u8).
@@ -10,73 +10,13 @@ use std::path::Path;
 
 use super::{Contact, ContactType, Phase, Specimen, SpecimenSpec, SpecimenStats, WallContact};
 use crate::error::{Error, Result};
+use crate::io::binary::{self, FrameError, R, W};
 
 /// Bumped whenever the layout or the generation algorithm changes, so cached
 /// specimens from an older version are regenerated.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 
 const MAGIC: &[u8; 8] = b"GKSPEC\0\0";
-
-/// A little-endian byte writer (also used by checkpoints).
-pub(crate) struct W(pub(crate) Vec<u8>);
-impl W {
-    pub(crate) fn u8(&mut self, v: u8) {
-        self.0.push(v);
-    }
-    pub(crate) fn u32(&mut self, v: u32) {
-        self.0.extend_from_slice(&v.to_le_bytes());
-    }
-    pub(crate) fn u64(&mut self, v: u64) {
-        self.0.extend_from_slice(&v.to_le_bytes());
-    }
-    pub(crate) fn f64(&mut self, v: f64) {
-        self.0.extend_from_slice(&v.to_le_bytes());
-    }
-    pub(crate) fn bytes(&mut self, b: &[u8]) {
-        self.u64(b.len() as u64);
-        self.0.extend_from_slice(b);
-    }
-}
-
-/// A little-endian byte reader with bounds checks.
-pub(crate) struct R<'a> {
-    pub(crate) b: &'a [u8],
-    pub(crate) at: usize,
-}
-impl R<'_> {
-    pub(crate) fn take(&mut self, n: usize) -> std::result::Result<&[u8], String> {
-        let end = self
-            .at
-            .checked_add(n)
-            .filter(|&e| e <= self.b.len())
-            .ok_or("truncated file")?;
-        let s = &self.b[self.at..end];
-        self.at = end;
-        Ok(s)
-    }
-    pub(crate) fn u8(&mut self) -> std::result::Result<u8, String> {
-        Ok(self.take(1)?[0])
-    }
-    pub(crate) fn u32(&mut self) -> std::result::Result<u32, String> {
-        Ok(u32::from_le_bytes(
-            self.take(4)?.try_into().map_err(|_| "bad u32")?,
-        ))
-    }
-    pub(crate) fn u64(&mut self) -> std::result::Result<u64, String> {
-        Ok(u64::from_le_bytes(
-            self.take(8)?.try_into().map_err(|_| "bad u64")?,
-        ))
-    }
-    pub(crate) fn f64(&mut self) -> std::result::Result<f64, String> {
-        Ok(f64::from_le_bytes(
-            self.take(8)?.try_into().map_err(|_| "bad f64")?,
-        ))
-    }
-    pub(crate) fn bytes(&mut self) -> std::result::Result<&[u8], String> {
-        let n = self.u64()? as usize;
-        self.take(n)
-    }
-}
 
 fn kind_from(v: u8) -> std::result::Result<ContactType, String> {
     ContactType::ALL
@@ -90,8 +30,6 @@ pub fn write_specimen(path: &Path, s: &Specimen) -> Result<()> {
     let mut w = W(Vec::with_capacity(
         64 + s.centres.len() * 33 + s.contacts.len() * 90,
     ));
-    w.0.extend_from_slice(MAGIC);
-    w.u32(FORMAT_VERSION);
     let json = |r: serde_json::Result<String>| {
         r.map_err(|e| Error::Output {
             path: path.to_path_buf(),
@@ -133,7 +71,7 @@ pub fn write_specimen(path: &Path, s: &Specimen) -> Result<()> {
         }
         w.u8(c.kind as u8);
     }
-    crate::output::write_atomic(path, &w.0)
+    crate::io::write_atomic(path, &binary::frame(MAGIC, FORMAT_VERSION, &w.0))
 }
 
 /// Read a specimen file.
@@ -147,17 +85,12 @@ pub fn read_specimen(path: &Path) -> Result<Specimen> {
     })
 }
 
-fn parse(b: &[u8]) -> std::result::Result<Specimen, String> {
-    let mut r = R { b, at: 0 };
-    if r.take(8)? != MAGIC {
-        return Err("wrong magic".into());
-    }
-    let v = r.u32()?;
-    if v != FORMAT_VERSION {
-        return Err(format!(
-            "format version {v}, this build reads {FORMAT_VERSION}"
-        ));
-    }
+fn parse(bytes: &[u8]) -> std::result::Result<Specimen, String> {
+    let b = binary::unframe(bytes, MAGIC, FORMAT_VERSION).map_err(|e| match e {
+        FrameError::Version(v) => format!("format version {v}, this build reads {FORMAT_VERSION}"),
+        e => e.to_string(),
+    })?;
+    let mut r = R::new(b);
     let spec: SpecimenSpec = serde_json::from_slice(r.bytes()?).map_err(|e| e.to_string())?;
     let stats: SpecimenStats = serde_json::from_slice(r.bytes()?).map_err(|e| e.to_string())?;
     let (np, nc, nw) = (r.u64()? as usize, r.u64()? as usize, r.u64()? as usize);
@@ -207,6 +140,7 @@ fn parse(b: &[u8]) -> std::result::Result<Specimen, String> {
             kind: kind_from(r.u8()?)?,
         });
     }
+    r.finish()?;
     Ok(Specimen {
         spec,
         centres,

@@ -1,0 +1,244 @@
+//! Numerical stability: the critical time step bound and the watchdog that
+//! every run passes before it may report success.
+//!
+//! ## The bound (docs/DECISIONS.md, "The critical time step")
+//! Leapfrog on `M ü = −K u` is stable while `Δt < 2/√λ_max(M⁻¹K)`. Cundall's
+//! local damping multiplies a force component by `1 + α` whenever it opposes
+//! the velocity, which it does every step in the highest (Nyquist) mode, so
+//! the limit becomes `2/√((1 + α)·λ_max)` (one oscillator, bisected:
+//! 1.5339 at α = 0.7 against 2/√1.7 = 1.5339).
+//!
+//! `λ_max = max_u uᵀKu / uᵀMu` is bounded by splitting every contact's
+//! energy between its two particles with Young's inequality
+//! `(a + b)² ≤ (1 + t)a² + (1 + 1/t)b²` (any t > 0): a contact of normal
+//! stiffness κ_m (the incremental GK stiffness `s/(1/E_m + Σ b_inc + Δt/2C_m)`
+//! never exceeds it) and shear stiffness `α_s·κ_m` at the contact point
+//! (arms `a_i`, `a_j` to the radical plane) gives
+//! `uᵀK_c u ≤ Σ_{p=i,j} u_pᵀ[(1+t_p)(κ_n nnᵀ + (1+s)κ_s P)]u_p
+//!  + θ_pᵀ[(1+q_p)(1+1/s)κ_s a_p² P]θ_p` with `t_i t_j = q_i q_j = 1`
+//! (`t_i = √(m_i/m_j)`, `q_i = √(I_i/I_j)`) and `P = I − nnᵀ`. Summing the
+//! per-particle 3×3 blocks (wall springs on the zz entry),
+//! `λ_max ≤ max_p max(λ_max(T_p)/m_p, λ_max(R_p)/I_p)` for every `s > 0`;
+//! the bound takes the best of a few `s`. It is a proof for the linearised
+//! system with the damping sign frozen; the tests bisect the real limit on
+//! small specimens and find it above.
+
+use nalgebra::{Matrix3, SymmetricEigen, Vector3};
+
+use super::cpu::{kinetic_energy, State};
+use super::model::Model;
+
+fn lambda_max(m: &Matrix3<f64>) -> f64 {
+    SymmetricEigen::new(*m).eigenvalues.max()
+}
+
+/// Young's-inequality weights of the shear energy between translation and
+/// rotation tried by [`critical_step`] (each gives a valid bound).
+const SHEAR_SPLITS: [f64; 7] = [0.125, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0];
+
+/// The critical time step bound (s) of `m` and the particle that sets it.
+pub fn critical_step(m: &Model) -> (f64, u32) {
+    let rotation = m.dynamics.rotation;
+    let splits: &[f64] = if rotation && m.shear {
+        &SHEAR_SPLITS
+    } else {
+        // Without rotation the shear energy has no rotational part (s → 0).
+        &[0.0]
+    };
+    splits
+        .iter()
+        .map(|&s| critical_step_with_split(m, s))
+        .fold((0.0, 0), |a, b| if b.0 > a.0 { b } else { a })
+}
+
+fn critical_step_with_split(m: &Model, split: f64) -> (f64, u32) {
+    let n = m.particles();
+    let rotation = m.dynamics.rotation;
+    let mut trans = vec![Matrix3::<f64>::zeros(); n];
+    let mut rot = vec![Matrix3::<f64>::zeros(); n];
+    for (c, &[i, j]) in m.pair.iter().enumerate() {
+        let (i, j) = (i as usize, j as usize);
+        let law = m.law(c);
+        let k_n = law.gk.maxwell_stiffness(m.geom[c].scale);
+        let k_s = if m.shear && law.has_shear() {
+            k_n * law.shear_ratio
+        } else {
+            0.0
+        };
+        let d = Vector3::from(m.reference[j]) - Vector3::from(m.reference[i]);
+        let dist = d.norm();
+        let nrm = d / dist;
+        let nn = nrm * nrm.transpose();
+        let tangent = Matrix3::identity() - nn;
+        let (ri, rj) = (m.radius[i], m.radius[j]);
+        // Distances from the centres to the contact point on the radical plane.
+        let a_i = (dist * dist + ri * ri - rj * rj) / (2.0 * dist);
+        let a_j = dist - a_i;
+        let t_i = (m.mass[i] / m.mass[j]).sqrt();
+        let block = nn * k_n + tangent * ((1.0 + split) * k_s);
+        trans[i] += block * (1.0 + t_i);
+        trans[j] += block * (1.0 + 1.0 / t_i);
+        if rotation && k_s > 0.0 {
+            let q_i = (m.inertia[i] / m.inertia[j]).sqrt();
+            let r = (1.0 + 1.0 / split) * k_s;
+            rot[i] += tangent * (r * (1.0 + q_i) * a_i * a_i);
+            rot[j] += tangent * (r * (1.0 + 1.0 / q_i) * a_j * a_j);
+        }
+    }
+    let damping = 1.0 + m.dynamics.damping;
+    let mut worst = (f64::INFINITY, 0u32);
+    for p in 0..n {
+        let mut t = trans[p];
+        t[(2, 2)] += m.k_top[p] + m.k_bottom[p];
+        let mut lam = lambda_max(&t) / m.mass[p];
+        if rotation {
+            lam = lam.max(lambda_max(&rot[p]) / m.inertia[p]);
+        }
+        if lam > 0.0 {
+            let dt = 2.0 / (damping * lam).sqrt();
+            if dt < worst.0 {
+                worst = (dt, p as u32);
+            }
+        }
+    }
+    worst
+}
+
+/// The per-particle estimate of SPEC §7, `min_p 2·√(m_p/Σk)`, kept to show
+/// how far the old estimate is from [`critical_step`].
+pub fn single_particle_estimate(m: &Model) -> f64 {
+    let mut k_sum: Vec<f64> = (0..m.particles())
+        .map(|p| m.k_bottom[p] + m.k_top[p])
+        .collect();
+    for (c, p) in m.pair.iter().enumerate() {
+        let k = m.law(c).gk.maxwell_stiffness(m.geom[c].scale);
+        k_sum[p[0] as usize] += k;
+        k_sum[p[1] as usize] += k;
+    }
+    (0..m.particles())
+        .filter(|&p| k_sum[p] > 0.0)
+        .map(|p| 2.0 * (m.mass[p] / k_sum[p]).sqrt())
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// A lower bound of the energy stored in the contacts and wall springs, J:
+/// `½F²/κ_m` per direction (the Kelvin springs store more, the dashpots
+/// nothing, a damaged spring more for the same force).
+pub fn stored_energy_lower_bound(m: &Model, s: &State) -> f64 {
+    let mut e = 0.0;
+    for (c, st) in s.contacts.iter().enumerate() {
+        let law = m.law(c);
+        let k_n = law.gk.maxwell_stiffness(m.geom[c].scale);
+        e += 0.5 * st.normal.force[0] * st.normal.force[0] / k_n;
+        if m.shear && law.has_shear() {
+            let k_s = k_n * law.shear_ratio;
+            let f = st.shear.force;
+            e += 0.5 * (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]) / k_s;
+        }
+    }
+    let wall = m.velocity * s.step as f64 * m.dt;
+    for p in 0..m.particles() {
+        let uz = s.x[p][2] - m.reference[p][2];
+        e += 0.5 * m.k_bottom[p] * uz * uz + 0.5 * m.k_top[p] * (wall - uz) * (wall - uz);
+    }
+    e
+}
+
+/// Kinetic plus stored energy may exceed the energy put in (wall work and
+/// the initial kinetic energy) by this factor before a run counts as
+/// unstable: leapfrog's half-step kinetic energy oscillates about the
+/// conserved one, and the wall work is summed at step starts.
+pub const ENERGY_FACTOR: f64 = 2.0;
+
+/// Contact forces beyond this multiple of the largest strength force
+/// `σ·A_c` of the scene are a blow-up, not physics (compression included:
+/// a tension test never squeezes a contact that hard).
+pub const FORCE_FACTOR: f64 = 100.0;
+
+/// The watchdog: non-finite values, energy beyond what was put in, a
+/// contact force far beyond its strength. `ke0` is the initial kinetic energy.
+pub fn check(m: &Model, s: &State, ke0: f64) -> Result<(), String> {
+    let step = s.step;
+    for (p, ((x, v), w)) in s.x.iter().zip(&s.v).zip(&s.w).enumerate() {
+        if !(x.iter().chain(v).chain(w).all(|c| c.is_finite())) {
+            return Err(format!(
+                "step {step}: particle {p} is not finite (x = {x:?} m, v = {v:?} m/s, ω = {w:?} rad/s)"
+            ));
+        }
+    }
+    for (c, cs) in s.contacts.iter().enumerate() {
+        let f = cs.normal.force[0];
+        let fs = cs.shear.force;
+        let [i, j] = m.pair[c];
+        if !(f.is_finite() && fs.iter().all(|c| c.is_finite())) {
+            return Err(format!(
+                "step {step}: contact {c} ({i}–{j}) force is not finite (F_n = {f} N, F_s = {fs:?} N)"
+            ));
+        }
+        if let Some(strength) = strength_force(m, c) {
+            let fmag = (f * f + fs[0] * fs[0] + fs[1] * fs[1] + fs[2] * fs[2]).sqrt();
+            if fmag > FORCE_FACTOR * strength {
+                return Err(format!(
+                    "step {step}: contact {c} ({i}–{j}) carries {fmag:.4e} N, more than {FORCE_FACTOR}× its strength force {strength:.4e} N"
+                ));
+            }
+        }
+    }
+    if !s.wall_work.is_finite() {
+        return Err(format!("step {step}: the wall work is not finite"));
+    }
+    let ke = kinetic_energy(m, s);
+    let stored = stored_energy_lower_bound(m, s);
+    // The wall work is summed with the force at each step's start, one step
+    // behind the wall's position: add the current force's step of work.
+    let wall = m.velocity * s.step as f64 * m.dt;
+    let top: f64 = m
+        .top_particles
+        .iter()
+        .map(|&p| {
+            let p = p as usize;
+            m.k_top[p] * (wall - (s.x[p][2] - m.reference[p][2]))
+        })
+        .sum();
+    let budget = s.wall_work.max(0.0) + top.abs() * m.velocity * m.dt + ke0;
+    if ke + stored > ENERGY_FACTOR * budget + 1e-15 {
+        let (p, e) = (0..m.particles())
+            .map(|p| {
+                (
+                    p,
+                    0.5 * m.mass[p] * s.v[p].iter().map(|c| c * c).sum::<f64>(),
+                )
+            })
+            .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+        return Err(format!(
+            "step {step}: kinetic {ke:.4e} J + stored {stored:.4e} J exceed {ENERGY_FACTOR}× the energy put in ({budget:.4e} J): \
+             the integration is unstable (fastest particle {p}, {e:.3e} J); lower time.dt or raise time.mass_scaling"
+        ));
+    }
+    Ok(())
+}
+
+/// The largest force contact `c` can carry by its strength (`max(σ_t, τ)·A_c`),
+/// if its law has one.
+fn strength_force(m: &Model, c: usize) -> Option<f64> {
+    use crate::law::Damage;
+    match m.law(c).damage {
+        Damage::Brittle(s) | Damage::Bilinear(s, _) => {
+            Some(s.tensile.max(s.cohesion) * m.geom[c].area)
+        }
+        _ => None,
+    }
+}
+
+/// The largest strength of any law in the model, Pa (none if no law has one).
+pub fn max_strength(m: &Model) -> Option<f64> {
+    use crate::law::Damage;
+    m.laws
+        .iter()
+        .flatten()
+        .filter_map(|l| match l.damage {
+            Damage::Brittle(s) | Damage::Bilinear(s, _) => Some(s.tensile.max(s.cohesion)),
+            _ => None,
+        })
+        .reduce(f64::max)
+}

@@ -1,0 +1,82 @@
+//! An exclusive lock on an output folder, so two runs never write into the
+//! same folder (their CSVs, checkpoints and VTK snapshots would mix).
+
+use std::fs::{File, OpenOptions};
+use std::io::{Read as _, Seek as _, Write as _};
+use std::path::{Path, PathBuf};
+
+use crate::error::{Error, Result};
+
+/// The lock file in a locked folder; it holds the owner's process id.
+pub const LOCK_FILE: &str = ".gkdem.lock";
+
+/// Held while a run writes into a folder; released when dropped (and by the
+/// operating system when the process dies, so a killed run never leaves a
+/// folder locked).
+#[derive(Debug)]
+pub struct DirLock {
+    _file: File,
+    path: PathBuf,
+}
+
+impl DirLock {
+    /// Take the lock on `dir` (created if missing), or refuse with the
+    /// process that holds it (exit code 2).
+    pub fn acquire(dir: &Path) -> Result<Self> {
+        super::create_dir(dir)?;
+        let path = dir.join(LOCK_FILE);
+        let mut file = OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(&path)
+            .map_err(|e| Error::io(&path, e))?;
+        match file.try_lock() {
+            Ok(()) => {}
+            Err(std::fs::TryLockError::WouldBlock) => {
+                let mut owner = String::new();
+                let _ = file.read_to_string(&mut owner);
+                let owner = owner.trim();
+                return Err(Error::Usage(format!(
+                    "{}: another gkdem run is writing into this folder ({}); wait for it, stop it, or choose another --out",
+                    dir.display(),
+                    if owner.is_empty() {
+                        "process unknown".to_string()
+                    } else {
+                        format!("process {owner}")
+                    }
+                )));
+            }
+            Err(std::fs::TryLockError::Error(e)) => return Err(Error::io(&path, e)),
+        }
+        // Only the lock holder writes its id.
+        let _ = file.set_len(0);
+        let _ = file.rewind();
+        let _ = write!(file, "{}", std::process::id());
+        let _ = file.flush();
+        Ok(Self { _file: file, path })
+    }
+
+    /// The lock file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_second_lock_is_refused_with_the_owner() {
+        let dir = tempfile::tempdir().unwrap();
+        let first = DirLock::acquire(dir.path()).unwrap();
+        let e = DirLock::acquire(dir.path()).unwrap_err();
+        assert_eq!(e.exit_code(), 2);
+        let msg = e.to_string();
+        assert!(msg.contains(&std::process::id().to_string()), "{msg}");
+        drop(first);
+        DirLock::acquire(dir.path()).unwrap();
+    }
+}

@@ -1,0 +1,11 @@
+//! The ground floor: atomic file writing, directory creation and locking,
+//! and the framed little-endian binary format (magic, version, length,
+//! SHA-256) that every file gkdem reads back uses. Nothing here knows about
+//! scenes, models or runs.
+
+mod atomic;
+pub mod binary;
+mod lock;
+
+pub use atomic::{create_dir, remove_stale_temporaries, write_atomic, write_json};
+pub use lock::DirLock;

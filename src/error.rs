@@ -17,12 +17,12 @@ pub enum Error {
         message: String,
     },
     /// A file could not be read or written.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {}", path.display(), describe_io(cause))]
     Io {
         /// The file.
         path: PathBuf,
-        /// The underlying error.
-        source: std::io::Error,
+        /// The underlying error (shown in the message, so not chained again).
+        cause: std::io::Error,
     },
     /// A command-line argument is invalid.
     #[error("{0}")]
@@ -62,9 +62,9 @@ impl Error {
         message: impl Into<String>,
     ) -> Self {
         Error::Scene {
-            file: file.into(),
-            key: key.into(),
-            message: message.into(),
+            file: shorten_values(&file.into()),
+            key: shorten_values(&key.into()),
+            message: shorten_values(&message.into()),
         }
     }
 
@@ -72,10 +72,46 @@ impl Error {
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io {
             path: path.into(),
-            source,
+            cause: source,
         }
     }
 }
+
+/// The OS error without Rust's `(os error N)` suffix.
+fn describe_io(e: &std::io::Error) -> String {
+    let s = e.to_string();
+    match s.find(" (os error ") {
+        Some(i) => s[..i].to_string(),
+        None => s,
+    }
+}
+
+/// Shorten every backquoted value longer than [`MAX_SHOWN`] characters in
+/// `message` (a pasted megabyte must not flood the terminal).
+pub fn shorten_values(message: &str) -> String {
+    let parts: Vec<&str> = message.split('`').collect();
+    let mut out = String::with_capacity(message.len().min(4096));
+    for (k, p) in parts.iter().enumerate() {
+        if k > 0 {
+            out.push('`');
+        }
+        let n = p.chars().count();
+        if k % 2 == 1 && n > MAX_SHOWN {
+            let head: String = p.chars().take(MAX_SHOWN / 2).collect();
+            let tail: String = p.chars().skip(n - 20).collect();
+            out.push_str(&format!("{head}…{tail} ({n} characters)"));
+        } else if n > 4 * MAX_SHOWN {
+            let head: String = p.chars().take(2 * MAX_SHOWN).collect();
+            out.push_str(&format!("{head}… ({n} characters)"));
+        } else {
+            out.push_str(p);
+        }
+    }
+    out
+}
+
+/// Values longer than this are shown shortened in error messages.
+pub const MAX_SHOWN: usize = 200;
 
 /// Result with the library's error.
 pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -42,9 +42,14 @@ enum Command {
         /// GPU state precision (f64 needs an adapter with SHADER_F64).
         #[arg(long, value_enum, default_value_t = Precision::F32)]
         precision: Precision,
-        /// Specimen scenes: write a checkpoint every N steps (Ctrl-C always writes one).
+        /// Specimen scenes: write a checkpoint every N steps (SIGINT, SIGTERM
+        /// and SIGHUP always write one).
         #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
         checkpoint_every: Option<u64>,
+        /// Refuse a run estimated to need more memory (GiB; default: what
+        /// the machine has available).
+        #[arg(long, value_name = "GIB", value_parser = positive_gib)]
+        max_memory: Option<f64>,
     },
     /// Continue an interrupted or checkpointed specimen run in DIR.
     Resume {
@@ -63,6 +68,9 @@ enum Command {
         /// time.stop_below_peak_fraction, output.* (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// Refuse a run estimated to need more memory (GiB).
+        #[arg(long, value_name = "GIB", value_parser = positive_gib)]
+        max_memory: Option<f64>,
     },
     /// Time the stepper on a specimen scene: prints `contact_updates_per_s: X` last.
     Bench {
@@ -101,13 +109,17 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
-    /// Validate a scene file without running it.
+    /// Validate a scene file without running it: the same checks as `run`
+    /// (values, step count, memory estimate, the specimen and Δt_c).
     Check {
         /// The scene file (TOML).
         scene: PathBuf,
         /// Override a scene key: --set key.path=VALUE, repeatable.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// Refuse a run estimated to need more memory (GiB).
+        #[arg(long, value_name = "GIB", value_parser = positive_gib)]
+        max_memory: Option<f64>,
     },
     /// Generate (or load from out/cache/) the specimen of a scene and report its statistics.
     Specimen {
@@ -139,8 +151,41 @@ enum Command {
     },
 }
 
+/// More threads than this from RAYON_NUM_THREADS is a typo, not a machine.
+const MAX_THREADS: usize = 1024;
+
+fn positive_gib(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v > 0.0 && v.is_finite() => Ok(v),
+        _ => Err(format!("`{s}` is not a positive number of GiB")),
+    }
+}
+
+/// Size the thread pool from RAYON_NUM_THREADS (or the cores), refusing a
+/// value that is not a count or is beyond any machine.
+fn thread_pool() -> Result<(), String> {
+    let mut b = rayon::ThreadPoolBuilder::new();
+    if let Ok(v) = std::env::var("RAYON_NUM_THREADS") {
+        match v.trim().parse::<usize>() {
+            Ok(n) if n <= MAX_THREADS => b = b.num_threads(n),
+            _ => {
+                return Err(format!(
+                    "RAYON_NUM_THREADS=`{}`: must be a thread count from 0 (all cores) to {MAX_THREADS}",
+                    gkdem::error::shorten_values(&v)
+                ))
+            }
+        }
+    }
+    b.build_global()
+        .map_err(|e| format!("cannot start the thread pool: {e}"))
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if let Err(m) = thread_pool() {
+        eprintln!("error: {m}");
+        return ExitCode::from(2);
+    }
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -164,6 +209,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             set,
             precision,
             checkpoint_every,
+            max_memory,
         } => {
             let (sc, scene_toml) = match &scene {
                 Some(path) => gkdem::scene::load_with_toml(path, &set)?,
@@ -176,6 +222,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 checkpoint_every,
                 scene_toml,
                 precision,
+                max_memory_gib: max_memory,
             };
             let report = gkdem::run::run_scene(&sc, &opts)?;
             print_report(&report, quiet);
@@ -187,11 +234,13 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             precision,
             quiet,
             set,
+            max_memory,
         } => {
             let opts = RunOptions {
                 backend,
                 quiet,
                 precision,
+                max_memory_gib: max_memory,
                 ..Default::default()
             };
             let report = gkdem::run::specimen::resume_with(&dir, &opts, None, &set)?;
@@ -271,12 +320,35 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::Check { scene, set } => {
+        Command::Check {
+            scene,
+            set,
+            max_memory,
+        } => {
             let sc = gkdem::scene::load(&scene, &set)?;
             for w in gkdem::run::scene_warnings(&sc) {
                 eprintln!("warning: {w}");
             }
-            println!("{}: ok ({})", scene.display(), sc.name);
+            let est =
+                gkdem::run::budget::preflight(&sc, gkdem::run::budget::memory_limit(max_memory))?;
+            let mut extra = String::new();
+            if let gkdem::scene::SceneKind::Specimen(spec) = &sc.kind {
+                // The specimen (from the cache) and the Δt_c refusal, as `run`.
+                let (_, model) = gkdem::run::specimen::prepare(&sc, spec, true)?;
+                extra = format!(
+                    "; {} particles, {} contacts, Δt/Δt_c = {:.3}",
+                    model.particles(),
+                    model.contacts(),
+                    sc.dt / model.dt_critical.0
+                );
+            }
+            println!(
+                "{}: ok ({}; about {:.3e} steps, {:.3} GiB{extra})",
+                scene.display(),
+                sc.name,
+                est.steps,
+                est.memory_bytes / (1u64 << 30) as f64
+            );
             Ok(())
         }
         Command::Specimen {
@@ -293,6 +365,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 ))
                 .into());
             };
+            gkdem::run::budget::preflight(&sc, gkdem::run::budget::memory_limit(None))?;
             let (s, cached) =
                 gkdem::specimen::load_or_generate(spec, &gkdem::specimen::cache_dir())?;
             let dir = out.unwrap_or_else(|| gkdem::run::default_out_dir(&sc));

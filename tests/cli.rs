@@ -125,6 +125,8 @@ fn small_specimen_args() -> Vec<String> {
         "specimen.notch_depth=\"2 mm\"",
         "specimen.notch_height=\"2 mm\"",
         "loading.velocity=\"0.5 m/s\"",
+        // A few dozen steps are the point of these quick end-to-end runs.
+        "time.min_steps=1",
     ]
     .iter()
     .flat_map(|s| ["--set".to_string(), s.to_string()])

@@ -39,6 +39,55 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     })
 }
 
+/// A temporary file beside `target` for writers that want a path (the PNG
+/// encoder): [`TempFile::commit`] renames it into place; dropping it
+/// uncommitted (an error on the way) removes it.
+#[derive(Debug)]
+pub struct TempFile {
+    tmp: PathBuf,
+    target: PathBuf,
+    committed: bool,
+}
+
+impl TempFile {
+    /// A unique temporary path beside `target`, with `target`'s extension
+    /// last (encoders choose the format by it).
+    pub fn beside(target: &Path) -> Self {
+        let mut tmp = temporary_beside(target);
+        if let Some(ext) = target.extension() {
+            let mut name = tmp.file_name().unwrap_or_default().to_os_string();
+            name.push(".");
+            name.push(ext);
+            tmp = tmp.with_file_name(name);
+        }
+        Self {
+            tmp,
+            target: target.to_path_buf(),
+            committed: false,
+        }
+    }
+
+    /// Where to write.
+    pub fn path(&self) -> &Path {
+        &self.tmp
+    }
+
+    /// Move the written file into place.
+    pub fn commit(mut self) -> Result<()> {
+        std::fs::rename(&self.tmp, &self.target).map_err(|e| Error::io(&self.target, e))?;
+        self.committed = true;
+        Ok(())
+    }
+}
+
+impl Drop for TempFile {
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
+
 /// Write a value as pretty JSON, atomically.
 pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
     let text = serde_json::to_string_pretty(value).map_err(|e| Error::Output {
@@ -63,7 +112,7 @@ pub fn remove_stale_temporaries(dir: &Path) {
         let name = e.file_name();
         let name = name.to_string_lossy();
         // Also the `.tmp` names of builds before the unique temporaries.
-        if name.ends_with(TMP_SUFFIX) || name.ends_with(".tmp") {
+        if name.ends_with(TMP_SUFFIX) || name.contains(".gkdem-tmp.") || name.ends_with(".tmp") {
             let _ = std::fs::remove_file(e.path());
         }
     }

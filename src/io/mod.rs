@@ -7,5 +7,5 @@ mod atomic;
 pub mod binary;
 mod lock;
 
-pub use atomic::{create_dir, remove_stale_temporaries, write_atomic, write_json};
+pub use atomic::{create_dir, remove_stale_temporaries, write_atomic, write_json, TempFile};
 pub use lock::DirLock;

@@ -83,7 +83,9 @@ pub struct Panel {
 pub fn panels(path: &Path, title: &str, panels: &[Panel], size: (u32, u32)) -> Result<()> {
     ensure_font();
     let width = size.0 * panels.len().max(1) as u32;
-    let root = BitMapBackend::new(path, (width, size.1)).into_drawing_area();
+    let png = crate::io::TempFile::beside(path);
+    let png_path = png.path().to_path_buf();
+    let root = BitMapBackend::new(&png_path, (width, size.1)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(path, e))?;
     let root = if title.is_empty() {
         root
@@ -95,7 +97,7 @@ pub fn panels(path: &Path, title: &str, panels: &[Panel], size: (u32, u32)) -> R
         draw_panel(area, panel).map_err(|e| err(path, e))?;
     }
     root.present().map_err(|e| err(path, e))?;
-    Ok(())
+    png.commit()
 }
 
 fn draw_panel<DB: DrawingBackend>(

@@ -243,10 +243,13 @@ fn curves(
     samples: &[SpecimenSample],
 ) -> std::result::Result<(), Box<dyn std::error::Error>> {
     ensure_font();
-    let root = BitMapBackend::new(path, (1000, 620)).into_drawing_area();
+    let png = crate::io::TempFile::beside(path);
+    let png_path = png.path().to_path_buf();
+    let root = BitMapBackend::new(&png_path, (1000, 620)).into_drawing_area();
     root.fill(&WHITE)?;
     draw_curves(&root, title, samples)?;
     root.present()?;
+    png.commit()?;
     Ok(())
 }
 
@@ -380,8 +383,10 @@ fn damage_map(
         420u32,
         (420.0 * size[2] / size[0]).clamp(200.0, 900.0) as u32,
     );
+    let png = crate::io::TempFile::beside(path);
+    let png_path = png.path().to_path_buf();
     let root = BitMapBackend::new(
-        path,
+        &png_path,
         (cell.0 * states.len() as u32, cell.1 * layers as u32 + 50),
     )
     .into_drawing_area();
@@ -451,5 +456,6 @@ fn damage_map(
         }
     }
     root.present()?;
+    png.commit()?;
     Ok(())
 }

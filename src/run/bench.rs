@@ -55,6 +55,7 @@ pub fn run(
             scene.name
         )));
     };
+    super::budget::preflight(scene, super::budget::memory_limit(None))?;
     let (_, model) = super::specimen::prepare(scene, spec, true)?;
     let opts = RunOptions {
         backend,

@@ -1,6 +1,7 @@
 //! The driver: backend choice, the run itself, warnings, and its outputs.
 
 pub mod bench;
+pub mod budget;
 pub mod engine;
 mod progress;
 pub mod signal;
@@ -46,6 +47,9 @@ pub struct RunOptions {
     pub scene_toml: String,
     /// GPU state precision.
     pub precision: crate::gpu::Precision,
+    /// Refuse a run whose estimated memory exceeds this many GiB (default:
+    /// the machine's available memory).
+    pub max_memory_gib: Option<f64>,
 }
 
 /// One written sample of a run.
@@ -80,6 +84,8 @@ pub struct TwoParticleResult {
     pub broken_at_step: Option<u64>,
     /// Sample interval in steps.
     pub sample_every: u64,
+    /// A signal stopped the run before its end.
+    pub interrupted: bool,
 }
 
 /// `summary.json`.
@@ -179,6 +185,9 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport> {
         .out_dir
         .clone()
         .unwrap_or_else(|| default_out_dir(scene));
+    signal::install();
+    signal::reset();
+    budget::preflight(scene, budget::memory_limit(opts.max_memory_gib))?;
     if let SceneKind::Specimen(spec) = &scene.kind {
         let sopts = specimen::SpecimenOptions {
             checkpoint_every: opts.checkpoint_every,
@@ -214,6 +223,7 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport> {
             eprintln!("note: {n}");
         }
     }
+    let _lock = crate::io::DirLock::acquire(&out_dir)?;
     let t0 = Instant::now();
     let result = match &scene.kind {
         SceneKind::TwoParticle(tp) => match &gpu {
@@ -225,6 +235,10 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport> {
     let wall_s = t0.elapsed().as_secs_f64();
     let model = scene.contacts.mastic_mastic.as_ref().expect("validated");
     let end_reason = match result.broken_at_step {
+        _ if result.interrupted => format!(
+            "interrupted by a signal at step {} (a two-particle run is short: run it again)",
+            result.steps
+        ),
         Some(s) => format!("contact broke at step {s}"),
         None => format!("reached time.end_strain = {}", scene.end_strain),
     };
@@ -258,6 +272,13 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport> {
         warnings,
     };
     output::write_run_outputs(&out_dir, scene, &summary, &result.samples)?;
+    if result.interrupted {
+        return Err(crate::error::Error::Interrupted(format!(
+            "interrupted at step {}: the outputs so far are in {}",
+            result.steps,
+            out_dir.display()
+        )));
+    }
     Ok(RunReport {
         out_dir,
         summary,

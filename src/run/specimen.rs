@@ -335,6 +335,7 @@ pub fn resume_with(
         toml::to_string(&value).map_err(|e| Error::Run(format!("scene back to TOML: {e}")))?
     };
     let scene = crate::scene::from_value(&file, value)?;
+    super::budget::preflight(&scene, super::budget::memory_limit(opts.max_memory_gib))?;
     let crate::scene::SceneKind::Specimen(spec) = &scene.kind else {
         return Err(refuse(
             "the checkpoint's scene is not a specimen scene".into(),

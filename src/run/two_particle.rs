@@ -1,4 +1,5 @@
-//! The two-particle tensile test of §4 on the CPU reference (f64).
+//! The two-particle tensile test of §4, on the CPU reference (f64) or the
+//! GPU (the WGSL law on one invocation).
 //!
 //! The lower particle is fixed and the upper one moves at the prescribed
 //! velocity along the line of centres, so the motion is kinematic: each step
@@ -84,6 +85,7 @@ pub fn run(scene: &Scene, tp: &TwoParticle, quiet: bool) -> Result<TwoParticleRe
     let mut progress = Progress::new(total_steps, &scene.name, quiet);
     let mut broke_at = None;
     let mut steps = 0;
+    let mut interrupted = false;
     for step in 1..=total_steps {
         let event = step_contact(&law, &geom, &mut st, &inc);
         steps = step;
@@ -106,6 +108,10 @@ pub fn run(scene: &Scene, tp: &TwoParticle, quiet: bool) -> Result<TwoParticleRe
         }
         if step % PROGRESS_EVERY == 0 {
             progress.set(step);
+            if super::signal::interrupted() {
+                interrupted = true;
+                break;
+            }
         }
     }
     progress.finish();
@@ -118,6 +124,7 @@ pub fn run(scene: &Scene, tp: &TwoParticle, quiet: bool) -> Result<TwoParticleRe
         final_damage: st.damage,
         broken_at_step: broke_at,
         sample_every,
+        interrupted,
     })
 }
 
@@ -171,5 +178,6 @@ pub fn run_gpu(
         final_damage: r.last.1,
         broken_at_step: r.broken_at,
         sample_every,
+        interrupted: false,
     })
 }

@@ -11,8 +11,8 @@ use std::path::{Path, PathBuf};
 
 pub use raw::{AreaModel, RawContactModel, RawScene};
 pub use validate::{
-    ContactModel, ContactTypes, Dynamics, Scene, SceneKind, TwoParticle, DEFAULT_FRICTION,
-    DEFAULT_SAMPLES, DEFAULT_SHEAR_RATIO,
+    check_folder_name, ContactModel, ContactTypes, Dynamics, Scene, SceneKind, TwoParticle,
+    DEFAULT_FRICTION, DEFAULT_SAMPLES, DEFAULT_SHEAR_RATIO,
 };
 
 use crate::error::{Error, Result};
@@ -64,8 +64,43 @@ fn to_document(file: &str, value: &toml::Value) -> Result<String> {
 
 /// Read a TOML file into a value tree.
 pub fn read_toml(path: &Path) -> Result<toml::Value> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = read_scene_text(path)?;
     parse_toml(&path.display().to_string(), &text)
+}
+
+/// Scene and study files larger than this are refused unread.
+const MAX_SCENE_FILE_BYTES: u64 = 4 << 20;
+
+/// The text of a scene or study file, or a clean refusal (exit 2) that says
+/// what the path is instead.
+fn read_scene_text(path: &Path) -> Result<String> {
+    let refuse = |why: String| Error::Usage(format!("{}: {why}", path.display()));
+    let meta = std::fs::metadata(path).map_err(|e| match e.kind() {
+        std::io::ErrorKind::NotFound => refuse("no such file".into()),
+        _ => refuse(format!("cannot read it: {}", Error::io(path, e))),
+    })?;
+    if meta.is_dir() {
+        return Err(refuse("is a folder, not a scene file".into()));
+    }
+    if meta.len() > MAX_SCENE_FILE_BYTES {
+        return Err(refuse(format!(
+            "{} bytes is too large for a scene file (at most {MAX_SCENE_FILE_BYTES})",
+            meta.len()
+        )));
+    }
+    let bytes =
+        std::fs::read(path).map_err(|e| refuse(format!("cannot read it: {}", describe(e))))?;
+    String::from_utf8(bytes).map_err(|e| {
+        refuse(format!(
+            "not UTF-8 text at byte {} (a scene file is TOML, which is UTF-8)",
+            e.utf8_error().valid_up_to()
+        ))
+    })
+}
+
+fn describe(e: std::io::Error) -> String {
+    let s = e.to_string();
+    s.split(" (os error ").next().unwrap_or(&s).to_string()
 }
 
 /// Validate a (possibly overridden) value tree read from `path`.

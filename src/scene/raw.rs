@@ -157,6 +157,11 @@ pub struct RawTime {
     /// Run even if Δt exceeds the critical step estimate.
     #[serde(default)]
     pub allow_unstable_dt: bool,
+    /// Refuse a run of more steps than this (a typo in Δt or the velocity).
+    pub max_steps: Option<Finite>,
+    /// Refuse an end-strain run of fewer steps than this (one step would
+    /// cover too much of the curve).
+    pub min_steps: Option<Finite>,
 }
 
 /// `[dynamics]`

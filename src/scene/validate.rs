@@ -49,6 +49,16 @@ pub const DEFAULT_STOP_BELOW_PEAK: f64 = 0.1;
 /// that a blow-up is caught within microseconds of simulated time.
 pub const DEFAULT_WATCHDOG_EVERY: u64 = 1000;
 
+/// Default `time.max_steps`: 1e9 steps is about four months of the full
+/// mastic at 100 steps/s, and 20 s of the two-particle test; more is a typo
+/// in Δt or the velocity far more often than a plan.
+pub const DEFAULT_MAX_STEPS: f64 = 1e9;
+
+/// Default `time.min_steps`: an end-strain run of fewer steps resolves the
+/// curve too coarsely to be worth reporting (100 steps = 1 % of the end
+/// strain per step).
+pub const DEFAULT_MIN_STEPS: f64 = 100.0;
+
 /// Particle dynamics of a specimen scene (SPEC §7).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Dynamics {
@@ -241,21 +251,32 @@ impl Ctx<'_> {
     }
 }
 
+/// Names that become output folders: non-empty, at most 100 characters of
+/// letters, digits, `_`, `-`, `.`, not starting with `.` (so never `..`, an
+/// absolute path or a hidden folder): a name cannot escape `out/`.
+pub fn check_folder_name(file: &str, key: &str, name: &str) -> Result<()> {
+    let ok = !name.is_empty()
+        && name.len() <= 100
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '.')
+        && !name.starts_with('.');
+    if ok {
+        Ok(())
+    } else {
+        Err(Error::scene(
+            file,
+            key,
+            format!("`{name}` must be a folder name of 1 to 100 letters, digits, `_`, `-`, `.`, not starting with `.`"),
+        ))
+    }
+}
+
 pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Scene> {
     let cx = Ctx { file };
     let dynamics_given = raw.dynamics_given();
     let name = raw.scene.name.trim().to_string();
-    if name.is_empty()
-        || !name
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '.')
-        || name.starts_with('.')
-    {
-        return Err(cx.err(
-            "scene.name",
-            format!("`{name}` must be a non-empty folder name of letters, digits, `_`, `-`, `.`"),
-        ));
-    }
+    check_folder_name(file, "scene.name", &name)?;
     let kind = match (raw.two_particle, raw.specimen) {
         (Some(tp), None) => {
             let d = cx.positive("two_particle.diameter", tp.diameter.si)?;
@@ -313,6 +334,42 @@ pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Sce
     } else {
         cx.positive("loading.velocity", raw.loading.velocity.si)?
     };
+    let length = match &kind {
+        SceneKind::TwoParticle(tp) => tp.contact_length(),
+        SceneKind::Specimen(s) => s.size[2],
+    };
+    let bound = |key: &str, v: Option<crate::units::Finite>, default: f64| -> Result<f64> {
+        match v {
+            None => Ok(default),
+            Some(f) if f.0 >= 1.0 => Ok(f.0),
+            Some(f) => Err(cx.err(key, format!("must be at least 1 step, got {}", f.0))),
+        }
+    };
+    let max_steps = bound("time.max_steps", raw.time.max_steps, DEFAULT_MAX_STEPS)?;
+    let min_steps = bound("time.min_steps", raw.time.min_steps, DEFAULT_MIN_STEPS)?;
+    let planned = match steps {
+        Some(n) => n as f64,
+        None => end_strain * length / (velocity * dt),
+    };
+    if !(planned <= max_steps) {
+        return Err(cx.err(
+            if steps.is_some() { "time.steps" } else { "time.dt" },
+            format!(
+                "the run would take {planned:.3e} steps (end strain {end_strain} × {length:.4e} m / ({velocity:.4e} m/s × Δt = {dt:.4e} s)), \
+                 more than time.max_steps = {max_steps:.3e}: check time.dt and loading.velocity, or raise time.max_steps"
+            ),
+        ));
+    }
+    if steps.is_none() && !(planned >= min_steps) {
+        return Err(cx.err(
+            "time.dt",
+            format!(
+                "the run would take only {planned:.3e} steps to the end strain {end_strain} (velocity {velocity:.4e} m/s × Δt = {dt:.4e} s \
+                 over {length:.4e} m), so one step covers too much of the curve: at least time.min_steps = {min_steps} are needed; \
+                 lower time.dt or loading.velocity, or lower time.min_steps"
+            ),
+        ));
+    }
     let count = |key: &str, v: Option<i64>| -> Result<Option<u64>> {
         match v {
             None => Ok(None),

@@ -105,7 +105,9 @@ fn cross_section(path: &Path, s: &Specimen) -> Result<()> {
         path: path.to_path_buf(),
         message: e.to_string(),
     };
-    let root = BitMapBackend::new(path, (wp, hp)).into_drawing_area();
+    let png = crate::io::TempFile::beside(path);
+    let png_path = png.path().to_path_buf();
+    let root = BitMapBackend::new(&png_path, (wp, hp)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let mut chart = ChartBuilder::on(&root)
         .caption(
@@ -146,5 +148,5 @@ fn cross_section(path: &Path, s: &Specimen) -> Result<()> {
         });
     chart.draw_series(discs).map_err(|e| err(&e))?;
     root.present().map_err(|e| err(&e))?;
-    Ok(())
+    png.commit()
 }

@@ -359,7 +359,9 @@ fn plot(
         .iter()
         .filter(|r| r.skipped.is_none() && r.label != "cpu_f64_dt")
         .collect();
-    let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
+    let png = crate::io::TempFile::beside(path);
+    let png_path = png.path().to_path_buf();
+    let root = BitMapBackend::new(&png_path, (900, 600)).into_drawing_area();
     root.fill(&WHITE)?;
     // Errors on a log axis; an exact match (GPU f64 on the two-particle
     // test) is drawn at the floor.
@@ -437,5 +439,6 @@ fn plot(
         .label_font(("sans-serif", 14))
         .draw()?;
     root.present()?;
+    png.commit()?;
     Ok(())
 }

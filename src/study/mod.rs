@@ -94,6 +94,7 @@ pub struct VariantResult {
 pub fn load(path: &Path) -> Result<Study> {
     let file = path.display().to_string();
     let raw: RawStudy = scene::deserialize(&file, scene::read_toml(path)?)?;
+    scene::check_folder_name(&file, "study.name", raw.study.name.trim())?;
     if raw.variants.is_empty() {
         return Err(Error::scene(
             &file,
@@ -105,10 +106,10 @@ pub fn load(path: &Path) -> Result<Study> {
     for (i, v) in raw.variants.into_iter().enumerate() {
         let scene_path = scene::relative_to(path, &v.scene);
         let mut value = scene::read_toml(&scene_path).map_err(|e| match e {
-            Error::Io { path: p, source } => Error::scene(
+            Error::Io { path: p, cause } => Error::scene(
                 &file,
                 format!("variant[{i}].scene"),
-                format!("cannot read {}: {source}", p.display()),
+                format!("cannot read {}: {cause}", p.display()),
             ),
             other => other,
         })?;
@@ -141,7 +142,7 @@ pub fn load(path: &Path) -> Result<Study> {
         });
     }
     Ok(Study {
-        name: raw.study.name,
+        name: raw.study.name.trim().to_string(),
         title: raw.study.title,
         variants,
     })

@@ -91,7 +91,7 @@ fn probe(case: &Case, specimen: &gkdem::specimen::Specimen, dt: f64) -> (f64, f6
 }
 
 fn unstable((e0, max): (f64, f64)) -> bool {
-    !(max <= 10.0 * e0)
+    max.is_nan() || max > 10.0 * e0
 }
 
 #[test]

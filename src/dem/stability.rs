@@ -19,9 +19,10 @@
 //! (`t_i = √(m_i/m_j)`, `q_i = √(I_i/I_j)`) and `P = I − nnᵀ`. Summing the
 //! per-particle 3×3 blocks (wall springs on the zz entry),
 //! `λ_max ≤ max_p max(λ_max(T_p)/m_p, λ_max(R_p)/I_p)` for every `s > 0`;
-//! the bound takes the best of a few `s`. It is a proof for the linearised
-//! system with the damping sign frozen; the tests bisect the real limit on
-//! small specimens and find it above.
+//! the bound takes the best of a few `s`.
+//!
+//! It is a proof for the linearised system with the damping sign frozen;
+//! the tests bisect the real limit on small specimens and find it above.
 
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 

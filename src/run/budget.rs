@@ -109,6 +109,14 @@ pub fn memory_limit(max_memory_gib: Option<f64>) -> Option<f64> {
     Some(kb * 1024.0)
 }
 
+/// `value > limit`, or not a number (an estimate of NaN is refused too).
+fn not_within(value: f64, limit: f64) -> bool {
+    !matches!(
+        value.partial_cmp(&limit),
+        Some(std::cmp::Ordering::Less | std::cmp::Ordering::Equal)
+    )
+}
+
 fn gib(b: f64) -> String {
     let g = b / (1u64 << 30) as f64;
     if g < 1e5 {
@@ -124,7 +132,7 @@ pub fn preflight(scene: &Scene, limit: Option<f64>) -> Result<Estimate> {
     let e = estimate(scene);
     let file = scene.source.display().to_string();
     if let Some(limit) = limit {
-        if !(e.memory_bytes <= limit) {
+        if not_within(e.memory_bytes, limit) {
             let key = if matches!(scene.kind, SceneKind::Specimen(_))
                 && BYTES_PER_PARTICLE * e.particles > 0.5 * e.memory_bytes
             {
@@ -148,7 +156,7 @@ pub fn preflight(scene: &Scene, limit: Option<f64>) -> Result<Estimate> {
             ));
         }
     }
-    if !(e.snapshot_bytes <= MAX_SNAPSHOT_BYTES) {
+    if not_within(e.snapshot_bytes, MAX_SNAPSHOT_BYTES) {
         return Err(Error::scene(
             file,
             "output.snapshot_every",

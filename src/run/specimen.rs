@@ -586,7 +586,7 @@ fn drive(
     let watch_every = st.model().dynamics.watchdog_every;
     // Steps are indexed by n, the time t_n = n·Δt whose wall forces a step
     // returns; after it the engine has done n + 1 steps. Events fall on n.
-    let event = |n: u64, every: u64| every > 0 && n % every == 0;
+    let event = |n: u64, every: u64| every > 0 && n.is_multiple_of(every);
     let mut forces = Vec::new();
     let mut post_peak = false;
     // The run reached its end (end strain, steps, or the post-peak drop).
@@ -606,7 +606,9 @@ fn drive(
             if event(n, plan.sample_every)
                 || event(n, plan.snapshot_every)
                 || event(n, watch_every)
-                || plan.checkpoint_every.is_some_and(|ce| done % ce == 0)
+                || plan
+                    .checkpoint_every
+                    .is_some_and(|ce| done.is_multiple_of(ce))
                 || done >= plan.total_steps
                 || sopts.stop_after.is_some_and(|k| done - start_step >= k)
                 || done - first >= 4096
@@ -684,7 +686,7 @@ fn drive(
             }
         }
         if let Some(ce) = plan.checkpoint_every {
-            if (n + 1) % ce == 0 {
+            if (n + 1).is_multiple_of(ce) {
                 let (m, state) = st.parts()?;
                 write_checkpoint(&out_dir, scene, sopts, m, state, &book, t0, None)?;
             }

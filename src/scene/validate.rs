@@ -351,7 +351,7 @@ pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Sce
         Some(n) => n as f64,
         None => end_strain * length / (velocity * dt),
     };
-    if !(planned <= max_steps) {
+    if planned.is_nan() || planned > max_steps {
         return Err(cx.err(
             if steps.is_some() { "time.steps" } else { "time.dt" },
             format!(
@@ -360,7 +360,7 @@ pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Sce
             ),
         ));
     }
-    if steps.is_none() && !(planned >= min_steps) {
+    if steps.is_none() && planned < min_steps {
         return Err(cx.err(
             "time.dt",
             format!(
@@ -442,6 +442,22 @@ pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Sce
         watchdog_every: count("dynamics.watchdog_every", d.watchdog_every)?
             .unwrap_or(DEFAULT_WATCHDOG_EVERY),
     };
+    if let SceneKind::Specimen(sp) = &kind {
+        // A random start faster than 1 % of the smallest radius per step is
+        // a typo, and would blow the packing apart in the first steps.
+        let r_min = 0.5 * sp.lattice_spacing.unwrap_or(sp.mastic_diameter[0]);
+        if dynamics.initial_speed * dt > 0.01 * r_min {
+            return Err(cx.err(
+                "dynamics.initial_speed",
+                format!(
+                    "{:.4e} m/s moves a particle {:.3e} m per step, more than 1 % of the smallest radius ({:.3e} m)",
+                    dynamics.initial_speed,
+                    dynamics.initial_speed * dt,
+                    r_min
+                ),
+            ));
+        }
+    }
     if !is_specimen && dynamics_given {
         return Err(cx.err(
             "dynamics",

@@ -4,9 +4,28 @@
 //! Câmara et al., *Incremental Viscoelastic Damage Contact Models for Asphalt
 //! Mixture Fracture Assessment*, Infrastructures 2024, 9, 118.
 //!
-//! The data flows one way: scene file ([`scene`]) → contact laws ([`law`]) →
-//! steps ([`run`]) → samples → outputs ([`output`]); [`study`] runs families
-//! of scenes. The physics contract is `../shared/SPEC.md`.
+//! The physics contract is `../shared/SPEC.md`; decisions beyond it are in
+//! `docs/DECISIONS.md`.
+//!
+//! ## Module map
+//!
+//! Data flows one way: scene → specimen → model and state → stepper →
+//! samples → outputs. A module may use only the modules listed before it
+//! (`tests/architecture.rs` checks every `crate::` path in `src/` against
+//! this list, so the list is the import graph's order, not a wish):
+//!
+//! 1. `error` — the error type and the exit codes; uses nothing.
+//! 2. `units` — quantities with units in scene files (`"6.12 MPa"`).
+//! 3. `io` — atomic writes, folder locks, the framed, checksummed binary format.
+//! 4. `law` — the contact laws as pure f64 functions (GK, GK-Brittle, GK-Bilinear, elastic, BRM, BRM-NT, BSM, wall).
+//! 5. `scene` — scene files: parsing, `--set` overrides, validation, the specimen request.
+//! 6. `specimen` — packings, the Laguerre tessellation, notches, the specimen file and its cache.
+//! 7. `dem` — the model, the state, the f64 CPU stepper, the `Stepper` trait, the Δt_c bound and watchdog, damage measures, checkpoints.
+//! 8. `gpu` — the wgpu device, buffers and passes; the GPU stepper.
+//! 9. `record` — plain result types: samples, summaries, Table 10 rows.
+//! 10. `output` — CSV, JSON, PNG, MCAP, VTK, specimen reports.
+//! 11. `run` — the driver: backend choice, budgets, signals, the run loop, resume, bench.
+//! 12. `study` — families of runs: parameter studies, error against run time.
 #![warn(missing_docs)]
 #![cfg_attr(not(test), deny(clippy::unwrap_used))]
 
@@ -16,6 +35,7 @@ pub mod gpu;
 pub mod io;
 pub mod law;
 pub mod output;
+pub mod record;
 pub mod run;
 pub mod scene;
 pub mod specimen;

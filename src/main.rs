@@ -369,7 +369,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
             let (s, cached) =
                 gkdem::specimen::load_or_generate(spec, &gkdem::specimen::cache_dir())?;
             let dir = out.unwrap_or_else(|| gkdem::run::default_out_dir(&sc));
-            gkdem::specimen::write_report(&dir, &s, cached, vtk)?;
+            gkdem::output::specimen_report::write_report(&dir, &s, cached, vtk)?;
             let st = &s.stats;
             println!(
                 "{}: {} particles, {} contacts, {} wall contacts ({:.2} per particle){}",

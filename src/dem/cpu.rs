@@ -16,6 +16,7 @@ use rand::Rng as _;
 use rayon::prelude::*;
 
 use super::model::{Model, SIDE_J};
+pub use super::state::{kinetic_energy, State, WallForces};
 use crate::law::{step_contact_with, ContactIncrement, ContactState};
 
 /// Contacts per parallel task: large enough to amortise the scheduling,
@@ -43,32 +44,6 @@ pub struct ContactMoment {
     pub n_cross_f: [f64; 3],
     /// Distance from j's centre to the contact point, m.
     pub arm_j: f64,
-}
-
-/// The evolving state of a run.
-#[derive(Clone, Debug, PartialEq)]
-pub struct State {
-    /// Steps done; the positions are at time `step·Δt`.
-    pub step: u64,
-    /// Centres, m.
-    pub x: Vec<[f64; 3]>,
-    /// Velocities at the half step before `x`, m/s.
-    pub v: Vec<[f64; 3]>,
-    /// Angular velocities at the half step, rad/s.
-    pub w: Vec<[f64; 3]>,
-    /// Contact states.
-    pub contacts: Vec<ContactState>,
-    /// Work done on the specimen by the top wall, J.
-    pub wall_work: f64,
-}
-
-/// The forces at the wall plates at one time, N (tension positive).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct WallForces {
-    /// The pull of the top plate on the specimen (the load cell), N.
-    pub top: f64,
-    /// The pull of the bottom plate, N (downwards positive).
-    pub bottom: f64,
 }
 
 /// The CPU stepper: model, state and the per-contact scratch.
@@ -281,17 +256,6 @@ impl CpuStepper {
         s.step += 1;
         forces
     }
-}
-
-/// Kinetic energy (translation and rotation) of `state` with the half-step
-/// velocities, J.
-pub fn kinetic_energy(m: &Model, s: &State) -> f64 {
-    let mut e = 0.0;
-    for p in 0..m.particles() {
-        e += 0.5 * m.mass[p] * dot(s.v[p], s.v[p]);
-        e += 0.5 * m.inertia[p] * dot(s.w[p], s.w[p]);
-    }
-    e
 }
 
 /// Rotate, step the law, and store the force of every contact in `cs`

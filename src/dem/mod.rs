@@ -5,11 +5,15 @@ pub mod checkpoint;
 pub mod cpu;
 pub mod model;
 pub mod stability;
+pub mod state;
+pub mod stepper;
 
 use serde::{Deserialize, Serialize};
 
-pub use cpu::{kinetic_energy, ContactMoment, ContactOut, CpuStepper, State, WallForces};
+pub use cpu::{ContactMoment, ContactOut, CpuStepper};
 pub use model::{build, Model};
+pub use state::{kinetic_energy, State, WallForces};
+pub use stepper::{cpu_adapter, Stepper};
 
 use crate::law::ContactState;
 

@@ -26,8 +26,8 @@
 
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 
-use super::cpu::{kinetic_energy, State};
 use super::model::Model;
+use super::state::{kinetic_energy, State};
 
 fn lambda_max(m: &Matrix3<f64>) -> f64 {
     SymmetricEigen::new(*m).eigenvalues.max()

@@ -145,6 +145,8 @@ pub struct GpuStepper<'g> {
     sdisp: wgpu::Buffer,
     wall_hist: wgpu::Buffer,
     staging: wgpu::Buffer,
+    /// The state as last read back, while no step has run since.
+    cache: Option<State>,
 }
 
 impl<'g> GpuStepper<'g> {
@@ -453,6 +455,7 @@ impl<'g> GpuStepper<'g> {
             wall_hist,
             staging,
             model,
+            cache: None,
         })
     }
 
@@ -463,6 +466,7 @@ impl<'g> GpuStepper<'g> {
 
     /// Advance `steps` steps; the wall forces at the start of each step.
     pub fn advance(&mut self, steps: u64) -> Result<Vec<WallForces>> {
+        self.cache = None;
         let mut forces = Vec::with_capacity(steps as usize);
         let mut left = steps;
         while left > 0 {
@@ -593,5 +597,37 @@ impl<'g> GpuStepper<'g> {
             contacts,
             wall_work: self.wall_work,
         })
+    }
+}
+
+impl crate::dem::Stepper for GpuStepper<'_> {
+    fn model(&self) -> &Model {
+        &self.model
+    }
+    fn steps_done(&self) -> u64 {
+        self.step
+    }
+    fn advance(&mut self, steps: u64, forces: &mut Vec<WallForces>) -> Result<()> {
+        forces.clear();
+        forces.extend(GpuStepper::advance(self, steps)?);
+        Ok(())
+    }
+    fn parts(&mut self) -> Result<(&Model, &State)> {
+        if self.cache.is_none() {
+            self.cache = Some(self.read_state()?);
+        }
+        match &self.cache {
+            Some(c) => Ok((&self.model, c)),
+            None => unreachable!("filled above"),
+        }
+    }
+    fn backend(&self) -> &'static str {
+        "gpu"
+    }
+    fn precision(&self) -> &'static str {
+        self.precision.name()
+    }
+    fn adapter(&self) -> String {
+        self.gpu.describe()
     }
 }

@@ -16,7 +16,7 @@ use serde_json::json;
 use super::specimen::CLOUD_STRIDE;
 use super::write_atomic;
 use crate::error::{Error, Result};
-use crate::run::specimen::SpecimenSample;
+use crate::record::SpecimenSample;
 
 const SAMPLE_SCHEMA: &str = r#"{"type":"object","title":"gkdem.StressStrain","properties":{"step":{"type":"integer"},"time_s":{"type":"number"},"strain":{"type":"number"},"stress_gross_mpa":{"type":"number"},"stress_net_mpa":{"type":"number"},"kinetic_energy_j":{"type":"number"}}}"#;
 

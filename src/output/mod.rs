@@ -4,6 +4,7 @@
 pub mod mcap;
 pub mod plot;
 pub mod specimen;
+pub mod specimen_report;
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -11,7 +12,7 @@ use std::path::Path;
 pub use crate::io::{create_dir, write_atomic, write_json};
 
 use crate::error::Result;
-use crate::run::{Sample, Summary};
+use crate::record::{Sample, Summary};
 use crate::scene::Scene;
 
 /// Write the standard outputs of a run into `dir`.

@@ -8,7 +8,7 @@ use plotters::prelude::*;
 use plotters::style::FontStyle;
 
 use crate::error::{Error, Result};
-use crate::run::Sample;
+use crate::record::Sample;
 
 const FONT: &str = "sans-serif";
 

@@ -14,7 +14,7 @@ use super::plot::{ensure_font, PALETTE};
 use super::{create_dir, write_atomic, write_json};
 use crate::dem::{Model, State, SEVERE_DAMAGE};
 use crate::error::{Error, Result};
-use crate::run::specimen::{SpecimenSample, SpecimenSummary};
+use crate::record::{SpecimenSample, SpecimenSummary};
 use crate::scene::Scene;
 use crate::specimen::{ContactType, Specimen};
 

@@ -11,8 +11,7 @@ mod two_particle;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use serde::Serialize;
-
+pub use crate::record::{Sample, Summary};
 pub use progress::Progress;
 
 use crate::error::Result;
@@ -52,19 +51,6 @@ pub struct RunOptions {
     pub max_memory_gib: Option<f64>,
 }
 
-/// One written sample of a run.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
-pub struct Sample {
-    /// Time, s.
-    pub time_s: f64,
-    /// Strain (opening over initial centre distance, or wall displacement over height).
-    pub strain: f64,
-    /// Stress, Pa.
-    pub stress_pa: f64,
-    /// Damage measure (SPEC §6).
-    pub damage: f64,
-}
-
 /// The result of a two-particle run.
 #[derive(Clone, Debug)]
 pub struct TwoParticleResult {
@@ -86,57 +72,6 @@ pub struct TwoParticleResult {
     pub sample_every: u64,
     /// A signal stopped the run before its end.
     pub interrupted: bool,
-}
-
-/// `summary.json`.
-#[derive(Clone, Debug, Serialize, serde::Deserialize)]
-pub struct Summary {
-    /// Scene name.
-    pub scene: String,
-    /// Scene file.
-    pub scene_file: String,
-    /// `"cpu"` or `"gpu"`.
-    pub backend: String,
-    /// The device that ran it.
-    pub adapter: String,
-    /// Floating-point precision of the state.
-    pub precision: String,
-    /// Why the backend differs from the one requested, if it does.
-    pub backend_note: Option<String>,
-    /// Time step, s.
-    pub dt_s: f64,
-    /// Critical time step estimate, s (none for a kinematically driven test).
-    pub dt_critical_s: Option<f64>,
-    /// Mass (density) scaling factor.
-    pub mass_scaling: f64,
-    /// `time.allow_unstable_dt` was set: the run may exceed the stability
-    /// bound and is only as good as the watchdog's checks.
-    #[serde(default)]
-    pub unstable_dt_allowed: bool,
-    /// Steps run.
-    pub steps: u64,
-    /// Wall-clock run time of the stepping, s.
-    pub wall_s: f64,
-    /// Loading velocity, m/s.
-    pub velocity_m_per_s: f64,
-    /// Peak stress over every step, Pa.
-    pub peak_stress_pa: f64,
-    /// Strain at the peak.
-    pub strain_at_peak: f64,
-    /// Strain at the end.
-    pub final_strain: f64,
-    /// Damage measure at the end.
-    pub final_damage: f64,
-    /// Why the run ended.
-    pub end_reason: String,
-    /// Contact law of the tested contact type(s).
-    pub laws: Vec<String>,
-    /// GK scheme.
-    pub scheme: String,
-    /// Contact updates per second of wall time.
-    pub contact_updates_per_s: f64,
-    /// Warnings raised for this scene.
-    pub warnings: Vec<String>,
 }
 
 /// What a run produced.
@@ -288,9 +223,5 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport> {
 
 /// A description of the CPU reference's device.
 pub fn cpu_adapter() -> String {
-    format!(
-        "CPU reference ({} threads, {})",
-        rayon::current_num_threads(),
-        std::env::consts::ARCH
-    )
+    crate::dem::cpu_adapter()
 }

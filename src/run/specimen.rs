@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use super::engine::{engine, Engine};
+use super::engine::engine;
 use super::progress::Progress;
 use super::signal;
 use super::{scene_warnings, Backend, RunOptions, RunReport, Sample, Summary};
@@ -16,6 +16,7 @@ use crate::dem::{self, checkpoint, stability, CpuStepper, DamageMeasures, Model,
 use crate::error::{Error, Result};
 use crate::io::{binary, DirLock};
 use crate::output;
+pub use crate::record::{SpecimenSample, SpecimenSummary, Table10Row};
 use crate::scene::Scene;
 use crate::specimen::{ContactType, Specimen, SpecimenSpec};
 
@@ -35,36 +36,6 @@ const POST_PEAK_STRAIN_FACTOR: f64 = 1.2;
 /// A wall stress beyond this multiple of the scene's largest contact
 /// strength (max of σ_t and τ) stops the run as unstable at once.
 const STRESS_FACTOR: f64 = 20.0;
-
-/// One written sample of a specimen run.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct SpecimenSample {
-    /// Step index.
-    pub step: u64,
-    /// Time, s.
-    pub time_s: f64,
-    /// Wall displacement over the height.
-    pub strain: f64,
-    /// Top-wall force over the gross section, Pa.
-    pub stress_gross_pa: f64,
-    /// Top-wall force over the net (ligament) section, Pa.
-    pub stress_net_pa: f64,
-    /// Bottom-wall force over the gross section, Pa (equilibrium check).
-    pub stress_bottom_pa: f64,
-    /// Damage measure (SPEC §6) of aggregate–aggregate, aggregate–mastic,
-    /// mastic–mastic and all damage-capable contacts.
-    pub damage: [f64; 4],
-    /// Damage measure of the notch zone.
-    pub damage_notch_zone: f64,
-    /// Contacts with D > 0.75, all types.
-    pub damaged_over_075: u64,
-    /// Broken contacts, all types.
-    pub broken: u64,
-    /// Kinetic energy, J.
-    pub kinetic_energy_j: f64,
-    /// Work done by the top wall, J.
-    pub wall_work_j: f64,
-}
 
 /// Everything the loop carries besides the stepper state (checkpointed).
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -538,7 +509,7 @@ fn take_sample(m: &Model, state: &State, f: dem::WallForces) -> SpecimenSample {
 fn drive(
     scene: &Scene,
     specimen: &Specimen,
-    mut st: Engine,
+    mut st: Box<dyn dem::Stepper + '_>,
     mut book: Book,
     opts: &RunOptions,
     sopts: &SpecimenOptions,
@@ -568,13 +539,13 @@ fn drive(
         }
     }
     let mut out = output::specimen::Writer::new(&out_dir, scene, st.model(), specimen)?;
-    let ke0 = if st.step_count() == 0 {
+    let ke0 = if st.steps_done() == 0 {
         let (m, s) = st.parts()?;
         dem::kinetic_energy(m, s)
     } else {
         book.samples.first().map_or(0.0, |s| s.kinetic_energy_j)
     };
-    let start_step = st.step_count();
+    let start_step = st.steps_done();
     let mut progress = Progress::new(plan.total_steps, &scene.name, opts.quiet);
     progress.set(start_step);
     let t0 = Instant::now();
@@ -598,7 +569,7 @@ fn drive(
         }
         // Run to the next event: a sample, snapshot, watchdog or checkpoint
         // step, the end, or a progress/interrupt check every 4096 steps.
-        let first = st.step_count();
+        let first = st.steps_done();
         let mut last = first;
         loop {
             let n = last;
@@ -735,9 +706,9 @@ fn drive(
         let (m, state) = st.parts()?;
         write_checkpoint(&out_dir, scene, sopts, m, state, &book, t0, finished)?;
     }
-    let steps_here = st.step_count() - start_step;
+    let steps_here = st.steps_done() - start_step;
     let wall_s = book.wall_s_before + wall_here;
-    let steps_total = st.step_count();
+    let steps_total = st.steps_done();
     let (backend, precision, adapter) = (st.backend(), st.precision(), st.adapter());
     let (m, state) = st.parts()?;
     let measures = DamageMeasures::of(m, &state.contacts);
@@ -780,7 +751,7 @@ fn drive(
         contact_updates_per_s: (m.contacts() as f64 * steps_here as f64) / wall_here.max(1e-12),
         warnings,
     };
-    let full = SpecimenSummary::new(
+    let full = specimen_summary(
         summary.clone(),
         &book,
         m,
@@ -863,100 +834,52 @@ fn write_checkpoint(
     checkpoint::write(&dir.join("checkpoint.bin"), &value, state)
 }
 
-/// Table 10 counts of one set of contacts.
-#[derive(Clone, Debug, Serialize)]
-pub struct Table10Row {
-    /// Damage-capable contacts.
-    pub contacts: u64,
-    /// Contacts with D > 0.75.
-    pub damaged_over_075: u64,
-    /// Broken contacts (D = 1).
-    pub broken: u64,
-    /// Damage measure ΣD / contacts.
-    pub damage: f64,
-}
-
-/// `summary.json` of a specimen run: the common keys plus the specimen's.
-#[derive(Clone, Debug, Serialize)]
-pub struct SpecimenSummary {
-    /// The keys every run reports.
-    #[serde(flatten)]
-    pub base: Summary,
-    /// Peak stress on the net (ligament) section, Pa.
-    pub peak_stress_net_pa: f64,
-    /// Step of the peak.
-    pub peak_step: u64,
-    /// Particles.
-    pub particles: usize,
-    /// Contacts by type (Table 6), walls included.
-    pub contacts_by_type: BTreeMap<String, usize>,
-    /// Table 10: counts per type, whole specimen.
-    pub table10_whole: BTreeMap<String, Table10Row>,
-    /// Table 10: counts per type, notch zone.
-    pub table10_notch_zone: BTreeMap<String, Table10Row>,
-    /// Local damping α.
-    pub damping: f64,
-    /// Rotations integrated.
-    pub rotation: bool,
-    /// Shear directions present.
-    pub shear: bool,
-    /// Gross and net section areas, m².
-    pub section_areas_m2: [f64; 2],
-    /// Sample interval, steps.
-    pub sample_every: u64,
-    /// Snapshot interval, steps.
-    pub snapshot_every: u64,
-    /// Energy put in by the top wall, J.
-    pub wall_work_j: f64,
-}
-
-impl SpecimenSummary {
-    fn new(
-        base: Summary,
-        book: &Book,
-        m: &Model,
-        specimen: &Specimen,
-        d: &DamageMeasures,
-        sample_every: u64,
-        snapshot_every: u64,
-    ) -> Self {
-        let row = |t: &dem::DamageTally| Table10Row {
-            contacts: t.capable,
-            damaged_over_075: t.damaged_over_075,
-            broken: t.broken,
-            damage: t.measure(),
-        };
-        let mut whole = BTreeMap::new();
-        let mut notch = BTreeMap::new();
-        for (k, name) in dem::TALLY_NAMES.iter().enumerate() {
-            whole.insert(name.to_string(), row(&d.whole[k]));
-            notch.insert(name.to_string(), row(&d.notch_zone[k]));
-        }
-        let mut by_type = BTreeMap::new();
-        for t in ContactType::ALL {
-            by_type.insert(t.name().to_string(), 0usize);
-        }
-        for t in &m.kind {
-            *by_type.entry(t.name().to_string()).or_default() += 1;
-        }
-        for w in &specimen.wall_contacts {
-            *by_type.entry(w.kind.name().to_string()).or_default() += 1;
-        }
-        Self {
-            base,
-            peak_stress_net_pa: book.peak_net,
-            peak_step: book.peak_step,
-            particles: m.particles(),
-            contacts_by_type: by_type,
-            table10_whole: whole,
-            table10_notch_zone: notch,
-            damping: m.dynamics.damping,
-            rotation: m.dynamics.rotation,
-            shear: m.shear,
-            section_areas_m2: [m.area_gross, m.area_net],
-            sample_every,
-            snapshot_every,
-            wall_work_j: book.samples.last().map_or(0.0, |s| s.wall_work_j),
-        }
+/// The specimen summary of a run: the common keys plus the specimen's.
+fn specimen_summary(
+    base: Summary,
+    book: &Book,
+    m: &Model,
+    specimen: &Specimen,
+    d: &DamageMeasures,
+    sample_every: u64,
+    snapshot_every: u64,
+) -> SpecimenSummary {
+    let row = |t: &dem::DamageTally| Table10Row {
+        contacts: t.capable,
+        damaged_over_075: t.damaged_over_075,
+        broken: t.broken,
+        damage: t.measure(),
+    };
+    let mut whole = BTreeMap::new();
+    let mut notch = BTreeMap::new();
+    for (k, name) in dem::TALLY_NAMES.iter().enumerate() {
+        whole.insert(name.to_string(), row(&d.whole[k]));
+        notch.insert(name.to_string(), row(&d.notch_zone[k]));
+    }
+    let mut by_type = BTreeMap::new();
+    for t in ContactType::ALL {
+        by_type.insert(t.name().to_string(), 0usize);
+    }
+    for t in &m.kind {
+        *by_type.entry(t.name().to_string()).or_default() += 1;
+    }
+    for w in &specimen.wall_contacts {
+        *by_type.entry(w.kind.name().to_string()).or_default() += 1;
+    }
+    SpecimenSummary {
+        base,
+        peak_stress_net_pa: book.peak_net,
+        peak_step: book.peak_step,
+        particles: m.particles(),
+        contacts_by_type: by_type,
+        table10_whole: whole,
+        table10_notch_zone: notch,
+        damping: m.dynamics.damping,
+        rotation: m.dynamics.rotation,
+        shear: m.shear,
+        section_areas_m2: [m.area_gross, m.area_net],
+        sample_every,
+        snapshot_every,
+        wall_work_j: book.samples.last().map_or(0.0, |s| s.wall_work_j),
     }
 }

@@ -5,11 +5,13 @@
 //! then validated into a [`Scene`] of plain SI values.
 
 mod raw;
+mod specimen_spec;
 mod validate;
 
 use std::path::{Path, PathBuf};
 
 pub use raw::{AreaModel, RawContactModel, RawScene};
+pub use specimen_spec::{SpecimenSpec, DEFAULT_RELAX_SWEEPS};
 pub use validate::{
     check_folder_name, ContactModel, ContactTypes, Dynamics, Scene, SceneKind, TwoParticle,
     DEFAULT_FRICTION, DEFAULT_SAMPLES, DEFAULT_SHEAR_RATIO,

@@ -5,12 +5,12 @@ use std::path::PathBuf;
 use super::raw::{
     AreaModel, RawContactModel, RawLaw, RawScene, RawSpecimen, RawSpringDashpot, SpecimenKind,
 };
+use super::SpecimenSpec;
 use crate::error::{Error, Result};
 use crate::law::{
     ContactLaw, Damage, FractureEnergy, GkParameters, KelvinUnit, LawKind, Scheme, Strength,
     MAX_KELVIN,
 };
-use crate::specimen::SpecimenSpec;
 use crate::units::{Dimension, Quantity};
 
 /// Friction coefficient when a scene gives none. The paper's value is missing
@@ -638,7 +638,7 @@ fn specimen_spec(cx: &Ctx, sp: RawSpecimen) -> Result<SpecimenSpec> {
                 format!("must be zero or positive, got {s}"),
             ))
         }
-        None => crate::specimen::packing::RELAX_SWEEPS,
+        None => super::DEFAULT_RELAX_SWEEPS,
     };
     let spec = SpecimenSpec {
         kind: match sp.kind {

@@ -27,9 +27,8 @@ pub struct Packing {
     pub phases: Vec<Phase>,
 }
 
-/// Relaxation sweeps over the mastic: enough for the overlap distribution to
-/// settle (the mean changes < 1 % over the last 20 % of sweeps at 8k spheres).
-pub const RELAX_SWEEPS: usize = 120;
+/// Relaxation sweeps over the mastic (the scene's default).
+pub const RELAX_SWEEPS: usize = crate::scene::DEFAULT_RELAX_SWEEPS;
 
 /// Centres are kept this far inside the box faces, m.
 const INSET: f64 = 1e-9;

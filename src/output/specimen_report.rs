@@ -5,9 +5,9 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::{Phase, Specimen};
 use crate::error::{Error, Result};
-use crate::output::{self, write_atomic};
+use crate::io::{self as output, write_atomic};
+use crate::specimen::{Phase, Specimen};
 
 /// Write `specimen_stats.json` (with `from_cache`) and `cross_section.png`
 /// into `dir`, and the VTK files when `vtk` is set.
@@ -97,7 +97,7 @@ fn contacts_vtk(s: &Specimen) -> String {
 /// The mid-thickness cross-section (plane y = T/2), spheres cut by it drawn
 /// as discs coloured by phase.
 fn cross_section(path: &Path, s: &Specimen) -> Result<()> {
-    crate::output::plot::ensure_font();
+    super::plot::ensure_font();
     let [w, t, h] = s.spec.size;
     let px_per_m = 560.0 / h;
     let (wp, hp) = ((w * px_per_m) as u32 + 80, (h * px_per_m) as u32 + 60);

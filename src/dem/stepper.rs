@@ -1,0 +1,64 @@
+//! One interface for both backends: the run loop and the benchmark drive a
+//! `&mut dyn Stepper`, whether the CPU reference (`super::CpuStepper`) or
+//! the GPU path (`crate::gpu::GpuStepper`) steps the model.
+
+use super::model::Model;
+use super::state::{State, WallForces};
+use crate::error::Result;
+
+/// A specimen stepper.
+pub trait Stepper {
+    /// The fixed model.
+    fn model(&self) -> &Model;
+    /// Steps done.
+    fn steps_done(&self) -> u64;
+    /// Advance `steps` steps; `forces` gets the wall forces at the start of
+    /// each (the load-cell readings of those times).
+    fn advance(&mut self, steps: u64, forces: &mut Vec<WallForces>) -> Result<()>;
+    /// The model and the current state (a GPU stepper reads its state back
+    /// once after each advance, when asked).
+    fn parts(&mut self) -> Result<(&Model, &State)>;
+    /// `"cpu"` or `"gpu"`.
+    fn backend(&self) -> &'static str;
+    /// State precision: `"f64"` or `"f32"`.
+    fn precision(&self) -> &'static str;
+    /// The device that steps, in words.
+    fn adapter(&self) -> String;
+}
+
+/// The CPU reference as described in summaries: threads and architecture.
+pub fn cpu_adapter() -> String {
+    format!(
+        "CPU reference ({} threads, {})",
+        rayon::current_num_threads(),
+        std::env::consts::ARCH
+    )
+}
+
+impl Stepper for super::CpuStepper {
+    fn model(&self) -> &Model {
+        &self.model
+    }
+    fn steps_done(&self) -> u64 {
+        self.state.step
+    }
+    fn advance(&mut self, steps: u64, forces: &mut Vec<WallForces>) -> Result<()> {
+        forces.clear();
+        for _ in 0..steps {
+            forces.push(self.step());
+        }
+        Ok(())
+    }
+    fn parts(&mut self) -> Result<(&Model, &State)> {
+        Ok((&self.model, &self.state))
+    }
+    fn backend(&self) -> &'static str {
+        "cpu"
+    }
+    fn precision(&self) -> &'static str {
+        "f64"
+    }
+    fn adapter(&self) -> String {
+        cpu_adapter()
+    }
+}

@@ -223,6 +223,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
                 scene_toml,
                 precision,
                 max_memory_gib: max_memory,
+                stop_after: None,
             };
             let report = gkdem::run::run_scene(&sc, &opts)?;
             print_report(&report, quiet);

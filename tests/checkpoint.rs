@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use gkdem::dem::checkpoint;
-use gkdem::run::specimen::{self, SpecimenOptions};
+use gkdem::run::specimen;
 use gkdem::run::{Backend, RunOptions};
 use gkdem::scene::SceneKind;
 
@@ -35,14 +35,11 @@ fn run_for(dir: &Path, steps: u64) {
     let opts = RunOptions {
         backend: Backend::Cpu,
         quiet: true,
-        ..Default::default()
-    };
-    let sopts = SpecimenOptions {
-        checkpoint_every: None,
         scene_toml: toml,
         stop_after: Some(steps),
+        ..Default::default()
     };
-    specimen::run(&sc, spec, &opts, &sopts, dir.to_path_buf()).expect("runs");
+    specimen::run(&sc, spec, &opts, dir.to_path_buf()).expect("runs");
 }
 
 #[test]

@@ -66,6 +66,11 @@ pub struct DamageMeasures {
     pub notch_zone: [DamageTally; 4],
 }
 
+/// The tally of every damage-capable contact (after the three per-type
+/// tallies, indexed by law: aggregate–aggregate, aggregate–mastic,
+/// mastic–mastic).
+pub const DAMAGE_ALL: usize = 3;
+
 /// Names of the four tallies, in order.
 pub const TALLY_NAMES: [&str; 4] = [
     "aggregate_aggregate",
@@ -87,10 +92,10 @@ impl DamageMeasures {
             }
             let t = model.law_of[c] as usize;
             m.whole[t].add(st);
-            m.whole[3].add(st);
+            m.whole[DAMAGE_ALL].add(st);
             if model.notch_zone[c] {
                 m.notch_zone[t].add(st);
-                m.notch_zone[3].add(st);
+                m.notch_zone[DAMAGE_ALL].add(st);
             }
         }
         m

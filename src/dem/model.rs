@@ -99,6 +99,12 @@ impl Model {
             None => unreachable!("contact law index without a law"),
         }
     }
+    /// The strain at step index `n` (time `n·Δt`): the top wall's
+    /// displacement over the specimen height (SPEC §7).
+    pub fn strain_at(&self, n: u64) -> f64 {
+        self.velocity * n as f64 * self.dt / self.height
+    }
+
     /// Whether contact `c` counts in the damage measures.
     pub fn damage_capable(&self, c: usize) -> bool {
         self.law(c).damage_capable()

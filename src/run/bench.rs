@@ -62,7 +62,7 @@ pub fn run(
         precision,
         ..Default::default()
     };
-    let (gpu, _) = super::specimen::choose_gpu(&opts)?;
+    let (gpu, _) = super::backend::choose(&opts, super::backend::Workload::Specimen)?;
     let mut forces = Vec::new();
     let mut st = engine(gpu.as_ref(), CpuStepper::new(model), precision)?;
     st.advance(WARM_UP_STEPS, &mut forces)?;

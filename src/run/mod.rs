@@ -1,22 +1,24 @@
 //! The driver: backend choice, the run itself, warnings, and its outputs.
 
+pub mod backend;
 pub mod bench;
+mod book;
 pub mod budget;
 pub mod engine;
 mod progress;
+mod resume;
 pub mod signal;
 pub mod specimen;
+mod summary;
 mod two_particle;
 
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 pub use crate::record::{Sample, Summary};
 pub use progress::Progress;
 
 use crate::error::Result;
 use crate::law::Scheme;
-use crate::output;
 use crate::scene::{Scene, SceneKind};
 
 /// Which backend runs a scene.
@@ -40,12 +42,16 @@ pub struct RunOptions {
     pub out_dir: Option<PathBuf>,
     /// No progress bar, no log lines.
     pub quiet: bool,
-    /// Specimen runs: checkpoint every this many steps.
+    /// Specimen runs: checkpoint every this many steps (SIGINT, SIGTERM
+    /// and SIGHUP always write one).
     pub checkpoint_every: Option<u64>,
     /// The scene after overrides as TOML text (stored in checkpoints).
     pub scene_toml: String,
     /// GPU state precision.
     pub precision: crate::gpu::Precision,
+    /// Specimen runs: stop after this many steps of this process, with a
+    /// checkpoint (tests of the checkpoint split).
+    pub stop_after: Option<u64>,
     /// Refuse a run whose estimated memory exceeds this many GiB (default:
     /// the machine's available memory).
     pub max_memory_gib: Option<f64>,
@@ -123,102 +129,10 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport> {
     signal::install();
     signal::reset();
     budget::preflight(scene, budget::memory_limit(opts.max_memory_gib))?;
-    if let SceneKind::Specimen(spec) = &scene.kind {
-        let sopts = specimen::SpecimenOptions {
-            checkpoint_every: opts.checkpoint_every,
-            scene_toml: opts.scene_toml.clone(),
-            stop_after: None,
-        };
-        return specimen::run(scene, spec, opts, &sopts, out_dir);
+    match &scene.kind {
+        SceneKind::Specimen(spec) => specimen::run(scene, spec, opts, out_dir),
+        SceneKind::TwoParticle(tp) => two_particle::run_scene(scene, tp, opts, out_dir),
     }
-    // The two-particle test is kinematic with a single contact: the CPU
-    // reference runs it in well under a second, so `auto` keeps it there;
-    // `gpu` runs the WGSL law on it (a cross-check of the port).
-    let gpu = match opts.backend {
-        Backend::Gpu => Some(crate::gpu::open(opts.precision)?),
-        _ => None,
-    };
-    let (backend_note, adapter) = match (&gpu, opts.backend) {
-        (Some(g), _) => (None, g.describe()),
-        (None, Backend::Auto) => (
-            Some(
-                "the two-particle test (one contact, kinematic) runs on the CPU reference"
-                    .to_string(),
-            ),
-            cpu_adapter(),
-        ),
-        (None, _) => (None, cpu_adapter()),
-    };
-    let warnings = scene_warnings(scene);
-    if !opts.quiet {
-        for w in &warnings {
-            eprintln!("warning: {w}");
-        }
-        if let Some(n) = &backend_note {
-            eprintln!("note: {n}");
-        }
-    }
-    let _lock = crate::io::DirLock::acquire(&out_dir)?;
-    let t0 = Instant::now();
-    let result = match &scene.kind {
-        SceneKind::TwoParticle(tp) => match &gpu {
-            Some(g) => two_particle::run_gpu(scene, tp, g, opts.precision)?,
-            None => two_particle::run(scene, tp, opts.quiet)?,
-        },
-        SceneKind::Specimen(_) => unreachable!("handled above"),
-    };
-    let wall_s = t0.elapsed().as_secs_f64();
-    let model = scene.contacts.mastic_mastic.as_ref().expect("validated");
-    let end_reason = match result.broken_at_step {
-        _ if result.interrupted => format!(
-            "interrupted by a signal at step {} (a two-particle run is short: run it again)",
-            result.steps
-        ),
-        Some(s) => format!("contact broke at step {s}"),
-        None => format!("reached time.end_strain = {}", scene.end_strain),
-    };
-    let summary = Summary {
-        scene: scene.name.clone(),
-        scene_file: scene.source.display().to_string(),
-        backend: if gpu.is_some() { "gpu" } else { "cpu" }.into(),
-        adapter,
-        precision: if gpu.is_some() {
-            opts.precision.name()
-        } else {
-            "f64"
-        }
-        .into(),
-        backend_note,
-        dt_s: scene.dt,
-        dt_critical_s: None,
-        mass_scaling: 1.0,
-        unstable_dt_allowed: false,
-        steps: result.steps,
-        wall_s,
-        velocity_m_per_s: scene.velocity,
-        peak_stress_pa: result.peak_stress_pa,
-        strain_at_peak: result.strain_at_peak,
-        final_strain: result.final_strain,
-        final_damage: result.final_damage,
-        end_reason,
-        laws: vec![model.kind.name().to_string()],
-        scheme: format!("{:?}", model.scheme).to_lowercase(),
-        contact_updates_per_s: result.steps as f64 / wall_s.max(1e-12),
-        warnings,
-    };
-    output::write_run_outputs(&out_dir, scene, &summary, &result.samples)?;
-    if result.interrupted {
-        return Err(crate::error::Error::Interrupted(format!(
-            "interrupted at step {}: the outputs so far are in {}",
-            result.steps,
-            out_dir.display()
-        )));
-    }
-    Ok(RunReport {
-        out_dir,
-        summary,
-        samples: result.samples,
-    })
 }
 
 /// A description of the CPU reference's device.

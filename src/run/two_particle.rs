@@ -7,12 +7,17 @@
 //! contact law alone decides the force. Stress = F_n/A_c; strain = opening /
 //! initial centre distance.
 
-use crate::error::Result;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use crate::error::{Error, Result};
 use crate::law::{step_contact, ContactGeometry, ContactIncrement, ContactState, StepEvent};
 use crate::scene::{Scene, TwoParticle};
 
+use super::backend::{self, Workload};
 use super::progress::Progress;
-use super::{Sample, TwoParticleResult};
+use super::summary::{self, Device, Outcome};
+use super::{scene_warnings, RunOptions, RunReport, Sample, TwoParticleResult};
 
 /// Steps between progress updates (cheap enough to never show in a profile).
 const PROGRESS_EVERY: u64 = 1 << 16;
@@ -56,7 +61,81 @@ fn setup(scene: &Scene, tp: &TwoParticle) -> Setup {
     }
 }
 
-/// Run the two-particle test of `scene` with set-up `tp`.
+/// Run the two-particle test of `scene` into `out_dir` and write its outputs.
+pub fn run_scene(
+    scene: &Scene,
+    tp: &TwoParticle,
+    opts: &RunOptions,
+    out_dir: PathBuf,
+) -> Result<RunReport> {
+    let (gpu, note) = backend::choose(opts, Workload::TwoParticle)?;
+    let device = Device {
+        backend: if gpu.is_some() { "gpu" } else { "cpu" }.into(),
+        adapter: gpu
+            .as_ref()
+            .map_or_else(crate::dem::cpu_adapter, |g| g.describe()),
+        precision: gpu.as_ref().map_or("f64", |_| opts.precision.name()).into(),
+        note,
+    };
+    let warnings = scene_warnings(scene);
+    if !opts.quiet {
+        for w in &warnings {
+            eprintln!("warning: {w}");
+        }
+        if let Some(n) = &device.note {
+            eprintln!("note: {n}");
+        }
+    }
+    let _lock = crate::io::DirLock::acquire(&out_dir)?;
+    let t0 = Instant::now();
+    let result = match &gpu {
+        Some(g) => run_gpu(scene, tp, g, opts.precision)?,
+        None => run(scene, tp, opts.quiet)?,
+    };
+    let wall_s = t0.elapsed().as_secs_f64();
+    let law = scene
+        .contacts
+        .mastic_mastic
+        .as_ref()
+        .expect("validated: a two-particle scene has a mastic–mastic contact");
+    let end_reason = match result.broken_at_step {
+        _ if result.interrupted => format!(
+            "interrupted by a signal at step {} (a two-particle run is short: run it again)",
+            result.steps
+        ),
+        Some(s) => format!("contact broke at step {s}"),
+        None => format!("reached time.end_strain = {}", scene.end_strain),
+    };
+    let outcome = Outcome {
+        dt_critical_s: None,
+        mass_scaling: 1.0,
+        steps: result.steps,
+        wall_s,
+        peak_stress_pa: result.peak_stress_pa,
+        strain_at_peak: result.strain_at_peak,
+        final_strain: result.final_strain,
+        final_damage: result.final_damage,
+        end_reason,
+        laws: vec![law.kind.name().to_string()],
+        contact_updates_per_s: result.steps as f64 / wall_s.max(1e-12),
+    };
+    let summary = summary::build(scene, device, outcome, warnings);
+    crate::output::write_run_outputs(&out_dir, scene, &summary, &result.samples)?;
+    if result.interrupted {
+        return Err(Error::Interrupted(format!(
+            "interrupted at step {}: the outputs so far are in {}",
+            result.steps,
+            out_dir.display()
+        )));
+    }
+    Ok(RunReport {
+        out_dir,
+        summary,
+        samples: result.samples,
+    })
+}
+
+/// Step the two-particle test of `scene` with set-up `tp` on the CPU.
 pub fn run(scene: &Scene, tp: &TwoParticle, quiet: bool) -> Result<TwoParticleResult> {
     let Setup {
         law,

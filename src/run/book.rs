@@ -1,0 +1,149 @@
+//! The bookkeeping of a specimen run besides the stepper state: the samples,
+//! the peak over every step, the post-peak stop and the damage map at the
+//! peak sample. Checkpointed with the state, so a resume continues it.
+
+use serde::{Deserialize, Serialize};
+
+use crate::dem::{self, DamageMeasures, Model, State, WallForces};
+use crate::record::{Sample, SpecimenSample};
+
+/// The post-peak stop needs the strain past this multiple of the strain at
+/// the peak, so start-up transients cannot end a run.
+pub const POST_PEAK_STRAIN_FACTOR: f64 = 1.2;
+
+/// A wall stress beyond this multiple of the scene's largest contact
+/// strength (max of σ_t and τ) stops the run as unstable at once.
+pub const STRESS_FACTOR: f64 = 20.0;
+
+/// Everything the loop carries besides the stepper state (checkpointed).
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct Book {
+    /// Written samples.
+    pub samples: Vec<SpecimenSample>,
+    /// Peak gross stress over every step, Pa.
+    pub peak_gross: f64,
+    /// Net stress at that step, Pa.
+    pub peak_net: f64,
+    /// Strain at the peak.
+    pub strain_at_peak: f64,
+    /// Step of the peak.
+    pub peak_step: u64,
+    /// Damage of every contact at the sample of the highest stress (maps).
+    #[serde(skip)]
+    pub damage_at_peak: Vec<f32>,
+    /// The highest sampled gross stress, Pa.
+    pub peak_sample_gross: f64,
+    /// Steps of the snapshots written.
+    pub snapshots: Vec<u64>,
+    /// Wall-clock seconds spent stepping before this process (resumes).
+    pub wall_s_before: f64,
+    /// Kept for the checkpoint layout (unused).
+    pub steps_before: u64,
+}
+
+impl Book {
+    /// The book of a run that has not started.
+    pub fn new() -> Self {
+        Self {
+            peak_sample_gross: f64::NEG_INFINITY,
+            ..Self::default()
+        }
+    }
+
+    /// Track the peak over the wall forces of steps `first..` of a chunk.
+    /// `Ok(true)` when the post-peak stop (`frac` of the peak) holds at one
+    /// of them; `Err` names the first step whose wall stress is not finite
+    /// or beyond `stress_limit`.
+    pub fn track(
+        &mut self,
+        m: &Model,
+        first: u64,
+        forces: &[WallForces],
+        frac: f64,
+        stress_limit: Option<f64>,
+    ) -> Result<bool, String> {
+        let mut post_peak = false;
+        for (k, f) in forces.iter().enumerate() {
+            let n = first + k as u64;
+            let strain = m.strain_at(n);
+            let gross = f.top / m.area_gross;
+            let bottom = f.bottom / m.area_gross;
+            if !(gross.is_finite() && bottom.is_finite())
+                || stress_limit.is_some_and(|l| gross.abs() > l || bottom.abs() > l)
+            {
+                return Err(format!(
+                    "step {n}: wall stress {gross:.4e} Pa (top), {bottom:.4e} Pa (bottom), beyond {STRESS_FACTOR}× the largest contact strength \
+                     ({:.4e} Pa) or not finite: the integration is unstable; lower time.dt or raise time.mass_scaling",
+                    stress_limit.unwrap_or(f64::NAN) / STRESS_FACTOR
+                ));
+            }
+            if gross > self.peak_gross {
+                self.peak_gross = gross;
+                self.peak_net = f.top / m.area_net;
+                self.strain_at_peak = strain;
+                self.peak_step = n;
+            }
+            post_peak |= frac > 0.0
+                && self.peak_gross > 0.0
+                && gross < frac * self.peak_gross
+                && strain > POST_PEAK_STRAIN_FACTOR * self.strain_at_peak;
+        }
+        Ok(post_peak)
+    }
+
+    /// Write a sample of `state` (after the step whose start had wall
+    /// forces `f`), keeping the damage map of the highest sample.
+    pub fn sample(&mut self, m: &Model, state: &State, f: WallForces) {
+        let s = take_sample(m, state, f);
+        if s.stress_gross_pa > self.peak_sample_gross {
+            self.peak_sample_gross = s.stress_gross_pa;
+            self.damage_at_peak.clear();
+            self.damage_at_peak
+                .extend(state.contacts.iter().map(|c| c.damage as f32));
+        }
+        self.samples.push(s);
+    }
+
+    /// Whether the post-peak stop holds at the last sample.
+    pub fn post_peak_stop_holds(&self, frac: f64) -> bool {
+        self.samples.last().is_some_and(|s| {
+            frac > 0.0
+                && self.peak_gross > 0.0
+                && s.stress_gross_pa < frac * self.peak_gross
+                && s.strain > POST_PEAK_STRAIN_FACTOR * self.strain_at_peak
+        })
+    }
+
+    /// The samples as the scene-independent curve (gross stress, all damage).
+    pub fn curve(&self) -> Vec<Sample> {
+        self.samples
+            .iter()
+            .map(|s| Sample {
+                time_s: s.time_s,
+                strain: s.strain,
+                stress_pa: s.stress_gross_pa,
+                damage: s.damage[dem::DAMAGE_ALL],
+            })
+            .collect()
+    }
+}
+
+fn take_sample(m: &Model, state: &State, f: WallForces) -> SpecimenSample {
+    let n = state.step - 1;
+    let d = DamageMeasures::of(m, &state.contacts);
+    let all = dem::DAMAGE_ALL;
+    SpecimenSample {
+        step: n,
+        time_s: n as f64 * m.dt,
+        strain: m.strain_at(n),
+        stress_gross_pa: f.top / m.area_gross,
+        stress_net_pa: f.top / m.area_net,
+        stress_bottom_pa: f.bottom / m.area_gross,
+        damage: [0, 1, 2, all].map(|t| d.whole[t].measure()),
+        damage_notch_zone: d.notch_zone[all].measure(),
+        damaged_over_075: d.whole[all].damaged_over_075,
+        broken: d.whole[all].broken,
+        kinetic_energy_j: dem::kinetic_energy(m, state),
+        wall_work_j: state.wall_work,
+    }
+}

@@ -23,132 +23,160 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run a scene and write its outputs under out/<scene name>/ (or --out).
-    Run {
-        /// The scene file (TOML); without one, the embedded default (the
-        /// paper's two-particle GK-Bilinear test).
-        scene: Option<PathBuf>,
-        /// Backend: auto (GPU if available, else CPU), cpu or gpu.
-        #[arg(long, value_enum, default_value_t = Backend::Auto)]
-        backend: Backend,
-        /// Output folder.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// No progress bar and no log lines.
-        #[arg(long)]
-        quiet: bool,
-        /// Override a scene key: --set key.path=VALUE (TOML syntax), repeatable.
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        set: Vec<String>,
-        /// GPU state precision (f64 needs an adapter with SHADER_F64).
-        #[arg(long, value_enum, default_value_t = Precision::F32)]
-        precision: Precision,
-        /// Specimen scenes: write a checkpoint every N steps (SIGINT, SIGTERM
-        /// and SIGHUP always write one).
-        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
-        checkpoint_every: Option<u64>,
-        /// Refuse a run estimated to need more memory (GiB; default: what
-        /// the machine has available).
-        #[arg(long, value_name = "GIB", value_parser = positive_gib)]
-        max_memory: Option<f64>,
-    },
+    Run(RunArgs),
     /// Continue an interrupted or checkpointed specimen run in DIR.
-    Resume {
-        /// The run's output folder (holding checkpoint.bin).
-        dir: PathBuf,
-        /// Backend: auto, cpu or gpu (a checkpoint is f64 and continues on either).
-        #[arg(long, value_enum, default_value_t = Backend::Auto)]
-        backend: Backend,
-        /// GPU state precision.
-        #[arg(long, value_enum, default_value_t = Precision::F32)]
-        precision: Precision,
-        /// No progress bar and no log lines.
-        #[arg(long)]
-        quiet: bool,
-        /// Change when the run ends or what it writes: time.end_strain,
-        /// time.stop_below_peak_fraction, output.* (repeatable).
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        set: Vec<String>,
-        /// Refuse a run estimated to need more memory (GiB).
-        #[arg(long, value_name = "GIB", value_parser = positive_gib)]
-        max_memory: Option<f64>,
-    },
+    Resume(ResumeArgs),
     /// Time the stepper on a specimen scene: prints `contact_updates_per_s: X` last.
-    Bench {
-        /// The scene file (TOML) with a [specimen] section.
-        scene: PathBuf,
-        /// Backend: auto (hardware GPU if any, else CPU), cpu or gpu.
-        #[arg(long, value_enum, default_value_t = Backend::Auto)]
-        backend: Backend,
-        /// GPU state precision.
-        #[arg(long, value_enum, default_value_t = Precision::F32)]
-        precision: Precision,
-        /// Steps to time (after a short warm-up).
-        #[arg(long, default_value_t = 2000, value_parser = clap::value_parser!(u64).range(1..))]
-        steps: u64,
-        /// Also write bench.json into this folder.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Override a scene key: --set key.path=VALUE, repeatable.
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        set: Vec<String>,
-    },
+    Bench(BenchArgs),
     /// List the GPU adapters with their backends, features and limits.
     Info,
     /// Compare faster settings (2Δt, 4Δt with mass scaling, GPU f32/f64) with
     /// the CPU f64 reference: table and plot of error against run time.
-    ErrorVsTime {
-        /// The scene file (TOML).
-        scene: PathBuf,
-        /// Output folder (default out/<scene name>_error_vs_time/).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Override a scene key: --set key.path=VALUE, repeatable.
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        set: Vec<String>,
-        /// No per-setting lines.
-        #[arg(long)]
-        quiet: bool,
-    },
+    ErrorVsTime(ErrorVsTimeArgs),
     /// Validate a scene file without running it: the same checks as `run`
     /// (values, step count, memory estimate, the specimen and Δt_c).
-    Check {
-        /// The scene file (TOML).
-        scene: PathBuf,
-        /// Override a scene key: --set key.path=VALUE, repeatable.
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        set: Vec<String>,
-        /// Refuse a run estimated to need more memory (GiB).
-        #[arg(long, value_name = "GIB", value_parser = positive_gib)]
-        max_memory: Option<f64>,
-    },
+    Check(CheckArgs),
     /// Generate (or load from out/cache/) the specimen of a scene and report its statistics.
-    Specimen {
-        /// The scene file (TOML) with a [specimen] section.
-        scene: PathBuf,
-        /// Output folder (default out/<scene name>/).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Also write particles.vtk and contacts.vtk for ParaView.
-        #[arg(long)]
-        vtk: bool,
-        /// Override a scene key: --set key.path=VALUE, repeatable.
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        set: Vec<String>,
-    },
+    Specimen(SpecimenArgs),
     /// Run a study (variants of scenes, in parallel) and plot them together.
-    Study {
-        /// The study file (TOML).
-        study: PathBuf,
-        /// Output folder (default out/<study name>/).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Backend for every variant.
-        #[arg(long, value_enum, default_value_t = Backend::Auto)]
-        backend: Backend,
-        /// No per-variant lines.
-        #[arg(long)]
-        quiet: bool,
-    },
+    Study(StudyArgs),
+}
+
+/// Arguments of `gkdem run`.
+#[derive(clap::Args)]
+struct RunArgs {
+    /// The scene file (TOML); without one, the embedded default (the
+    /// paper's two-particle GK-Bilinear test).
+    pub scene: Option<PathBuf>,
+    /// Backend: auto (GPU if available, else CPU), cpu or gpu.
+    #[arg(long, value_enum, default_value_t = Backend::Auto)]
+    pub backend: Backend,
+    /// Output folder.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// No progress bar and no log lines.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Override a scene key: --set key.path=VALUE (TOML syntax), repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// GPU state precision (f64 needs an adapter with SHADER_F64).
+    #[arg(long, value_enum, default_value_t = Precision::F32)]
+    pub precision: Precision,
+    /// Specimen scenes: write a checkpoint every N steps (SIGINT, SIGTERM
+    /// and SIGHUP always write one).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    pub checkpoint_every: Option<u64>,
+    /// Refuse a run estimated to need more memory (GiB; default: what
+    /// the machine has available).
+    #[arg(long, value_name = "GIB", value_parser = positive_gib)]
+    pub max_memory: Option<f64>,
+}
+
+/// Arguments of `gkdem resume`.
+#[derive(clap::Args)]
+struct ResumeArgs {
+    /// The run's output folder (holding checkpoint.bin).
+    pub dir: PathBuf,
+    /// Backend: auto, cpu or gpu (a checkpoint is f64 and continues on either).
+    #[arg(long, value_enum, default_value_t = Backend::Auto)]
+    pub backend: Backend,
+    /// GPU state precision.
+    #[arg(long, value_enum, default_value_t = Precision::F32)]
+    pub precision: Precision,
+    /// No progress bar and no log lines.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Change when the run ends or what it writes: time.end_strain,
+    /// time.stop_below_peak_fraction, output.* (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Refuse a run estimated to need more memory (GiB).
+    #[arg(long, value_name = "GIB", value_parser = positive_gib)]
+    pub max_memory: Option<f64>,
+}
+
+/// Arguments of `gkdem bench`.
+#[derive(clap::Args)]
+struct BenchArgs {
+    /// The scene file (TOML) with a [specimen] section.
+    pub scene: PathBuf,
+    /// Backend: auto (hardware GPU if any, else CPU), cpu or gpu.
+    #[arg(long, value_enum, default_value_t = Backend::Auto)]
+    pub backend: Backend,
+    /// GPU state precision.
+    #[arg(long, value_enum, default_value_t = Precision::F32)]
+    pub precision: Precision,
+    /// Steps to time (after a short warm-up).
+    #[arg(long, default_value_t = 2000, value_parser = clap::value_parser!(u64).range(1..))]
+    pub steps: u64,
+    /// Also write bench.json into this folder.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Override a scene key: --set key.path=VALUE, repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+}
+
+/// Arguments of `gkdem error-vs-time`.
+#[derive(clap::Args)]
+struct ErrorVsTimeArgs {
+    /// The scene file (TOML).
+    pub scene: PathBuf,
+    /// Output folder (default out/<scene name>_error_vs_time/).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Override a scene key: --set key.path=VALUE, repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// No per-setting lines.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Arguments of `gkdem check`.
+#[derive(clap::Args)]
+struct CheckArgs {
+    /// The scene file (TOML).
+    pub scene: PathBuf,
+    /// Override a scene key: --set key.path=VALUE, repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Refuse a run estimated to need more memory (GiB).
+    #[arg(long, value_name = "GIB", value_parser = positive_gib)]
+    pub max_memory: Option<f64>,
+}
+
+/// Arguments of `gkdem specimen`.
+#[derive(clap::Args)]
+struct SpecimenArgs {
+    /// The scene file (TOML) with a [specimen] section.
+    pub scene: PathBuf,
+    /// Output folder (default out/<scene name>/).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Also write particles.vtk and contacts.vtk for ParaView.
+    #[arg(long)]
+    pub vtk: bool,
+    /// Override a scene key: --set key.path=VALUE, repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+}
+
+/// Arguments of `gkdem study`.
+#[derive(clap::Args)]
+struct StudyArgs {
+    /// The study file (TOML).
+    pub study: PathBuf,
+    /// Output folder (default out/<study name>/).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Backend for every variant.
+    #[arg(long, value_enum, default_value_t = Backend::Auto)]
+    pub backend: Backend,
+    /// No per-variant lines.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// More threads than this from RAYON_NUM_THREADS is a typo, not a machine.
@@ -201,224 +229,243 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
-        Command::Run {
-            scene,
-            backend,
-            out,
-            quiet,
-            set,
-            precision,
-            checkpoint_every,
-            max_memory,
-        } => {
-            let (sc, scene_toml) = match &scene {
-                Some(path) => gkdem::scene::load_with_toml(path, &set)?,
-                None => gkdem::scene::load_default_with_toml(&set)?,
-            };
-            let opts = RunOptions {
-                backend,
-                out_dir: out,
-                quiet,
-                checkpoint_every,
-                scene_toml,
-                precision,
-                max_memory_gib: max_memory,
-                stop_after: None,
-            };
-            let report = gkdem::run::run_scene(&sc, &opts)?;
-            print_report(&report, quiet);
-            Ok(())
-        }
-        Command::Resume {
-            dir,
-            backend,
-            precision,
-            quiet,
-            set,
-            max_memory,
-        } => {
-            let opts = RunOptions {
-                backend,
-                quiet,
-                precision,
-                max_memory_gib: max_memory,
-                ..Default::default()
-            };
-            let report = gkdem::run::specimen::resume_with(&dir, &opts, None, &set)?;
-            print_report(&report, quiet);
-            Ok(())
-        }
-        Command::Bench {
-            scene,
-            backend,
-            precision,
-            steps,
-            out,
-            set,
-        } => {
-            let sc = gkdem::scene::load(&scene, &set)?;
-            let b = gkdem::run::bench::run(&sc, steps, backend, precision)?;
-            println!("scene: {}", sc.name);
-            println!("backend: {} ({})", b.backend, b.adapter);
-            println!("precision: {}", b.precision);
-            println!("particles: {}", b.particles);
-            println!("contacts: {}", b.contacts);
-            println!("shear: {}, rotation: {}", b.shear, b.rotation);
-            println!(
-                "steps: {} in {:.3} s ({:.1} steps/s)",
-                b.steps,
-                b.wall_s,
-                b.steps as f64 / b.wall_s
-            );
-            if let Some(dir) = out {
-                gkdem::output::create_dir(&dir)?;
-                gkdem::output::write_json(&dir.join("bench.json"), &b)?;
-            }
-            println!("contact_updates_per_s: {:.4e}", b.contact_updates_per_s);
-            Ok(())
-        }
-        Command::ErrorVsTime {
-            scene,
-            out,
-            set,
-            quiet,
-        } => {
-            let (dir, _) = gkdem::study::error_vs_time::run(&scene, &set, out.as_deref(), quiet)?;
-            if !quiet {
-                let md = std::fs::read_to_string(dir.join("errors.md")).unwrap_or_default();
-                println!("{md}");
-                println!("outputs in {}", dir.display());
-            }
-            Ok(())
-        }
-        Command::Info => {
-            println!(
-                "gkdem {} — CPU reference: {}",
-                env!("CARGO_PKG_VERSION"),
-                gkdem::run::cpu_adapter()
-            );
-            let adapters = gkdem::gpu::adapters();
-            if adapters.is_empty() {
-                println!("no GPU adapter found (Vulkan/Metal/DX12); install a driver, e.g. `apt-get install mesa-vulkan-drivers libvulkan1` for lavapipe");
-            }
-            for a in adapters {
-                println!(
-                    "{} — {} {} ({})",
-                    a.name, a.backend, a.device_type, a.driver
-                );
-                println!(
-                    "  f64: {}  float atomics: {}  timestamp queries: {}",
-                    a.f64, a.float_atomics, a.timestamp_queries
-                );
-                println!(
-                    "  max storage binding {} MiB, {} storage buffers per stage, max buffer {} MiB, {} workgroups per dimension, {} invocations per workgroup",
-                    a.max_storage_buffer_binding_size >> 20,
-                    a.max_storage_buffers_per_shader_stage,
-                    a.max_buffer_size >> 20,
-                    a.max_compute_workgroups_per_dimension,
-                    a.max_compute_invocations_per_workgroup
-                );
-            }
-            Ok(())
-        }
-        Command::Check {
-            scene,
-            set,
-            max_memory,
-        } => {
-            let sc = gkdem::scene::load(&scene, &set)?;
-            for w in gkdem::run::scene_warnings(&sc) {
-                eprintln!("warning: {w}");
-            }
-            let est =
-                gkdem::run::budget::preflight(&sc, gkdem::run::budget::memory_limit(max_memory))?;
-            let mut extra = String::new();
-            if let gkdem::scene::SceneKind::Specimen(spec) = &sc.kind {
-                // The specimen (from the cache) and the Δt_c refusal, as `run`.
-                let (_, model) = gkdem::run::specimen::prepare(&sc, spec, true)?;
-                extra = format!(
-                    "; {} particles, {} contacts, Δt/Δt_c = {:.3}",
-                    model.particles(),
-                    model.contacts(),
-                    sc.dt / model.dt_critical.0
-                );
-            }
-            println!(
-                "{}: ok ({}; about {:.3e} steps, {:.3} GiB{extra})",
-                scene.display(),
-                sc.name,
-                est.steps,
-                est.memory_bytes / (1u64 << 30) as f64
-            );
-            Ok(())
-        }
-        Command::Specimen {
-            scene,
-            out,
-            vtk,
-            set,
-        } => {
-            let sc = gkdem::scene::load(&scene, &set)?;
-            let gkdem::scene::SceneKind::Specimen(spec) = &sc.kind else {
-                return Err(gkdem::Error::Usage(format!(
-                    "{}: has no [specimen] section",
-                    scene.display()
-                ))
-                .into());
-            };
-            gkdem::run::budget::preflight(&sc, gkdem::run::budget::memory_limit(None))?;
-            let (s, cached) =
-                gkdem::specimen::load_or_generate(spec, &gkdem::specimen::cache_dir())?;
-            let dir = out.unwrap_or_else(|| gkdem::run::default_out_dir(&sc));
-            gkdem::output::specimen_report::write_report(&dir, &s, cached, vtk)?;
-            let st = &s.stats;
-            println!(
-                "{}: {} particles, {} contacts, {} wall contacts ({:.2} per particle){}",
-                sc.name,
-                st.particles,
-                st.contacts,
-                st.wall_contacts,
-                st.mean_contacts_per_particle,
-                if cached { ", from the cache" } else { "" }
-            );
-            println!("  by type: {:?}", st.contacts_by_type);
-            println!(
-                "  cell volume error {:.1e}, face area asymmetry {:.1e}, overlap mean {:.3} max {:.3}, generation {:.2} s, tessellation {:.2} s",
-                st.cell_volume_rel_error,
-                st.face_area_max_rel_asymmetry,
-                st.mean_overlap_rel,
-                st.max_overlap_rel,
-                st.generation_s,
-                st.tessellation_s
-            );
-            println!("outputs in {}", dir.display());
-            Ok(())
-        }
-        Command::Study {
-            study,
-            out,
-            backend,
-            quiet,
-        } => {
-            let st = gkdem::study::load(&study)?;
-            if !quiet {
-                eprintln!(
-                    "study {}: {} variants on {} threads",
-                    st.name,
-                    st.variants.len(),
-                    rayon::current_num_threads()
-                );
-            }
-            let (dir, _) = gkdem::study::run(&st, out.as_deref(), backend, quiet)
-                .with_context(|| format!("study {}", study.display()))?;
-            if !quiet {
-                let md = std::fs::read_to_string(dir.join("results.md")).unwrap_or_default();
-                println!("{md}");
-                println!("outputs in {}", dir.display());
-            }
-            Ok(())
-        }
+        Command::Run(args) => cmd_run(args),
+        Command::Resume(args) => cmd_resume(args),
+        Command::Bench(args) => cmd_bench(args),
+        Command::ErrorVsTime(args) => cmd_error_vs_time(args),
+        Command::Info => cmd_info(),
+        Command::Check(args) => cmd_check(args),
+        Command::Specimen(args) => cmd_specimen(args),
+        Command::Study(args) => cmd_study(args),
     }
+}
+
+fn cmd_run(args: RunArgs) -> anyhow::Result<()> {
+    let RunArgs {
+        scene,
+        backend,
+        out,
+        quiet,
+        set,
+        precision,
+        checkpoint_every,
+        max_memory,
+    } = args;
+    let (sc, scene_toml) = match &scene {
+        Some(path) => gkdem::scene::load_with_toml(path, &set)?,
+        None => gkdem::scene::load_default_with_toml(&set)?,
+    };
+    let opts = RunOptions {
+        backend,
+        out_dir: out,
+        quiet,
+        checkpoint_every,
+        scene_toml,
+        precision,
+        max_memory_gib: max_memory,
+        stop_after: None,
+    };
+    let report = gkdem::run::run_scene(&sc, &opts)?;
+    print_report(&report, quiet);
+    Ok(())
+}
+
+fn cmd_resume(args: ResumeArgs) -> anyhow::Result<()> {
+    let ResumeArgs {
+        dir,
+        backend,
+        precision,
+        quiet,
+        set,
+        max_memory,
+    } = args;
+    let opts = RunOptions {
+        backend,
+        quiet,
+        precision,
+        max_memory_gib: max_memory,
+        ..Default::default()
+    };
+    let report = gkdem::run::specimen::resume_with(&dir, &opts, None, &set)?;
+    print_report(&report, quiet);
+    Ok(())
+}
+
+fn cmd_bench(args: BenchArgs) -> anyhow::Result<()> {
+    let BenchArgs {
+        scene,
+        backend,
+        precision,
+        steps,
+        out,
+        set,
+    } = args;
+    let sc = gkdem::scene::load(&scene, &set)?;
+    let b = gkdem::run::bench::run(&sc, steps, backend, precision)?;
+    println!("scene: {}", sc.name);
+    println!("backend: {} ({})", b.backend, b.adapter);
+    println!("precision: {}", b.precision);
+    println!("particles: {}", b.particles);
+    println!("contacts: {}", b.contacts);
+    println!("shear: {}, rotation: {}", b.shear, b.rotation);
+    println!(
+        "steps: {} in {:.3} s ({:.1} steps/s)",
+        b.steps,
+        b.wall_s,
+        b.steps as f64 / b.wall_s
+    );
+    if let Some(dir) = out {
+        gkdem::output::create_dir(&dir)?;
+        gkdem::output::write_json(&dir.join("bench.json"), &b)?;
+    }
+    println!("contact_updates_per_s: {:.4e}", b.contact_updates_per_s);
+    Ok(())
+}
+
+fn cmd_error_vs_time(args: ErrorVsTimeArgs) -> anyhow::Result<()> {
+    let ErrorVsTimeArgs {
+        scene,
+        out,
+        set,
+        quiet,
+    } = args;
+    let (dir, _) = gkdem::study::error_vs_time::run(&scene, &set, out.as_deref(), quiet)?;
+    if !quiet {
+        let md = std::fs::read_to_string(dir.join("errors.md")).unwrap_or_default();
+        println!("{md}");
+        println!("outputs in {}", dir.display());
+    }
+    Ok(())
+}
+
+fn cmd_info() -> anyhow::Result<()> {
+    println!(
+        "gkdem {} — CPU reference: {}",
+        env!("CARGO_PKG_VERSION"),
+        gkdem::run::cpu_adapter()
+    );
+    let adapters = gkdem::gpu::adapters();
+    if adapters.is_empty() {
+        println!("no GPU adapter found (Vulkan/Metal/DX12); install a driver, e.g. `apt-get install mesa-vulkan-drivers libvulkan1` for lavapipe");
+    }
+    for a in adapters {
+        println!(
+            "{} — {} {} ({})",
+            a.name, a.backend, a.device_type, a.driver
+        );
+        println!(
+            "  f64: {}  float atomics: {}  timestamp queries: {}",
+            a.f64, a.float_atomics, a.timestamp_queries
+        );
+        println!(
+            "  max storage binding {} MiB, {} storage buffers per stage, max buffer {} MiB, {} workgroups per dimension, {} invocations per workgroup",
+            a.max_storage_buffer_binding_size >> 20,
+            a.max_storage_buffers_per_shader_stage,
+            a.max_buffer_size >> 20,
+            a.max_compute_workgroups_per_dimension,
+            a.max_compute_invocations_per_workgroup
+        );
+    }
+    Ok(())
+}
+
+fn cmd_check(args: CheckArgs) -> anyhow::Result<()> {
+    let CheckArgs {
+        scene,
+        set,
+        max_memory,
+    } = args;
+    let sc = gkdem::scene::load(&scene, &set)?;
+    for w in gkdem::run::scene_warnings(&sc) {
+        eprintln!("warning: {w}");
+    }
+    let est = gkdem::run::budget::preflight(&sc, gkdem::run::budget::memory_limit(max_memory))?;
+    let mut extra = String::new();
+    if let gkdem::scene::SceneKind::Specimen(spec) = &sc.kind {
+        // The specimen (from the cache) and the Δt_c refusal, as `run`.
+        let (_, model) = gkdem::run::specimen::prepare(&sc, spec, true)?;
+        extra = format!(
+            "; {} particles, {} contacts, Δt/Δt_c = {:.3}",
+            model.particles(),
+            model.contacts(),
+            sc.dt / model.dt_critical.0
+        );
+    }
+    println!(
+        "{}: ok ({}; about {:.3e} steps, {:.3} GiB{extra})",
+        scene.display(),
+        sc.name,
+        est.steps,
+        est.memory_bytes / (1u64 << 30) as f64
+    );
+    Ok(())
+}
+
+fn cmd_specimen(args: SpecimenArgs) -> anyhow::Result<()> {
+    let SpecimenArgs {
+        scene,
+        out,
+        vtk,
+        set,
+    } = args;
+    let sc = gkdem::scene::load(&scene, &set)?;
+    let gkdem::scene::SceneKind::Specimen(spec) = &sc.kind else {
+        return Err(
+            gkdem::Error::Usage(format!("{}: has no [specimen] section", scene.display())).into(),
+        );
+    };
+    gkdem::run::budget::preflight(&sc, gkdem::run::budget::memory_limit(None))?;
+    let (s, cached) = gkdem::specimen::load_or_generate(spec, &gkdem::specimen::cache_dir())?;
+    let dir = out.unwrap_or_else(|| gkdem::run::default_out_dir(&sc));
+    gkdem::output::specimen_report::write_report(&dir, &s, cached, vtk)?;
+    let st = &s.stats;
+    println!(
+        "{}: {} particles, {} contacts, {} wall contacts ({:.2} per particle){}",
+        sc.name,
+        st.particles,
+        st.contacts,
+        st.wall_contacts,
+        st.mean_contacts_per_particle,
+        if cached { ", from the cache" } else { "" }
+    );
+    println!("  by type: {:?}", st.contacts_by_type);
+    println!(
+        "  cell volume error {:.1e}, face area asymmetry {:.1e}, overlap mean {:.3} max {:.3}, generation {:.2} s, tessellation {:.2} s",
+        st.cell_volume_rel_error,
+        st.face_area_max_rel_asymmetry,
+        st.mean_overlap_rel,
+        st.max_overlap_rel,
+        st.generation_s,
+        st.tessellation_s
+    );
+    println!("outputs in {}", dir.display());
+    Ok(())
+}
+
+fn cmd_study(args: StudyArgs) -> anyhow::Result<()> {
+    let StudyArgs {
+        study,
+        out,
+        backend,
+        quiet,
+    } = args;
+    let st = gkdem::study::load(&study)?;
+    if !quiet {
+        eprintln!(
+            "study {}: {} variants on {} threads",
+            st.name,
+            st.variants.len(),
+            rayon::current_num_threads()
+        );
+    }
+    let (dir, _) = gkdem::study::run(&st, out.as_deref(), backend, quiet)
+        .with_context(|| format!("study {}", study.display()))?;
+    if !quiet {
+        let md = std::fs::read_to_string(dir.join("results.md")).unwrap_or_default();
+        println!("{md}");
+        println!("outputs in {}", dir.display());
+    }
+    Ok(())
 }
 
 fn print_report(report: &gkdem::run::RunReport, quiet: bool) {

@@ -219,152 +219,18 @@ fn build_in_order(scene: &Scene, specimen: &Specimen) -> Result<Model> {
             "the specimen has no particles",
         ));
     }
-    let c = &scene.contacts;
-    let models: [Option<&ContactModel>; 3] = [
-        c.aggregate_aggregate.as_ref(),
-        c.aggregate_mastic.as_ref(),
-        c.mastic_mastic.as_ref(),
-    ];
-    let keys = [
-        "contacts.aggregate_aggregate",
-        "contacts.aggregate_mastic",
-        "contacts.mastic_mastic",
-    ];
-    for (k, m) in keys.iter().zip(&models) {
-        if let Some(m) = m {
-            if m.kind == LawKind::Wall {
-                return Err(Error::scene(
-                    &file,
-                    *k,
-                    "the wall law is for particle–wall contacts only",
-                ));
-            }
-        }
-    }
-    let mut present = [false; 3];
-    for ct in &specimen.contacts {
-        present[law_index(ct.kind) as usize] = true;
-    }
-    let mut laws: [Option<ContactLaw>; 3] = [None; 3];
-    for t in 0..3 {
-        if present[t] {
-            let m = models[t].ok_or_else(|| {
-                Error::scene(
-                    &file,
-                    keys[t],
-                    "missing section: the specimen has contacts of this type",
-                )
-            })?;
-            laws[t] = Some(m.law(scene.dt));
-        }
-    }
-    // Sort contacts by law so the branch on the law in the hot loop is
-    // predictable; the order is fixed by the specimen, so runs are repeatable.
-    let mut order: Vec<usize> = (0..specimen.contacts.len()).collect();
-    order.sort_by_key(|&k| law_index(specimen.contacts[k].kind));
-    let m_contacts = order.len();
-    let mut pair = Vec::with_capacity(m_contacts);
-    let mut geom = Vec::with_capacity(m_contacts);
-    let mut law_of = Vec::with_capacity(m_contacts);
-    let mut kind = Vec::with_capacity(m_contacts);
-    let mut notch_zone = Vec::with_capacity(m_contacts);
-    let mut point = Vec::with_capacity(m_contacts);
-    for &k in &order {
-        let ct = &specimen.contacts[k];
-        let li = law_index(ct.kind);
-        let model = models[li as usize].expect("checked above");
-        pair.push([ct.i, ct.j]);
-        geom.push(ContactGeometry::new(
-            scale(model, ct.area, ct.length),
-            ct.area,
-        ));
-        law_of.push(li);
-        kind.push(ct.kind);
-        notch_zone.push(ct.notch_zone);
-        point.push(ct.point);
-    }
-    // CSR: each particle's contacts in ascending contact order (the gather
-    // sums in this fixed order: the same bits for any thread count).
-    let mut count = vec![0u32; n + 1];
-    for p in &pair {
-        count[p[0] as usize + 1] += 1;
-        count[p[1] as usize + 1] += 1;
-    }
-    for i in 0..n {
-        count[i + 1] += count[i];
-    }
-    let csr_start = count.clone();
-    let mut fill = count;
-    let mut csr = vec![0u32; 2 * m_contacts];
-    for (ci, p) in pair.iter().enumerate() {
-        let a = p[0] as usize;
-        csr[fill[a] as usize] = ci as u32;
-        fill[a] += 1;
-        let b = p[1] as usize;
-        csr[fill[b] as usize] = ci as u32 | SIDE_J;
-        fill[b] += 1;
-    }
-    // Masses (SPEC §7: mass = density × sphere volume, × mass scaling).
-    let mut mass = Vec::with_capacity(n);
-    let mut inertia = Vec::with_capacity(n);
-    for i in 0..n {
-        let r = specimen.radii[i];
-        let rho = match specimen.phases[i] {
-            Phase::Mastic => dynamics.mastic_density,
-            Phase::Aggregate => dynamics.aggregate_density,
-        };
-        let m = rho * 4.0 / 3.0 * std::f64::consts::PI * r * r * r * dynamics.mass_scaling;
-        mass.push(m);
-        inertia.push(0.4 * m * r * r);
-    }
-    // Wall springs k_w = E_w·A_face/r_p (SPEC §7).
-    let wall_model = c.wall.as_ref();
-    let mut k_bottom = vec![0.0; n];
-    let mut k_top = vec![0.0; n];
-    if !specimen.wall_contacts.is_empty() {
-        let wm = wall_model.ok_or_else(|| {
-            Error::scene(
-                &file,
-                "contacts.wall",
-                "missing section: the specimen has wall contacts",
-            )
-        })?;
-        for w in &specimen.wall_contacts {
-            let p = w.particle as usize;
-            let e_w = if wm.modulus_is_default {
-                match specimen.phases[p] {
-                    Phase::Mastic => {
-                        let mm = c.mastic_mastic.as_ref().ok_or_else(|| {
-                            Error::scene(
-                                &file,
-                                "contacts.wall.modulus",
-                                "the default wall modulus is δ·E_m of the mastic, but the scene has no contacts.mastic_mastic",
-                            )
-                        })?;
-                        mm.adjustment * mm.gk.maxwell_modulus
-                    }
-                    Phase::Aggregate => {
-                        let aa = c.aggregate_aggregate.as_ref().ok_or_else(|| {
-                            Error::scene(
-                                &file,
-                                "contacts.wall.modulus",
-                                "the default wall modulus of an aggregate is E_a, but the scene has no contacts.aggregate_aggregate",
-                            )
-                        })?;
-                        aa.gk.maxwell_modulus
-                    }
-                }
-            } else {
-                wm.adjustment * wm.gk.maxwell_modulus
-            };
-            let k = e_w * w.area / specimen.radii[p];
-            if w.top {
-                k_top[p] += k;
-            } else {
-                k_bottom[p] += k;
-            }
-        }
-    }
+    let (models, laws) = law_table(scene, specimen, &file)?;
+    let ContactArrays {
+        pair,
+        geom,
+        law_of,
+        kind,
+        notch_zone,
+        point,
+    } = contact_arrays(specimen, &models);
+    let (csr_start, csr) = csr_lists(n, &pair);
+    let (mass, inertia) = masses(specimen, &dynamics);
+    let (k_bottom, k_top) = wall_springs(scene, specimen, &file)?;
     let top_particles: Vec<u32> = (0..n as u32).filter(|&p| k_top[p as usize] > 0.0).collect();
     let bottom_particles: Vec<u32> = (0..n as u32)
         .filter(|&p| k_bottom[p as usize] > 0.0)
@@ -405,4 +271,200 @@ fn build_in_order(scene: &Scene, specimen: &Specimen) -> Result<Model> {
     };
     model.dt_critical = super::stability::critical_step(&model);
     Ok(model)
+}
+
+/// The scene's contact model and law per law index (aggregate–aggregate,
+/// aggregate–mastic, mastic–mastic), each present where the specimen has
+/// contacts of that type.
+type LawTable<'s> = ([Option<&'s ContactModel>; 3], [Option<ContactLaw>; 3]);
+
+fn law_table<'s>(scene: &'s Scene, specimen: &Specimen, file: &str) -> Result<LawTable<'s>> {
+    let c = &scene.contacts;
+    let models: [Option<&ContactModel>; 3] = [
+        c.aggregate_aggregate.as_ref(),
+        c.aggregate_mastic.as_ref(),
+        c.mastic_mastic.as_ref(),
+    ];
+    let keys = [
+        "contacts.aggregate_aggregate",
+        "contacts.aggregate_mastic",
+        "contacts.mastic_mastic",
+    ];
+    for (k, m) in keys.iter().zip(&models) {
+        if let Some(m) = m {
+            if m.kind == LawKind::Wall {
+                return Err(Error::scene(
+                    file,
+                    *k,
+                    "the wall law is for particle–wall contacts only",
+                ));
+            }
+        }
+    }
+    let mut present = [false; 3];
+    for ct in &specimen.contacts {
+        present[law_index(ct.kind) as usize] = true;
+    }
+    let mut laws: [Option<ContactLaw>; 3] = [None; 3];
+    for t in 0..3 {
+        if present[t] {
+            let m = models[t].ok_or_else(|| {
+                Error::scene(
+                    file,
+                    keys[t],
+                    "missing section: the specimen has contacts of this type",
+                )
+            })?;
+            laws[t] = Some(m.law(scene.dt));
+        }
+    }
+    Ok((models, laws))
+}
+
+/// The per-contact arrays, contacts in law order.
+struct ContactArrays {
+    pair: Vec<[u32; 2]>,
+    geom: Vec<ContactGeometry>,
+    law_of: Vec<u8>,
+    kind: Vec<ContactType>,
+    notch_zone: Vec<bool>,
+    point: Vec<[f64; 3]>,
+}
+
+fn contact_arrays(specimen: &Specimen, models: &[Option<&ContactModel>; 3]) -> ContactArrays {
+    // Sort contacts by law so the branch on the law in the hot loop is
+    // predictable; the order is fixed by the specimen, so runs are repeatable.
+    let mut order: Vec<usize> = (0..specimen.contacts.len()).collect();
+    order.sort_by_key(|&k| law_index(specimen.contacts[k].kind));
+    let m_contacts = order.len();
+    let mut pair = Vec::with_capacity(m_contacts);
+    let mut geom = Vec::with_capacity(m_contacts);
+    let mut law_of = Vec::with_capacity(m_contacts);
+    let mut kind = Vec::with_capacity(m_contacts);
+    let mut notch_zone = Vec::with_capacity(m_contacts);
+    let mut point = Vec::with_capacity(m_contacts);
+    for &k in &order {
+        let ct = &specimen.contacts[k];
+        let li = law_index(ct.kind);
+        let model = models[li as usize].expect("checked above");
+        pair.push([ct.i, ct.j]);
+        geom.push(ContactGeometry::new(
+            scale(model, ct.area, ct.length),
+            ct.area,
+        ));
+        law_of.push(li);
+        kind.push(ct.kind);
+        notch_zone.push(ct.notch_zone);
+        point.push(ct.point);
+    }
+    ContactArrays {
+        pair,
+        geom,
+        law_of,
+        kind,
+        notch_zone,
+        point,
+    }
+}
+
+/// Each particle's contacts (CSR row starts and entries, [`SIDE_J`] marking
+/// the particle as the contact's `j`).
+fn csr_lists(n: usize, pair: &[[u32; 2]]) -> (Vec<u32>, Vec<u32>) {
+    let m_contacts = pair.len();
+    // CSR: each particle's contacts in ascending contact order (the gather
+    // sums in this fixed order: the same bits for any thread count).
+    let mut count = vec![0u32; n + 1];
+    for p in pair {
+        count[p[0] as usize + 1] += 1;
+        count[p[1] as usize + 1] += 1;
+    }
+    for i in 0..n {
+        count[i + 1] += count[i];
+    }
+    let csr_start = count.clone();
+    let mut fill = count;
+    let mut csr = vec![0u32; 2 * m_contacts];
+    for (ci, p) in pair.iter().enumerate() {
+        let a = p[0] as usize;
+        csr[fill[a] as usize] = ci as u32;
+        fill[a] += 1;
+        let b = p[1] as usize;
+        csr[fill[b] as usize] = ci as u32 | SIDE_J;
+        fill[b] += 1;
+    }
+    (csr_start, csr)
+}
+
+/// Masses and moments of inertia, scaled.
+fn masses(specimen: &Specimen, dynamics: &Dynamics) -> (Vec<f64>, Vec<f64>) {
+    let n = specimen.centres.len();
+    // Masses (SPEC §7: mass = density × sphere volume, × mass scaling).
+    let mut mass = Vec::with_capacity(n);
+    let mut inertia = Vec::with_capacity(n);
+    for i in 0..n {
+        let r = specimen.radii[i];
+        let rho = match specimen.phases[i] {
+            Phase::Mastic => dynamics.mastic_density,
+            Phase::Aggregate => dynamics.aggregate_density,
+        };
+        let m = rho * 4.0 / 3.0 * std::f64::consts::PI * r * r * r * dynamics.mass_scaling;
+        mass.push(m);
+        inertia.push(0.4 * m * r * r);
+    }
+    (mass, inertia)
+}
+
+/// The bottom and top wall springs of every particle.
+fn wall_springs(scene: &Scene, specimen: &Specimen, file: &str) -> Result<(Vec<f64>, Vec<f64>)> {
+    let n = specimen.centres.len();
+    let c = &scene.contacts;
+    // Wall springs k_w = E_w·A_face/r_p (SPEC §7).
+    let wall_model = c.wall.as_ref();
+    let mut k_bottom = vec![0.0; n];
+    let mut k_top = vec![0.0; n];
+    if !specimen.wall_contacts.is_empty() {
+        let wm = wall_model.ok_or_else(|| {
+            Error::scene(
+                file,
+                "contacts.wall",
+                "missing section: the specimen has wall contacts",
+            )
+        })?;
+        for w in &specimen.wall_contacts {
+            let p = w.particle as usize;
+            let e_w = if wm.modulus_is_default {
+                match specimen.phases[p] {
+                    Phase::Mastic => {
+                        let mm = c.mastic_mastic.as_ref().ok_or_else(|| {
+                            Error::scene(
+                                file,
+                                "contacts.wall.modulus",
+                                "the default wall modulus is δ·E_m of the mastic, but the scene has no contacts.mastic_mastic",
+                            )
+                        })?;
+                        mm.adjustment * mm.gk.maxwell_modulus
+                    }
+                    Phase::Aggregate => {
+                        let aa = c.aggregate_aggregate.as_ref().ok_or_else(|| {
+                            Error::scene(
+                                file,
+                                "contacts.wall.modulus",
+                                "the default wall modulus of an aggregate is E_a, but the scene has no contacts.aggregate_aggregate",
+                            )
+                        })?;
+                        aa.gk.maxwell_modulus
+                    }
+                }
+            } else {
+                wm.adjustment * wm.gk.maxwell_modulus
+            };
+            let k = e_w * w.area / specimen.radii[p];
+            if w.top {
+                k_top[p] += k;
+            } else {
+                k_bottom[p] += k;
+            }
+        }
+    }
+    Ok((k_bottom, k_top))
 }

@@ -58,6 +58,70 @@ pub fn resume_with(
     stop_after: Option<u64>,
     overrides: &[String],
 ) -> Result<RunReport> {
+    check_resume_keys(overrides)?;
+    if !dir.is_dir() {
+        return Err(Error::Usage(format!(
+            "{}: no such run folder",
+            dir.display()
+        )));
+    }
+    let lock = DirLock::acquire(dir)?;
+    let Resumed {
+        meta,
+        state,
+        scene,
+        scene_toml,
+    } = open_checkpoint(dir, overrides, opts)?;
+    let crate::scene::SceneKind::Specimen(spec) = &scene.kind else {
+        unreachable!("open_checkpoint returns specimen scenes")
+    };
+    let (specimen, model) = prepare(&scene, spec, opts.quiet)?;
+    let path = dir.join("checkpoint.bin");
+    if model.particles() != state.x.len()
+        || model.contacts() != state.contacts.len()
+        || model.dt != meta.dt_s
+        || meta.particles != state.x.len()
+        || meta.contacts != state.contacts.len()
+    {
+        return Err(Error::Usage(format!(
+            "{}: checkpoint has {} particles and {} contacts, the specimen {} and {}",
+            path.display(),
+            state.x.len(),
+            state.contacts.len(),
+            model.particles(),
+            model.contacts()
+        )));
+    }
+    if let Some(done) = nothing_to_do(dir, &meta, &state, &scene, &model, overrides, opts)? {
+        return Ok(done);
+    }
+    let mut cpu = CpuStepper::new(model);
+    cpu.set_state(state);
+    let mut book = meta.book;
+    book.damage_at_peak = read_peak_damage(dir, cpu.model.contacts())?;
+    let (gpu, note) = backend::choose(opts, Workload::Specimen)?;
+    let stepper = engine(gpu.as_ref(), cpu, opts.precision)?;
+    let run_opts = RunOptions {
+        checkpoint_every: meta.checkpoint_every,
+        scene_toml,
+        stop_after,
+        ..opts.clone()
+    };
+    let report = drive(
+        &scene,
+        &specimen,
+        stepper,
+        book,
+        &run_opts,
+        dir.to_path_buf(),
+        note,
+    );
+    drop(lock);
+    report
+}
+
+/// `--set` on resume: only the [`RESUME_KEYS`].
+fn check_resume_keys(overrides: &[String]) -> Result<()> {
     for o in overrides {
         let key = o.split('=').next().unwrap_or("").trim();
         if !RESUME_KEYS
@@ -70,13 +134,20 @@ pub fn resume_with(
             )));
         }
     }
-    if !dir.is_dir() {
-        return Err(Error::Usage(format!(
-            "{}: no such run folder",
-            dir.display()
-        )));
-    }
-    let lock = DirLock::acquire(dir)?;
+    Ok(())
+}
+
+/// A checkpoint read back with its scene (overrides applied).
+struct Resumed {
+    meta: Meta,
+    state: State,
+    scene: Scene,
+    scene_toml: String,
+}
+
+/// Read and check the checkpoint in `dir`; refuse (exit 2, naming the
+/// file) anything damaged or not belonging to its scene.
+fn open_checkpoint(dir: &Path, overrides: &[String], opts: &RunOptions) -> Result<Resumed> {
     let path = dir.join("checkpoint.bin");
     if !path.is_file() {
         return Err(Error::Usage(format!(
@@ -112,22 +183,27 @@ pub fn resume_with(
             spec.cache_key()
         )));
     }
-    let (specimen, model) = prepare(&scene, spec, opts.quiet)?;
-    if model.particles() != state.x.len()
-        || model.contacts() != state.contacts.len()
-        || model.dt != meta.dt_s
-        || meta.particles != state.x.len()
-        || meta.contacts != state.contacts.len()
-    {
-        return Err(refuse(format!(
-            "checkpoint has {} particles and {} contacts, the specimen {} and {}",
-            state.x.len(),
-            state.contacts.len(),
-            model.particles(),
-            model.contacts()
-        )));
-    }
-    let plan = Plan::of(&scene, &model, meta.checkpoint_every);
+    Ok(Resumed {
+        meta,
+        state,
+        scene,
+        scene_toml,
+    })
+}
+
+/// A finished run resumed without a new end: its report, unchanged
+/// (`Some`). An end already passed, or a post-peak stop that still holds,
+/// is refused. `None`: there is stepping to do.
+fn nothing_to_do(
+    dir: &Path,
+    meta: &Meta,
+    state: &State,
+    scene: &Scene,
+    model: &Model,
+    overrides: &[String],
+    opts: &RunOptions,
+) -> Result<Option<RunReport>> {
+    let plan = Plan::of(scene, model, meta.checkpoint_every);
     let strain_now = model.strain_at(state.step.saturating_sub(1));
     if let Some(reason) = &meta.finished {
         if overrides.is_empty() {
@@ -140,11 +216,11 @@ pub fn resume_with(
                     state.step
                 );
             }
-            return Ok(RunReport {
+            return Ok(Some(RunReport {
                 out_dir: dir.to_path_buf(),
                 summary,
                 samples: Vec::new(),
-            });
+            }));
         }
     }
     if state.step >= plan.total_steps {
@@ -171,29 +247,7 @@ pub fn resume_with(
             scene.stop_below_peak_fraction
         )));
     }
-    let mut cpu = CpuStepper::new(model);
-    cpu.set_state(state);
-    let mut book = meta.book;
-    book.damage_at_peak = read_peak_damage(dir, cpu.model.contacts())?;
-    let (gpu, note) = backend::choose(opts, Workload::Specimen)?;
-    let stepper = engine(gpu.as_ref(), cpu, opts.precision)?;
-    let run_opts = RunOptions {
-        checkpoint_every: meta.checkpoint_every,
-        scene_toml,
-        stop_after,
-        ..opts.clone()
-    };
-    let report = drive(
-        &scene,
-        &specimen,
-        stepper,
-        book,
-        &run_opts,
-        dir.to_path_buf(),
-        note,
-    );
-    drop(lock);
-    report
+    Ok(None)
 }
 
 fn read_summary(dir: &Path) -> Result<Summary> {

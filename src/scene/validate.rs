@@ -277,7 +277,58 @@ pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Sce
     let dynamics_given = raw.dynamics_given();
     let name = raw.scene.name.trim().to_string();
     check_folder_name(file, "scene.name", &name)?;
-    let kind = match (raw.two_particle, raw.specimen) {
+    let kind = test_setup(&cx, raw.two_particle, raw.specimen)?;
+    let RunLength {
+        dt,
+        steps,
+        end_strain,
+        velocity,
+    } = run_length(&cx, &raw.time, &raw.loading, &kind)?;
+    let sample_every = step_count(&cx, "output.sample_every", raw.output.sample_every)?;
+    let snapshot_every = step_count(&cx, "output.snapshot_every", raw.output.snapshot_every)?;
+    let stop_below_peak_fraction = match raw.time.stop_below_peak_fraction {
+        None => DEFAULT_STOP_BELOW_PEAK,
+        Some(f) if (0.0..1.0).contains(&f.0) => f.0,
+        Some(f) => {
+            return Err(cx.err(
+                "time.stop_below_peak_fraction",
+                format!("must be in [0, 1) (0 = never stop early), got {}", f.0),
+            ))
+        }
+    };
+    let dynamics = dynamics(&cx, &raw.time, &raw.dynamics, &kind, dt)?;
+    if !matches!(kind, SceneKind::Specimen(_)) && dynamics_given {
+        return Err(cx.err(
+            "dynamics",
+            "the two-particle test is kinematic: [dynamics] applies to specimen scenes only",
+        ));
+    }
+    let contacts = contact_types(&cx, raw.contacts, &kind)?;
+    Ok(Scene {
+        name,
+        description: raw.scene.description,
+        source,
+        kind,
+        dt,
+        end_strain,
+        steps,
+        stop_below_peak_fraction,
+        dynamics,
+        snapshot_every,
+        allow_unstable_dt: raw.time.allow_unstable_dt,
+        velocity,
+        sample_every,
+        contacts,
+    })
+}
+
+/// The test set-up: two particles or a specimen, never both.
+fn test_setup(
+    cx: &Ctx,
+    two_particle: Option<super::raw::RawTwoParticle>,
+    specimen: Option<RawSpecimen>,
+) -> Result<SceneKind> {
+    Ok(match (two_particle, specimen) {
         (Some(tp), None) => {
             let d = cx.positive("two_particle.diameter", tp.diameter.si)?;
             SceneKind::TwoParticle(TwoParticle {
@@ -285,7 +336,7 @@ pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Sce
                 area_model: tp.contact_area,
             })
         }
-        (None, Some(sp)) => SceneKind::Specimen(specimen_spec(&cx, sp)?),
+        (None, Some(sp)) => SceneKind::Specimen(specimen_spec(cx, sp)?),
         (Some(_), Some(_)) => {
             return Err(cx.err(
                 "specimen",
@@ -298,9 +349,26 @@ pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Sce
                 "missing section: a scene needs a test set-up ([two_particle] or [specimen])",
             ))
         }
-    };
-    let dt = cx.positive("time.dt", raw.time.dt.si)?;
-    let steps = match raw.time.steps {
+    })
+}
+
+/// How long a run is: Δt, the end (strain or steps), the velocity, and the
+/// step count within `time.min_steps`..`time.max_steps`.
+struct RunLength {
+    dt: f64,
+    steps: Option<u64>,
+    end_strain: f64,
+    velocity: f64,
+}
+
+fn run_length(
+    cx: &Ctx,
+    time: &super::raw::RawTime,
+    loading: &super::raw::RawLoading,
+    kind: &SceneKind,
+) -> Result<RunLength> {
+    let dt = cx.positive("time.dt", time.dt.si)?;
+    let steps = match time.steps {
         None => None,
         Some(n) if n >= 1 => Some(n as u64),
         Some(n) => return Err(cx.err("time.steps", format!("must be at least 1, got {n}"))),
@@ -312,7 +380,7 @@ pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Sce
             "only specimen scenes run for a fixed number of steps; the two-particle test ends at time.end_strain",
         ));
     }
-    let end_strain = match (raw.time.end_strain, steps) {
+    let end_strain = match (time.end_strain, steps) {
         (Some(e), _) if e.0 <= 0.0 => {
             return Err(cx.err(
                 "time.end_strain",
@@ -330,11 +398,11 @@ pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Sce
     };
     // A fixed-length run may hold the walls still (free vibration tests).
     let velocity = if steps.is_some() {
-        cx.non_negative("loading.velocity", raw.loading.velocity.si)?
+        cx.non_negative("loading.velocity", loading.velocity.si)?
     } else {
-        cx.positive("loading.velocity", raw.loading.velocity.si)?
+        cx.positive("loading.velocity", loading.velocity.si)?
     };
-    let length = match &kind {
+    let length = match kind {
         SceneKind::TwoParticle(tp) => tp.contact_length(),
         SceneKind::Specimen(s) => s.size[2],
     };
@@ -345,8 +413,8 @@ pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Sce
             Some(f) => Err(cx.err(key, format!("must be at least 1 step, got {}", f.0))),
         }
     };
-    let max_steps = bound("time.max_steps", raw.time.max_steps, DEFAULT_MAX_STEPS)?;
-    let min_steps = bound("time.min_steps", raw.time.min_steps, DEFAULT_MIN_STEPS)?;
+    let max_steps = bound("time.max_steps", time.max_steps, DEFAULT_MAX_STEPS)?;
+    let min_steps = bound("time.min_steps", time.min_steps, DEFAULT_MIN_STEPS)?;
     let planned = match steps {
         Some(n) => n as f64,
         None => end_strain * length / (velocity * dt),
@@ -370,26 +438,33 @@ pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Sce
             ),
         ));
     }
-    let count = |key: &str, v: Option<i64>| -> Result<Option<u64>> {
-        match v {
-            None => Ok(None),
-            Some(n) if n >= 1 => Ok(Some(n as u64)),
-            Some(n) => Err(cx.err(key, format!("must be at least 1 step, got {n}"))),
-        }
-    };
-    let sample_every = count("output.sample_every", raw.output.sample_every)?;
-    let snapshot_every = count("output.snapshot_every", raw.output.snapshot_every)?;
-    let stop_below_peak_fraction = match raw.time.stop_below_peak_fraction {
-        None => DEFAULT_STOP_BELOW_PEAK,
-        Some(f) if (0.0..1.0).contains(&f.0) => f.0,
-        Some(f) => {
-            return Err(cx.err(
-                "time.stop_below_peak_fraction",
-                format!("must be in [0, 1) (0 = never stop early), got {}", f.0),
-            ))
-        }
-    };
-    let mass_scaling = match raw.time.mass_scaling {
+    Ok(RunLength {
+        dt,
+        steps,
+        end_strain,
+        velocity,
+    })
+}
+
+/// A step count ≥ 1, if given.
+fn step_count(cx: &Ctx, key: &str, v: Option<i64>) -> Result<Option<u64>> {
+    match v {
+        None => Ok(None),
+        Some(n) if n >= 1 => Ok(Some(n as u64)),
+        Some(n) => Err(cx.err(key, format!("must be at least 1 step, got {n}"))),
+    }
+}
+
+/// `[dynamics]` with its defaults (specimen scenes only) and the mass scaling.
+fn dynamics(
+    cx: &Ctx,
+    time: &super::raw::RawTime,
+    d: &super::raw::RawDynamics,
+    kind: &SceneKind,
+    dt: f64,
+) -> Result<Dynamics> {
+    let is_specimen = matches!(kind, SceneKind::Specimen(_));
+    let mass_scaling = match time.mass_scaling {
         None => 1.0,
         Some(f) if f.0 >= 1.0 => f.0,
         Some(f) => {
@@ -402,7 +477,6 @@ pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Sce
             ))
         }
     };
-    let d = &raw.dynamics;
     let damping = match d.damping {
         None if is_specimen => DEFAULT_SPECIMEN_DAMPING,
         None => 0.0,
@@ -439,10 +513,10 @@ pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Sce
                 ))
             }
         },
-        watchdog_every: count("dynamics.watchdog_every", d.watchdog_every)?
+        watchdog_every: step_count(cx, "dynamics.watchdog_every", d.watchdog_every)?
             .unwrap_or(DEFAULT_WATCHDOG_EVERY),
     };
-    if let SceneKind::Specimen(sp) = &kind {
+    if let SceneKind::Specimen(sp) = kind {
         // A random start faster than 1 % of the smallest radius per step is
         // a typo, and would blow the packing apart in the first steps.
         let r_min = 0.5 * sp.lattice_spacing.unwrap_or(sp.mastic_diameter[0]);
@@ -458,25 +532,21 @@ pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Sce
             ));
         }
     }
-    if !is_specimen && dynamics_given {
-        return Err(cx.err(
-            "dynamics",
-            "the two-particle test is kinematic: [dynamics] applies to specimen scenes only",
-        ));
-    }
+    Ok(dynamics)
+}
+
+/// `[contacts.*]`: every law validated, and every type the set-up has present.
+fn contact_types(cx: &Ctx, raw: super::raw::RawContacts, kind: &SceneKind) -> Result<ContactTypes> {
     let model = |key: &str, m: Option<RawContactModel>| -> Result<Option<ContactModel>> {
-        m.map(|m| contact_model(&cx, key, m)).transpose()
+        m.map(|m| contact_model(cx, key, m)).transpose()
     };
     let contacts = ContactTypes {
-        mastic_mastic: model("contacts.mastic_mastic", raw.contacts.mastic_mastic)?,
-        aggregate_mastic: model("contacts.aggregate_mastic", raw.contacts.aggregate_mastic)?,
-        aggregate_aggregate: model(
-            "contacts.aggregate_aggregate",
-            raw.contacts.aggregate_aggregate,
-        )?,
-        wall: model("contacts.wall", raw.contacts.wall)?,
+        mastic_mastic: model("contacts.mastic_mastic", raw.mastic_mastic)?,
+        aggregate_mastic: model("contacts.aggregate_mastic", raw.aggregate_mastic)?,
+        aggregate_aggregate: model("contacts.aggregate_aggregate", raw.aggregate_aggregate)?,
+        wall: model("contacts.wall", raw.wall)?,
     };
-    let required: &[(&str, bool)] = match &kind {
+    let required: &[(&str, bool)] = match kind {
         SceneKind::TwoParticle(_) => {
             &[("contacts.mastic_mastic", contacts.mastic_mastic.is_some())]
         }
@@ -505,22 +575,7 @@ pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Sce
             ));
         }
     }
-    Ok(Scene {
-        name,
-        description: raw.scene.description,
-        source,
-        kind,
-        dt,
-        end_strain,
-        steps,
-        stop_below_peak_fraction,
-        dynamics,
-        snapshot_every,
-        allow_unstable_dt: raw.time.allow_unstable_dt,
-        velocity,
-        sample_every,
-        contacts,
-    })
+    Ok(contacts)
 }
 
 fn specimen_spec(cx: &Ctx, sp: RawSpecimen) -> Result<SpecimenSpec> {

@@ -52,18 +52,12 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     let vn = dot(vrel, n);
     let dt = params.dt;
-    // Load the state.
-    var st: CState;
-    let a = aux[c];
-    st.f_n = a.x;
-    st.opening = a.y;
-    st.max_opening = a.z;
-    st.damage = a.w;
-    st.broken = a.w >= 1.0;
+    // Load the state (hist_n is a stub without Kelvin units).
+    var kelvin_n = vec4<real>(0.0);
     if (K > 0u) {
-        let hn = hist_n[c];
-        st.k_n = array<real, 4>(hn.x, hn.y, hn.z, hn.w);
+        kelvin_n = hist_n[c];
     }
+    var st = unpack_contact_state(aux[c], kelvin_n);
     let shear = SHEAR && law.alpha > 0.0;
     var du_s = vec3<real>(0.0);
     if (SHEAR) {
@@ -82,9 +76,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     step_contact(law, &st, g.x, g.y, g.z, vn * dt, du_s);
     // Store the state.
-    aux[c] = vec4<real>(st.f_n, st.opening, st.max_opening, st.damage);
+    aux[c] = packed_aux(st);
     if (K > 0u) {
-        hist_n[c] = vec4<real>(st.k_n[0], st.k_n[1], st.k_n[2], st.k_n[3]);
+        hist_n[c] = packed_kelvin_n(st);
     }
     var f = n * st.f_n;
     if (SHEAR) {

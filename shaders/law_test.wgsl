@@ -1,6 +1,6 @@
 // Kernel test: one law step on given states and increments (no geometry),
 // for the GPU-vs-CPU comparison on random contacts (tests/gpu.rs).
-// Layout per case: state in `cases` (see src/gpu/kernel_test.rs), and
+// Layout per case: state in `cases` (see src/gpu/kernel.rs), and
 // per-case inputs (scale, area, inv_scale, law) and increments (du_n, du_s).
 
 @group(0) @binding(0) var<storage, read> laws: array<real>;
@@ -20,15 +20,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let inc = input[2u * c + 1u];
     let law = load_law(u32(geo.w));
     let b = c * CASE_WORDS;
-    var st: CState;
-    let a = cases[b];
-    st.f_n = a.x;
-    st.opening = a.y;
-    st.max_opening = a.z;
-    st.damage = a.w;
-    st.broken = a.w >= 1.0;
-    let hn = cases[b + 1u];
-    st.k_n = array<real, 4>(hn.x, hn.y, hn.z, hn.w);
+    var st = unpack_contact_state(cases[b], cases[b + 1u]);
     let s = cases[b + 2u];
     st.sd = s.xyz;
     st.max_shear = s.w;
@@ -37,8 +29,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         st.k_s[k] = cases[b + 4u + k].xyz;
     }
     step_contact(law, &st, geo.x, geo.y, geo.z, inc.x, inc.yzw);
-    cases[b] = vec4<real>(st.f_n, st.opening, st.max_opening, st.damage);
-    cases[b + 1u] = vec4<real>(st.k_n[0], st.k_n[1], st.k_n[2], st.k_n[3]);
+    cases[b] = packed_aux(st);
+    cases[b + 1u] = packed_kelvin_n(st);
     cases[b + 2u] = vec4<real>(st.sd, st.max_shear);
     cases[b + 3u] = vec4<real>(st.f_s, 0.0);
     for (var k = 0u; k < 4u; k++) {

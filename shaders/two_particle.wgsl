@@ -21,15 +21,7 @@ fn main() {
     let g = geo[0];
     let du = geo[1].x;
     let law = load_law(0u);
-    var st: CState;
-    let a = state[0];
-    st.f_n = a.x;
-    st.opening = a.y;
-    st.max_opening = a.z;
-    st.damage = a.w;
-    st.broken = a.w >= 1.0;
-    let hn = state[1];
-    st.k_n = array<real, 4>(hn.x, hn.y, hn.z, hn.w);
+    var st = unpack_contact_state(state[0], state[1]);
     let comp = state[2];
     st.f_n_c = comp.x;
     let kc = state[3];
@@ -62,8 +54,8 @@ fn main() {
         }
     }
     peak[0] = best;
-    state[0] = vec4<real>(st.f_n, st.opening, st.max_opening, st.damage);
-    state[1] = vec4<real>(st.k_n[0], st.k_n[1], st.k_n[2], st.k_n[3]);
+    state[0] = packed_aux(st);
+    state[1] = packed_kelvin_n(st);
     state[2] = vec4<real>(st.f_n_c, 0.0, 0.0, 0.0);
     state[3] = vec4<real>(st.k_n_c[0], st.k_n_c[1], st.k_n_c[2], st.k_n_c[3]);
 }

@@ -1,6 +1,6 @@
 //! Host mirrors of the WGSL data layouts: the `Params` uniform (checked
 //! against naga's layouter in tests/gpu_layout.rs) and the flat law table of
-//! `shaders/common/law.wgsl`.
+//! `shaders/law/table.wgsl`.
 
 use bytemuck::{Pod, Zeroable};
 
@@ -126,10 +126,10 @@ impl Params {
     }
 }
 
-/// Reals per law in the table (`LAW_STRIDE` in law.wgsl).
+/// Reals per law in the table (`LAW_STRIDE` in shaders/law/table.wgsl).
 pub const LAW_STRIDE: usize = 24;
 
-/// One law as its table row (offsets as in law.wgsl), in f64.
+/// One law as its table row (offsets as in shaders/law/table.wgsl), in f64.
 pub fn law_row(law: &ContactLaw) -> [f64; LAW_STRIDE] {
     let mut r = [0.0; LAW_STRIDE];
     let g = &law.gk;

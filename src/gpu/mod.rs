@@ -186,16 +186,22 @@ pub fn shader_source(precision: Precision, entry: &str) -> String {
         "// gkdem: generated prelude\nalias real = {real};\n\
          override K: u32 = 3u;\noverride SHEAR: bool = true;\noverride ROTATION: bool = true;\n\
          override DAMPING: bool = true;\noverride WG: u32 = 64u;\n\n\
-         // f32 state: compensated sums where they matter (law.wgsl).\n\
+         // f32 state: compensated sums where they matter (law/gk.wgsl).\n\
          const SINGLE: bool = {single};\n\n",
         single = precision == Precision::F32
     );
     s.push_str(include_str!("../../shaders/common/params.wgsl"));
-    match entry {
-        "contact" | "law_test" | "two_particle" => {
-            s.push_str(include_str!("../../shaders/common/law.wgsl"))
+    if matches!(entry, "contact" | "law_test" | "two_particle") {
+        // The laws in the order of src/law/: table, GK, contact, brittle, bilinear.
+        for part in [
+            include_str!("../../shaders/law/table.wgsl"),
+            include_str!("../../shaders/law/gk.wgsl"),
+            include_str!("../../shaders/law/contact.wgsl"),
+            include_str!("../../shaders/law/brittle.wgsl"),
+            include_str!("../../shaders/law/bilinear.wgsl"),
+        ] {
+            s.push_str(part);
         }
-        _ => {}
     }
     s.push_str(match entry {
         "contact" => include_str!("../../shaders/contact.wgsl"),

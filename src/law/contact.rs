@@ -5,10 +5,14 @@
 //! Every law of the paper is a GK model plus a damage rule: an elastic law
 //! (BRM, BRM-NT, BSM, wall) is a GK model with no dashpot and no Kelvin
 //! units, so one code path serves all, and the WGSL port mirrors it.
+//!
+//! One hop to each law: the GK history in [`super::gk`]
+//! (`shaders/law/gk.wgsl`), the brittle step in [`super::brittle`]
+//! (`shaders/law/brittle.wgsl`), the bilinear step in [`super::bilinear`]
+//! (`shaders/law/bilinear.wgsl`); this file's dispatch, commit, break and
+//! friction are `shaders/law/contact.wgsl`.
 
-use super::{
-    breaks, FractureEnergy, GkCoefficients, GkHistory, SofteningBranch, Strength, MAX_KELVIN,
-};
+use super::{FractureEnergy, GkCoefficients, GkHistory, Strength, MAX_KELVIN};
 
 /// Which contact model of the paper a law is (for reports and dispatch).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -208,12 +212,12 @@ pub enum StepEvent {
 }
 
 #[inline(always)]
-fn norm3(v: [f64; 3]) -> f64 {
+pub(super) fn norm3(v: [f64; 3]) -> f64 {
     (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
 }
 
 #[inline(always)]
-fn add3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+pub(super) fn add3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
 
@@ -368,39 +372,29 @@ pub fn step_with<const SHEAR: bool, const K: usize>(
             StepEvent::None
         }
         Damage::Brittle(strength) => {
-            let f_n = st.normal.force[0] + df_n;
-            let f_s = add3(st.shear.force, df_s);
-            if breaks(&strength, geom.area, f_n, norm3(f_s), shear) {
-                st.broken = true;
-                st.damage = 1.0;
-                on_break::<SHEAR, K>(law, geom, st, df_n, df_s);
-                StepEvent::Broke
-            } else {
-                commit::<SHEAR, K>(law, geom, st, df_n, df_s);
-                StepEvent::None
-            }
+            super::brittle::brittle_step::<SHEAR, K>(law, geom, st, strength, df_n, df_s)
         }
         Damage::Bilinear(strength, energy) => {
-            bilinear_step::<SHEAR, K>(law, geom, st, strength, energy, df_n, df_s)
+            super::bilinear::bilinear_step::<SHEAR, K>(law, geom, st, strength, energy, df_n, df_s)
         }
     }
 }
 
 /// `1/s_s` of a contact, 1/m, from the stored inverses (no division).
 #[inline(always)]
-fn inv_shear_scale(law: &ContactLaw, geom: &ContactGeometry) -> f64 {
+pub(super) fn inv_shear_scale(law: &ContactLaw, geom: &ContactGeometry) -> f64 {
     geom.inv_scale * law.inv_shear_ratio
 }
 
 /// Normal and shear stiffness scales of a contact, m.
 #[inline(always)]
-fn scales(law: &ContactLaw, geom: &ContactGeometry) -> (f64, f64) {
+pub(super) fn scales(law: &ContactLaw, geom: &ContactGeometry) -> (f64, f64) {
     (geom.scale, geom.scale * law.shear_ratio)
 }
 
 /// Advance both directions' histories with the applied increments.
 #[inline(always)]
-fn commit<const SHEAR: bool, const K: usize>(
+pub(super) fn commit<const SHEAR: bool, const K: usize>(
     law: &ContactLaw,
     geom: &ContactGeometry,
     st: &mut ContactState,
@@ -415,74 +409,10 @@ fn commit<const SHEAR: bool, const K: usize>(
     }
 }
 
-#[inline(always)]
-fn bilinear_step<const SHEAR: bool, const K: usize>(
-    law: &ContactLaw,
-    geom: &ContactGeometry,
-    st: &mut ContactState,
-    strength: Strength,
-    energy: FractureEnergy,
-    mut df_n: f64,
-    mut df_s: [f64; 3],
-) -> StepEvent {
-    let shear = SHEAR;
-    let (s_n, s_s) = scales(law, geom);
-    let gk = &law.gk;
-    let area = geom.area;
-    // Damage from the largest displacement reached in each direction;
-    // compression never damages (max_opening starts at 0).
-    st.max_opening = st.max_opening.max(st.opening);
-    let f_n_max = strength.tensile * area;
-    let k_n = gk.maxwell_stiffness(s_n);
-    // Below u^max (= F^max/k) a direction adds no damage: test it with a
-    // product, and build the branch (two divisions) only past it.
-    let mut d = 0.0;
-    if st.max_opening * k_n >= f_n_max {
-        d = SofteningBranch::new(f_n_max, k_n, energy.mode_i, area).damage(st.max_opening);
-    }
-    if shear {
-        let sd = st.shear_displacement;
-        let len2 = sd[0] * sd[0] + sd[1] * sd[1] + sd[2] * sd[2];
-        if len2 > st.max_shear * st.max_shear {
-            st.max_shear = len2.sqrt();
-        }
-        let c_max = strength.cohesion * area;
-        if c_max > 0.0 {
-            let k_s = gk.maxwell_stiffness(s_s);
-            if st.max_shear * k_s >= c_max {
-                d += SofteningBranch::new(c_max, k_s, energy.mode_ii, area).damage(st.max_shear);
-            }
-        }
-    }
-    // D never decreases.
-    st.damage = st.damage.max(d.min(1.0));
-    if st.damage >= 1.0 {
-        st.broken = true;
-        st.damage = 1.0;
-        on_break::<SHEAR, K>(law, geom, st, df_n, df_s);
-        return StepEvent::Broke;
-    }
-    let intact = 1.0 - st.damage;
-    let f_n_cap = intact * f_n_max;
-    let f_n_trial = st.normal.force[0] + df_n;
-    if f_n_trial > f_n_cap {
-        // Force consistency: the units advance with the capped force; the
-        // rest of the increment is damage opening.
-        df_n = f_n_cap - st.normal.force[0];
-    }
-    if shear {
-        // Eq. 15 with the capped normal force of this step.
-        let f_s_max = strength.shear_strength(area, intact, st.normal.force[0] + df_n);
-        df_s = capped_shear_increment(st.shear.force, df_s, f_s_max);
-    }
-    commit::<SHEAR, K>(law, geom, st, df_n, df_s);
-    StepEvent::None
-}
-
 /// The shear increment that keeps `|F_s + ΔF_s| ≤ limit` (eq. 17: scale the
 /// trial vector to the limit).
 #[inline(always)]
-fn capped_shear_increment(f_s: [f64; 3], df_s: [f64; 3], limit: f64) -> [f64; 3] {
+pub(super) fn capped_shear_increment(f_s: [f64; 3], df_s: [f64; 3], limit: f64) -> [f64; 3] {
     let trial = add3(f_s, df_s);
     let len2 = trial[0] * trial[0] + trial[1] * trial[1] + trial[2] * trial[2];
     // Compare squares: the square root only when the cap acts.
@@ -505,7 +435,7 @@ fn capped_shear_increment(f_s: [f64; 3], df_s: [f64; 3], limit: f64) -> [f64; 3]
 /// becomes frictional, as the paper says ("under compression … pure
 /// friction"); SPEC §5.4 governs every later step.
 #[inline(always)]
-fn on_break<const SHEAR: bool, const K: usize>(
+pub(super) fn on_break<const SHEAR: bool, const K: usize>(
     law: &ContactLaw,
     geom: &ContactGeometry,
     st: &mut ContactState,

@@ -1,0 +1,182 @@
+// One contact step: the state, the dispatch to the damage law, the commit
+// of both directions, the break and the broken (frictional) state
+// (SPEC §4–5). Rust twin: src/law/contact.rs; the laws' own steps are in
+// brittle.wgsl and bilinear.wgsl.
+
+// One contact's state (CPU: ContactState). `broken` is stored as D = 1:
+// every path that breaks a contact sets D = 1 and D = 1 breaks it.
+struct ContactState {
+    f_n: real,
+    // Kahan compensations of f_n and the normal Kelvin displacements, used
+    // at f32 only (SINGLE): there ΔF and Δu_i fall far below the ulp of F
+    // and u_i at small Δt/τ (Δt/τ_1 = 1e-8 for Table 8), and plain addition
+    // stalls the slow units. Callers that persist them keep full creep.
+    f_n_c: real,
+    k_n_c: array<real, 4>,
+    k_n: array<real, 4>,
+    f_s: vec3<real>,
+    k_s: array<vec3<real>, 4>,
+    opening: real,
+    sd: vec3<real>,
+    max_opening: real,
+    max_shear: real,
+    damage: real,
+    broken: bool,
+}
+
+fn len2(v: vec3<real>) -> real {
+    return dot(v, v);
+}
+
+// Rotate a shear vector into the plane with unit normal n, keeping its
+// magnitude (SPEC §2); the same series as the CPU for the tiny turn.
+fn rotate_into_plane(v: vec3<real>, n: vec3<real>) -> vec3<real> {
+    let l2 = len2(v);
+    if (l2 == 0.0) {
+        return v;
+    }
+    let d = dot(v, n);
+    let p = v - d * n;
+    let eps = d * d / l2;
+    var s: real;
+    if (eps < 1e-6) {
+        s = 1.0 + eps * (0.5 + 0.375 * eps);
+    } else {
+        let p2 = len2(p);
+        if (p2 == 0.0) {
+            return vec3<real>(0.0);
+        }
+        s = sqrt(l2 / p2);
+    }
+    return p * s;
+}
+
+fn rotate_shear(st: ptr<function, ContactState>, n: vec3<real>) {
+    (*st).f_s = rotate_into_plane((*st).f_s, n);
+    for (var i = 0u; i < K; i++) {
+        (*st).k_s[i] = rotate_into_plane((*st).k_s[i], n);
+    }
+    (*st).sd = rotate_into_plane((*st).sd, n);
+}
+
+fn clear_history(st: ptr<function, ContactState>) {
+    (*st).f_n = 0.0;
+    (*st).f_n_c = 0.0;
+    (*st).k_n_c = array<real, 4>(0.0, 0.0, 0.0, 0.0);
+    (*st).f_s = vec3<real>(0.0);
+    for (var i = 0u; i < 4u; i++) {
+        (*st).k_n[i] = 0.0;
+        (*st).k_s[i] = vec3<real>(0.0);
+    }
+}
+
+fn commit(law: ContactLaw, shear: bool, st: ptr<function, ContactState>, inv_scale: real, df_n: real, df_s: vec3<real>) {
+    commit_normal(law, st, inv_scale, df_n);
+    if (shear) {
+        commit_shear(law, st, inv_scale * law.inv_alpha, df_s);
+    }
+}
+
+// The shear increment keeping |F_s + ΔF_s| ≤ limit (eq. 17).
+fn capped_shear_increment(f_s: vec3<real>, df_s: vec3<real>, limit: real) -> vec3<real> {
+    let trial = f_s + df_s;
+    let l2 = len2(trial);
+    if (l2 > limit * limit) {
+        let l = sqrt(l2);
+        var k: real = 0.0;
+        if (l > 0.0) {
+            k = limit / l;
+        }
+        return trial * k - f_s;
+    }
+    return df_s;
+}
+
+fn shear_strength(law: ContactLaw, area: real, intact: real, f_n: real) -> real {
+    return max(intact * law.cohesion * area - law.s_mu * f_n, 0.0);
+}
+
+fn on_break(law: ContactLaw, shear: bool, st: ptr<function, ContactState>, inv_scale: real, df_n: real, df_s: vec3<real>) {
+    let f_n = (*st).f_n + df_n;
+    if ((*st).opening < 0.0 && f_n < 0.0) {
+        commit_normal(law, st, inv_scale, df_n);
+        if (shear) {
+            let df = capped_shear_increment((*st).f_s, df_s, law.mu * abs(f_n));
+            commit_shear(law, st, inv_scale * law.inv_alpha, df);
+        }
+    } else {
+        clear_history(st);
+    }
+}
+
+fn frictional_step(law: ContactLaw, shear: bool, st: ptr<function, ContactState>, scale: real, inv_scale: real, old_opening: real, du_s: vec3<real>) {
+    if ((*st).opening >= 0.0) {
+        clear_history(st);
+        return;
+    }
+    let du_n = (*st).opening - min(old_opening, 0.0);
+    let df_n = trial_increment_normal(law, *st, scale, du_n);
+    let f_n = (*st).f_n + df_n;
+    if (f_n >= 0.0) {
+        clear_history(st);
+        return;
+    }
+    commit_normal(law, st, inv_scale, df_n);
+    if (shear) {
+        let s_s = scale * law.alpha;
+        let trial = trial_increment_shear(law, *st, s_s, du_s);
+        let df_s = capped_shear_increment((*st).f_s, trial, law.mu * abs(f_n));
+        commit_shear(law, st, inv_scale * law.inv_alpha, df_s);
+    }
+}
+
+// One step of one contact (CPU: law::step_contact).
+fn step_contact(law: ContactLaw, st: ptr<function, ContactState>, scale: real, area: real, inv_scale: real, du_n: real, du_s: vec3<real>) {
+    let shear = SHEAR && law.alpha > 0.0;
+    let old_opening = (*st).opening;
+    (*st).opening += du_n;
+    if (shear) {
+        (*st).sd += du_s;
+    }
+    if ((*st).broken || law.damage == DAMAGE_NO_COHESION) {
+        frictional_step(law, shear, st, scale, inv_scale, old_opening, du_s);
+        return;
+    }
+    let s_s = scale * law.alpha;
+    let df_n0 = trial_increment_normal(law, *st, scale, du_n);
+    var df_s0 = vec3<real>(0.0);
+    if (shear) {
+        df_s0 = trial_increment_shear(law, *st, s_s, du_s);
+    }
+    if (law.damage == DAMAGE_BRITTLE) {
+        brittle_step(law, shear, st, area, inv_scale, df_n0, df_s0);
+        return;
+    }
+    if (law.damage == DAMAGE_BILINEAR) {
+        bilinear_step(law, shear, st, scale, area, inv_scale, df_n0, df_s0);
+        return;
+    }
+    commit(law, shear, st, inv_scale, df_n0, df_s0);
+}
+
+// The packed words of a contact's state, as the buffers hold them:
+// aux = (F_n, u_n, max u_n, D) and the normal Kelvin displacements. Rust
+// twin: src/gpu/layout.rs (`packed_contact_state`).
+fn unpack_contact_state(aux: vec4<real>, kelvin_n: vec4<real>) -> ContactState {
+    var st: ContactState;
+    st.f_n = aux.x;
+    st.opening = aux.y;
+    st.max_opening = aux.z;
+    st.damage = aux.w;
+    st.broken = aux.w >= 1.0;
+    st.k_n = array<real, 4>(kelvin_n.x, kelvin_n.y, kelvin_n.z, kelvin_n.w);
+    return st;
+}
+
+fn packed_aux(st: ContactState) -> vec4<real> {
+    return vec4<real>(st.f_n, st.opening, st.max_opening, st.damage);
+}
+
+fn packed_kelvin_n(st: ContactState) -> vec4<real> {
+    return vec4<real>(st.k_n[0], st.k_n[1], st.k_n[2], st.k_n[3]);
+}

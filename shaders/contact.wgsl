@@ -5,7 +5,7 @@
 // for the gather. CPU mirror: dem::cpu::contact_kernel.
 
 @group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read> laws: array<real>;
+@group(0) @binding(1) var<storage, read> laws: array<LawRow>;
 @group(0) @binding(2) var<storage, read> pair: array<vec4<u32>>;
 @group(0) @binding(3) var<storage, read> geom: array<vec4<real>>;
 @group(0) @binding(4) var<storage, read> d0: array<vec4<real>>;

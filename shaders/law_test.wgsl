@@ -3,7 +3,7 @@
 // Layout per case: state in `cases` (see src/gpu/kernel.rs), and
 // per-case inputs (scale, area, inv_scale, law) and increments (du_n, du_s).
 
-@group(0) @binding(0) var<storage, read> laws: array<real>;
+@group(0) @binding(0) var<storage, read> laws: array<LawRow>;
 @group(0) @binding(1) var<storage, read> input: array<vec4<real>>;
 @group(0) @binding(2) var<storage, read_write> cases: array<vec4<real>>;
 

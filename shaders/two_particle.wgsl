@@ -3,7 +3,7 @@
 // dispatches), tracking the peak over every step and writing a sample every
 // `sample_every` steps. CPU mirror: run::two_particle.
 
-@group(0) @binding(0) var<storage, read> laws: array<real>;
+@group(0) @binding(0) var<storage, read> laws: array<LawRow>;
 @group(0) @binding(1) var<storage, read> geo: array<vec4<real>>;
 @group(0) @binding(2) var<storage, read_write> state: array<vec4<real>>;
 @group(0) @binding(3) var<storage, read_write> ctl: array<u32>;

@@ -1,7 +1,7 @@
 //! The `#[repr(C)]` host structs against naga's layout of the WGSL they
 //! mirror: sizes and member offsets, at f32 and at f64 (no GPU needed).
 
-use gkdem::gpu::layout::{ParamsF32, ParamsF64};
+use gkdem::gpu::layout::{LawRow, ParamsF32, ParamsF64, LAW_STRIDE};
 use gkdem::gpu::{shader_source, Precision};
 use std::mem::{offset_of, size_of};
 
@@ -76,6 +76,46 @@ fn params_match_the_wgsl_layout_at_both_precisions() {
         };
         assert_eq!(size as usize, host_size, "{precision:?}: size");
         assert_eq!(members, host, "{precision:?}: member offsets");
+    }
+}
+
+/// The law table's row: every member of the Rust `LawRow` at naga's offset
+/// of the WGSL `LawRow`, at both precisions, and the stride as the flat
+/// table assumes.
+#[test]
+fn the_law_row_matches_the_wgsl_layout_at_both_precisions() {
+    macro_rules! law_offsets {
+        ($r:ty) => {
+            offsets!(
+                LawRow<$r>,
+                am1,
+                b_old,
+                b_inc,
+                b_old_sum,
+                inv_denominator,
+                inv_maxwell_modulus,
+                shear_ratio,
+                inv_shear_ratio,
+                tensile,
+                cohesion,
+                strength_friction,
+                mode_i,
+                mode_ii,
+                friction,
+                damage_kind
+            )
+        };
+    }
+    for precision in [Precision::F32, Precision::F64] {
+        let src = shader_source(precision, "contact");
+        let (size, members) = wgsl_layout(&src, "LawRow");
+        let (host_size, host) = match precision {
+            Precision::F32 => (size_of::<LawRow<f32>>(), law_offsets!(f32)),
+            Precision::F64 => (size_of::<LawRow<f64>>(), law_offsets!(f64)),
+        };
+        assert_eq!(size as usize, host_size, "{precision:?}: size");
+        assert_eq!(members, host, "{precision:?}: member offsets");
+        assert_eq!(host_size, LAW_STRIDE * precision.size(), "{precision:?}: stride");
     }
 }
 

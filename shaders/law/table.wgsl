@@ -1,4 +1,4 @@
-// The law table: one row of LAW_STRIDE reals per law, made on the host in
+// The law table: one LawRow of reals per law, made on the host in
 // f64 (SPEC §4) and rounded once to `real`. Rust twin: src/gpu/layout.rs
 // (`law_row`), whose offsets tests/gpu_layout.rs checks against these.
 //
@@ -8,22 +8,25 @@
 // direction), and SINGLE (f32 state); it concatenates table.wgsl, gk.wgsl,
 // contact.wgsl, brittle.wgsl and bilinear.wgsl (src/gpu/mod.rs).
 
-const LAW_STRIDE: u32 = 24u;
-const L_AM1: u32 = 0u;        // a_i − 1, 4 values
-const L_BOLD: u32 = 4u;       // b_old_i, 4 values
-const L_BINC: u32 = 8u;       // b_inc_i, 4 values
-const L_BOLD_SUM: u32 = 12u;  // Σ b_old + Δt/C_m
-const L_INV_DEN: u32 = 13u;   // 1/(1/E_m + Σ b_inc + Δt/2C_m)
-const L_INV_EM: u32 = 14u;    // 1/E_m
-const L_ALPHA: u32 = 15u;     // shear ratio α (0: no shear)
-const L_INV_ALPHA: u32 = 16u; // 1/α (0 without shear)
-const L_TENSILE: u32 = 17u;   // σ_t
-const L_COHESION: u32 = 18u;  // τ
-const L_S_MU: u32 = 19u;      // the strength's friction (eq. 15)
-const L_G1: u32 = 20u;        // G_I
-const L_G2: u32 = 21u;        // G_II
-const L_MU: u32 = 22u;        // friction of the broken state (eq. 18)
-const L_DAMAGE: u32 = 23u;    // 0 none, 1 brittle, 2 bilinear, 3 no cohesion
+// One law's row (Rust twin: gpu::layout::LawRow, the same members in the
+// same order; tests/gpu_layout.rs checks the offsets).
+struct LawRow {
+    am1: array<real, 4>,           // a_i − 1
+    b_old: array<real, 4>,         // b_old_i
+    b_inc: array<real, 4>,         // b_inc_i
+    b_old_sum: real,               // Σ b_old + Δt/C_m
+    inv_denominator: real,         // 1/(1/E_m + Σ b_inc + Δt/2C_m)
+    inv_maxwell_modulus: real,     // 1/E_m
+    shear_ratio: real,             // α (0: no shear)
+    inv_shear_ratio: real,         // 1/α (0 without shear)
+    tensile: real,                 // σ_t
+    cohesion: real,                // τ
+    strength_friction: real,       // the strength's friction (eq. 15)
+    mode_i: real,                  // G_I
+    mode_ii: real,                 // G_II
+    friction: real,                // friction of the broken state (eq. 18)
+    damage_kind: real,             // 0 none, 1 brittle, 2 bilinear, 3 no cohesion
+}
 
 const DAMAGE_NONE: u32 = 0u;
 const DAMAGE_BRITTLE: u32 = 1u;
@@ -50,27 +53,24 @@ struct ContactLaw {
 }
 
 // A law from the table; every shader that includes this file binds the
-// table as `laws`.
+// table as `laws: array<LawRow>`.
 fn load_law(l: u32) -> ContactLaw {
-    let b = l * LAW_STRIDE;
+    let r = laws[l];
     var c: ContactLaw;
-    for (var i = 0u; i < 4u; i++) {
-        c.am1[i] = laws[b + L_AM1 + i];
-        c.b_old[i] = laws[b + L_BOLD + i];
-        c.b_inc[i] = laws[b + L_BINC + i];
-    }
-    c.b_old_sum = laws[b + L_BOLD_SUM];
-    c.inv_den = laws[b + L_INV_DEN];
-    c.inv_em = laws[b + L_INV_EM];
-    c.alpha = laws[b + L_ALPHA];
-    c.inv_alpha = laws[b + L_INV_ALPHA];
-    c.tensile = laws[b + L_TENSILE];
-    c.cohesion = laws[b + L_COHESION];
-    c.s_mu = laws[b + L_S_MU];
-    c.g1 = laws[b + L_G1];
-    c.g2 = laws[b + L_G2];
-    c.mu = laws[b + L_MU];
-    c.damage = u32(laws[b + L_DAMAGE]);
+    c.am1 = r.am1;
+    c.b_old = r.b_old;
+    c.b_inc = r.b_inc;
+    c.b_old_sum = r.b_old_sum;
+    c.inv_den = r.inv_denominator;
+    c.inv_em = r.inv_maxwell_modulus;
+    c.alpha = r.shear_ratio;
+    c.inv_alpha = r.inv_shear_ratio;
+    c.tensile = r.tensile;
+    c.cohesion = r.cohesion;
+    c.s_mu = r.strength_friction;
+    c.g1 = r.mode_i;
+    c.g2 = r.mode_ii;
+    c.mu = r.friction;
+    c.damage = u32(r.damage_kind);
     return c;
 }
-

@@ -6,19 +6,19 @@
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> laws: array<LawRow>;
-@group(0) @binding(2) var<storage, read> pair: array<vec4<u32>>;
-@group(0) @binding(3) var<storage, read> geom: array<vec4<real>>;
-@group(0) @binding(4) var<storage, read> d0: array<vec4<real>>;
-@group(0) @binding(5) var<storage, read> x0r: array<vec4<real>>;
-@group(0) @binding(6) var<storage, read> disp: array<vec4<real>>;
-@group(0) @binding(7) var<storage, read> vel: array<vec4<real>>;
-@group(0) @binding(8) var<storage, read> omega: array<vec4<real>>;
-@group(0) @binding(9) var<storage, read_write> hist_n: array<vec4<real>>;
-@group(0) @binding(10) var<storage, read_write> hist_s: array<vec4<real>>;
-@group(0) @binding(11) var<storage, read_write> aux: array<vec4<real>>;
-@group(0) @binding(12) var<storage, read_write> sdisp: array<vec4<real>>;
-@group(0) @binding(13) var<storage, read_write> fo: array<vec4<real>>;
-@group(0) @binding(14) var<storage, read_write> nf: array<vec4<real>>;
+@group(0) @binding(2) var<storage, read> contact_pair: array<vec4<u32>>;
+@group(0) @binding(3) var<storage, read> contact_geometry: array<vec4<real>>;
+@group(0) @binding(4) var<storage, read> reference_separation: array<vec4<real>>;
+@group(0) @binding(5) var<storage, read> reference_radius: array<vec4<real>>;
+@group(0) @binding(6) var<storage, read> displacement: array<vec4<real>>;
+@group(0) @binding(7) var<storage, read> velocity: array<vec4<real>>;
+@group(0) @binding(8) var<storage, read> angular_velocity: array<vec4<real>>;
+@group(0) @binding(9) var<storage, read_write> kelvin_normal: array<vec4<real>>;
+@group(0) @binding(10) var<storage, read_write> shear_history: array<vec4<real>>;
+@group(0) @binding(11) var<storage, read_write> contact_normal: array<vec4<real>>;
+@group(0) @binding(12) var<storage, read_write> shear_displacement: array<vec4<real>>;
+@group(0) @binding(13) var<storage, read_write> contact_force: array<vec4<real>>;
+@group(0) @binding(14) var<storage, read_write> contact_moment: array<vec4<real>>;
 
 @compute @workgroup_size(WG)
 fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
@@ -26,47 +26,47 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (c >= params.n_contacts) {
         return;
     }
-    let pl = pair[c];
+    let pl = contact_pair[c];
     let i = pl.x;
     let j = pl.y;
     let law = load_law(pl.z);
-    let g = geom[c];
+    let g = contact_geometry[c];
     // Separation from the reference one plus the displacements: no large
     // absolute coordinates in f32.
-    let d = d0[c].xyz + (disp[j].xyz - disp[i].xyz);
+    let d = reference_separation[c].xyz + (displacement[j].xyz - displacement[i].xyz);
     let dist2 = dot(d, d);
     let dist = sqrt(dist2);
     let inv = 1.0 / dist;
     let n = d * inv;
-    var vrel = vel[j].xyz - vel[i].xyz;
+    var vrel = velocity[j].xyz - velocity[i].xyz;
     var a_i: real = 0.0;
     var a_j: real = 0.0;
     if (ROTATION) {
-        let ri = x0r[i].w;
-        let rj = x0r[j].w;
+        let ri = reference_radius[i].w;
+        let rj = reference_radius[j].w;
         a_i = (dist2 + ri * ri - rj * rj) * 0.5 * inv;
         a_j = dist - a_i;
-        let wi = cross(omega[i].xyz, n);
-        let wj = cross(omega[j].xyz, n);
+        let wi = cross(angular_velocity[i].xyz, n);
+        let wj = cross(angular_velocity[j].xyz, n);
         vrel += -a_j * wj - a_i * wi;
     }
     let vn = dot(vrel, n);
     let dt = params.dt;
-    // Load the state (hist_n is a stub without Kelvin units).
+    // Load the state (kelvin_normal is a stub without Kelvin units).
     var kelvin_n = vec4<real>(0.0);
     if (K > 0u) {
-        kelvin_n = hist_n[c];
+        kelvin_n = kelvin_normal[c];
     }
-    var st = unpack_contact_state(aux[c], kelvin_n);
+    var st = unpack_contact_state(contact_normal[c], kelvin_n);
     let shear = SHEAR && law.alpha > 0.0;
     var du_s = vec3<real>(0.0);
     if (SHEAR) {
         let base = c * (K + 1u);
-        st.f_s = hist_s[base].xyz;
+        st.f_s = shear_history[base].xyz;
         for (var k = 0u; k < K; k++) {
-            st.k_s[k] = hist_s[base + 1u + k].xyz;
+            st.k_s[k] = shear_history[base + 1u + k].xyz;
         }
-        let s = sdisp[c];
+        let s = shear_displacement[c];
         st.sd = s.xyz;
         st.max_shear = s.w;
         if (shear) {
@@ -76,22 +76,22 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     step_contact(law, &st, g.x, g.y, g.z, vn * dt, du_s);
     // Store the state.
-    aux[c] = packed_aux(st);
+    contact_normal[c] = packed_aux(st);
     if (K > 0u) {
-        hist_n[c] = packed_kelvin_n(st);
+        kelvin_normal[c] = packed_kelvin_n(st);
     }
     var f = n * st.f_n;
     if (SHEAR) {
         let base = c * (K + 1u);
-        hist_s[base] = vec4<real>(st.f_s, 0.0);
+        shear_history[base] = vec4<real>(st.f_s, 0.0);
         for (var k = 0u; k < K; k++) {
-            hist_s[base + 1u + k] = vec4<real>(st.k_s[k], 0.0);
+            shear_history[base + 1u + k] = vec4<real>(st.k_s[k], 0.0);
         }
-        sdisp[c] = vec4<real>(st.sd, st.max_shear);
+        shear_displacement[c] = vec4<real>(st.sd, st.max_shear);
         f += st.f_s;
     }
-    fo[c] = vec4<real>(f, a_i);
+    contact_force[c] = vec4<real>(f, a_i);
     if (ROTATION) {
-        nf[c] = vec4<real>(cross(n, f), a_j);
+        contact_moment[c] = vec4<real>(cross(n, f), a_j);
     }
 }

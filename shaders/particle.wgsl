@@ -7,12 +7,12 @@
 @group(0) @binding(1) var<storage, read> clock: array<u32>;
 @group(0) @binding(2) var<storage, read> csr_start: array<u32>;
 @group(0) @binding(3) var<storage, read> csr: array<u32>;
-@group(0) @binding(4) var<storage, read> fo: array<vec4<real>>;
-@group(0) @binding(5) var<storage, read> nf: array<vec4<real>>;
-@group(0) @binding(6) var<storage, read> body: array<vec4<real>>;
-@group(0) @binding(7) var<storage, read_write> disp: array<vec4<real>>;
-@group(0) @binding(8) var<storage, read_write> vel: array<vec4<real>>;
-@group(0) @binding(9) var<storage, read_write> omega: array<vec4<real>>;
+@group(0) @binding(4) var<storage, read> contact_force: array<vec4<real>>;
+@group(0) @binding(5) var<storage, read> contact_moment: array<vec4<real>>;
+@group(0) @binding(6) var<storage, read> particle_springs: array<vec4<real>>;
+@group(0) @binding(7) var<storage, read_write> displacement: array<vec4<real>>;
+@group(0) @binding(8) var<storage, read_write> velocity: array<vec4<real>>;
+@group(0) @binding(9) var<storage, read_write> angular_velocity: array<vec4<real>>;
 
 const SIDE_J: u32 = 0x80000000u;
 
@@ -36,40 +36,40 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     for (var e = csr_start[p]; e < csr_start[p + 1u]; e++) {
         let entry = csr[e];
         let c = entry & ~SIDE_J;
-        let o = fo[c];
+        let o = contact_force[c];
         if ((entry & SIDE_J) != 0u) {
             f -= o.xyz;
             if (ROTATION) {
-                let m = nf[c];
+                let m = contact_moment[c];
                 t += m.xyz * m.w;
             }
         } else {
             f += o.xyz;
             if (ROTATION) {
-                t += nf[c].xyz * o.w;
+                t += contact_moment[c].xyz * o.w;
             }
         }
     }
-    let b = body[p];
+    let b = particle_springs[p];
     let dt = params.dt;
     let wall = params.velocity * real(clock[0]) * dt;
-    var u = disp[p].xyz;
+    var u = displacement[p].xyz;
     f.z += -b.z * u.z + b.w * (wall - u.z);
-    var v = vel[p].xyz;
+    var v = velocity[p].xyz;
     let alpha = params.damping;
     if (DAMPING) {
         f = vec3<real>(damp(f.x, v.x, alpha), damp(f.y, v.y, alpha), damp(f.z, v.z, alpha));
     }
     v += f * b.x * dt;
     u += v * dt;
-    vel[p] = vec4<real>(v, 0.0);
-    disp[p] = vec4<real>(u, 0.0);
+    velocity[p] = vec4<real>(v, 0.0);
+    displacement[p] = vec4<real>(u, 0.0);
     if (ROTATION) {
-        var w = omega[p].xyz;
+        var w = angular_velocity[p].xyz;
         if (DAMPING) {
             t = vec3<real>(damp(t.x, w.x, alpha), damp(t.y, w.y, alpha), damp(t.z, w.z, alpha));
         }
         w += t * b.y * dt;
-        omega[p] = vec4<real>(w, 0.0);
+        angular_velocity[p] = vec4<real>(w, 0.0);
     }
 }

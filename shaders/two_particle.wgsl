@@ -6,7 +6,7 @@
 @group(0) @binding(0) var<storage, read> laws: array<LawRow>;
 @group(0) @binding(1) var<storage, read> geo: array<vec4<real>>;
 @group(0) @binding(2) var<storage, read_write> state: array<vec4<real>>;
-@group(0) @binding(3) var<storage, read_write> ctl: array<u32>;
+@group(0) @binding(3) var<storage, read_write> control: array<u32>;
 @group(0) @binding(4) var<storage, read_write> peak: array<real>;
 @group(0) @binding(5) var<storage, read_write> samples: array<vec2<real>>;
 
@@ -15,9 +15,9 @@ const NONE: u32 = 0xffffffffu;
 
 @compute @workgroup_size(1)
 fn main() {
-    // ctl: total steps, sample interval, steps done, break step, peak step.
-    let total = ctl[0];
-    let every = ctl[1];
+    // control: total steps, sample interval, steps done, break step, peak step.
+    let total = control[0];
+    let every = control[1];
     let g = geo[0];
     let du = geo[1].x;
     let law = load_law(0u);
@@ -32,22 +32,22 @@ fn main() {
     // per cent, always the same way): the kinematic opening is the
     // prescribed displacement, (step − 1)·Δu before this step's increment.
     for (var i = 0u; i < CHUNK; i++) {
-        let step = ctl[2] + 1u;
-        if (step > total || ctl[3] != NONE) {
+        let step = control[2] + 1u;
+        if (step > total || control[3] != NONE) {
             break;
         }
         if (SINGLE && !st.broken) {
             st.opening = real(step - 1u) * du;
         }
         step_contact(law, &st, g.x, g.y, g.z, du, vec3<real>(0.0));
-        ctl[2] = step;
+        control[2] = step;
         let stress = st.f_n / g.y;
         if (stress > best) {
             best = stress;
-            ctl[4] = step;
+            control[4] = step;
         }
         if (st.broken) {
-            ctl[3] = step;
+            control[3] = step;
         }
         if (step % every == 0u) {
             samples[step / every] = vec2<real>(stress, st.damage);

@@ -7,9 +7,9 @@
 @group(0) @binding(1) var<storage, read> clock: array<u32>;
 @group(0) @binding(2) var<storage, read> top: array<u32>;
 @group(0) @binding(3) var<storage, read> bottom: array<u32>;
-@group(0) @binding(4) var<storage, read> body: array<vec4<real>>;
-@group(0) @binding(5) var<storage, read> disp: array<vec4<real>>;
-@group(0) @binding(6) var<storage, read_write> wall_hist: array<vec2<real>>;
+@group(0) @binding(4) var<storage, read> particle_springs: array<vec4<real>>;
+@group(0) @binding(5) var<storage, read> displacement: array<vec4<real>>;
+@group(0) @binding(6) var<storage, read_write> wall_force_ring: array<vec2<real>>;
 
 const WALL_WG: u32 = 256u;
 var<workgroup> part_top: array<real, WALL_WG>;
@@ -22,12 +22,12 @@ fn main(@builtin(local_invocation_id) lid: vec3<u32>) {
     var ft: real = 0.0;
     for (var k = l; k < params.n_top; k += WALL_WG) {
         let p = top[k];
-        ft += body[p].w * (wall - disp[p].z);
+        ft += particle_springs[p].w * (wall - displacement[p].z);
     }
     var fb: real = 0.0;
     for (var k = l; k < params.n_bottom; k += WALL_WG) {
         let p = bottom[k];
-        fb += body[p].z * disp[p].z;
+        fb += particle_springs[p].z * displacement[p].z;
     }
     part_top[l] = ft;
     part_bottom[l] = fb;
@@ -40,6 +40,6 @@ fn main(@builtin(local_invocation_id) lid: vec3<u32>) {
         workgroupBarrier();
     }
     if (l == 0u) {
-        wall_hist[clock[0] % params.hist_len] = vec2<real>(part_top[0], part_bottom[0]);
+        wall_force_ring[clock[0] % params.hist_len] = vec2<real>(part_top[0], part_bottom[0]);
     }
 }

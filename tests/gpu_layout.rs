@@ -115,7 +115,11 @@ fn the_law_row_matches_the_wgsl_layout_at_both_precisions() {
         };
         assert_eq!(size as usize, host_size, "{precision:?}: size");
         assert_eq!(members, host, "{precision:?}: member offsets");
-        assert_eq!(host_size, LAW_STRIDE * precision.size(), "{precision:?}: stride");
+        assert_eq!(
+            host_size,
+            LAW_STRIDE * precision.size(),
+            "{precision:?}: stride"
+        );
     }
 }
 

@@ -1,7 +1,7 @@
 //! One contact-law step on the GPU for given states and increments
 //! (`shaders/law_test.wgsl`), for the GPU-vs-CPU kernel tests.
 
-use super::layout::law_table;
+use super::layout::{law_table, PackedContact};
 use super::stepper::{pipeline, read_buffer, storage};
 use super::{pack, unpack, Gpu, Precision};
 use crate::error::Result;
@@ -39,16 +39,14 @@ pub fn step_laws(
     for c in cases {
         input.extend_from_slice(&[c.geom.scale, c.geom.area, c.geom.inv_scale, c.law as f64]);
         input.extend_from_slice(&[c.inc.normal, c.inc.shear[0], c.inc.shear[1], c.inc.shear[2]]);
-        let s = &c.state;
-        words.extend_from_slice(&[s.normal.force[0], s.opening, s.max_opening, s.damage]);
-        let kn = &s.normal.kelvin;
-        words.extend_from_slice(&[kn[0][0], kn[1][0], kn[2][0], kn[3][0]]);
-        let sd = s.shear_displacement;
-        words.extend_from_slice(&[sd[0], sd[1], sd[2], s.max_shear]);
-        let f = s.shear.force;
-        words.extend_from_slice(&[f[0], f[1], f[2], 0.0]);
-        for u in &s.shear.kelvin {
-            words.extend_from_slice(&[u[0], u[1], u[2], 0.0]);
+        // law_test.wgsl's case layout: normal, Kelvin, shear displacement,
+        // then F_s and the four shear Kelvin vectors.
+        let w = PackedContact::of(&c.state);
+        words.extend_from_slice(&w.normal);
+        words.extend_from_slice(&w.kelvin_normal);
+        words.extend_from_slice(&w.shear_displacement);
+        for v in &w.shear {
+            words.extend_from_slice(v);
         }
     }
     let b = |v: bool| if v { 1.0 } else { 0.0 };
@@ -109,22 +107,17 @@ pub fn step_laws(
     Ok(out
         .chunks_exact(CASE_WORDS * 4)
         .map(|w| {
-            let mut s = ContactState::default();
-            s.normal.force[0] = w[0];
-            s.opening = w[1];
-            s.max_opening = w[2];
-            s.damage = w[3];
-            s.broken = w[3] >= 1.0;
-            for i in 0..4 {
-                s.normal.kelvin[i][0] = w[4 + i];
+            let v = |k: usize| [w[4 * k], w[4 * k + 1], w[4 * k + 2], w[4 * k + 3]];
+            let mut p = PackedContact {
+                normal: v(0),
+                kelvin_normal: v(1),
+                shear_displacement: v(2),
+                ..Default::default()
+            };
+            for (k, h) in p.shear.iter_mut().enumerate() {
+                *h = v(3 + k);
             }
-            s.shear_displacement = [w[8], w[9], w[10]];
-            s.max_shear = w[11];
-            s.shear.force = [w[12], w[13], w[14]];
-            for i in 0..4 {
-                s.shear.kelvin[i] = [w[16 + 4 * i], w[17 + 4 * i], w[18 + 4 * i]];
-            }
-            s
+            p.state(true, 4)
         })
         .collect())
 }

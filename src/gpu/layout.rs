@@ -5,7 +5,7 @@
 use bytemuck::{Pod, Zeroable};
 
 use super::Precision;
-use crate::law::{ContactLaw, Damage};
+use crate::law::{ContactLaw, ContactState, Damage, MAX_KELVIN};
 
 /// `Params` with `real = f32`.
 #[repr(C)]
@@ -219,4 +219,66 @@ pub fn law_table(laws: &[Option<ContactLaw>]) -> Vec<f64> {
         }
     }
     t
+}
+
+/// A contact's state in the GPU's vec4 words. WGSL twin:
+/// `unpack_contact_state`, `packed_aux` and `packed_kelvin_n` in
+/// shaders/law/contact.wgsl (the normal words); the contact pass stores the
+/// shear words per contact as `shear_history` and `shear_displacement`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PackedContact {
+    /// `(F_n, u_n, max u_n, D)` (`contact_normal`).
+    pub normal: [f64; 4],
+    /// The normal Kelvin displacements (`kelvin_normal`).
+    pub kelvin_normal: [f64; 4],
+    /// `(shear displacement, max |shear displacement|)`.
+    pub shear_displacement: [f64; 4],
+    /// `F_s`, then the shear Kelvin displacements, `(x, y, z, 0)` each.
+    pub shear: [[f64; 4]; 1 + MAX_KELVIN],
+}
+
+impl PackedContact {
+    /// The words of `s`.
+    pub fn of(s: &ContactState) -> Self {
+        let kn = &s.normal.kelvin;
+        let sd = s.shear_displacement;
+        let f = s.shear.force;
+        let mut shear = [[0.0; 4]; 1 + MAX_KELVIN];
+        shear[0] = [f[0], f[1], f[2], 0.0];
+        for (w, u) in shear[1..].iter_mut().zip(&s.shear.kelvin) {
+            *w = [u[0], u[1], u[2], 0.0];
+        }
+        Self {
+            normal: [s.normal.force[0], s.opening, s.max_opening, s.damage],
+            kelvin_normal: [kn[0][0], kn[1][0], kn[2][0], kn[3][0]],
+            shear_displacement: [sd[0], sd[1], sd[2], s.max_shear],
+            shear,
+        }
+    }
+
+    /// The state back; the shear words and `shear_units` shear Kelvin
+    /// displacements only with `shear` (broken is D = 1).
+    pub fn state(&self, shear: bool, shear_units: usize) -> ContactState {
+        let mut s = ContactState::default();
+        let a = self.normal;
+        s.normal.force[0] = a[0];
+        s.opening = a[1];
+        s.max_opening = a[2];
+        s.damage = a[3];
+        s.broken = a[3] >= 1.0;
+        for i in 0..4 {
+            s.normal.kelvin[i][0] = self.kelvin_normal[i];
+        }
+        if shear {
+            let h = &self.shear;
+            s.shear.force = [h[0][0], h[0][1], h[0][2]];
+            for i in 0..shear_units {
+                s.shear.kelvin[i] = [h[1 + i][0], h[1 + i][1], h[1 + i][2]];
+            }
+            let d = self.shear_displacement;
+            s.shear_displacement = [d[0], d[1], d[2]];
+            s.max_shear = d[3];
+        }
+        s
+    }
 }

@@ -1,14 +1,15 @@
 //! The GPU stepper: the CPU reference's step (dem::cpu) as four compute
 //! passes per step — contacts, walls, particles, clock — many steps per
-//! submit, read back only at sample steps through reused staging buffers.
+//! submit, read back only when the run loop asks, through one reused
+//! staging buffer. The buffers are named as in the WGSL, and each pass
+//! binds them by name ([`bind_named`] checks the names against the shader).
 
 use wgpu::util::DeviceExt as _;
 
-use super::layout::{law_table, Params};
+use super::layout::{law_table, PackedContact, Params};
 use super::{pack, shader_source, unpack, Gpu, Precision};
 use crate::dem::{Model, State, WallForces};
 use crate::error::{Error, Result};
-use crate::law::{ContactState, MAX_KELVIN};
 
 /// Workgroup size of the contact and particle passes.
 pub const WORKGROUP: u32 = 64;
@@ -100,26 +101,381 @@ pub fn read_buffer(
     Ok(data)
 }
 
-fn bind(
+/// A bind group of `pipeline` whose bindings are named: `buffers[i]` must
+/// be the WGSL variable at `@binding(i)` of `entry` (checked against the
+/// shader text, so a binding moved in the WGSL fails at set-up, not as a
+/// silently wrong run).
+fn bind_named(
     gpu: &Gpu,
-    p: &wgpu::ComputePipeline,
-    label: &str,
-    buffers: &[&wgpu::Buffer],
-) -> wgpu::BindGroup {
-    let layout = p.get_bind_group_layout(0);
+    pipeline: &wgpu::ComputePipeline,
+    precision: Precision,
+    entry: &str,
+    buffers: &[(&str, &wgpu::Buffer)],
+) -> Result<wgpu::BindGroup> {
+    let src = shader_source(precision, entry);
+    for (i, (name, _)) in buffers.iter().enumerate() {
+        let decl = format!("@binding({i}) var");
+        let found = src
+            .lines()
+            .find(|l| l.contains(&decl))
+            .and_then(|l| l.split('>').nth(1).or(Some(l)))
+            .and_then(|rest| rest.split(':').next())
+            .map(|v| v.trim().trim_start_matches("var").trim().to_string());
+        if found.as_deref() != Some(*name) {
+            return Err(Error::Run(format!(
+                "GPU pass {entry}: binding {i} is `{}` in the WGSL, the host binds `{name}`",
+                found.unwrap_or_default()
+            )));
+        }
+    }
+    let layout = pipeline.get_bind_group_layout(0);
     let entries: Vec<wgpu::BindGroupEntry> = buffers
         .iter()
         .enumerate()
-        .map(|(i, b)| wgpu::BindGroupEntry {
+        .map(|(i, (_, b))| wgpu::BindGroupEntry {
             binding: i as u32,
             resource: b.as_entire_binding(),
         })
         .collect();
-    gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some(label),
+    Ok(gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(entry),
         layout: &layout,
         entries: &entries,
-    })
+    }))
+}
+
+/// vec4 words, one per item, packed at the GPU precision.
+fn vec4s(count: usize, precision: Precision, f: impl Fn(usize) -> [f64; 4]) -> Vec<u8> {
+    let mut v = Vec::with_capacity(count * 4);
+    for i in 0..count {
+        v.extend_from_slice(&f(i));
+    }
+    pack(&v, precision)
+}
+
+/// What the passes read and never write: the model on the GPU.
+struct ModelBuffers {
+    /// The `Params` uniform.
+    params: wgpu::Buffer,
+    /// The law table (`LawRow` per law).
+    laws: wgpu::Buffer,
+    /// Per contact `(i, j, law, 0)`.
+    contact_pair: wgpu::Buffer,
+    /// Per contact `(s, A_c, 1/s, 0)`.
+    contact_geometry: wgpu::Buffer,
+    /// Per contact the reference separation `x_j − x_i` (no large
+    /// absolute coordinates in f32).
+    reference_separation: wgpu::Buffer,
+    /// Per particle the reference centre and the radius.
+    reference_radius: wgpu::Buffer,
+    /// Per particle `(1/m, 1/I, k_bottom, k_top)`.
+    particle_springs: wgpu::Buffer,
+    /// CSR row starts and entries (`SIDE_J` marks the contact's `j`).
+    csr_start: wgpu::Buffer,
+    csr: wgpu::Buffer,
+    /// Particles glued to the top and to the bottom wall.
+    top: wgpu::Buffer,
+    bottom: wgpu::Buffer,
+}
+
+impl ModelBuffers {
+    fn upload(gpu: &Gpu, model: &Model, p: Precision, hist_len: u32) -> Self {
+        let (n, m) = (model.particles(), model.contacts());
+        let pair: Vec<u32> = (0..m)
+            .flat_map(|c| {
+                [
+                    model.pair[c][0],
+                    model.pair[c][1],
+                    u32::from(model.law_of[c]),
+                    0,
+                ]
+            })
+            .collect();
+        let params = Params {
+            dt: model.dt,
+            damping: model.dynamics.damping,
+            velocity: model.velocity,
+            n_contacts: m as u32,
+            n_particles: n as u32,
+            n_top: model.top_particles.len() as u32,
+            n_bottom: model.bottom_particles.len() as u32,
+            hist_len,
+        };
+        Self {
+            params: gpu
+                .device
+                .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("params"),
+                    contents: &params.bytes(p),
+                    usage: wgpu::BufferUsages::UNIFORM,
+                }),
+            laws: storage(gpu, "laws", &pack(&law_table(&model.laws), p)),
+            contact_pair: storage(gpu, "contact_pair", bytemuck::cast_slice(&pair)),
+            contact_geometry: storage(
+                gpu,
+                "contact_geometry",
+                &vec4s(m, p, |c| {
+                    let g = &model.geom[c];
+                    [g.scale, g.area, g.inv_scale, 0.0]
+                }),
+            ),
+            reference_separation: storage(
+                gpu,
+                "reference_separation",
+                &vec4s(m, p, |c| {
+                    let [i, j] = model.pair[c];
+                    let (a, b) = (model.reference[i as usize], model.reference[j as usize]);
+                    [b[0] - a[0], b[1] - a[1], b[2] - a[2], 0.0]
+                }),
+            ),
+            reference_radius: storage(
+                gpu,
+                "reference_radius",
+                &vec4s(n, p, |i| {
+                    let x = model.reference[i];
+                    [x[0], x[1], x[2], model.radius[i]]
+                }),
+            ),
+            particle_springs: storage(
+                gpu,
+                "particle_springs",
+                &vec4s(n, p, |i| {
+                    [
+                        model.inv_mass[i],
+                        model.inv_inertia[i],
+                        model.k_bottom[i],
+                        model.k_top[i],
+                    ]
+                }),
+            ),
+            csr_start: storage(gpu, "csr_start", bytemuck::cast_slice(&model.csr_start)),
+            csr: storage(gpu, "csr", bytemuck::cast_slice(&model.csr)),
+            top: storage(gpu, "top", bytemuck::cast_slice(&model.top_particles)),
+            bottom: storage(gpu, "bottom", bytemuck::cast_slice(&model.bottom_particles)),
+        }
+    }
+}
+
+/// What the passes write: the state on the GPU. Buffers a scene does not
+/// need (no rotation, no shear, no Kelvin units) are 16-byte stubs.
+struct StateBuffers {
+    /// Per particle the displacement from the reference centre.
+    displacement: wgpu::Buffer,
+    /// Per particle the half-step velocity.
+    velocity: wgpu::Buffer,
+    /// Per particle the half-step angular velocity.
+    angular_velocity: wgpu::Buffer,
+    /// Per contact `(F_n, u_n, max u_n, D)`.
+    contact_normal: wgpu::Buffer,
+    /// Per contact the normal Kelvin displacements.
+    kelvin_normal: wgpu::Buffer,
+    /// Per contact `F_s` then the K shear Kelvin displacements.
+    shear_history: wgpu::Buffer,
+    /// Per contact the shear displacement and its largest magnitude.
+    shear_displacement: wgpu::Buffer,
+    /// Per contact the force on i and the arm to i (the gather's input).
+    contact_force: wgpu::Buffer,
+    /// Per contact `n × F` and the arm to j (torques).
+    contact_moment: wgpu::Buffer,
+    /// The wall forces of the last `MAX_STEPS_PER_SUBMIT` steps.
+    wall_force_ring: wgpu::Buffer,
+    /// The step counter (advanced by the clock pass).
+    clock: wgpu::Buffer,
+}
+
+impl StateBuffers {
+    fn upload(gpu: &Gpu, model: &Model, state: &State, p: Precision, k: usize) -> Result<Self> {
+        let (n, m) = (model.particles(), model.contacts());
+        let (shear, rotation) = (model.shear, model.dynamics.rotation);
+        let words: Vec<PackedContact> = state.contacts.iter().map(PackedContact::of).collect();
+        let stub = |label: &str| storage(gpu, label, &[]);
+        let shear_history = if shear {
+            let mut hs = Vec::with_capacity(m * (k + 1) * 4);
+            for w in &words {
+                for h in &w.shear[..=k] {
+                    hs.extend_from_slice(h);
+                }
+            }
+            storage(gpu, "shear_history", &pack(&hs, p))
+        } else {
+            stub("shear_history")
+        };
+        let out_len = m * 4 * p.size();
+        let clock = u32::try_from(state.step)
+            .map_err(|_| Error::Run("GPU clock: more than 2^32 steps".into()))?;
+        Ok(Self {
+            displacement: storage(
+                gpu,
+                "displacement",
+                &vec4s(n, p, |i| {
+                    let (x, x0) = (state.x[i], model.reference[i]);
+                    [x[0] - x0[0], x[1] - x0[1], x[2] - x0[2], 0.0]
+                }),
+            ),
+            velocity: storage(
+                gpu,
+                "velocity",
+                &vec4s(n, p, |i| {
+                    let v = state.v[i];
+                    [v[0], v[1], v[2], 0.0]
+                }),
+            ),
+            angular_velocity: if rotation {
+                storage(
+                    gpu,
+                    "angular_velocity",
+                    &vec4s(n, p, |i| {
+                        let w = state.w[i];
+                        [w[0], w[1], w[2], 0.0]
+                    }),
+                )
+            } else {
+                stub("angular_velocity")
+            },
+            contact_normal: storage(gpu, "contact_normal", &vec4s(m, p, |c| words[c].normal)),
+            kelvin_normal: if k > 0 {
+                storage(
+                    gpu,
+                    "kelvin_normal",
+                    &vec4s(m, p, |c| words[c].kelvin_normal),
+                )
+            } else {
+                stub("kelvin_normal")
+            },
+            shear_history,
+            shear_displacement: if shear {
+                storage(
+                    gpu,
+                    "shear_displacement",
+                    &vec4s(m, p, |c| words[c].shear_displacement),
+                )
+            } else {
+                stub("shear_displacement")
+            },
+            contact_force: storage(gpu, "contact_force", &vec![0u8; out_len]),
+            contact_moment: if rotation {
+                storage(gpu, "contact_moment", &vec![0u8; out_len])
+            } else {
+                stub("contact_moment")
+            },
+            wall_force_ring: storage(
+                gpu,
+                "wall_force_ring",
+                &vec![0u8; MAX_STEPS_PER_SUBMIT as usize * 2 * p.size()],
+            ),
+            clock: storage(gpu, "clock", bytemuck::cast_slice(&[clock, 0, 0, 0])),
+        })
+    }
+}
+
+/// One compute pass of a step: its pipeline, bind group and dispatch size.
+struct Pass {
+    pipeline: wgpu::ComputePipeline,
+    bind_group: wgpu::BindGroup,
+    workgroups: u32,
+}
+
+impl Pass {
+    fn encode(&self, pass: &mut wgpu::ComputePass<'_>) {
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &self.bind_group, &[]);
+        pass.dispatch_workgroups(self.workgroups, 1, 1);
+    }
+}
+
+/// The four passes of a step, in their order: contacts (`contact.wgsl`),
+/// wall forces (`wall.wgsl`, one workgroup), particles (`particle.wgsl`),
+/// the clock (`tick.wgsl`).
+struct StepPasses {
+    contact: Pass,
+    wall: Pass,
+    particle: Pass,
+    clock: Pass,
+}
+
+impl StepPasses {
+    fn new(
+        gpu: &Gpu,
+        p: Precision,
+        constants: &[(&str, f64)],
+        model: &ModelBuffers,
+        state: &StateBuffers,
+        counts: (usize, usize),
+    ) -> Result<Self> {
+        let groups = |count: usize| (count as u32).div_ceil(WORKGROUP).max(1);
+        let (n, m) = counts;
+        let make =
+            |entry: &str, workgroups: u32, buffers: &[(&str, &wgpu::Buffer)]| -> Result<Pass> {
+                let pipeline = pipeline(gpu, p, entry, constants)?;
+                let bind_group = bind_named(gpu, &pipeline, p, entry, buffers)?;
+                Ok(Pass {
+                    pipeline,
+                    bind_group,
+                    workgroups,
+                })
+            };
+        let (mb, sb) = (model, state);
+        Ok(Self {
+            contact: make(
+                "contact",
+                groups(m),
+                &[
+                    ("params", &mb.params),
+                    ("laws", &mb.laws),
+                    ("contact_pair", &mb.contact_pair),
+                    ("contact_geometry", &mb.contact_geometry),
+                    ("reference_separation", &mb.reference_separation),
+                    ("reference_radius", &mb.reference_radius),
+                    ("displacement", &sb.displacement),
+                    ("velocity", &sb.velocity),
+                    ("angular_velocity", &sb.angular_velocity),
+                    ("kelvin_normal", &sb.kelvin_normal),
+                    ("shear_history", &sb.shear_history),
+                    ("contact_normal", &sb.contact_normal),
+                    ("shear_displacement", &sb.shear_displacement),
+                    ("contact_force", &sb.contact_force),
+                    ("contact_moment", &sb.contact_moment),
+                ],
+            )?,
+            wall: make(
+                "wall",
+                1,
+                &[
+                    ("params", &mb.params),
+                    ("clock", &sb.clock),
+                    ("top", &mb.top),
+                    ("bottom", &mb.bottom),
+                    ("particle_springs", &mb.particle_springs),
+                    ("displacement", &sb.displacement),
+                    ("wall_force_ring", &sb.wall_force_ring),
+                ],
+            )?,
+            particle: make(
+                "particle",
+                groups(n),
+                &[
+                    ("params", &mb.params),
+                    ("clock", &sb.clock),
+                    ("csr_start", &mb.csr_start),
+                    ("csr", &mb.csr),
+                    ("contact_force", &sb.contact_force),
+                    ("contact_moment", &sb.contact_moment),
+                    ("particle_springs", &mb.particle_springs),
+                    ("displacement", &sb.displacement),
+                    ("velocity", &sb.velocity),
+                    ("angular_velocity", &sb.angular_velocity),
+                ],
+            )?,
+            clock: make("tick", 1, &[("clock", &sb.clock)])?,
+        })
+    }
+
+    fn encode_step(&self, pass: &mut wgpu::ComputePass<'_>) {
+        self.contact.encode(pass);
+        self.wall.encode(pass);
+        self.particle.encode(pass);
+        self.clock.encode(pass);
+    }
 }
 
 /// The GPU stepper of one model.
@@ -131,19 +487,12 @@ pub struct GpuStepper<'g> {
     pub precision: Precision,
     /// Kelvin units the passes loop over (the largest of the laws).
     pub k: usize,
-    shear: bool,
-    rotation: bool,
     step: u64,
     wall_work: f64,
-    passes: [(wgpu::ComputePipeline, wgpu::BindGroup, u32); 4],
-    disp: wgpu::Buffer,
-    vel: wgpu::Buffer,
-    omega: wgpu::Buffer,
-    hist_n: wgpu::Buffer,
-    hist_s: wgpu::Buffer,
-    aux: wgpu::Buffer,
-    sdisp: wgpu::Buffer,
-    wall_hist: wgpu::Buffer,
+    passes: StepPasses,
+    /// Kept alive for the bind groups.
+    _model_buffers: ModelBuffers,
+    state_buffers: StateBuffers,
     staging: wgpu::Buffer,
     /// The state as last read back, while no step has run since.
     cache: Option<State>,
@@ -159,8 +508,7 @@ impl<'g> GpuStepper<'g> {
                 gpu.info.name
             )));
         }
-        let n = model.particles();
-        let m = model.contacts();
+        let (n, m) = (model.particles(), model.contacts());
         let k = model
             .laws
             .iter()
@@ -168,258 +516,24 @@ impl<'g> GpuStepper<'g> {
             .map(|l| l.gk.n_kelvin)
             .max()
             .unwrap_or(0);
-        let shear = model.shear;
-        let rotation = model.dynamics.rotation;
-        let damping = model.dynamics.damping > 0.0;
         let p = precision;
-        let vec4s = |f: &dyn Fn(usize) -> [f64; 4], count: usize| -> Vec<u8> {
-            let mut v = Vec::with_capacity(count * 4);
-            for i in 0..count {
-                v.extend_from_slice(&f(i));
-            }
-            pack(&v, p)
-        };
-        // Static data.
-        let laws = storage(gpu, "laws", &pack(&law_table(&model.laws), p));
-        let pair: Vec<u32> = (0..m)
-            .flat_map(|c| {
-                [
-                    model.pair[c][0],
-                    model.pair[c][1],
-                    u32::from(model.law_of[c]),
-                    0,
-                ]
-            })
-            .collect();
-        let pair = storage(gpu, "pair", bytemuck::cast_slice(&pair));
-        let geom = storage(
-            gpu,
-            "geom",
-            &vec4s(
-                &|c| {
-                    [
-                        model.geom[c].scale,
-                        model.geom[c].area,
-                        model.geom[c].inv_scale,
-                        0.0,
-                    ]
-                },
-                m,
-            ),
-        );
-        let d0 = storage(
-            gpu,
-            "d0",
-            &vec4s(
-                &|c| {
-                    let [i, j] = model.pair[c];
-                    let (a, b) = (model.reference[i as usize], model.reference[j as usize]);
-                    [b[0] - a[0], b[1] - a[1], b[2] - a[2], 0.0]
-                },
-                m,
-            ),
-        );
-        let x0r = storage(
-            gpu,
-            "x0r",
-            &vec4s(
-                &|i| {
-                    let x = model.reference[i];
-                    [x[0], x[1], x[2], model.radius[i]]
-                },
-                n,
-            ),
-        );
-        let body = storage(
-            gpu,
-            "body",
-            &vec4s(
-                &|i| {
-                    [
-                        model.inv_mass[i],
-                        model.inv_inertia[i],
-                        model.k_bottom[i],
-                        model.k_top[i],
-                    ]
-                },
-                n,
-            ),
-        );
-        let csr_start = storage(gpu, "csr_start", bytemuck::cast_slice(&model.csr_start));
-        let csr = storage(gpu, "csr", bytemuck::cast_slice(&model.csr));
-        let top = storage(gpu, "top", bytemuck::cast_slice(&model.top_particles));
-        let bottom = storage(gpu, "bottom", bytemuck::cast_slice(&model.bottom_particles));
-        // State.
-        let disp = storage(
-            gpu,
-            "disp",
-            &vec4s(
-                &|i| {
-                    let (x, x0) = (state.x[i], model.reference[i]);
-                    [x[0] - x0[0], x[1] - x0[1], x[2] - x0[2], 0.0]
-                },
-                n,
-            ),
-        );
-        let vel = storage(
-            gpu,
-            "vel",
-            &vec4s(
-                &|i| {
-                    let v = state.v[i];
-                    [v[0], v[1], v[2], 0.0]
-                },
-                n,
-            ),
-        );
-        let omega = if rotation {
-            storage(
-                gpu,
-                "omega",
-                &vec4s(
-                    &|i| {
-                        let w = state.w[i];
-                        [w[0], w[1], w[2], 0.0]
-                    },
-                    n,
-                ),
-            )
-        } else {
-            storage(gpu, "omega", &[])
-        };
-        let cs = &state.contacts;
-        let aux = storage(
-            gpu,
-            "aux",
-            &vec4s(
-                &|c| {
-                    [
-                        cs[c].normal.force[0],
-                        cs[c].opening,
-                        cs[c].max_opening,
-                        cs[c].damage,
-                    ]
-                },
-                m,
-            ),
-        );
-        let hist_n = if k > 0 {
-            storage(
-                gpu,
-                "hist_n",
-                &vec4s(
-                    &|c| {
-                        let h = &cs[c].normal.kelvin;
-                        [h[0][0], h[1][0], h[2][0], h[3][0]]
-                    },
-                    m,
-                ),
-            )
-        } else {
-            storage(gpu, "hist_n", &[])
-        };
-        let (hist_s, sdisp) = if shear {
-            let mut hs = Vec::with_capacity(m * (k + 1) * 4);
-            for c in cs.iter() {
-                let f = c.shear.force;
-                hs.extend_from_slice(&[f[0], f[1], f[2], 0.0]);
-                for i in 0..k {
-                    let u = c.shear.kelvin[i];
-                    hs.extend_from_slice(&[u[0], u[1], u[2], 0.0]);
-                }
-            }
-            (
-                storage(gpu, "hist_s", &pack(&hs, p)),
-                storage(
-                    gpu,
-                    "sdisp",
-                    &vec4s(
-                        &|c| {
-                            let s = cs[c].shear_displacement;
-                            [s[0], s[1], s[2], cs[c].max_shear]
-                        },
-                        m,
-                    ),
-                ),
-            )
-        } else {
-            (storage(gpu, "hist_s", &[]), storage(gpu, "sdisp", &[]))
-        };
-        let out_len = m * 4 * p.size();
-        let fo = storage(gpu, "fo", &vec![0u8; out_len]);
-        let nf = if rotation {
-            storage(gpu, "nf", &vec![0u8; out_len])
-        } else {
-            storage(gpu, "nf", &[])
-        };
-        let hist_len = MAX_STEPS_PER_SUBMIT;
-        let wall_hist = storage(
-            gpu,
-            "wall_hist",
-            &vec![0u8; hist_len as usize * 2 * p.size()],
-        );
-        let clock_init = u32::try_from(state.step)
-            .map_err(|_| Error::Run("GPU clock: more than 2^32 steps".into()))?;
-        let clock = storage(gpu, "clock", bytemuck::cast_slice(&[clock_init, 0, 0, 0]));
-        let params = Params {
-            dt: model.dt,
-            damping: model.dynamics.damping,
-            velocity: model.velocity,
-            n_contacts: m as u32,
-            n_particles: n as u32,
-            n_top: model.top_particles.len() as u32,
-            n_bottom: model.bottom_particles.len() as u32,
-            hist_len,
-        };
-        let params = gpu
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("params"),
-                contents: &params.bytes(p),
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
+        let model_buffers = ModelBuffers::upload(gpu, &model, p, MAX_STEPS_PER_SUBMIT);
+        let state_buffers = StateBuffers::upload(gpu, &model, state, p, k)?;
         let b = |v: bool| if v { 1.0 } else { 0.0 };
         let constants = [
             ("K", k as f64),
-            ("SHEAR", b(shear)),
-            ("ROTATION", b(rotation)),
-            ("DAMPING", b(damping)),
+            ("SHEAR", b(model.shear)),
+            ("ROTATION", b(model.dynamics.rotation)),
+            ("DAMPING", b(model.dynamics.damping > 0.0)),
             ("WG", f64::from(WORKGROUP)),
         ];
-        let pc = pipeline(gpu, p, "contact", &constants)?;
-        let pp = pipeline(gpu, p, "particle", &constants)?;
-        let pw = pipeline(gpu, p, "wall", &constants)?;
-        let pt = pipeline(gpu, p, "tick", &constants)?;
-        let bc = bind(
-            gpu,
-            &pc,
-            "contact",
-            &[
-                &params, &laws, &pair, &geom, &d0, &x0r, &disp, &vel, &omega, &hist_n, &hist_s,
-                &aux, &sdisp, &fo, &nf,
-            ],
-        );
-        let bp = bind(
-            gpu,
-            &pp,
-            "particle",
-            &[
-                &params, &clock, &csr_start, &csr, &fo, &nf, &body, &disp, &vel, &omega,
-            ],
-        );
-        let bw = bind(
-            gpu,
-            &pw,
-            "wall",
-            &[&params, &clock, &top, &bottom, &body, &disp, &wall_hist],
-        );
-        let bt = bind(gpu, &pt, "tick", &[&clock]);
-        let groups = |count: usize| (count as u32).div_ceil(WORKGROUP).max(1);
+        let passes = StepPasses::new(gpu, p, &constants, &model_buffers, &state_buffers, (n, m))?;
+        // One staging buffer for every read-back: the largest buffer.
         let largest = [
             m * (k + 1) * 4 * p.size(),
             n * 4 * p.size(),
             m * 4 * p.size(),
-            hist_len as usize * 2 * p.size(),
+            MAX_STEPS_PER_SUBMIT as usize * 2 * p.size(),
         ]
         .into_iter()
         .max()
@@ -435,24 +549,11 @@ impl<'g> GpuStepper<'g> {
             gpu,
             precision: p,
             k,
-            shear,
-            rotation,
             step: state.step,
             wall_work: state.wall_work,
-            passes: [
-                (pc, bc, groups(m)),
-                (pw, bw, 1),
-                (pp, bp, groups(n)),
-                (pt, bt, 1),
-            ],
-            disp,
-            vel,
-            omega,
-            hist_n,
-            hist_s,
-            aux,
-            sdisp,
-            wall_hist,
+            passes,
+            _model_buffers: model_buffers,
+            state_buffers,
             staging,
             model,
             cache: None,
@@ -483,17 +584,18 @@ impl<'g> GpuStepper<'g> {
                     timestamp_writes: None,
                 });
                 for _ in 0..k {
-                    for (p, b, g) in &self.passes {
-                        pass.set_pipeline(p);
-                        pass.set_bind_group(0, b, &[]);
-                        pass.dispatch_workgroups(*g, 1, 1);
-                    }
+                    self.passes.encode_step(&mut pass);
                 }
             }
             self.gpu.queue.submit([enc.finish()]);
             let size = (MAX_STEPS_PER_SUBMIT as usize * 2 * self.precision.size()) as u64;
             let ring = unpack(
-                &read_buffer(self.gpu, &self.wall_hist, &self.staging, size)?,
+                &read_buffer(
+                    self.gpu,
+                    &self.state_buffers.wall_force_ring,
+                    &self.staging,
+                    size,
+                )?,
                 self.precision,
             );
             let len = u64::from(MAX_STEPS_PER_SUBMIT);
@@ -524,76 +626,62 @@ impl<'g> GpuStepper<'g> {
             .collect())
     }
 
-    /// The damage of every contact (sample steps).
-    pub fn read_damage(&self) -> Result<Vec<f64>> {
-        Ok(self
-            .read_vec4(&self.aux, self.model.contacts())?
-            .iter()
-            .map(|a| a[3])
-            .collect())
-    }
-
     /// The whole state, in the CPU reference's form.
-    #[allow(clippy::needless_range_loop)]
     pub fn read_state(&self) -> Result<State> {
         let n = self.model.particles();
         let m = self.model.contacts();
-        let disp = self.read_vec4(&self.disp, n)?;
-        let vel = self.read_vec4(&self.vel, n)?;
-        let omega = if self.rotation {
-            self.read_vec4(&self.omega, n)?
+        let (shear, rotation, k) = (self.model.shear, self.model.dynamics.rotation, self.k);
+        let sb = &self.state_buffers;
+        let displacement = self.read_vec4(&sb.displacement, n)?;
+        let velocity = self.read_vec4(&sb.velocity, n)?;
+        let angular_velocity = if rotation {
+            self.read_vec4(&sb.angular_velocity, n)?
         } else {
             vec![[0.0; 4]; n]
         };
-        let aux = self.read_vec4(&self.aux, m)?;
-        let hist_n = if self.k > 0 {
-            self.read_vec4(&self.hist_n, m)?
+        let normal = self.read_vec4(&sb.contact_normal, m)?;
+        let kelvin_normal = if k > 0 {
+            self.read_vec4(&sb.kelvin_normal, m)?
         } else {
             vec![[0.0; 4]; m]
         };
-        let (hist_s, sdisp) = if self.shear {
+        let (shear_history, shear_displacement) = if shear {
             (
-                self.read_vec4(&self.hist_s, m * (self.k + 1))?,
-                self.read_vec4(&self.sdisp, m)?,
+                self.read_vec4(&sb.shear_history, m * (k + 1))?,
+                self.read_vec4(&sb.shear_displacement, m)?,
             )
         } else {
             (Vec::new(), vec![[0.0; 4]; m])
         };
         let x = (0..n)
             .map(|i| {
-                let x0 = self.model.reference[i];
-                [x0[0] + disp[i][0], x0[1] + disp[i][1], x0[2] + disp[i][2]]
+                let (x0, u) = (self.model.reference[i], displacement[i]);
+                [x0[0] + u[0], x0[1] + u[1], x0[2] + u[2]]
             })
             .collect();
         let contacts = (0..m)
             .map(|c| {
-                let mut s = ContactState::default();
-                s.normal.force[0] = aux[c][0];
-                s.opening = aux[c][1];
-                s.max_opening = aux[c][2];
-                s.damage = aux[c][3];
-                s.broken = aux[c][3] >= 1.0;
-                for i in 0..MAX_KELVIN.min(4) {
-                    s.normal.kelvin[i][0] = hist_n[c][i];
+                let mut w = PackedContact {
+                    normal: normal[c],
+                    kelvin_normal: kelvin_normal[c],
+                    shear_displacement: shear_displacement[c],
+                    ..Default::default()
+                };
+                if shear {
+                    let base = c * (k + 1);
+                    w.shear[..=k].copy_from_slice(&shear_history[base..=base + k]);
                 }
-                if self.shear {
-                    let base = c * (self.k + 1);
-                    s.shear.force = [hist_s[base][0], hist_s[base][1], hist_s[base][2]];
-                    for i in 0..self.k {
-                        let h = hist_s[base + 1 + i];
-                        s.shear.kelvin[i] = [h[0], h[1], h[2]];
-                    }
-                    s.shear_displacement = [sdisp[c][0], sdisp[c][1], sdisp[c][2]];
-                    s.max_shear = sdisp[c][3];
-                }
-                s
+                w.state(shear, k)
             })
             .collect();
         Ok(State {
             step: self.step,
             x,
-            v: vel.iter().map(|v| [v[0], v[1], v[2]]).collect(),
-            w: omega.iter().map(|w| [w[0], w[1], w[2]]).collect(),
+            v: velocity.iter().map(|v| [v[0], v[1], v[2]]).collect(),
+            w: angular_velocity
+                .iter()
+                .map(|w| [w[0], w[1], w[2]])
+                .collect(),
             contacts,
             wall_work: self.wall_work,
         })

@@ -27,6 +27,7 @@ runs() {
             "${small[@]}" --set time.end_strain=0.004
     fi
     "$bin" specimen --vtk --out specimen "$root/scenarios/studies/small_notched_gk_bilinear.toml" >/dev/null
+    "$bin" specimen --out mixture "$root/scenarios/paper/mixture/case1_gk_brittle_brm.toml" >/dev/null
     find . -name '*.json' | while read -r f; do
         python3 - "$f" <<'PY'
 import json, sys

@@ -4,7 +4,7 @@
 // `sample_every` steps. CPU mirror: run::two_particle.
 
 @group(0) @binding(0) var<storage, read> laws: array<LawRow>;
-@group(0) @binding(1) var<storage, read> geo: array<vec4<real>>;
+@group(0) @binding(1) var<storage, read> contact_setup: array<vec4<real>>;
 @group(0) @binding(2) var<storage, read_write> state: array<vec4<real>>;
 @group(0) @binding(3) var<storage, read_write> control: array<u32>;
 @group(0) @binding(4) var<storage, read_write> peak: array<real>;
@@ -18,8 +18,8 @@ fn main() {
     // control: total steps, sample interval, steps done, break step, peak step.
     let total = control[0];
     let every = control[1];
-    let g = geo[0];
-    let du = geo[1].x;
+    let g = contact_setup[0];
+    let du = contact_setup[1].x;
     let law = load_law(0u);
     var st = unpack_contact_state(state[0], state[1]);
     let comp = state[2];

@@ -105,7 +105,7 @@ pub fn read_buffer(
 /// be the WGSL variable at `@binding(i)` of `entry` (checked against the
 /// shader text, so a binding moved in the WGSL fails at set-up, not as a
 /// silently wrong run).
-fn bind_named(
+pub(super) fn bind_named(
     gpu: &Gpu,
     pipeline: &wgpu::ComputePipeline,
     precision: Precision,

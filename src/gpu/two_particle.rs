@@ -1,7 +1,7 @@
 //! The two-particle test (§4) on the GPU (`shaders/two_particle.wgsl`).
 
 use super::layout::law_table;
-use super::stepper::{pipeline, read_buffer, storage};
+use super::stepper::{bind_named, pipeline, read_buffer, storage};
 use super::{pack, unpack, Gpu, Precision};
 use crate::error::{Error, Result};
 use crate::law::{ContactGeometry, ContactLaw};
@@ -25,6 +25,60 @@ pub struct GpuTwoParticle {
     pub last: (f64, f64),
 }
 
+/// The buffers of the two-particle pass, named as in two_particle.wgsl.
+struct Buffers {
+    laws: wgpu::Buffer,
+    /// `(s, A_c, 1/s, 0)` and `(Δu, 0, 0, 0)`.
+    contact_setup: wgpu::Buffer,
+    /// The contact's packed state and its f32 compensations.
+    state: wgpu::Buffer,
+    /// Total steps, sample interval, steps done, break step, peak step.
+    control: wgpu::Buffer,
+    peak: wgpu::Buffer,
+    samples: wgpu::Buffer,
+}
+
+impl Buffers {
+    fn upload(
+        gpu: &Gpu,
+        p: Precision,
+        law: &ContactLaw,
+        geom: &ContactGeometry,
+        du: f64,
+        [total32, every]: [u32; 2],
+        n_samples: usize,
+    ) -> Self {
+        Buffers {
+            laws: storage(gpu, "laws", &pack(&law_table(&[Some(*law)]), p)),
+            contact_setup: storage(
+                gpu,
+                "contact_setup",
+                &pack(
+                    &[
+                        geom.scale,
+                        geom.area,
+                        geom.inv_scale,
+                        0.0,
+                        du,
+                        0.0,
+                        0.0,
+                        0.0,
+                    ],
+                    p,
+                ),
+            ),
+            state: storage(gpu, "state", &pack(&[0.0; 16], p)),
+            control: storage(
+                gpu,
+                "control",
+                bytemuck::cast_slice(&[total32, every, 0, u32::MAX, 0, 0, 0, 0]),
+            ),
+            peak: storage(gpu, "peak", &pack(&[0.0; 4], p)),
+            samples: storage(gpu, "samples", &pack(&vec![0.0; 2 * n_samples], p)),
+        }
+    }
+}
+
 /// Run `total` steps of opening `du` (m) on one contact of `law`.
 pub fn run(
     gpu: &Gpu,
@@ -45,96 +99,50 @@ pub fn run(
         ("CHUNK", f64::from(CHUNK)),
     ];
     let pl = pipeline(gpu, p, "two_particle", &constants)?;
-    let laws = storage(gpu, "laws", &pack(&law_table(&[Some(*law)]), p));
-    let geo = storage(
-        gpu,
-        "geo",
-        &pack(
-            &[
-                geom.scale,
-                geom.area,
-                geom.inv_scale,
-                0.0,
-                du,
-                0.0,
-                0.0,
-                0.0,
-            ],
-            p,
-        ),
-    );
-    let state = storage(gpu, "state", &pack(&[0.0; 16], p));
-    let ctl = storage(
-        gpu,
-        "ctl",
-        bytemuck::cast_slice(&[total32, every, 0, u32::MAX, 0, 0, 0, 0]),
-    );
-    let peak = storage(gpu, "peak", &pack(&[0.0; 4], p));
     let n_samples = (total / sample_every.max(1) + 2) as usize;
-    let samples = storage(gpu, "samples", &pack(&vec![0.0; 2 * n_samples], p));
-    let layout = pl.get_bind_group_layout(0);
-    let bufs = [&laws, &geo, &state, &ctl, &peak, &samples];
-    let entries: Vec<wgpu::BindGroupEntry> = bufs
-        .iter()
-        .enumerate()
-        .map(|(i, b)| wgpu::BindGroupEntry {
-            binding: i as u32,
-            resource: b.as_entire_binding(),
-        })
-        .collect();
-    let group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("two_particle"),
-        layout: &layout,
-        entries: &entries,
-    });
+    let b = Buffers::upload(gpu, p, law, geom, du, [total32, every], n_samples);
+    let group = bind_named(
+        gpu,
+        &pl,
+        p,
+        "two_particle",
+        &[
+            ("laws", &b.laws),
+            ("contact_setup", &b.contact_setup),
+            ("state", &b.state),
+            ("control", &b.control),
+            ("peak", &b.peak),
+            ("samples", &b.samples),
+        ],
+    )?;
     let staging = gpu.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("two_particle staging"),
         size: (2 * n_samples * p.size()).max(64) as u64,
         usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
-    let read_ctl = || -> Result<Vec<u32>> {
-        let b = read_buffer(gpu, &ctl, &staging, 32)?;
-        Ok(bytemuck::cast_slice::<u8, u32>(&b).to_vec())
+    let read_control = || -> Result<Vec<u32>> {
+        let bytes = read_buffer(gpu, &b.control, &staging, 32)?;
+        Ok(bytemuck::cast_slice::<u8, u32>(&bytes).to_vec())
     };
     // Dispatch in batches; check the counters between them.
-    let per_submit = 16u64;
     loop {
-        let mut enc = gpu
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("two_particle"),
-            });
-        {
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("two_particle"),
-                timestamp_writes: None,
-            });
-            pass.set_pipeline(&pl);
-            pass.set_bind_group(0, &group, &[]);
-            for _ in 0..per_submit {
-                pass.dispatch_workgroups(1, 1, 1);
-            }
-        }
-        gpu.queue.submit([enc.finish()]);
-        let c = read_ctl()?;
+        dispatch(gpu, &pl, &group, 16);
+        let c = read_control()?;
         if c[2] >= total32 || c[3] != u32::MAX {
             break;
         }
     }
-    let c = read_ctl()?;
-    let pk = unpack(
-        &read_buffer(gpu, &peak, &staging, (4 * p.size()) as u64)?,
-        p,
-    );
-    let st = unpack(
-        &read_buffer(gpu, &state, &staging, (8 * p.size()) as u64)?,
-        p,
-    );
-    let sm = unpack(
-        &read_buffer(gpu, &samples, &staging, (2 * n_samples * p.size()) as u64)?,
-        p,
-    );
+    let c = read_control()?;
+    let read = |buf: &wgpu::Buffer, reals: usize| -> Result<Vec<f64>> {
+        Ok(unpack(
+            &read_buffer(gpu, buf, &staging, (reals * p.size()) as u64)?,
+            p,
+        ))
+    };
+    let pk = read(&b.peak, 4)?;
+    let st = read(&b.state, 8)?;
+    let sm = read(&b.samples, 2 * n_samples)?;
     let steps = u64::from(c[2]);
     let samples = (1..=steps / sample_every.max(1))
         .map(|k| {
@@ -149,4 +157,25 @@ pub fn run(
         samples,
         last: (st[0] / geom.area, st[3]),
     })
+}
+
+/// `dispatches` dispatches of the one-invocation pass in one submit.
+fn dispatch(gpu: &Gpu, pl: &wgpu::ComputePipeline, group: &wgpu::BindGroup, dispatches: u32) {
+    let mut enc = gpu
+        .device
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("two_particle"),
+        });
+    {
+        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("two_particle"),
+            timestamp_writes: None,
+        });
+        pass.set_pipeline(pl);
+        pass.set_bind_group(0, group, &[]);
+        for _ in 0..dispatches {
+            pass.dispatch_workgroups(1, 1, 1);
+        }
+    }
+    gpu.queue.submit([enc.finish()]);
 }

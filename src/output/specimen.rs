@@ -253,36 +253,95 @@ fn curves(
     Ok(())
 }
 
+/// The axis ranges of the curves: strain (%), stress (MPa), damage (%).
+struct CurveRanges {
+    x_max: f64,
+    y_min: f64,
+    y_max: f64,
+    d_top: f64,
+}
+
+impl CurveRanges {
+    fn of(samples: &[SpecimenSample]) -> Self {
+        let x_max = samples
+            .iter()
+            .map(|s| s.strain * 100.0)
+            .fold(0.0, f64::max)
+            .max(1e-9)
+            * 1.02;
+        let y_max = samples
+            .iter()
+            .map(|s| s.stress_net_pa.max(s.stress_gross_pa) / 1e6)
+            .fold(0.0, f64::max)
+            .max(1e-9)
+            * 1.1;
+        let y_min = samples
+            .iter()
+            .map(|s| s.stress_gross_pa.min(s.stress_net_pa) / 1e6)
+            .fold(0.0, f64::min);
+        let d_max = samples
+            .iter()
+            .flat_map(|s| s.damage.iter().copied().chain([s.damage_notch_zone]))
+            .fold(0.0, f64::max);
+        let d_top = if d_max > 0.0 {
+            (d_max * 100.0 * 1.1).min(105.0)
+        } else {
+            1.0
+        };
+        Self {
+            x_max,
+            y_min,
+            y_max,
+            d_top,
+        }
+    }
+}
+
+/// A damage curve: palette index, name, (strain %, damage %) points.
+type DamageSeries = (usize, &'static str, Vec<(f64, f64)>);
+
+/// The damage curves to draw (%, against strain %): by contact type, all,
+/// and the notch zone; types with no damage left out ("all" always drawn).
+fn damage_series(samples: &[SpecimenSample]) -> Vec<DamageSeries> {
+    let names = [
+        "aggregate–aggregate",
+        "aggregate–mastic",
+        "mastic–mastic",
+        "all",
+        "notch zone",
+    ];
+    let mut out = Vec::new();
+    for (k, name) in names.iter().enumerate() {
+        let series: Vec<(f64, f64)> = samples
+            .iter()
+            .map(|s| {
+                let d = if k < 4 {
+                    s.damage[k]
+                } else {
+                    s.damage_notch_zone
+                };
+                (s.strain * 100.0, d * 100.0)
+            })
+            .collect();
+        if series.iter().all(|p| p.1 == 0.0) && k != crate::dem::DAMAGE_ALL {
+            continue;
+        }
+        out.push((k, *name, series));
+    }
+    out
+}
+
 fn draw_curves<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     title: &str,
     samples: &[SpecimenSample],
 ) -> DrawResult<DB> {
-    let x_max = samples
-        .iter()
-        .map(|s| s.strain * 100.0)
-        .fold(0.0, f64::max)
-        .max(1e-9)
-        * 1.02;
-    let y_max = samples
-        .iter()
-        .map(|s| s.stress_net_pa.max(s.stress_gross_pa) / 1e6)
-        .fold(0.0, f64::max)
-        .max(1e-9)
-        * 1.1;
-    let y_min = samples
-        .iter()
-        .map(|s| s.stress_gross_pa.min(s.stress_net_pa) / 1e6)
-        .fold(0.0, f64::min);
-    let d_max = samples
-        .iter()
-        .flat_map(|s| s.damage.iter().copied().chain([s.damage_notch_zone]))
-        .fold(0.0, f64::max);
-    let d_top = if d_max > 0.0 {
-        (d_max * 100.0 * 1.1).min(105.0)
-    } else {
-        1.0
-    };
+    let CurveRanges {
+        x_max,
+        y_min,
+        y_max,
+        d_top,
+    } = CurveRanges::of(samples);
     let mut chart = ChartBuilder::on(area)
         .caption(title, (FONT, 22))
         .margin(14)
@@ -325,28 +384,7 @@ fn draw_curves<DB: DrawingBackend>(
         ))?
         .label("stress, net section")
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], grey.stroke_width(1)));
-    let names = [
-        "aggregate–aggregate",
-        "aggregate–mastic",
-        "mastic–mastic",
-        "all",
-        "notch zone",
-    ];
-    for (k, name) in names.iter().enumerate() {
-        let series: Vec<(f64, f64)> = samples
-            .iter()
-            .map(|s| {
-                let d = if k < 4 {
-                    s.damage[k]
-                } else {
-                    s.damage_notch_zone
-                };
-                (s.strain * 100.0, d * 100.0)
-            })
-            .collect();
-        if series.iter().all(|p| p.1 == 0.0) && k != 3 {
-            continue;
-        }
+    for (k, name, series) in damage_series(samples) {
         let colour = PALETTE[k % PALETTE.len()];
         chart
             .draw_secondary_series(DashedLineSeries::new(series, 6, 4, colour.stroke_width(2)))?

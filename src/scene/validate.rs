@@ -601,34 +601,7 @@ fn specimen_spec(cx: &Ctx, sp: RawSpecimen) -> Result<SpecimenSpec> {
         ));
     }
     let vbox = size[0] * size[1] * size[2];
-    let lattice_spacing = match (sp.kind, sp.lattice_spacing) {
-        (SpecimenKind::Lattice, Some(d)) => {
-            let d = cx.positive("specimen.lattice_spacing", d.si)?;
-            for (axis, &len) in ["width", "thickness", "height"].iter().zip(&size) {
-                let n = len / d;
-                if n < 0.999 || (n - n.round()).abs() > 1e-6 * n {
-                    return Err(cx.err(
-                        format!("specimen.{axis}"),
-                        format!("{len} m is not a whole number of lattice spacings ({d} m)"),
-                    ));
-                }
-            }
-            Some(d)
-        }
-        (SpecimenKind::Lattice, None) => {
-            return Err(cx.err(
-                "specimen.lattice_spacing",
-                "missing: a lattice specimen needs its spacing",
-            ))
-        }
-        (_, Some(_)) => {
-            return Err(cx.err(
-                "specimen.lattice_spacing",
-                "only a kind = \"lattice\" specimen has a lattice spacing",
-            ))
-        }
-        (_, None) => None,
-    };
+    let lattice_spacing = lattice_spacing(cx, &sp, &size)?;
     let mastic_volume = match (sp.kind, sp.mastic_volume) {
         (_, Some(v)) => cx.positive("specimen.mastic_volume", v.si)?,
         (SpecimenKind::Mastic | SpecimenKind::Lattice, None) => vbox,
@@ -639,33 +612,7 @@ fn specimen_spec(cx: &Ctx, sp: RawSpecimen) -> Result<SpecimenSpec> {
             ))
         }
     };
-    let mut aggregates = Vec::new();
-    for (i, a) in sp.aggregate.iter().enumerate() {
-        let key = format!("specimen.aggregate[{i}]");
-        if a.count < 1 {
-            return Err(cx.err(
-                format!("{key}.count"),
-                format!("must be at least 1, got {}", a.count),
-            ));
-        }
-        cx.positive(&format!("{key}.sieve"), a.sieve.si)?;
-        let v = cx.positive(&format!("{key}.volume"), a.volume.si)? / a.count as f64;
-        // The diameter of a sphere of the class's mean volume.
-        aggregates.push(((6.0 * v / std::f64::consts::PI).cbrt(), a.count as usize));
-    }
-    if sp.kind == SpecimenKind::Mixture && aggregates.is_empty() {
-        return Err(cx.err(
-            "specimen.aggregate",
-            "missing: a mixture needs [[specimen.aggregate]] classes (Table 5)",
-        ));
-    }
-    if sp.kind == SpecimenKind::Mastic && !aggregates.is_empty() {
-        return Err(cx.err(
-            "specimen.aggregate",
-            "a mastic specimen has no aggregates: use kind = \"mixture\"",
-        ));
-    }
-    aggregates.sort_by(|a, b| b.0.total_cmp(&a.0));
+    let aggregates = aggregate_classes(cx, &sp)?;
     // A lattice is a verification set-up: no notches unless asked.
     let default_notch = if sp.kind == SpecimenKind::Lattice {
         0.0
@@ -717,6 +664,71 @@ fn specimen_spec(cx: &Ctx, sp: RawSpecimen) -> Result<SpecimenSpec> {
     Ok(spec)
 }
 
+/// The spacing of a lattice specimen: whole cells along every side.
+fn lattice_spacing(cx: &Ctx, sp: &RawSpecimen, size: &[f64; 3]) -> Result<Option<f64>> {
+    Ok(match (sp.kind, sp.lattice_spacing) {
+        (SpecimenKind::Lattice, Some(d)) => {
+            let d = cx.positive("specimen.lattice_spacing", d.si)?;
+            for (axis, &len) in ["width", "thickness", "height"].iter().zip(size) {
+                let n = len / d;
+                if n < 0.999 || (n - n.round()).abs() > 1e-6 * n {
+                    return Err(cx.err(
+                        format!("specimen.{axis}"),
+                        format!("{len} m is not a whole number of lattice spacings ({d} m)"),
+                    ));
+                }
+            }
+            Some(d)
+        }
+        (SpecimenKind::Lattice, None) => {
+            return Err(cx.err(
+                "specimen.lattice_spacing",
+                "missing: a lattice specimen needs its spacing",
+            ))
+        }
+        (_, Some(_)) => {
+            return Err(cx.err(
+                "specimen.lattice_spacing",
+                "only a kind = \"lattice\" specimen has a lattice spacing",
+            ))
+        }
+        (_, None) => None,
+    })
+}
+
+/// Table 5's aggregate classes as (diameter of the class's mean volume, m;
+/// count), largest first; a mixture needs them, a mastic has none.
+fn aggregate_classes(cx: &Ctx, sp: &RawSpecimen) -> Result<Vec<(f64, usize)>> {
+    let mut aggregates = Vec::new();
+    for (i, a) in sp.aggregate.iter().enumerate() {
+        let key = format!("specimen.aggregate[{i}]");
+        if a.count < 1 {
+            return Err(cx.err(
+                format!("{key}.count"),
+                format!("must be at least 1, got {}", a.count),
+            ));
+        }
+        cx.positive(&format!("{key}.sieve"), a.sieve.si)?;
+        let v = cx.positive(&format!("{key}.volume"), a.volume.si)? / a.count as f64;
+        // The diameter of a sphere of the class's mean volume.
+        aggregates.push(((6.0 * v / std::f64::consts::PI).cbrt(), a.count as usize));
+    }
+    if sp.kind == SpecimenKind::Mixture && aggregates.is_empty() {
+        return Err(cx.err(
+            "specimen.aggregate",
+            "missing: a mixture needs [[specimen.aggregate]] classes (Table 5)",
+        ));
+    }
+    if sp.kind == SpecimenKind::Mastic && !aggregates.is_empty() {
+        return Err(cx.err(
+            "specimen.aggregate",
+            "a mastic specimen has no aggregates: use kind = \"mixture\"",
+        ));
+    }
+    aggregates.sort_by(|a, b| b.0.total_cmp(&a.0));
+    Ok(aggregates)
+}
+
 fn spring_dashpot(
     cx: &Ctx,
     key: &str,
@@ -739,7 +751,6 @@ fn spring_dashpot(
 
 fn contact_model(cx: &Ctx, key: &str, m: RawContactModel) -> Result<ContactModel> {
     let kind: LawKind = m.law.into();
-    let is_gk = matches!(m.law, RawLaw::Gk | RawLaw::GkBrittle | RawLaw::GkBilinear);
     let k = |field: &str| format!("{key}.{field}");
     let adjustment = cx.positive(&k("adjustment"), m.adjustment.map_or(1.0, |a| a.0))?;
     let default_alpha = if kind == LawKind::Wall {
@@ -758,7 +769,28 @@ fn contact_model(cx: &Ctx, key: &str, m: RawContactModel) -> Result<ContactModel
         ));
     }
     let friction = cx.non_negative(&k("friction"), m.friction.map_or(DEFAULT_FRICTION, |f| f.0))?;
-    let gk = if is_gk {
+    let gk = viscoelastic(cx, key, &m, kind)?;
+    let strength = strength(cx, key, &m, kind, shear_ratio, friction)?;
+    let energy = fracture_energy(cx, key, &m, kind, shear_ratio)?;
+    Ok(ContactModel {
+        modulus_is_default: kind == LawKind::Wall && m.modulus.is_none(),
+        kind,
+        scheme: m.scheme,
+        adjustment,
+        shear_ratio,
+        gk,
+        strength,
+        energy,
+        friction,
+    })
+}
+
+/// The GK parameters of a GK law (`maxwell` and `kelvin`), or the
+/// modulus of an elastic one.
+fn viscoelastic(cx: &Ctx, key: &str, m: &RawContactModel, kind: LawKind) -> Result<GkParameters> {
+    let k = |field: &str| format!("{key}.{field}");
+    let is_gk = matches!(m.law, RawLaw::Gk | RawLaw::GkBrittle | RawLaw::GkBilinear);
+    Ok(if is_gk {
         if m.modulus.is_some() {
             return Err(cx.err(
                 k("modulus"),
@@ -812,12 +844,24 @@ fn contact_model(cx: &Ctx, key: &str, m: RawContactModel) -> Result<ContactModel
                 ))
             }
         }
-    };
+    })
+}
+
+/// σ_t and τ of a law that can break, refused on one that cannot.
+fn strength(
+    cx: &Ctx,
+    key: &str,
+    m: &RawContactModel,
+    kind: LawKind,
+    shear_ratio: f64,
+    friction: f64,
+) -> Result<Option<Strength>> {
+    let k = |field: &str| format!("{key}.{field}");
     let damaging = matches!(
         kind,
         LawKind::GkBrittle | LawKind::GkBilinear | LawKind::Brm | LawKind::Bsm
     );
-    let strength = if damaging {
+    Ok(if damaging {
         let t = m.tensile_strength.ok_or_else(|| {
             cx.err(
                 k("tensile_strength"),
@@ -856,9 +900,20 @@ fn contact_model(cx: &Ctx, key: &str, m: RawContactModel) -> Result<ContactModel
             }
         }
         None
-    };
+    })
+}
+
+/// G_I and G_II of a softening law, refused on one that does not soften.
+fn fracture_energy(
+    cx: &Ctx,
+    key: &str,
+    m: &RawContactModel,
+    kind: LawKind,
+    shear_ratio: f64,
+) -> Result<Option<FractureEnergy>> {
+    let k = |field: &str| format!("{key}.{field}");
     let softening = matches!(kind, LawKind::GkBilinear | LawKind::Bsm);
-    let energy = if softening {
+    Ok(if softening {
         let gi = m.fracture_energy_mode_i.ok_or_else(|| {
             cx.err(
                 k("fracture_energy_mode_i"),
@@ -896,16 +951,5 @@ fn contact_model(cx: &Ctx, key: &str, m: RawContactModel) -> Result<ContactModel
             }
         }
         None
-    };
-    Ok(ContactModel {
-        modulus_is_default: kind == LawKind::Wall && m.modulus.is_none(),
-        kind,
-        scheme: m.scheme,
-        adjustment,
-        shear_ratio,
-        gk,
-        strength,
-        energy,
-        friction,
     })
 }

@@ -265,6 +265,72 @@ fn assemble(
     let n = p.centres.len();
     let vbox = spec.size[0] * spec.size[1] * spec.size[2];
     let vsum: f64 = tess.volumes.iter().sum();
+    let faces = shared_faces(tess);
+    let (new_index, keep, empty) = kept_particles(spec, &p, tess);
+    let removed = n - keep.len() - empty;
+    let (contacts, overlap_sum, overlap_max) = contact_list(spec, &p, &faces.faces, &new_index);
+    let walls = wall_contacts(spec, &p, tess, &keep, &new_index);
+    let centres: Vec<[f64; 3]> = keep.iter().map(|&i| p.centres[i]).collect();
+    let radii: Vec<f64> = keep.iter().map(|&i| p.radii[i]).collect();
+    let phases: Vec<Phase> = keep.iter().map(|&i| p.phases[i]).collect();
+    let by_type = count_by_type(&contacts, &walls);
+    let mut by_phase = std::collections::BTreeMap::new();
+    by_phase.insert(
+        "mastic".to_string(),
+        phases.iter().filter(|p| **p == Phase::Mastic).count(),
+    );
+    by_phase.insert(
+        "aggregate".to_string(),
+        phases.iter().filter(|p| **p == Phase::Aggregate).count(),
+    );
+    let stats = SpecimenStats {
+        particles: centres.len(),
+        contacts: contacts.len(),
+        wall_contacts: walls.len(),
+        contacts_by_type: by_type,
+        particles_by_phase: by_phase,
+        mean_contacts_per_particle: 2.0 * contacts.len() as f64 / centres.len().max(1) as f64,
+        cell_volume_rel_error: (vsum - vbox).abs() / vbox,
+        face_area_max_rel_asymmetry: faces.asymmetry,
+        face_centroid_max_mismatch_m: faces.centroid_mismatch,
+        one_sided_faces: faces.one_sided,
+        sliver_faces: faces.slivers,
+        one_sided_max_area_m2: faces.one_sided_max_area,
+        mean_overlap_rel: overlap_sum / contacts.len().max(1) as f64,
+        max_overlap_rel: overlap_max,
+        removed_by_notches: removed,
+        empty_cells: empty,
+        generation_s,
+        tessellation_s,
+    };
+    Specimen {
+        spec: spec.clone(),
+        centres,
+        radii,
+        phases,
+        contacts,
+        wall_contacts: walls,
+        stats,
+    }
+}
+
+/// The faces between two cells, each once, with the two-sided checks made
+/// before the notches remove anything.
+struct SharedFaces {
+    /// `(i, j, area, point)` with `i < j`, the two sides averaged.
+    faces: Vec<(usize, usize, f64, [f64; 3])>,
+    /// Largest relative area difference between a face's two sides.
+    asymmetry: f64,
+    /// Largest distance between a face's two centroids, m.
+    centroid_mismatch: f64,
+    /// Faces that only one of their cells has, and the largest of them, m².
+    one_sided: usize,
+    one_sided_max_area: f64,
+    /// Round-off slivers dropped.
+    slivers: usize,
+}
+
+fn shared_faces(tess: &laguerre::Tessellation) -> SharedFaces {
     // Faces below 1e-9 of the mean face area are round-off slivers (where
     // four or more cells nearly meet): dropped from both sides, counted.
     let (sum_a, count_a) = tess
@@ -316,6 +382,25 @@ fn assemble(
             shared.push((i.min(j), i.max(j), area, point));
         }
     }
+    SharedFaces {
+        faces: shared,
+        asymmetry: asym,
+        centroid_mismatch: mismatch,
+        one_sided,
+        one_sided_max_area: one_sided_max,
+        slivers,
+    }
+}
+
+/// The particles outside the notches with a cell: the new index of every
+/// particle (`u32::MAX` when dropped), the kept ones in order, and the
+/// empty cells.
+fn kept_particles(
+    spec: &SpecimenSpec,
+    p: &packing::Packing,
+    tess: &laguerre::Tessellation,
+) -> (Vec<u32>, Vec<usize>, usize) {
+    let n = p.centres.len();
     // Notches: remove particles, renumber.
     let mut new_index = vec![u32::MAX; n];
     let mut keep = Vec::with_capacity(n);
@@ -332,12 +417,20 @@ fn assemble(
         new_index[i] = keep.len() as u32;
         keep.push(i);
     }
-    let removed = n - keep.len() - empty;
+    (new_index, keep, empty)
+}
+
+/// The contacts between kept particles, with the overlap sum and maximum.
+fn contact_list(
+    spec: &SpecimenSpec,
+    p: &packing::Packing,
+    shared: &[(usize, usize, f64, [f64; 3])],
+    new_index: &[u32],
+) -> (Vec<Contact>, f64, f64) {
     let mut contacts = Vec::new();
-    let mut walls = Vec::new();
     let mut overlap_sum = 0.0;
     let mut overlap_max: f64 = 0.0;
-    for &(i, j, area, point) in &shared {
+    for &(i, j, area, point) in shared {
         if new_index[i] == u32::MAX || new_index[j] == u32::MAX {
             continue;
         }
@@ -358,6 +451,18 @@ fn assemble(
             notch_zone: spec.in_notch_zone(point),
         });
     }
+    (contacts, overlap_sum, overlap_max)
+}
+
+/// The faces of kept particles on the bottom and top planes (glued walls).
+fn wall_contacts(
+    spec: &SpecimenSpec,
+    p: &packing::Packing,
+    tess: &laguerre::Tessellation,
+    keep: &[usize],
+    new_index: &[u32],
+) -> Vec<WallContact> {
+    let mut walls = Vec::new();
     for &i in keep.iter().filter(|_| spec.walls) {
         for f in &tess.faces[i] {
             if f.neighbour == laguerre::SIDE_BOTTOM || f.neighbour == laguerre::SIDE_TOP {
@@ -371,57 +476,25 @@ fn assemble(
             }
         }
     }
-    let centres: Vec<[f64; 3]> = keep.iter().map(|&i| p.centres[i]).collect();
-    let radii: Vec<f64> = keep.iter().map(|&i| p.radii[i]).collect();
-    let phases: Vec<Phase> = keep.iter().map(|&i| p.phases[i]).collect();
+    walls
+}
+
+/// Contacts by type (Table 6), walls included, every type listed.
+fn count_by_type(
+    contacts: &[Contact],
+    walls: &[WallContact],
+) -> std::collections::BTreeMap<String, usize> {
     let mut by_type = std::collections::BTreeMap::new();
     for t in ContactType::ALL {
         by_type.insert(t.name().to_string(), 0usize);
     }
-    for c in &contacts {
+    for c in contacts {
         *by_type.entry(c.kind.name().to_string()).or_default() += 1;
     }
-    for w in &walls {
+    for w in walls {
         *by_type.entry(w.kind.name().to_string()).or_default() += 1;
     }
-    let mut by_phase = std::collections::BTreeMap::new();
-    by_phase.insert(
-        "mastic".to_string(),
-        phases.iter().filter(|p| **p == Phase::Mastic).count(),
-    );
-    by_phase.insert(
-        "aggregate".to_string(),
-        phases.iter().filter(|p| **p == Phase::Aggregate).count(),
-    );
-    let stats = SpecimenStats {
-        particles: centres.len(),
-        contacts: contacts.len(),
-        wall_contacts: walls.len(),
-        contacts_by_type: by_type,
-        particles_by_phase: by_phase,
-        mean_contacts_per_particle: 2.0 * contacts.len() as f64 / centres.len().max(1) as f64,
-        cell_volume_rel_error: (vsum - vbox).abs() / vbox,
-        face_area_max_rel_asymmetry: asym,
-        face_centroid_max_mismatch_m: mismatch,
-        one_sided_faces: one_sided,
-        sliver_faces: slivers,
-        one_sided_max_area_m2: one_sided_max,
-        mean_overlap_rel: overlap_sum / contacts.len().max(1) as f64,
-        max_overlap_rel: overlap_max,
-        removed_by_notches: removed,
-        empty_cells: empty,
-        generation_s,
-        tessellation_s,
-    };
-    Specimen {
-        spec: spec.clone(),
-        centres,
-        radii,
-        phases,
-        contacts,
-        wall_contacts: walls,
-        stats,
-    }
+    by_type
 }
 
 /// The cache folder: `out/cache/` (git-ignored).

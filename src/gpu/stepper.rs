@@ -51,12 +51,16 @@ pub fn pipeline(
     Ok(p)
 }
 
-/// A storage buffer with `bytes` (at least 16 bytes: unused bindings get a
-/// stub, so a scene allocates only what it needs).
+/// Bytes of a stub buffer: one `vec4<f64>`, the largest element a binding
+/// has (a 16-byte stub failed validation for `array<vec4<f64>>`).
+const STUB_BYTES: usize = 32;
+
+/// A storage buffer with `bytes` (at least [`STUB_BYTES`]: unused bindings
+/// get a stub, so a scene allocates only what it needs).
 pub fn storage(gpu: &Gpu, label: &str, bytes: &[u8]) -> wgpu::Buffer {
     let mut b = bytes.to_vec();
-    if b.len() < 16 {
-        b.resize(16, 0);
+    if b.len() < STUB_BYTES {
+        b.resize(STUB_BYTES, 0);
     }
     gpu.device
         .create_buffer_init(&wgpu::util::BufferInitDescriptor {

@@ -17,7 +17,7 @@ pub struct ParamsF32 {
     pub damping: f32,
     /// Top-wall velocity, m/s.
     pub velocity: f32,
-    /// Unused.
+    /// Padding: the uniform is laid out in 16-byte rows.
     pub spare: f32,
     /// Contacts.
     pub n_contacts: u32,
@@ -29,11 +29,11 @@ pub struct ParamsF32 {
     pub n_bottom: u32,
     /// Length of the wall-force ring.
     pub hist_len: u32,
-    /// Unused.
+    /// Padding: the uniform is laid out in 16-byte rows.
     pub spare1: u32,
-    /// Unused.
+    /// Padding: the uniform is laid out in 16-byte rows.
     pub spare2: u32,
-    /// Unused.
+    /// Padding: the uniform is laid out in 16-byte rows.
     pub spare3: u32,
 }
 
@@ -47,7 +47,7 @@ pub struct ParamsF64 {
     pub damping: f64,
     /// Top-wall velocity, m/s.
     pub velocity: f64,
-    /// Unused.
+    /// Padding: the uniform is laid out in 16-byte rows.
     pub spare: f64,
     /// Contacts.
     pub n_contacts: u32,
@@ -59,11 +59,11 @@ pub struct ParamsF64 {
     pub n_bottom: u32,
     /// Length of the wall-force ring.
     pub hist_len: u32,
-    /// Unused.
+    /// Padding: the uniform is laid out in 16-byte rows.
     pub spare1: u32,
-    /// Unused.
+    /// Padding: the uniform is laid out in 16-byte rows.
     pub spare2: u32,
-    /// Unused.
+    /// Padding: the uniform is laid out in 16-byte rows.
     pub spare3: u32,
 }
 

@@ -20,9 +20,12 @@ if [ "${1:-}" = "--prepare" ]; then
     cargo build --release --locked || exit 1
     test_bin=$(cargo test --release --locked --test gpu --no-run --message-format=json 2>/dev/null \
         | grep -o '"executable":"[^"]*"' | tail -1 | cut -d'"' -f4)
+    backend_bin=$(cargo test --release --locked --test backends --no-run --message-format=json 2>/dev/null \
+        | grep -o '"executable":"[^"]*"' | tail -1 | cut -d'"' -f4)
     mkdir -p gpu-bundle
     cp target/release/gkdem gpu-bundle/gkdem
     [ -n "$test_bin" ] && cp "$test_bin" gpu-bundle/gpu-tests
+    [ -n "$backend_bin" ] && cp "$backend_bin" gpu-bundle/backend-tests
     ls -la gpu-bundle
     echo "carry: gpu-bundle"
     exit 0
@@ -49,11 +52,13 @@ if [ -x "$BIN" ]; then
     log "using the carried bundle"
     ( cd . && GKDEM_REQUIRE_GPU=1 gpu-bundle/gpu-tests --nocapture 2>&1 ) | tee "$OUT/gpu-tests.txt" \
         | grep -E 'kernel:|f32:|f64:|mixture|test result|FAILED'
+    [ -x gpu-bundle/backend-tests ] && gpu-bundle/backend-tests --nocapture 2>&1 | tee "$OUT/backend-tests.txt" \
+        | grep -E 'gpu f|cpu f|test result|FAILED'
 elif command -v cargo >/dev/null && cargo build --release --offline --locked 2>>"$OUT/gpu-check.log"; then
     BIN=target/release/gkdem
     log "built in release ($(( $(date +%s) - start )) s)"
-    cargo test --release --offline --locked --test gpu -- --nocapture 2>&1 | tee "$OUT/gpu-tests.txt" \
-        | grep -E 'kernel:|f32:|f64:|mixture|test result|FAILED'
+    cargo test --release --offline --locked --test gpu --test backends -- --nocapture 2>&1 | tee "$OUT/gpu-tests.txt" \
+        | grep -E 'kernel:|f32:|f64:|mixture|gpu f|cpu f|test result|FAILED'
 else
     log "no bundle and no offline build: run 'scripts/gpu-check.sh --prepare' here and carry gpu-bundle"; exit 1
 fi

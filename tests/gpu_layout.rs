@@ -1,7 +1,7 @@
 //! The `#[repr(C)]` host structs against naga's layout of the WGSL they
 //! mirror: sizes and member offsets, at f32 and at f64 (no GPU needed).
 
-use gkdem::gpu::layout::{LawRow, ParamsF32, ParamsF64, LAW_STRIDE};
+use gkdem::gpu::layout::{LawRow, PackedContact, ParamsF32, ParamsF64, LAW_STRIDE};
 use gkdem::gpu::{shader_source, Precision};
 use std::mem::{offset_of, size_of};
 
@@ -120,6 +120,30 @@ fn the_law_row_matches_the_wgsl_layout_at_both_precisions() {
             LAW_STRIDE * precision.size(),
             "{precision:?}: stride"
         );
+    }
+}
+
+/// The packed contact state: the Rust `PackedContact` (f64) at naga's
+/// offsets of the WGSL one at f64, and at half of them at f32.
+#[test]
+fn the_packed_contact_state_matches_the_wgsl_layout() {
+    let host = offsets!(
+        PackedContact,
+        normal,
+        kelvin_normal,
+        shear_displacement,
+        shear
+    );
+    for (precision, per_f64) in [(Precision::F64, 1), (Precision::F32, 2)] {
+        let src = shader_source(precision, "law_test");
+        let (size, members) = wgsl_layout(&src, "PackedContact");
+        let want: Vec<(String, u32)> = host.iter().map(|(n, o)| (n.clone(), o / per_f64)).collect();
+        assert_eq!(
+            size as usize,
+            size_of::<PackedContact>() / per_f64 as usize,
+            "{precision:?}: size"
+        );
+        assert_eq!(members, want, "{precision:?}: member offsets");
     }
 }
 

@@ -159,6 +159,15 @@ fn step_contact(law: ContactLaw, st: ptr<function, ContactState>, scale: real, a
     commit(law, shear, st, inv_scale, df_n0, df_s0);
 }
 
+// A contact's state as vec4 words (Rust twin: gpu::layout::PackedContact,
+// offsets checked by tests/gpu_layout.rs).
+struct PackedContact {
+    normal: vec4<real>,                  // F_n, u_n, max u_n, D
+    kelvin_normal: vec4<real>,           // normal Kelvin displacements
+    shear_displacement: vec4<real>,      // shear displacement, its largest magnitude
+    shear: array<vec4<real>, 5>,         // F_s, then the shear Kelvin displacements
+}
+
 // The packed words of a contact's state, as the buffers hold them:
 // aux = (F_n, u_n, max u_n, D) and the normal Kelvin displacements. Rust
 // twin: src/gpu/layout.rs (`packed_contact_state`).

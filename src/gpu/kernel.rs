@@ -1,14 +1,11 @@
 //! One contact-law step on the GPU for given states and increments
 //! (`shaders/law_test.wgsl`), for the GPU-vs-CPU kernel tests.
 
-use super::layout::{law_table, PackedContact};
+use super::layout::{law_table, PackedContact, PACKED_CONTACT_WORDS};
 use super::stepper::{pipeline, read_buffer, storage};
 use super::{pack, unpack, Gpu, Precision};
 use crate::error::Result;
 use crate::law::{ContactGeometry, ContactIncrement, ContactLaw, ContactState};
-
-/// State vec4s per case (law_test.wgsl's CASE_WORDS).
-const CASE_WORDS: usize = 8;
 
 /// One kernel case: law index into the table, geometry, state, increment.
 #[derive(Clone, Copy, Debug)]
@@ -35,19 +32,14 @@ pub fn step_laws(
     let k = laws.iter().map(|l| l.gk.n_kelvin).max().unwrap_or(0);
     let shear = laws.iter().any(|l| l.has_shear());
     let mut input = Vec::with_capacity(cases.len() * 8);
-    let mut words = Vec::with_capacity(cases.len() * CASE_WORDS * 4);
+    let mut words = Vec::with_capacity(cases.len() * PACKED_CONTACT_WORDS * 4);
     for c in cases {
         input.extend_from_slice(&[c.geom.scale, c.geom.area, c.geom.inv_scale, c.law as f64]);
         input.extend_from_slice(&[c.inc.normal, c.inc.shear[0], c.inc.shear[1], c.inc.shear[2]]);
-        // law_test.wgsl's case layout: normal, Kelvin, shear displacement,
-        // then F_s and the four shear Kelvin vectors.
-        let w = PackedContact::of(&c.state);
-        words.extend_from_slice(&w.normal);
-        words.extend_from_slice(&w.kelvin_normal);
-        words.extend_from_slice(&w.shear_displacement);
-        for v in &w.shear {
-            words.extend_from_slice(v);
-        }
+        // law_test.wgsl's `cases: array<PackedContact>`.
+        words.extend_from_slice(bytemuck::cast_slice::<_, f64>(&[PackedContact::of(
+            &c.state,
+        )]));
     }
     let b = |v: bool| if v { 1.0 } else { 0.0 };
     let p = pipeline(
@@ -105,19 +97,9 @@ pub fn step_laws(
         precision,
     );
     Ok(out
-        .chunks_exact(CASE_WORDS * 4)
+        .chunks_exact(PACKED_CONTACT_WORDS * 4)
         .map(|w| {
-            let v = |k: usize| [w[4 * k], w[4 * k + 1], w[4 * k + 2], w[4 * k + 3]];
-            let mut p = PackedContact {
-                normal: v(0),
-                kelvin_normal: v(1),
-                shear_displacement: v(2),
-                ..Default::default()
-            };
-            for (k, h) in p.shear.iter_mut().enumerate() {
-                *h = v(3 + k);
-            }
-            p.state(true, 4)
+            bytemuck::pod_read_unaligned::<PackedContact>(bytemuck::cast_slice(w)).state(true, 4)
         })
         .collect())
 }

@@ -221,10 +221,13 @@ pub fn law_table(laws: &[Option<ContactLaw>]) -> Vec<f64> {
     t
 }
 
-/// A contact's state in the GPU's vec4 words. WGSL twin:
-/// `unpack_contact_state`, `packed_aux` and `packed_kelvin_n` in
-/// shaders/law/contact.wgsl (the normal words); the contact pass stores the
-/// shear words per contact as `shear_history` and `shear_displacement`.
+/// A contact's state in the GPU's vec4 words. WGSL twin: `PackedContact`
+/// in shaders/law/contact.wgsl (the law kernel's case layout; offsets
+/// checked by tests/gpu_layout.rs) with `unpack_contact_state`,
+/// `packed_aux` and `packed_kelvin_n`; the stepper keeps the same words in
+/// one buffer per member (`contact_normal`, `kelvin_normal`,
+/// `shear_displacement`, `shear_history`).
+#[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PackedContact {
     /// `(F_n, u_n, max u_n, D)` (`contact_normal`).
@@ -282,3 +285,11 @@ impl PackedContact {
         s
     }
 }
+
+// SAFETY: `PackedContact` is `repr(C)` with only f64 arrays (no padding,
+// every bit pattern valid).
+unsafe impl Zeroable for PackedContact {}
+unsafe impl Pod for PackedContact {}
+
+/// vec4 words in a [`PackedContact`].
+pub const PACKED_CONTACT_WORDS: usize = std::mem::size_of::<PackedContact>() / 32;

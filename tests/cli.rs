@@ -349,3 +349,37 @@ fn watchdog_stops_an_unstable_run_and_keeps_the_outputs() {
         );
     }
 }
+
+/// Without a terminal (a batch job), a long run logs a progress line every
+/// GKDEM_LOG_EVERY seconds: step, strain, stress, damage, steps/s, ETA.
+#[test]
+fn a_batch_run_logs_progress_lines() {
+    let out = tempfile::tempdir().expect("tempdir");
+    let o = gkdem()
+        .env("GKDEM_LOG_EVERY", "0.2")
+        .args(["run", "--backend", "cpu", "--out"])
+        .arg(out.path())
+        .arg(root().join("scenarios/paper/mastic/reduced_gk_brittle.toml"))
+        .args(small_specimen_args())
+        .args([
+            "--set",
+            "time.end_strain=0.15",
+            "--set",
+            "time.stop_below_peak_fraction=0.0",
+        ])
+        .output()
+        .expect("spawn");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    let lines: Vec<&str> = err
+        .lines()
+        .filter(|l| l.contains(": step ") && l.contains(" steps/s, ETA "))
+        .collect();
+    assert!(!lines.is_empty(), "no progress lines in:\n{err}");
+    assert!(
+        lines.iter().any(|l| l.contains("strain ") && l.contains(" MPa, damage ")),
+        "{lines:?}"
+    );
+    // No terminal control characters in a log.
+    assert!(!err.contains('\r') && !err.contains('\u{1b}'), "{err}");
+}

@@ -216,7 +216,10 @@ pub(super) fn drive(
     };
     let start_step = st.steps_done();
     let mut progress = Progress::new(plan.total_steps, &scene.name, opts.quiet);
-    progress.set(start_step);
+    progress.start_at(start_step);
+    if let Some(last) = book.samples.last() {
+        progress.status(last.strain, last.stress_gross_pa, last.damage[dem::DAMAGE_ALL]);
+    }
     let mut lp = Loop {
         scene,
         opts,
@@ -318,6 +321,10 @@ impl Loop<'_> {
         if Self::event(n, self.plan.sample_every) || at_end || post_peak || stop_here {
             let (m, state) = st.parts()?;
             book.sample(m, state, f);
+            if let Some(s) = book.samples.last() {
+                self.progress
+                    .status(s.strain, s.stress_gross_pa, s.damage[dem::DAMAGE_ALL]);
+            }
         }
         if Self::event(n, self.plan.snapshot_every) || at_end || post_peak {
             let (m, state) = st.parts()?;

@@ -377,7 +377,9 @@ fn a_batch_run_logs_progress_lines() {
         .collect();
     assert!(!lines.is_empty(), "no progress lines in:\n{err}");
     assert!(
-        lines.iter().any(|l| l.contains("strain ") && l.contains(" MPa, damage ")),
+        lines
+            .iter()
+            .any(|l| l.contains("strain ") && l.contains(" MPa, damage ")),
         "{lines:?}"
     );
     // No terminal control characters in a log.

@@ -218,7 +218,11 @@ pub(super) fn drive(
     let mut progress = Progress::new(plan.total_steps, &scene.name, opts.quiet);
     progress.start_at(start_step);
     if let Some(last) = book.samples.last() {
-        progress.status(last.strain, last.stress_gross_pa, last.damage[dem::DAMAGE_ALL]);
+        progress.status(
+            last.strain,
+            last.stress_gross_pa,
+            last.damage[dem::DAMAGE_ALL],
+        );
     }
     let mut lp = Loop {
         scene,

@@ -158,8 +158,83 @@ pub fn deserialize<T: serde::de::DeserializeOwned>(file: &str, value: toml::Valu
         if key == "." {
             key = "(top level)".into();
         }
-        Error::scene(file, key, msg)
+        Error::scene(file, key, explain_unknown(&msg))
     })
+}
+
+/// serde's "unknown field `x`, expected one of `a`, `b`, …" as a
+/// suggestion: the nearest valid key when one is close, else the list. A
+/// study or sweep file given as a scene says which command takes it.
+fn explain_unknown(msg: &str) -> String {
+    let Some(rest) = msg.strip_prefix("unknown field `") else {
+        return msg.to_string();
+    };
+    let Some((field, expected)) = rest.split_once('`') else {
+        return msg.to_string();
+    };
+    if matches!(field, "study" | "variant" | "sweep") {
+        return format!(
+            "`[{field}]` belongs in a study file, not a scene: run it with `gkdem study FILE`"
+        );
+    }
+    let valid: Vec<&str> = expected
+        .split('`')
+        .skip(1)
+        .step_by(2)
+        .filter(|k| !k.is_empty())
+        .collect();
+    let best = valid
+        .iter()
+        .map(|k| (edit_distance(field, k), *k))
+        .min_by_key(|(d, _)| *d);
+    match best {
+        Some((d, k)) if d <= (field.chars().count() / 3).max(2) => {
+            format!("unknown key `{field}`: did you mean `{k}`?")
+        }
+        _ if valid.is_empty() => format!("unknown key `{field}`"),
+        _ => format!(
+            "unknown key `{field}`; the keys here are {}",
+            valid.join(", ")
+        ),
+    }
+}
+
+/// Levenshtein distance (insertions, deletions, substitutions).
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut diag = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let up = row[j + 1];
+            row[j + 1] = (up + 1).min(row[j] + 1).min(diag + usize::from(ca != cb));
+            diag = up;
+        }
+    }
+    row[b.len()]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_misspelt_key_gets_the_nearest_valid_one() {
+        let m = explain_unknown("unknown field `tensile_strenght`, expected one of `law`, `tensile_strength`, `cohesion`");
+        assert_eq!(
+            m,
+            "unknown key `tensile_strenght`: did you mean `tensile_strength`?"
+        );
+        let m = explain_unknown("unknown field `zzz`, expected one of `dt`, `steps`");
+        assert_eq!(m, "unknown key `zzz`; the keys here are dt, steps");
+        assert!(
+            explain_unknown("unknown field `study`, expected one of `scene`")
+                .contains("gkdem study")
+        );
+        assert_eq!(edit_distance("kitten", "sitting"), 3);
+        assert_eq!(explain_unknown("missing field `dt`"), "missing field `dt`");
+    }
 }
 
 /// Apply `key.path=VALUE` (VALUE in TOML syntax; a bare word that is not TOML

@@ -215,28 +215,6 @@ fn edit_distance(a: &str, b: &str) -> usize {
     row[b.len()]
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_misspelt_key_gets_the_nearest_valid_one() {
-        let m = explain_unknown("unknown field `tensile_strenght`, expected one of `law`, `tensile_strength`, `cohesion`");
-        assert_eq!(
-            m,
-            "unknown key `tensile_strenght`: did you mean `tensile_strength`?"
-        );
-        let m = explain_unknown("unknown field `zzz`, expected one of `dt`, `steps`");
-        assert_eq!(m, "unknown key `zzz`; the keys here are dt, steps");
-        assert!(
-            explain_unknown("unknown field `study`, expected one of `scene`")
-                .contains("gkdem study")
-        );
-        assert_eq!(edit_distance("kitten", "sitting"), 3);
-        assert_eq!(explain_unknown("missing field `dt`"), "missing field `dt`");
-    }
-}
-
 /// Apply `key.path=VALUE` (VALUE in TOML syntax; a bare word that is not TOML
 /// is taken as a string, so `--set loading.velocity=4e-5 m/s` works unquoted).
 /// Numeric segments index arrays: `contacts.mastic_mastic.kelvin.0.modulus`.
@@ -318,5 +296,27 @@ pub fn relative_to(base_file: &Path, p: &str) -> PathBuf {
         p.to_path_buf()
     } else {
         base_file.parent().unwrap_or(Path::new(".")).join(p)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_misspelt_key_gets_the_nearest_valid_one() {
+        let m = explain_unknown("unknown field `tensile_strenght`, expected one of `law`, `tensile_strength`, `cohesion`");
+        assert_eq!(
+            m,
+            "unknown key `tensile_strenght`: did you mean `tensile_strength`?"
+        );
+        let m = explain_unknown("unknown field `zzz`, expected one of `dt`, `steps`");
+        assert_eq!(m, "unknown key `zzz`; the keys here are dt, steps");
+        assert!(
+            explain_unknown("unknown field `study`, expected one of `scene`")
+                .contains("gkdem study")
+        );
+        assert_eq!(edit_distance("kitten", "sitting"), 3);
+        assert_eq!(explain_unknown("missing field `dt`"), "missing field `dt`");
     }
 }

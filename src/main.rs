@@ -264,6 +264,7 @@ fn cmd_run(args: RunArgs) -> anyhow::Result<()> {
         precision,
         max_memory_gib: max_memory,
         stop_after: None,
+        overrides: set.clone(),
     };
     let report = gkdem::run::run_scene(&sc, &opts)?;
     print_report(&report, quiet);
@@ -284,6 +285,7 @@ fn cmd_resume(args: ResumeArgs) -> anyhow::Result<()> {
         quiet,
         precision,
         max_memory_gib: max_memory,
+        overrides: set.clone(),
         ..Default::default()
     };
     let report = gkdem::run::specimen::resume_with(&dir, &opts, None, &set)?;

@@ -68,6 +68,31 @@ pub struct Summary {
     pub contact_updates_per_s: f64,
     /// Warnings raised for this scene.
     pub warnings: Vec<String>,
+    /// gkdem's version.
+    #[serde(default)]
+    pub gkdem_version: String,
+    /// The source commit it was built from ("unknown" outside git; a
+    /// `-dirty` suffix for uncommitted changes).
+    #[serde(default)]
+    pub source_commit: String,
+    /// The command line, as given.
+    #[serde(default)]
+    pub command_line: Vec<String>,
+    /// Every `--set` override, as given.
+    #[serde(default)]
+    pub overrides: Vec<String>,
+    /// The machine.
+    #[serde(default)]
+    pub host: String,
+    /// Worker threads of the CPU pool.
+    #[serde(default)]
+    pub threads: usize,
+    /// When this process started the run, UTC (RFC 3339).
+    #[serde(default)]
+    pub started_utc: String,
+    /// When it ended, UTC (RFC 3339).
+    #[serde(default)]
+    pub finished_utc: String,
 }
 
 /// One written sample of a specimen run.

@@ -49,6 +49,8 @@ pub struct RunOptions {
     pub scene_toml: String,
     /// GPU state precision.
     pub precision: crate::gpu::Precision,
+    /// The `--set` overrides as given (recorded in summary.json).
+    pub overrides: Vec<String>,
     /// Specimen runs: stop after this many steps of this process, with a
     /// checkpoint (tests of the checkpoint split).
     pub stop_after: Option<u64>,

@@ -106,7 +106,8 @@ pub fn prepare(scene: &Scene, spec: &SpecimenSpec, quiet: bool) -> Result<(Speci
 /// The files a specimen run writes into its folder: a new run removes any
 /// left by an earlier one first, so no stale checkpoint can be resumed over
 /// it and no old snapshot mixes with its own.
-const RUN_FILES: [&str; 7] = [
+const RUN_FILES: [&str; 8] = [
+    "scene.resolved.toml",
     "checkpoint.bin",
     "damage_at_peak.bin",
     "stress_strain.csv",
@@ -183,6 +184,7 @@ struct Loop<'a> {
     ke0: f64,
     stress_limit: Option<f64>,
     t0: Instant,
+    started: std::time::SystemTime,
     last_flush: Instant,
 }
 
@@ -208,6 +210,10 @@ pub(super) fn drive(
         }
     }
     let plan = Plan::of(scene, st.model(), opts.checkpoint_every);
+    crate::io::write_atomic(
+        &out_dir.join("scene.resolved.toml"),
+        crate::scene::resolved_toml(scene, plan.sample_every, Some(plan.snapshot_every)).as_bytes(),
+    )?;
     let ke0 = if st.steps_done() == 0 {
         let (m, s) = st.parts()?;
         dem::kinetic_energy(m, s)
@@ -237,6 +243,7 @@ pub(super) fn drive(
         // about the strength; compression this large is no tension test).
         stress_limit: stability::max_strength(st.model()).map(|s| STRESS_FACTOR * s),
         t0: Instant::now(),
+        started: std::time::SystemTime::now(),
         last_flush: Instant::now(),
     };
     let mut end = loop {
@@ -457,6 +464,8 @@ impl Loop<'_> {
             laws: law_names(m),
             contact_updates_per_s: (m.contacts() as f64 * (steps_total - self.start_step) as f64)
                 / wall_here.max(1e-12),
+            started: self.started,
+            overrides: self.opts.overrides.clone(),
         };
         let summary = summary::build(self.scene, device, outcome, warnings);
         let full = specimen_summary(summary.clone(), book, m, specimen, &measures, &self.plan);

@@ -87,6 +87,7 @@ pub fn run_scene(
         }
     }
     let _lock = crate::io::DirLock::acquire(&out_dir)?;
+    let started = std::time::SystemTime::now();
     let t0 = Instant::now();
     let result = match &gpu {
         Some(g) => run_gpu(scene, tp, g, opts.precision)?,
@@ -118,7 +119,13 @@ pub fn run_scene(
         end_reason,
         laws: vec![law.kind.name().to_string()],
         contact_updates_per_s: result.steps as f64 / wall_s.max(1e-12),
+        started,
+        overrides: opts.overrides.clone(),
     };
+    crate::io::write_atomic(
+        &out_dir.join("scene.resolved.toml"),
+        crate::scene::resolved_toml(scene, result.sample_every, None).as_bytes(),
+    )?;
     let summary = summary::build(scene, device, outcome, warnings);
     crate::output::write_run_outputs(&out_dir, scene, &summary, &result.samples)?;
     if result.interrupted {

@@ -5,12 +5,14 @@
 //! then validated into a [`Scene`] of plain SI values.
 
 mod raw;
+mod resolved;
 mod specimen_spec;
 mod validate;
 
 use std::path::{Path, PathBuf};
 
 pub use raw::{AreaModel, RawContactModel, RawScene};
+pub use resolved::resolved_toml;
 pub use specimen_spec::{SpecimenSpec, DEFAULT_RELAX_SWEEPS};
 pub use validate::{
     check_folder_name, ContactModel, ContactTypes, Dynamics, Scene, SceneKind, TwoParticle,
@@ -108,8 +110,10 @@ fn describe(e: std::io::Error) -> String {
 /// Validate a (possibly overridden) value tree read from `path`.
 pub fn from_value(path: &Path, value: toml::Value) -> Result<Scene> {
     let file = path.display().to_string();
-    let raw: RawScene = deserialize(&file, value)?;
-    validate::validate(&file, path.to_path_buf(), raw)
+    let raw: RawScene = deserialize(&file, value.clone())?;
+    let mut scene = validate::validate(&file, path.to_path_buf(), raw)?;
+    scene.document = value;
+    Ok(scene)
 }
 
 /// Parse TOML text into a value tree, with the parser's line and column.

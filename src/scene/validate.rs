@@ -89,6 +89,9 @@ pub struct Scene {
     pub description: String,
     /// The file it came from.
     pub source: PathBuf,
+    /// The scene file's tree after its `--set` overrides (what
+    /// `scene.resolved.toml` is made from).
+    pub document: toml::Value,
     /// The test set-up.
     pub kind: SceneKind,
     /// Time step Δt, s.
@@ -307,6 +310,7 @@ pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Sce
     Ok(Scene {
         name,
         description: raw.scene.description,
+        document: toml::Value::Table(toml::Table::new()),
         source,
         kind,
         dt,

@@ -45,8 +45,8 @@ enum Command {
 /// Arguments of `gkdem run`.
 #[derive(clap::Args)]
 struct RunArgs {
-    /// The scene file (TOML); without one, the embedded default (the
-    /// paper's two-particle GK-Bilinear test).
+    /// The scene file (TOML); without one, the embedded default (a small
+    /// notched GK-Bilinear mastic specimen pulled until it cracks).
     pub scene: Option<PathBuf>,
     /// Backend: auto (GPU if available, else CPU), cpu or gpu.
     #[arg(long, value_enum, default_value_t = Backend::Auto)]

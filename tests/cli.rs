@@ -11,11 +11,21 @@ fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// `gkdem run` without a scene runs the embedded small notched specimen
+/// (shortened here) and writes every output a specimen run has.
 #[test]
 fn run_without_a_scene_uses_the_embedded_default_and_writes_all_outputs() {
     let out = tempfile::tempdir().expect("tempdir");
     let o = gkdem()
-        .args(["run", "--quiet", "--out"])
+        .args([
+            "run",
+            "--quiet",
+            "--backend",
+            "cpu",
+            "--set",
+            "time.end_strain=0.002",
+            "--out",
+        ])
         .arg(out.path())
         .output()
         .expect("spawn");
@@ -36,16 +46,31 @@ fn run_without_a_scene_uses_the_embedded_default_and_writes_all_outputs() {
         "strain_at_peak",
         "final_strain",
         "final_damage",
+        "table10_whole",
     ] {
         assert!(summary.get(key).is_some(), "summary.json lacks {key}");
     }
+    assert_eq!(summary["scene"], "small_notched_gk_bilinear");
     assert_eq!(summary["backend"], "cpu");
     assert_eq!(summary["precision"], "f64");
     let csv = std::fs::read_to_string(out.path().join("stress_strain.csv")).expect("csv");
-    assert!(csv.starts_with("time_s,strain,stress_pa,damage\n"));
-    assert!(csv.lines().count() > 1000);
-    let png = std::fs::read(out.path().join("stress_strain.png")).expect("png");
-    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    assert!(
+        csv.starts_with("step,time_s,strain,stress_gross_pa"),
+        "{}",
+        &csv[..80]
+    );
+    for f in ["stress_strain.png", "damage_map.png"] {
+        let png = std::fs::read(out.path().join(f)).expect("png");
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{f}");
+    }
+    assert!(out.path().join("run.mcap").is_file());
+    assert!(out.path().join("scene.resolved.toml").is_file());
+    assert!(
+        std::fs::read_dir(out.path().join("vtk"))
+            .expect("vtk")
+            .count()
+            > 0
+    );
 }
 
 #[test]

@@ -444,6 +444,7 @@ fn a_failed_write_names_the_file_and_leaves_no_temporary() {
     let o = gkdem()
         .args(["run", "--quiet", "--out"])
         .arg(dir.path())
+        .arg(scene(TWO_PARTICLE))
         .output()
         .expect("spawn");
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
@@ -825,6 +826,7 @@ fn a_full_disk_leaves_no_truncated_outputs_or_temporaries() {
         let o = gkdem()
             .args(["run", "--quiet", "--out"])
             .arg(&out)
+            .arg(scene(TWO_PARTICLE))
             .output()
             .expect("spawn");
         let left = leftover_temporaries(&out);

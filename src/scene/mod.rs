@@ -38,12 +38,16 @@ pub fn load_with_toml(path: &Path, overrides: &[String]) -> Result<(Scene, Strin
     Ok((from_value(path, value)?, text))
 }
 
-/// The scene `gkdem run` uses when given none: the paper's two-particle
-/// GK-Bilinear test (§4, Tables 1–2), embedded in the binary.
-pub const DEFAULT_SCENE: &str = include_str!("../../scenarios/paper/two_particle/gk_bilinear.toml");
+/// The scene `gkdem run` uses when given none: what the tool is for — a
+/// small notched GK-Bilinear mastic specimen (about 1,300 particles, Tables
+/// 8–9 contacts) pulled until it cracks, in well under a minute on two
+/// cores, writing the curve, the damage map, MCAP and VTK. Embedded in the
+/// binary.
+pub const DEFAULT_SCENE: &str =
+    include_str!("../../scenarios/studies/small_notched_gk_bilinear.toml");
 
 /// The name the embedded default scene is reported under.
-pub const DEFAULT_SCENE_PATH: &str = "scenarios/paper/two_particle/gk_bilinear.toml (embedded)";
+pub const DEFAULT_SCENE_PATH: &str = "scenarios/studies/small_notched_gk_bilinear.toml (embedded)";
 
 /// Load the embedded default scene, with overrides.
 pub fn load_default(overrides: &[String]) -> Result<Scene> {

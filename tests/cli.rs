@@ -186,6 +186,30 @@ fn specimen_run_writes_every_output_and_the_summary_keys() {
         .collect();
     assert!(vtk.iter().any(|f| f.starts_with("particles_")));
     assert!(vtk.iter().any(|f| f.starts_with("contacts_")));
+    // ParaView's file series: every snapshot, on the simulated time axis.
+    for kind in ["particles", "contacts"] {
+        let series: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.path().join(format!("vtk/{kind}.vtk.series")))
+                .expect("series"),
+        )
+        .expect("json");
+        let files = series["files"].as_array().expect("files");
+        let on_disk = vtk
+            .iter()
+            .filter(|f| f.starts_with(&format!("{kind}_")) && f.ends_with(".vtk"))
+            .count();
+        assert_eq!(files.len(), on_disk, "{kind}: every snapshot listed");
+        let times: Vec<f64> = files
+            .iter()
+            .map(|f| f["time"].as_f64().expect("time"))
+            .collect();
+        assert!(
+            times.windows(2).all(|w| w[0] < w[1]),
+            "{kind}: times ascend: {times:?}"
+        );
+    }
+    let guide = std::fs::read_to_string(out.path().join("outputs.md")).expect("outputs.md");
+    assert!(guide.contains("Tension is positive") && guide.contains("stress_gross_pa"));
     let s: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(out.path().join("summary.json")).expect("summary"),
     )

@@ -92,8 +92,9 @@ impl Writer {
         let mut t = String::with_capacity(np * 120);
         let _ = writeln!(
             t,
-            "# vtk DataFile Version 3.0\ngkdem particles step {n} t = {:e} s\nASCII\nDATASET POLYDATA\nPOINTS {np} double",
-            n as f64 * m.dt
+            "# vtk DataFile Version 3.0\ngkdem particles step {n} t = {:e} s\nASCII\nDATASET POLYDATA\n{}POINTS {np} double",
+            n as f64 * m.dt,
+            time_fields(m, n)
         );
         for x in &s.x {
             let _ = writeln!(t, "{:e} {:e} {:e}", x[0], x[1], x[2]);
@@ -130,7 +131,8 @@ impl Writer {
         let mut t = String::with_capacity(np * 60 + nc * 40);
         let _ = writeln!(
             t,
-            "# vtk DataFile Version 3.0\ngkdem contacts step {n}\nASCII\nDATASET POLYDATA\nPOINTS {np} double"
+            "# vtk DataFile Version 3.0\ngkdem contacts step {n}\nASCII\nDATASET POLYDATA\n{}POINTS {np} double",
+            time_fields(m, n)
         );
         for x in &s.x {
             let _ = writeln!(t, "{:e} {:e} {:e}", x[0], x[1], x[2]);
@@ -197,9 +199,84 @@ impl Writer {
         states.push((last, &final_d[..]));
         damage_map(&map, &self.title, model, &states, self.size, self.notch)
             .map_err(|e| out_err(&map, e))?;
+        write_series(&self.dir.join("vtk"), model)?;
+        write_atomic(&self.dir.join("outputs.md"), OUTPUTS_MD.as_bytes())?;
         super::mcap::write_run(&self.dir, samples, model.particles(), model.dt)
     }
 }
+
+/// Dataset-level field data of a snapshot: simulated time (s) and strain,
+/// so ParaView can show them per frame.
+fn time_fields(m: &Model, n: u64) -> String {
+    format!(
+        "FIELD FieldData 2\ntime_s 1 1 double\n{:e}\nstrain 1 1 double\n{:e}\n",
+        n as f64 * m.dt,
+        m.strain_at(n)
+    )
+}
+
+/// `particles.vtk.series` and `contacts.vtk.series` (ParaView's file-series
+/// JSON): every snapshot in `vtk/` with its simulated time, so the time axis
+/// is seconds of the test, not frame numbers.
+fn write_series(vtk: &Path, m: &Model) -> Result<()> {
+    let Ok(entries) = std::fs::read_dir(vtk) else {
+        return Ok(());
+    };
+    let mut names: Vec<String> = entries
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    for kind in ["particles", "contacts"] {
+        let files: Vec<serde_json::Value> = names
+            .iter()
+            .filter_map(|name| {
+                let step: u64 = name
+                    .strip_prefix(&format!("{kind}_"))?
+                    .strip_suffix(".vtk")?
+                    .parse()
+                    .ok()?;
+                Some(serde_json::json!({ "name": name, "time": step as f64 * m.dt }))
+            })
+            .collect();
+        let series = serde_json::json!({ "file-series-version": "1.0", "files": files });
+        write_json(&vtk.join(format!("{kind}.vtk.series")), &series)?;
+    }
+    Ok(())
+}
+
+/// What every file of a specimen run folder holds, with units and signs.
+const OUTPUTS_MD: &str = "# The outputs of a gkdem specimen run
+
+Units are SI throughout (m, s, N, Pa, J). Tension is positive: a positive
+stress or normal force pulls, a negative one pushes. Axes: x across the
+notches, y through the thickness, z along the loading axis (the bottom
+wall at z = 0 is fixed, the top wall moves up at the loading velocity).
+
+| file | what |
+|---|---|
+| `stress_strain.csv` | one row per sample (columns below) |
+| `summary.json` | the run: scene, backend, adapter, precision, Δt and Δt_c, peaks, end reason, Table 10 counts, provenance (version, commit, command line, overrides, host, times) |
+| `scene.resolved.toml` | the scene as run, every default written out: `gkdem run` on it repeats the run |
+| `stress_strain.png` | gross and net stress and damage by contact type against strain |
+| `damage_map.png` | contacts with D > 0.75 at the peak sample and at the end (x and z in mm) |
+| `run.mcap` | Foxglove: `/stress_strain` and `/damage` (JSON), `/particles` (point cloud coloured by damage) |
+| `vtk/particles_<step>.vtk` | ParaView: particle centres (m) with `displacement` (m), `radius` (m), `phase` (0 mastic, 1 aggregate), `damage` (mean D of its contacts); field data `time_s`, `strain` |
+| `vtk/contacts_<step>.vtk` | contacts as lines between centres with `damage` (D), `type` and `normal_force` (N, tension positive) |
+| `vtk/particles.vtk.series`, `vtk/contacts.vtk.series` | ParaView file series: open one to get the snapshots on a time axis in seconds |
+| `vtk/cloud_<step>.bin` | the point cloud of each snapshot (x, y, z, damage as f32, RGBA as u8), from which `run.mcap` is built at the end of every run and resume |
+| `checkpoint.bin`, `damage_at_peak.bin` | the state for `gkdem resume` (checksummed; only with `--checkpoint-every` or after a signal) |
+
+`stress_strain.csv` columns: `step`; `time_s` (s); `strain` (top-wall
+displacement / height); `stress_gross_pa`, `stress_net_pa` (top-wall force
+over the gross and the net (ligament) section, Pa); `stress_bottom_pa`
+(bottom-wall force over the gross section: equilibrium check);
+`damage_aggregate_aggregate`, `damage_aggregate_mastic`,
+`damage_mastic_mastic`, `damage_all`, `damage_notch_zone` (ΣD / number of
+damage-capable contacts, 0–1; SPEC §6); `damaged_over_075`, `broken`
+(contacts with D > 0.75 and D = 1); `kinetic_energy_j` (J); `wall_work_j`
+(work of the top wall on the specimen, J).
+";
 
 /// The CSV text of the samples.
 pub fn csv(samples: &[SpecimenSample]) -> String {

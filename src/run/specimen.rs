@@ -106,8 +106,9 @@ pub fn prepare(scene: &Scene, spec: &SpecimenSpec, quiet: bool) -> Result<(Speci
 /// The files a specimen run writes into its folder: a new run removes any
 /// left by an earlier one first, so no stale checkpoint can be resumed over
 /// it and no old snapshot mixes with its own.
-const RUN_FILES: [&str; 8] = [
+const RUN_FILES: [&str; 9] = [
     "scene.resolved.toml",
+    "outputs.md",
     "checkpoint.bin",
     "damage_at_peak.bin",
     "stress_strain.csv",

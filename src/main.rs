@@ -18,6 +18,10 @@ use gkdem::run::{Backend, RunOptions};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// The specimen cache folder (default: $GKDEM_CACHE, else `cache/`
+    /// beside the output folder).
+    #[arg(long, global = true, value_name = "DIR")]
+    cache: Option<PathBuf>,
 }
 
 #[derive(Subcommand)]
@@ -228,6 +232,9 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
+    if let Some(dir) = cli.cache {
+        gkdem::specimen::set_cache_dir(dir);
+    }
     match cli.command {
         Command::Run(args) => cmd_run(args),
         Command::Resume(args) => cmd_resume(args),
@@ -417,8 +424,9 @@ fn cmd_specimen(args: SpecimenArgs) -> anyhow::Result<()> {
         );
     };
     gkdem::run::budget::preflight(&sc, gkdem::run::budget::memory_limit(None))?;
-    let (s, cached) = gkdem::specimen::load_or_generate(spec, &gkdem::specimen::cache_dir())?;
     let dir = out.unwrap_or_else(|| gkdem::run::default_out_dir(&sc));
+    let cache = gkdem::specimen::cache_dir_beside(Some(&dir));
+    let (s, cached) = gkdem::specimen::load_or_generate(spec, &cache)?;
     gkdem::output::specimen_report::write_report(&dir, &s, cached, vtk)?;
     let st = &s.stats;
     println!(

@@ -434,3 +434,53 @@ fn a_batch_run_logs_progress_lines() {
     // No terminal control characters in a log.
     assert!(!err.contains('\r') && !err.contains('\u{1b}'), "{err}");
 }
+
+/// The specimen cache follows `--cache`, else `$GKDEM_CACHE`, else sits
+/// beside the output folder: a run with `--out` elsewhere writes nothing
+/// into the working directory.
+#[test]
+fn the_specimen_cache_follows_cache_then_the_environment_then_the_outputs() {
+    let cwd = tempfile::tempdir().expect("tempdir");
+    let base = tempfile::tempdir().expect("tempdir");
+    let entries = |d: &Path| -> usize {
+        std::fs::read_dir(d)
+            .map(|r| {
+                r.flatten()
+                    .filter(|e| e.path().extension().is_some_and(|x| x == "gkspec"))
+                    .count()
+            })
+            .unwrap_or(0)
+    };
+    let run = |name: &str, extra: &[&str], env: Option<&Path>| {
+        let mut c = gkdem();
+        c.current_dir(cwd.path())
+            .args(["run", "--quiet", "--backend", "cpu", "--out"])
+            .arg(base.path().join(name).join("run"))
+            .arg(root().join("scenarios/paper/mastic/reduced_gk_brittle.toml"))
+            .args(small_specimen_args())
+            .args(["--set", "time.end_strain=0.0005"])
+            .args(extra);
+        if let Some(e) = env {
+            c.env("GKDEM_CACHE", e);
+        } else {
+            c.env_remove("GKDEM_CACHE");
+        }
+        let o = c.output().expect("spawn");
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    run("beside", &[], None);
+    assert_eq!(entries(&base.path().join("beside/cache")), 1);
+    let env_cache = base.path().join("env_cache");
+    run("env", &[], Some(&env_cache));
+    assert_eq!(entries(&env_cache), 1);
+    assert_eq!(entries(&base.path().join("env/cache")), 0);
+    let flag_cache = base.path().join("flag_cache");
+    let flag = flag_cache.to_string_lossy().to_string();
+    run("flag", &["--cache", &flag], Some(&env_cache));
+    assert_eq!(entries(&flag_cache), 1);
+    assert_eq!(
+        std::fs::read_dir(cwd.path()).expect("cwd").count(),
+        0,
+        "nothing written into the working directory"
+    );
+}

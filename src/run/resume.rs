@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::backend::{self, Workload};
 use super::book::Book;
 use super::engine::engine;
-use super::specimen::{drive, prepare, Plan};
+use super::specimen::{drive, prepare_in, Plan};
 use super::{RunOptions, RunReport, Summary};
 use crate::dem::{checkpoint, CpuStepper, Model, State};
 use crate::error::{Error, Result};
@@ -75,7 +75,8 @@ pub fn resume_with(
     let crate::scene::SceneKind::Specimen(spec) = &scene.kind else {
         unreachable!("open_checkpoint returns specimen scenes")
     };
-    let (specimen, model) = prepare(&scene, spec, opts.quiet)?;
+    let cache = crate::specimen::cache_dir_beside(Some(dir));
+    let (specimen, model) = prepare_in(&scene, spec, opts.quiet, &cache)?;
     let path = dir.join("checkpoint.bin");
     if model.particles() != state.x.len()
         || model.contacts() != state.contacts.len()

@@ -68,8 +68,17 @@ impl Plan {
 
 /// Build the stepper of a scene on its specimen, with the Δt check (SPEC §7).
 pub fn prepare(scene: &Scene, spec: &SpecimenSpec, quiet: bool) -> Result<(Specimen, Model)> {
-    let (specimen, cached) =
-        crate::specimen::load_or_generate(spec, &crate::specimen::cache_dir())?;
+    prepare_in(scene, spec, quiet, &crate::specimen::cache_dir())
+}
+
+/// [`prepare`] with the specimen cache in `cache`.
+pub fn prepare_in(
+    scene: &Scene,
+    spec: &SpecimenSpec,
+    quiet: bool,
+    cache: &Path,
+) -> Result<(Specimen, Model)> {
+    let (specimen, cached) = crate::specimen::load_or_generate(spec, cache)?;
     let model = dem::build(scene, &specimen)?;
     let (dtc, p) = model.dt_critical;
     if !quiet {
@@ -144,7 +153,8 @@ pub fn run(
     out_dir: PathBuf,
 ) -> Result<RunReport> {
     let lock = DirLock::acquire(&out_dir)?;
-    let (specimen, model) = prepare(scene, spec, opts.quiet)?;
+    let cache = crate::specimen::cache_dir_beside(Some(&out_dir));
+    let (specimen, model) = prepare_in(scene, spec, opts.quiet, &cache)?;
     let (gpu, backend_note) = backend::choose(opts, Workload::Specimen)?;
     let stepper = engine(gpu.as_ref(), CpuStepper::new(model), opts.precision)?;
     clear_run_folder(&out_dir)?;

@@ -497,9 +497,34 @@ fn count_by_type(
     by_type
 }
 
-/// The cache folder: `out/cache/` (git-ignored).
+/// The cache folder chosen with `--cache` (set once by the command line).
+static CACHE_OVERRIDE: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+
+/// Use `dir` as the specimen cache for the rest of the process (`--cache`).
+pub fn set_cache_dir(dir: PathBuf) {
+    let _ = CACHE_OVERRIDE.set(dir);
+}
+
+/// The specimen cache: `--cache DIR`, else `$GKDEM_CACHE`, else `out/cache/`
+/// (git-ignored) beside the default output folders.
 pub fn cache_dir() -> PathBuf {
-    Path::new("out").join("cache")
+    cache_dir_beside(None)
+}
+
+/// The specimen cache for a run writing into `out_dir`: `--cache DIR`,
+/// else `$GKDEM_CACHE`, else `cache/` beside the output folder (so a run
+/// with `--out` elsewhere needs nothing writable in the working directory).
+pub fn cache_dir_beside(out_dir: Option<&Path>) -> PathBuf {
+    if let Some(d) = CACHE_OVERRIDE.get() {
+        return d.clone();
+    }
+    if let Some(d) = std::env::var_os("GKDEM_CACHE").filter(|d| !d.is_empty()) {
+        return PathBuf::from(d);
+    }
+    match out_dir.and_then(Path::parent) {
+        Some(parent) if !parent.as_os_str().is_empty() => parent.join("cache"),
+        _ => Path::new("out").join("cache"),
+    }
 }
 
 /// Load the specimen from the cache, or generate and cache it. Returns the

@@ -338,7 +338,10 @@ fn a_new_run_removes_an_older_runs_checkpoint_and_snapshots() {
     assert!((s["velocity_m_per_s"].as_f64().expect("v") - 0.4).abs() < 1e-12);
     let vtk: Vec<PathBuf> = walk(&dir.path().join("vtk"));
     let b_steps = s["steps"].as_u64().expect("steps");
-    for p in vtk.iter().filter(|p| !p.to_string_lossy().ends_with(".series")) {
+    for p in vtk
+        .iter()
+        .filter(|p| !p.to_string_lossy().ends_with(".series"))
+    {
         let name = p.file_stem().expect("stem").to_string_lossy().to_string();
         let step: u64 = name
             .rsplit('_')

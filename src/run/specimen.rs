@@ -364,17 +364,7 @@ impl Loop<'_> {
             .checkpoint_every
             .is_some_and(|ce| (n + 1).is_multiple_of(ce))
         {
-            let (m, state) = st.parts()?;
-            write_checkpoint(
-                &self.out_dir,
-                self.scene,
-                self.opts,
-                m,
-                state,
-                book,
-                self.t0,
-                None,
-            )?;
+            self.checkpoint(st, book, None)?;
         }
         self.progress.set(n + 1);
         if self.last_flush.elapsed().as_secs_f64() > FLUSH_EVERY_S {
@@ -396,6 +386,26 @@ impl Loop<'_> {
         } else {
             None
         })
+    }
+
+    /// Write the checkpoint of the stepper's state and `book`.
+    fn checkpoint(
+        &self,
+        st: &mut dyn Stepper,
+        book: &Book,
+        finished: Option<String>,
+    ) -> Result<()> {
+        let (m, state) = st.parts()?;
+        write_checkpoint(
+            &self.out_dir,
+            self.scene,
+            self.opts,
+            m,
+            state,
+            book,
+            self.t0,
+            finished,
+        )
     }
 
     /// A wall-stress blow-up with the particle named: the state check
@@ -442,17 +452,7 @@ impl Loop<'_> {
                 || self.opts.stop_after.is_some()
                 || self.plan.checkpoint_every.is_some())
         {
-            let (m, state) = st.parts()?;
-            write_checkpoint(
-                &self.out_dir,
-                self.scene,
-                self.opts,
-                m,
-                state,
-                book,
-                self.t0,
-                finished,
-            )?;
+            self.checkpoint(st, book, finished)?;
         }
         let device = Device {
             backend: st.backend().into(),

@@ -120,6 +120,9 @@ struct BenchArgs {
     /// Override a scene key: --set key.path=VALUE, repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// Print only the last line (`contact_updates_per_s: X`).
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// Arguments of `gkdem error-vs-time`.
@@ -149,6 +152,16 @@ struct CheckArgs {
     /// Refuse a run estimated to need more memory (GiB).
     #[arg(long, value_name = "GIB", value_parser = positive_gib)]
     pub max_memory: Option<f64>,
+    /// Also check that this backend can run the scene (`gpu`: an adapter,
+    /// with SHADER_F64 for `--precision f64`).
+    #[arg(long, value_enum, default_value_t = Backend::Auto)]
+    pub backend: Backend,
+    /// GPU state precision to check for.
+    #[arg(long, value_enum, default_value_t = Precision::F32)]
+    pub precision: Precision,
+    /// No output but errors (the exit code says ok).
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// Arguments of `gkdem specimen`.
@@ -165,6 +178,9 @@ struct SpecimenArgs {
     /// Override a scene key: --set key.path=VALUE, repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
+    /// Print nothing (the files are written all the same).
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// Arguments of `gkdem study`.
@@ -178,6 +194,13 @@ struct StudyArgs {
     /// Backend for every variant.
     #[arg(long, value_enum, default_value_t = Backend::Auto)]
     pub backend: Backend,
+    /// GPU state precision for every variant.
+    #[arg(long, value_enum, default_value_t = Precision::F32)]
+    pub precision: Precision,
+    /// Override a scene key of every variant (after the variant's own):
+    /// --set key.path=VALUE, repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
     /// No per-variant lines.
     #[arg(long)]
     pub quiet: bool,
@@ -308,9 +331,18 @@ fn cmd_bench(args: BenchArgs) -> anyhow::Result<()> {
         steps,
         out,
         set,
+        quiet,
     } = args;
     let sc = gkdem::scene::load(&scene, &set)?;
     let b = gkdem::run::bench::run(&sc, steps, backend, precision)?;
+    if let Some(dir) = out {
+        gkdem::output::create_dir(&dir)?;
+        gkdem::output::write_json(&dir.join("bench.json"), &b)?;
+    }
+    if quiet {
+        println!("contact_updates_per_s: {:.4e}", b.contact_updates_per_s);
+        return Ok(());
+    }
     println!("scene: {}", sc.name);
     println!("backend: {} ({})", b.backend, b.adapter);
     println!("precision: {}", b.precision);
@@ -323,10 +355,6 @@ fn cmd_bench(args: BenchArgs) -> anyhow::Result<()> {
         b.wall_s,
         b.steps as f64 / b.wall_s
     );
-    if let Some(dir) = out {
-        gkdem::output::create_dir(&dir)?;
-        gkdem::output::write_json(&dir.join("bench.json"), &b)?;
-    }
     println!("contact_updates_per_s: {:.4e}", b.contact_updates_per_s);
     Ok(())
 }
@@ -383,10 +411,15 @@ fn cmd_check(args: CheckArgs) -> anyhow::Result<()> {
         scene,
         set,
         max_memory,
+        backend,
+        precision,
+        quiet,
     } = args;
     let sc = gkdem::scene::load(&scene, &set)?;
-    for w in gkdem::run::scene_warnings(&sc) {
-        eprintln!("warning: {w}");
+    if !quiet {
+        for w in gkdem::run::scene_warnings(&sc) {
+            eprintln!("warning: {w}");
+        }
     }
     let est = gkdem::run::budget::preflight(&sc, gkdem::run::budget::memory_limit(max_memory))?;
     let mut extra = String::new();
@@ -399,6 +432,21 @@ fn cmd_check(args: CheckArgs) -> anyhow::Result<()> {
             model.contacts(),
             sc.dt / model.dt_critical.0
         );
+    }
+    if backend == Backend::Gpu {
+        // The same adapter and precision checks as `run --backend gpu`.
+        let g = gkdem::gpu::open(precision)?;
+        if precision == Precision::F64 && !g.has_f64 {
+            return Err(gkdem::Error::Usage(format!(
+                "--precision f64: {} has no SHADER_F64",
+                g.info.name
+            ))
+            .into());
+        }
+        extra.push_str(&format!("; GPU {} ({})", g.describe(), precision.name()));
+    }
+    if quiet {
+        return Ok(());
     }
     println!(
         "{}: ok ({}; about {:.3e} steps, {:.3} GiB{extra})",
@@ -416,6 +464,7 @@ fn cmd_specimen(args: SpecimenArgs) -> anyhow::Result<()> {
         out,
         vtk,
         set,
+        quiet,
     } = args;
     let sc = gkdem::scene::load(&scene, &set)?;
     let gkdem::scene::SceneKind::Specimen(spec) = &sc.kind else {
@@ -429,6 +478,9 @@ fn cmd_specimen(args: SpecimenArgs) -> anyhow::Result<()> {
     let (s, cached) = gkdem::specimen::load_or_generate(spec, &cache)?;
     gkdem::output::specimen_report::write_report(&dir, &s, cached, vtk)?;
     let st = &s.stats;
+    if quiet {
+        return Ok(());
+    }
     println!(
         "{}: {} particles, {} contacts, {} wall contacts ({:.2} per particle){}",
         sc.name,
@@ -457,9 +509,11 @@ fn cmd_study(args: StudyArgs) -> anyhow::Result<()> {
         study,
         out,
         backend,
+        precision,
+        set,
         quiet,
     } = args;
-    let st = gkdem::study::load(&study)?;
+    let st = gkdem::study::load_with(&study, &set)?;
     if !quiet {
         eprintln!(
             "study {}: {} variants on {} threads",
@@ -468,7 +522,7 @@ fn cmd_study(args: StudyArgs) -> anyhow::Result<()> {
             rayon::current_num_threads()
         );
     }
-    let (dir, _) = gkdem::study::run(&st, out.as_deref(), backend, quiet)
+    let (dir, _) = gkdem::study::run(&st, out.as_deref(), backend, precision, quiet)
         .with_context(|| format!("study {}", study.display()))?;
     if !quiet {
         let md = std::fs::read_to_string(dir.join("results.md")).unwrap_or_default();

@@ -484,3 +484,72 @@ fn the_specimen_cache_follows_cache_then_the_environment_then_the_outputs() {
         "nothing written into the working directory"
     );
 }
+
+/// One grammar: `--quiet` on bench, check and specimen; `--set` and
+/// `--precision` on study (applied to every variant).
+#[test]
+fn every_scene_command_takes_quiet_and_study_takes_set() {
+    let notched = root().join("scenarios/studies/small_notched_gk_bilinear.toml");
+    let o = gkdem()
+        .args(["bench", "--quiet", "--backend", "cpu", "--steps", "5"])
+        .arg(&notched)
+        .output()
+        .expect("spawn");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout).to_string();
+    assert_eq!(stdout.lines().count(), 1, "{stdout}");
+    assert!(stdout.starts_with("contact_updates_per_s: "), "{stdout}");
+    for cmd in [
+        vec!["check", "--quiet"],
+        vec!["specimen", "--quiet", "--out"],
+    ] {
+        let out = tempfile::tempdir().expect("tempdir");
+        let mut c = gkdem();
+        c.args(&cmd);
+        if cmd[0] == "specimen" {
+            c.arg(out.path());
+        }
+        let o = c.arg(&notched).output().expect("spawn");
+        assert!(
+            o.status.success(),
+            "{cmd:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(
+            o.stdout.is_empty(),
+            "{cmd:?}: {}",
+            String::from_utf8_lossy(&o.stdout)
+        );
+    }
+    let out = tempfile::tempdir().expect("tempdir");
+    let o = gkdem()
+        .args([
+            "study",
+            "--quiet",
+            "--precision",
+            "f32",
+            "--set",
+            "loading.velocity=\"4e-5 m/s\"",
+            "--out",
+        ])
+        .arg(out.path())
+        .arg(root().join("scenarios/paper/two_particle/fig09_fracture_energy.toml"))
+        .output()
+        .expect("spawn");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut variants = 0;
+    for e in std::fs::read_dir(out.path()).expect("study").flatten() {
+        let summary = e.path().join("summary.json");
+        if let Ok(text) = std::fs::read_to_string(&summary) {
+            let s: serde_json::Value = serde_json::from_str(&text).expect("json");
+            assert_eq!(
+                s["velocity_m_per_s"].as_f64(),
+                Some(4e-5),
+                "{}",
+                summary.display()
+            );
+            variants += 1;
+        }
+    }
+    assert_eq!(variants, 3);
+}

@@ -92,6 +92,11 @@ pub struct VariantResult {
 
 /// Read and validate a study file (every variant's scene is validated too).
 pub fn load(path: &Path) -> Result<Study> {
+    load_with(path, &[])
+}
+
+/// [`load`] with `--set` overrides applied to every variant after its own.
+pub fn load_with(path: &Path, overrides: &[String]) -> Result<Study> {
     let file = path.display().to_string();
     let raw: RawStudy = scene::deserialize(&file, scene::read_toml(path)?)?;
     scene::check_folder_name(&file, "study.name", raw.study.name.trim())?;
@@ -116,6 +121,9 @@ pub fn load(path: &Path) -> Result<Study> {
         let scene_file = scene_path.display().to_string();
         for (k, val) in v.set {
             scene::set_value(&scene_file, &mut value, &k, val)?;
+        }
+        for o in overrides {
+            scene::apply_override(&scene_file, &mut value, o)?;
         }
         scene::set_value(
             &scene_file,
@@ -171,6 +179,7 @@ pub fn run(
     study: &Study,
     out_dir: Option<&Path>,
     backend: Backend,
+    precision: crate::gpu::Precision,
     quiet: bool,
 ) -> Result<(PathBuf, Vec<VariantResult>)> {
     let dir = out_dir
@@ -183,6 +192,7 @@ pub fn run(
         .map(|v| {
             let opts = RunOptions {
                 backend,
+                precision,
                 out_dir: Some(dir.join(&v.scene.name)),
                 quiet: true,
                 ..Default::default()

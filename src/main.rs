@@ -44,6 +44,48 @@ enum Command {
     Specimen(SpecimenArgs),
     /// Run a study (variants of scenes, in parallel) and plot them together.
     Study(StudyArgs),
+    /// Run a parameter sweep (a grid, zipped lists, variants) on this
+    /// machine; re-running skips finished variants and resumes checkpointed
+    /// ones; then collect.
+    Sweep(SweepArgs),
+    /// Gather a sweep folder's finished variants into results.csv,
+    /// results.md and overlay.png.
+    Collect(CollectArgs),
+}
+
+/// Arguments of `gkdem sweep`.
+#[derive(clap::Args)]
+struct SweepArgs {
+    /// The sweep file (TOML).
+    pub sweep: PathBuf,
+    /// Output folder (default out/<sweep name>/).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// List the variants and their folders; run nothing.
+    #[arg(long)]
+    pub dry_run: bool,
+    /// Backend for every variant.
+    #[arg(long, value_enum, default_value_t = Backend::Auto)]
+    pub backend: Backend,
+    /// GPU state precision for every variant.
+    #[arg(long, value_enum, default_value_t = Precision::F32)]
+    pub precision: Precision,
+    /// Override a scene key of every variant: --set key.path=VALUE, repeatable.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Refuse variants estimated to need more memory (GiB).
+    #[arg(long, value_name = "GIB", value_parser = positive_gib)]
+    pub max_memory: Option<f64>,
+    /// No per-variant lines.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Arguments of `gkdem collect`.
+#[derive(clap::Args)]
+struct CollectArgs {
+    /// The sweep's output folder (holding sweep.json).
+    pub dir: PathBuf,
 }
 
 /// Arguments of `gkdem run`.
@@ -267,6 +309,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Check(args) => cmd_check(args),
         Command::Specimen(args) => cmd_specimen(args),
         Command::Study(args) => cmd_study(args),
+        Command::Sweep(args) => cmd_sweep(args),
+        Command::Collect(args) => cmd_collect(args),
     }
 }
 
@@ -529,6 +573,67 @@ fn cmd_study(args: StudyArgs) -> anyhow::Result<()> {
         println!("{md}");
         println!("outputs in {}", dir.display());
     }
+    Ok(())
+}
+
+fn cmd_sweep(args: SweepArgs) -> anyhow::Result<()> {
+    let SweepArgs {
+        sweep,
+        out,
+        dry_run,
+        backend,
+        precision,
+        set,
+        max_memory,
+        quiet,
+    } = args;
+    let sw = gkdem::study::sweep::load(&sweep, &set)?;
+    let dir = out
+        .clone()
+        .unwrap_or_else(|| std::path::Path::new("out").join(&sw.name));
+    if dry_run {
+        println!(
+            "{}: {} variants into {}",
+            sw.name,
+            sw.variants.len(),
+            dir.display()
+        );
+        for (v, _) in &sw.variants {
+            println!("  {}  {}", v.name, v.label);
+        }
+        return Ok(());
+    }
+    if !quiet {
+        eprintln!(
+            "sweep {}: {} variants on {} threads",
+            sw.name,
+            sw.variants.len(),
+            rayon::current_num_threads()
+        );
+    }
+    let opts = gkdem::study::sweep::SweepOptions {
+        backend,
+        precision,
+        quiet,
+        max_memory_gib: max_memory,
+    };
+    let dir = gkdem::study::sweep::run_local(&sw, out.as_deref(), &opts)?;
+    if !quiet {
+        println!(
+            "{}",
+            std::fs::read_to_string(dir.join("results.md")).unwrap_or_default()
+        );
+        println!("outputs in {}", dir.display());
+    }
+    Ok(())
+}
+
+fn cmd_collect(args: CollectArgs) -> anyhow::Result<()> {
+    let n = gkdem::study::sweep::collect(&args.dir)?;
+    println!(
+        "{}: {n} finished variants in results.csv, results.md, overlay.png",
+        args.dir.display()
+    );
     Ok(())
 }
 

@@ -65,7 +65,7 @@ pub fn load_default_with_toml(overrides: &[String]) -> Result<(Scene, String)> {
 }
 
 /// A value tree as a TOML document (checkpoints store the scene this way).
-fn to_document(file: &str, value: &toml::Value) -> Result<String> {
+pub fn to_document(file: &str, value: &toml::Value) -> Result<String> {
     toml::to_string(value)
         .map_err(|e| Error::scene(file, "(file)", format!("cannot write back as TOML: {e}")))
 }

@@ -4,6 +4,7 @@
 //! markdown table of peak stress, strain at peak and final strain.
 
 pub mod error_vs_time;
+pub mod sweep;
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;

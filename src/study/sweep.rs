@@ -1,0 +1,566 @@
+//! Parameter sweeps (`gkdem sweep`, `gkdem collect`): a base scene and a
+//! grid of values (the cartesian product), lists varied together (`zip`)
+//! and explicit variants, each variant a folder named by its index and its
+//! values. The local backend runs the variants in parallel on this machine,
+//! as many at once as cores and memory allow; re-running a sweep skips the
+//! finished variants and resumes the checkpointed ones. `collect` gathers
+//! every finished variant into `results.csv`, `results.md` and an overlay
+//! plot, one column per swept parameter.
+//!
+//! ```toml
+//! [sweep]
+//! name = "notched_strength_energy"
+//! scene = "small_notched_gk_bilinear.toml"       # relative to this file
+//! [sweep.grid]
+//! "contacts.mastic_mastic.tensile_strength" = ["5 MPa", "6.12 MPa", "7 MPa"]
+//! "contacts.mastic_mastic.fracture_energy_mode_i" = ["0.2 N/mm", "0.35 N/mm"]
+//! ```
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::output::{self, plot};
+use crate::record::{Sample, Summary};
+use crate::run::{self, Backend, RunOptions};
+use crate::scene;
+
+/// A sweep file as written.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSweepFile {
+    sweep: RawSweep,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSweep {
+    name: String,
+    #[serde(default)]
+    title: String,
+    scene: String,
+    #[serde(default)]
+    grid: BTreeMap<String, Vec<toml::Value>>,
+    #[serde(default)]
+    zip: BTreeMap<String, Vec<toml::Value>>,
+    #[serde(default)]
+    variant: Vec<RawSweepVariant>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSweepVariant {
+    #[serde(default)]
+    label: String,
+    set: BTreeMap<String, toml::Value>,
+}
+
+/// One variant of a sweep.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SweepVariant {
+    /// Position in the sweep.
+    pub index: usize,
+    /// Folder (and scene) name: index and values.
+    pub name: String,
+    /// Label (explicit variants) or the values joined.
+    pub label: String,
+    /// Swept key → value as given (TOML text).
+    pub params: BTreeMap<String, String>,
+}
+
+/// A validated sweep.
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    /// Output folder name.
+    pub name: String,
+    /// Plot title.
+    pub title: String,
+    /// Every swept key, in column order.
+    pub keys: Vec<String>,
+    /// The variants with their validated scenes.
+    pub variants: Vec<(SweepVariant, scene::Scene)>,
+}
+
+/// What `sweep.json` records for `collect`.
+#[derive(Debug, Serialize, Deserialize)]
+struct Manifest {
+    name: String,
+    title: String,
+    keys: Vec<String>,
+    variants: Vec<SweepVariant>,
+}
+
+fn value_text(v: &toml::Value) -> String {
+    match v {
+        toml::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+fn slug(text: &str) -> String {
+    let mut s: String = text
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '.' || c == '-' {
+                c.to_ascii_lowercase()
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    while s.contains("__") {
+        s = s.replace("__", "_");
+    }
+    s.trim_matches('_').chars().take(60).collect()
+}
+
+/// A scene key and the value a variant gives it.
+type Assignment = (String, toml::Value);
+
+/// A variant's label (empty: made from its values) and its assignments.
+type Combination = (String, Vec<Assignment>);
+
+/// The value sets of a sweep: the grid's cartesian product times the zipped
+/// rows, then the explicit variants.
+fn combinations(file: &str, raw: &RawSweep) -> Result<Vec<Combination>> {
+    let mut rows: Vec<Vec<Assignment>> = vec![Vec::new()];
+    for (key, values) in &raw.grid {
+        if values.is_empty() {
+            return Err(Error::scene(
+                file,
+                format!("sweep.grid.{key}"),
+                "an empty list",
+            ));
+        }
+        rows = rows
+            .iter()
+            .flat_map(|r| {
+                values.iter().map(move |v| {
+                    let mut r = r.clone();
+                    r.push((key.clone(), v.clone()));
+                    r
+                })
+            })
+            .collect();
+    }
+    if let Some((first, values)) = raw.zip.iter().next() {
+        let n = values.len();
+        for (key, v) in &raw.zip {
+            if v.len() != n {
+                return Err(Error::scene(
+                    file,
+                    format!("sweep.zip.{key}"),
+                    format!(
+                        "{} values, but `{first}` has {n}: zipped lists go together",
+                        v.len()
+                    ),
+                ));
+            }
+        }
+        rows = rows
+            .iter()
+            .flat_map(|r| {
+                (0..n).map(move |i| {
+                    let mut r = r.clone();
+                    for (key, v) in &raw.zip {
+                        r.push((key.clone(), v[i].clone()));
+                    }
+                    r
+                })
+            })
+            .collect();
+    }
+    let mut out: Vec<Combination> = Vec::new();
+    if !raw.grid.is_empty() || !raw.zip.is_empty() {
+        out.extend(rows.into_iter().map(|r| (String::new(), r)));
+    }
+    for v in &raw.variant {
+        out.push((
+            v.label.clone(),
+            v.set.iter().map(|(k, x)| (k.clone(), x.clone())).collect(),
+        ));
+    }
+    if out.is_empty() {
+        return Err(Error::scene(
+            file,
+            "sweep",
+            "nothing to sweep: give [sweep.grid], [sweep.zip] or [[sweep.variant]]",
+        ));
+    }
+    Ok(out)
+}
+
+/// Read and validate a sweep file: every variant's scene is validated, with
+/// `overrides` applied to all of them after the sweep's own values.
+pub fn load(path: &Path, overrides: &[String]) -> Result<Sweep> {
+    let file = path.display().to_string();
+    let raw: RawSweepFile = scene::deserialize(&file, scene::read_toml(path)?)?;
+    let raw = raw.sweep;
+    scene::check_folder_name(&file, "sweep.name", raw.name.trim())?;
+    let base_path = scene::relative_to(path, &raw.scene);
+    let base = scene::read_toml(&base_path).map_err(|e| {
+        Error::scene(
+            &file,
+            "sweep.scene",
+            format!("{}: {e}", base_path.display()),
+        )
+    })?;
+    let mut keys: Vec<String> = Vec::new();
+    let combos = combinations(&file, &raw)?;
+    for (_, set) in &combos {
+        for (k, _) in set {
+            if !keys.contains(k) {
+                keys.push(k.clone());
+            }
+        }
+    }
+    let width = combos.len().to_string().len().max(3);
+    let mut variants = Vec::new();
+    for (index, (label, set)) in combos.into_iter().enumerate() {
+        let params: BTreeMap<String, String> = set
+            .iter()
+            .map(|(k, v)| (k.clone(), value_text(v)))
+            .collect();
+        let values: Vec<String> = set
+            .iter()
+            .map(|(k, v)| {
+                let short = k.rsplit('.').next().unwrap_or(k);
+                format!("{short}={}", value_text(v))
+            })
+            .collect();
+        let label = if label.is_empty() {
+            values.join(", ")
+        } else {
+            label
+        };
+        let name = format!("{index:0width$}_{}", slug(&values.join("_")));
+        let scene_file = base_path.display().to_string();
+        let mut value = base.clone();
+        for (k, v) in &set {
+            scene::set_value(&scene_file, &mut value, k, v.clone())?;
+        }
+        for o in overrides {
+            scene::apply_override(&scene_file, &mut value, o)?;
+        }
+        scene::set_value(
+            &scene_file,
+            &mut value,
+            "scene.name",
+            toml::Value::String(name.clone()),
+        )?;
+        let sc = scene::from_value(&base_path, value).map_err(|e| match e {
+            Error::Scene {
+                file: f,
+                key,
+                message,
+            } => Error::Scene {
+                file: format!("{file} (variant {index} `{label}`, scene {f})"),
+                key,
+                message,
+            },
+            other => other,
+        })?;
+        variants.push((
+            SweepVariant {
+                index,
+                name,
+                label,
+                params,
+            },
+            sc,
+        ));
+    }
+    Ok(Sweep {
+        name: raw.name.trim().to_string(),
+        title: raw.title,
+        keys,
+        variants,
+    })
+}
+
+/// Where a variant stands in its folder.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Status {
+    /// Not run (or a failed run: run again from the start).
+    Fresh,
+    /// A checkpoint of an unfinished run: resume it.
+    Resumable,
+    /// Finished: skip it.
+    Finished,
+}
+
+fn status(dir: &Path) -> Status {
+    let finished = std::fs::read_to_string(dir.join("summary.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<Summary>(&t).ok())
+        .is_some_and(|s| {
+            !s.end_reason.starts_with("interrupted")
+                && !s.end_reason.starts_with("unstable")
+                && !s.end_reason.starts_with("stopped after")
+        });
+    if finished {
+        Status::Finished
+    } else if dir.join("checkpoint.bin").is_file() {
+        Status::Resumable
+    } else {
+        Status::Fresh
+    }
+}
+
+/// How a sweep runs.
+#[derive(Debug, Clone, Default)]
+pub struct SweepOptions {
+    /// Backend of every variant.
+    pub backend: Backend,
+    /// GPU precision of every variant.
+    pub precision: crate::gpu::Precision,
+    /// No per-variant lines.
+    pub quiet: bool,
+    /// Memory limit, GiB (default: what the machine has).
+    pub max_memory_gib: Option<f64>,
+}
+
+/// Run every variant that is not finished into `out/<sweep>/` (or `out_dir`)
+/// on this machine, then collect. Returns the sweep folder.
+pub fn run_local(sweep: &Sweep, out_dir: Option<&Path>, opts: &SweepOptions) -> Result<PathBuf> {
+    let dir = out_dir
+        .map(Path::to_path_buf)
+        .unwrap_or_else(|| Path::new("out").join(&sweep.name));
+    output::create_dir(&dir)?;
+    write_manifest(sweep, &dir)?;
+    // As many at once as memory allows (the rayon pool bounds it by cores).
+    let limit = run::budget::memory_limit(opts.max_memory_gib);
+    let largest = sweep
+        .variants
+        .iter()
+        .map(|(_, s)| run::budget::estimate(s).memory_bytes)
+        .fold(0.0, f64::max);
+    let at_once = match limit {
+        Some(l) if largest > 0.0 => ((l / largest).floor() as usize).max(1),
+        _ => sweep.variants.len().max(1),
+    };
+    let mut failures = Vec::new();
+    for chunk in sweep.variants.chunks(at_once) {
+        let results: Vec<(String, Result<()>)> = chunk
+            .par_iter()
+            .map(|(v, sc)| (v.name.clone(), run_variant(&dir, v, sc, opts)))
+            .collect();
+        for (name, r) in results {
+            if let Err(e) = r {
+                failures.push(format!("{name}: {e}"));
+            }
+        }
+    }
+    collect(&dir)?;
+    if !failures.is_empty() {
+        return Err(Error::Run(format!(
+            "{} of {} variants failed (the others are collected in {}):\n  {}",
+            failures.len(),
+            sweep.variants.len(),
+            dir.display(),
+            failures.join("\n  ")
+        )));
+    }
+    Ok(dir)
+}
+
+fn write_manifest(sweep: &Sweep, dir: &Path) -> Result<()> {
+    let manifest = Manifest {
+        name: sweep.name.clone(),
+        title: sweep.title.clone(),
+        keys: sweep.keys.clone(),
+        variants: sweep.variants.iter().map(|(v, _)| v.clone()).collect(),
+    };
+    output::write_json(&dir.join("sweep.json"), &manifest)
+}
+
+fn run_variant(dir: &Path, v: &SweepVariant, sc: &scene::Scene, opts: &SweepOptions) -> Result<()> {
+    let vdir = dir.join(&v.name);
+    let ropts = RunOptions {
+        backend: opts.backend,
+        precision: opts.precision,
+        out_dir: Some(vdir.clone()),
+        quiet: true,
+        max_memory_gib: opts.max_memory_gib,
+        scene_toml: scene::to_document(&sc.source.display().to_string(), &sc.document)?,
+        overrides: v.params.iter().map(|(k, x)| format!("{k}={x}")).collect(),
+        ..Default::default()
+    };
+    let st = status(&vdir);
+    let what = match st {
+        Status::Finished => "finished: skipped",
+        Status::Resumable => "resumed",
+        Status::Fresh => "ran",
+    };
+    match st {
+        Status::Finished => {}
+        Status::Resumable => {
+            run::specimen::resume(&vdir, &ropts, None)?;
+        }
+        Status::Fresh => {
+            run::run_scene(sc, &ropts)?;
+        }
+    }
+    if !opts.quiet {
+        eprintln!("  {:<40} {what}", v.name);
+    }
+    Ok(())
+}
+
+/// The (strain, stress, damage) curve of a run folder's stress_strain.csv.
+fn read_curve(dir: &Path) -> Vec<Sample> {
+    let Ok(mut r) = csv::Reader::from_path(dir.join("stress_strain.csv")) else {
+        return Vec::new();
+    };
+    let Ok(headers) = r.headers().cloned() else {
+        return Vec::new();
+    };
+    let col = |names: &[&str]| {
+        names
+            .iter()
+            .find_map(|n| headers.iter().position(|h| h == *n))
+    };
+    let (Some(t), Some(e), Some(s), Some(d)) = (
+        col(&["time_s"]),
+        col(&["strain"]),
+        col(&["stress_gross_pa", "stress_pa"]),
+        col(&["damage_all", "damage"]),
+    ) else {
+        return Vec::new();
+    };
+    r.records()
+        .flatten()
+        .filter_map(|rec| {
+            let f = |i: usize| rec.get(i).and_then(|x| x.parse::<f64>().ok());
+            Some(Sample {
+                time_s: f(t)?,
+                strain: f(e)?,
+                stress_pa: f(s)?,
+                damage: f(d)?,
+            })
+        })
+        .collect()
+}
+
+fn md_escape(s: &str) -> String {
+    s.replace('|', "\\|").replace('\n', " ")
+}
+
+/// Gather every finished variant of the sweep in `dir` into `results.csv`,
+/// `results.md` and `overlay.png`.
+pub fn collect(dir: &Path) -> Result<usize> {
+    let path = dir.join("sweep.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| {
+        Error::Usage(format!(
+            "{}: {e}; `gkdem collect` takes a sweep's folder",
+            path.display()
+        ))
+    })?;
+    let m: Manifest = serde_json::from_str(&text)
+        .map_err(|e| Error::Usage(format!("{}: {e}", path.display())))?;
+    let metrics = [
+        "scene",
+        "backend",
+        "peak_stress_pa",
+        "peak_stress_net_pa",
+        "strain_at_peak",
+        "final_damage",
+        "damaged_over_075",
+        "broken",
+        "steps",
+        "wall_s",
+        "end_reason",
+    ];
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let header: Vec<String> = ["index", "label"]
+        .iter()
+        .map(|s| s.to_string())
+        .chain(m.keys.iter().cloned())
+        .chain(metrics.iter().map(|s| s.to_string()))
+        .collect();
+    let csv_err = |e: csv::Error| Error::Output {
+        path: dir.join("results.csv"),
+        message: e.to_string(),
+    };
+    w.write_record(&header).map_err(csv_err)?;
+    let mut md = format!(
+        "# {}\n\n| {} |\n|{}|\n",
+        md_escape(if m.title.is_empty() {
+            &m.name
+        } else {
+            &m.title
+        }),
+        header
+            .iter()
+            .map(|h| md_escape(h))
+            .collect::<Vec<_>>()
+            .join(" | "),
+        header.iter().map(|_| "---").collect::<Vec<_>>().join("|")
+    );
+    let mut curves = Vec::new();
+    let mut collected = 0;
+    for v in &m.variants {
+        let vdir = dir.join(&v.name);
+        if status(&vdir) != Status::Finished {
+            continue;
+        }
+        let Ok(s) = std::fs::read_to_string(vdir.join("summary.json")) else {
+            continue;
+        };
+        let Ok(j) = serde_json::from_str::<serde_json::Value>(&s) else {
+            continue;
+        };
+        let field = |k: &str| -> String {
+            match k {
+                "damaged_over_075" | "broken" => match &j["table10_whole"]["all"][k] {
+                    serde_json::Value::Null => String::new(),
+                    other => other.to_string(),
+                },
+                _ => match &j[k] {
+                    serde_json::Value::String(s) => s.clone(),
+                    serde_json::Value::Null => String::new(),
+                    other => other.to_string(),
+                },
+            }
+        };
+        let mut row = vec![v.index.to_string(), v.label.clone()];
+        row.extend(
+            m.keys
+                .iter()
+                .map(|k| v.params.get(k).cloned().unwrap_or_default()),
+        );
+        row.extend(metrics.iter().map(|k| field(k)));
+        w.write_record(&row).map_err(csv_err)?;
+        let _ = writeln!(
+            md,
+            "| {} |",
+            row.iter()
+                .map(|c| md_escape(c))
+                .collect::<Vec<_>>()
+                .join(" | ")
+        );
+        curves.push(plot::Curve {
+            label: v.label.clone(),
+            samples: read_curve(&vdir),
+        });
+        collected += 1;
+    }
+    let bytes = w.into_inner().map_err(|e| Error::Output {
+        path: dir.join("results.csv"),
+        message: e.to_string(),
+    })?;
+    output::write_atomic(&dir.join("results.csv"), &bytes)?;
+    output::write_atomic(&dir.join("results.md"), md.as_bytes())?;
+    if !curves.is_empty() {
+        let panel = plot::Panel {
+            title: String::new(),
+            curves,
+        };
+        plot::panels(&dir.join("overlay.png"), &m.title, &[panel], (900, 600))?;
+    }
+    Ok(collected)
+}

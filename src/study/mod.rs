@@ -130,7 +130,7 @@ pub fn load_with(path: &Path, overrides: &[String]) -> Result<Study> {
             &scene_file,
             &mut value,
             "scene.name",
-            toml::Value::String(format!("{:02}_{}", i, slug(&v.label))),
+            toml::Value::String(format!("{:02}_{}", i, slug(&v.label, &[], 40))),
         )?;
         let sc = scene::from_value(&scene_path, value).map_err(|e| match e {
             Error::Scene {
@@ -157,11 +157,14 @@ pub fn load_with(path: &Path, overrides: &[String]) -> Result<Study> {
     })
 }
 
-fn slug(label: &str) -> String {
-    let mut s: String = label
+/// A folder-name fragment of `text`: lowercase ASCII letters and digits
+/// (and the characters in `keep`), every other run of characters one `_`,
+/// at most `max` characters.
+pub(crate) fn slug(text: &str, keep: &[char], max: usize) -> String {
+    let mut s: String = text
         .chars()
         .map(|c| {
-            if c.is_ascii_alphanumeric() {
+            if c.is_ascii_alphanumeric() || keep.contains(&c) {
                 c.to_ascii_lowercase()
             } else {
                 '_'
@@ -171,7 +174,7 @@ fn slug(label: &str) -> String {
     while s.contains("__") {
         s = s.replace("__", "_");
     }
-    s.trim_matches('_').chars().take(40).collect()
+    s.trim_matches('_').chars().take(max).collect()
 }
 
 /// Run every variant (in parallel) and write the study outputs into `out_dir`

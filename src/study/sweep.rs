@@ -101,23 +101,6 @@ fn value_text(v: &toml::Value) -> String {
     }
 }
 
-fn slug(text: &str) -> String {
-    let mut s: String = text
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '.' || c == '-' {
-                c.to_ascii_lowercase()
-            } else {
-                '_'
-            }
-        })
-        .collect();
-    while s.contains("__") {
-        s = s.replace("__", "_");
-    }
-    s.trim_matches('_').chars().take(60).collect()
-}
-
 /// A scene key and the value a variant gives it.
 type Assignment = (String, toml::Value);
 
@@ -237,7 +220,10 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<Sweep> {
         } else {
             label
         };
-        let name = format!("{index:0width$}_{}", slug(&values.join("_")));
+        let name = format!(
+            "{index:0width$}_{}",
+            super::slug(&values.join("_"), &['.', '-'], 60)
+        );
         let scene_file = base_path.display().to_string();
         let mut value = base.clone();
         for (k, v) in &set {

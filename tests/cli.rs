@@ -112,6 +112,16 @@ fn every_shipped_scene_and_study_is_valid() {
 }
 
 #[test]
+fn every_shipped_sweep_is_valid() {
+    for e in std::fs::read_dir(root().join("scenarios/sweeps")).expect("sweeps") {
+        let p = e.expect("entry").path();
+        let sw =
+            gkdem::study::sweep::load(&p, &[]).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        assert!(!sw.variants.is_empty());
+    }
+}
+
+#[test]
 fn paper_scheme_with_dt_beyond_a_retardation_time_warns() {
     let scene = root().join("scenarios/paper/two_particle/gk_bilinear.toml");
     let o = gkdem()

@@ -538,13 +538,16 @@ fn damage_map(
             let mut chart = ChartBuilder::on(area)
                 .caption(cap, (FONT, 15))
                 .margin(8)
-                .x_label_area_size(28)
-                .y_label_area_size(36)
+                .x_label_area_size(40)
+                .y_label_area_size(48)
                 .build_cartesian_2d(0.0..size[0] * 1e3, 0.0..size[2] * 1e3)?;
             chart
                 .configure_mesh()
                 .disable_mesh()
+                .x_desc("x (mm)")
+                .y_desc("z (mm)")
                 .label_style((FONT, 12))
+                .axis_desc_style((FONT, 13))
                 .draw()?;
             // The notches.
             let (nd, nh) = (notch[0] * 1e3, notch[1] * 1e3);
@@ -562,12 +565,39 @@ fn damage_map(
                     ),
                 ])?;
             }
-            chart.draw_series(d.iter().enumerate().filter_map(|(c, &v)| {
-                let p = m.point[c];
-                (f64::from(v) > SEVERE_DAMAGE && p[1] >= y0 && p[1] < y1).then(|| {
-                    Circle::new((p[0] * 1e3, p[2] * 1e3), 2, type_colour(m.kind[c]).filled())
-                })
-            }))?;
+            // One series per contact type, so the legend names the colours.
+            for (t, name) in [
+                (ContactType::AggregateAggregate, "aggregate–aggregate"),
+                (ContactType::AggregateMastic, "aggregate–mastic"),
+                (ContactType::MasticMastic, "mastic–mastic"),
+            ] {
+                let dots: Vec<_> = d
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(c, &v)| {
+                        let p = m.point[c];
+                        (m.kind[c] == t && f64::from(v) > SEVERE_DAMAGE && p[1] >= y0 && p[1] < y1)
+                            .then(|| {
+                                Circle::new((p[0] * 1e3, p[2] * 1e3), 2, type_colour(t).filled())
+                            })
+                    })
+                    .collect();
+                if dots.is_empty() {
+                    continue;
+                }
+                let colour = type_colour(t);
+                chart
+                    .draw_series(dots)?
+                    .label(name)
+                    .legend(move |(x, y)| Circle::new((x + 5, y), 4, colour.filled()));
+            }
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font((FONT, 12))
+                .draw()?;
         }
     }
     root.present()?;

@@ -96,11 +96,23 @@ fn contacts_vtk(s: &Specimen) -> String {
 
 /// The mid-thickness cross-section (plane y = T/2), spheres cut by it drawn
 /// as discs coloured by phase.
+/// Pixels around the cross-section's plot area: margin, axis labels and
+/// titles, caption. The plot area itself is `px_per_m` in both directions,
+/// so the section is drawn to scale (equal aspect ratio).
+const CS_MARGIN: u32 = 10;
+const CS_X_LABELS: u32 = 45;
+const CS_Y_LABELS: u32 = 55;
+const CS_CAPTION: u32 = 30;
+
 fn cross_section(path: &Path, s: &Specimen) -> Result<()> {
     super::plot::ensure_font();
     let [w, t, h] = s.spec.size;
     let px_per_m = 560.0 / h;
-    let (wp, hp) = ((w * px_per_m) as u32 + 80, (h * px_per_m) as u32 + 60);
+    let (plot_w, plot_h) = ((w * px_per_m).round() as u32, (h * px_per_m).round() as u32);
+    let (wp, hp) = (
+        plot_w + CS_Y_LABELS + 2 * CS_MARGIN,
+        plot_h + CS_X_LABELS + CS_CAPTION + 2 * CS_MARGIN,
+    );
     let err = |e: &dyn std::fmt::Display| Error::Output {
         path: path.to_path_buf(),
         message: e.to_string(),
@@ -111,42 +123,67 @@ fn cross_section(path: &Path, s: &Specimen) -> Result<()> {
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let mut chart = ChartBuilder::on(&root)
         .caption(
-            format!("{} specimen, y = {:.2} mm", s.spec.kind, t * 500.0),
+            format!(
+                "{} specimen, section at y = {:.2} mm",
+                s.spec.kind,
+                t * 500.0
+            ),
             ("sans-serif", 16),
         )
-        .margin(8)
-        .x_label_area_size(25)
-        .y_label_area_size(35)
+        .margin(CS_MARGIN)
+        .x_label_area_size(CS_X_LABELS)
+        .y_label_area_size(CS_Y_LABELS)
         .build_cartesian_2d(0.0..w * 1e3, 0.0..h * 1e3)
         .map_err(|e| err(&e))?;
     chart
         .configure_mesh()
         .disable_mesh()
+        .x_desc("x (mm)")
+        .y_desc("z (mm), loading axis")
         .label_style(("sans-serif", 12))
+        .axis_desc_style(("sans-serif", 13))
         .draw()
         .map_err(|e| err(&e))?;
     let y0 = 0.5 * t;
-    let discs = s
-        .centres
-        .iter()
-        .zip(&s.radii)
-        .zip(&s.phases)
-        .filter_map(|((c, &r), ph)| {
-            let dy = c[1] - y0;
-            (dy.abs() < r).then(|| {
-                let rr = (r * r - dy * dy).sqrt();
-                let colour = match ph {
-                    Phase::Mastic => RGBColor(205, 170, 110),
-                    Phase::Aggregate => RGBColor(110, 110, 120),
-                };
-                Circle::new(
-                    (c[0] * 1e3, c[2] * 1e3),
-                    ((rr * px_per_m).max(1.0)) as i32,
-                    colour.filled(),
-                )
+    for (phase, name, colour) in [
+        (Phase::Mastic, "mastic", RGBColor(205, 170, 110)),
+        (Phase::Aggregate, "aggregate", RGBColor(110, 110, 120)),
+    ] {
+        let discs: Vec<_> = s
+            .centres
+            .iter()
+            .zip(&s.radii)
+            .zip(&s.phases)
+            .filter(|(_, ph)| **ph == phase)
+            .filter_map(|((c, &r), _)| {
+                let dy = c[1] - y0;
+                (dy.abs() < r).then(|| {
+                    let rr = (r * r - dy * dy).sqrt();
+                    Circle::new(
+                        (c[0] * 1e3, c[2] * 1e3),
+                        ((rr * px_per_m).max(1.0)) as i32,
+                        colour.filled(),
+                    )
+                })
             })
-        });
-    chart.draw_series(discs).map_err(|e| err(&e))?;
+            .collect();
+        if discs.is_empty() {
+            continue;
+        }
+        chart
+            .draw_series(discs)
+            .map_err(|e| err(&e))?
+            .label(name)
+            .legend(move |(x, y)| Circle::new((x + 6, y), 5, colour.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 12))
+        .draw()
+        .map_err(|e| err(&e))?;
     root.present().map_err(|e| err(&e))?;
     png.commit()
 }

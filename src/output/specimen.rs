@@ -511,11 +511,6 @@ fn damage_map(
         (FONT, 20),
     )?;
     let rows = root.split_evenly((layers, states.len()));
-    let type_colour = |t: ContactType| match t {
-        ContactType::AggregateAggregate => RGBColor(44, 160, 44),
-        ContactType::AggregateMastic => RGBColor(255, 127, 14),
-        _ => RGBColor(214, 39, 40),
-    };
     for layer in 0..layers {
         let (y0, y1) = (
             size[1] * layer as f64 / layers as f64,
@@ -523,84 +518,111 @@ fn damage_map(
         );
         for (col, (label, d)) in states.iter().enumerate() {
             let area = &rows[layer * states.len() + col];
-            let count = d
-                .iter()
-                .enumerate()
-                .filter(|(c, &v)| {
-                    f64::from(v) > SEVERE_DAMAGE && m.point[*c][1] >= y0 && m.point[*c][1] < y1
-                })
-                .count();
-            let cap = if layers > 1 {
-                format!("{label}, y {:.1}–{:.1} mm: {count}", y0 * 1e3, y1 * 1e3)
-            } else {
-                format!("{label}: {count}")
-            };
-            let mut chart = ChartBuilder::on(area)
-                .caption(cap, (FONT, 15))
-                .margin(8)
-                .x_label_area_size(40)
-                .y_label_area_size(48)
-                .build_cartesian_2d(0.0..size[0] * 1e3, 0.0..size[2] * 1e3)?;
-            chart
-                .configure_mesh()
-                .disable_mesh()
-                .x_desc("x (mm)")
-                .y_desc("z (mm)")
-                .label_style((FONT, 12))
-                .axis_desc_style((FONT, 13))
-                .draw()?;
-            // The notches.
-            let (nd, nh) = (notch[0] * 1e3, notch[1] * 1e3);
-            let zc = size[2] * 0.5e3;
-            if nd > 0.0 {
-                let g = RGBColor(200, 200, 200).filled();
-                chart.draw_series([
-                    Rectangle::new([(0.0, zc - nh / 2.0), (nd, zc + nh / 2.0)], g),
-                    Rectangle::new(
-                        [
-                            (size[0] * 1e3 - nd, zc - nh / 2.0),
-                            (size[0] * 1e3, zc + nh / 2.0),
-                        ],
-                        g,
-                    ),
-                ])?;
-            }
-            // One series per contact type, so the legend names the colours.
-            for (t, name) in [
-                (ContactType::AggregateAggregate, "aggregate–aggregate"),
-                (ContactType::AggregateMastic, "aggregate–mastic"),
-                (ContactType::MasticMastic, "mastic–mastic"),
-            ] {
-                let dots: Vec<_> = d
-                    .iter()
-                    .enumerate()
-                    .filter_map(|(c, &v)| {
-                        let p = m.point[c];
-                        (m.kind[c] == t && f64::from(v) > SEVERE_DAMAGE && p[1] >= y0 && p[1] < y1)
-                            .then(|| {
-                                Circle::new((p[0] * 1e3, p[2] * 1e3), 2, type_colour(t).filled())
-                            })
-                    })
-                    .collect();
-                if dots.is_empty() {
-                    continue;
-                }
-                let colour = type_colour(t);
-                chart
-                    .draw_series(dots)?
-                    .label(name)
-                    .legend(move |(x, y)| Circle::new((x + 5, y), 4, colour.filled()));
-            }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font((FONT, 12))
-                .draw()?;
+            damage_panel(area, m, label, d, (y0, y1), layers, size, notch)?;
         }
     }
     root.present()?;
     png.commit()?;
+    Ok(())
+}
+
+/// The colour of a contact type in the damage maps.
+fn type_colour(t: ContactType) -> RGBColor {
+    match t {
+        ContactType::AggregateAggregate => RGBColor(44, 160, 44),
+        ContactType::AggregateMastic => RGBColor(255, 127, 14),
+        _ => RGBColor(214, 39, 40),
+    }
+}
+
+/// One panel of a damage map: the contacts with D > 0.75 of the layer
+/// `y0 ≤ y < y1` (m) in one state, over the notches, by contact type.
+#[allow(clippy::too_many_arguments)]
+fn damage_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    m: &Model,
+    label: &str,
+    d: &[f32],
+    (y0, y1): (f64, f64),
+    layers: usize,
+    size: [f64; 3],
+    notch: [f64; 2],
+) -> std::result::Result<(), Box<dyn std::error::Error>>
+where
+    DB::ErrorType: 'static,
+{
+    let count = d
+        .iter()
+        .enumerate()
+        .filter(|(c, &v)| {
+            f64::from(v) > SEVERE_DAMAGE && m.point[*c][1] >= y0 && m.point[*c][1] < y1
+        })
+        .count();
+    let cap = if layers > 1 {
+        format!("{label}, y {:.1}–{:.1} mm: {count}", y0 * 1e3, y1 * 1e3)
+    } else {
+        format!("{label}: {count}")
+    };
+    let mut chart = ChartBuilder::on(area)
+        .caption(cap, (FONT, 15))
+        .margin(8)
+        .x_label_area_size(40)
+        .y_label_area_size(48)
+        .build_cartesian_2d(0.0..size[0] * 1e3, 0.0..size[2] * 1e3)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("x (mm)")
+        .y_desc("z (mm)")
+        .label_style((FONT, 12))
+        .axis_desc_style((FONT, 13))
+        .draw()?;
+    // The notches.
+    let (nd, nh) = (notch[0] * 1e3, notch[1] * 1e3);
+    let zc = size[2] * 0.5e3;
+    if nd > 0.0 {
+        let g = RGBColor(200, 200, 200).filled();
+        chart.draw_series([
+            Rectangle::new([(0.0, zc - nh / 2.0), (nd, zc + nh / 2.0)], g),
+            Rectangle::new(
+                [
+                    (size[0] * 1e3 - nd, zc - nh / 2.0),
+                    (size[0] * 1e3, zc + nh / 2.0),
+                ],
+                g,
+            ),
+        ])?;
+    }
+    // One series per contact type, so the legend names the colours.
+    for (t, name) in [
+        (ContactType::AggregateAggregate, "aggregate–aggregate"),
+        (ContactType::AggregateMastic, "aggregate–mastic"),
+        (ContactType::MasticMastic, "mastic–mastic"),
+    ] {
+        let dots: Vec<_> = d
+            .iter()
+            .enumerate()
+            .filter_map(|(c, &v)| {
+                let p = m.point[c];
+                (m.kind[c] == t && f64::from(v) > SEVERE_DAMAGE && p[1] >= y0 && p[1] < y1)
+                    .then(|| Circle::new((p[0] * 1e3, p[2] * 1e3), 2, type_colour(t).filled()))
+            })
+            .collect();
+        if dots.is_empty() {
+            continue;
+        }
+        let colour = type_colour(t);
+        chart
+            .draw_series(dots)?
+            .label(name)
+            .legend(move |(x, y)| Circle::new((x + 5, y), 4, colour.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font((FONT, 12))
+        .draw()?;
     Ok(())
 }

@@ -436,6 +436,52 @@ fn md_escape(s: &str) -> String {
     s.replace('|', "\\|").replace('\n', " ")
 }
 
+/// The summary keys `collect` reports after the swept parameters
+/// (`damaged_over_075` and `broken` from Table 10's whole-specimen row).
+const METRICS: [&str; 11] = [
+    "scene",
+    "backend",
+    "peak_stress_pa",
+    "peak_stress_net_pa",
+    "strain_at_peak",
+    "final_damage",
+    "damaged_over_075",
+    "broken",
+    "steps",
+    "wall_s",
+    "end_reason",
+];
+
+/// One row of `results.csv`: index, label, the swept values, the metrics
+/// of the variant's `summary.json` (`j`).
+fn result_row(
+    v: &SweepVariant,
+    keys: &[String],
+    metrics: &[&str],
+    j: &serde_json::Value,
+) -> Vec<String> {
+    let field = |k: &str| -> String {
+        match k {
+            "damaged_over_075" | "broken" => match &j["table10_whole"]["all"][k] {
+                serde_json::Value::Null => String::new(),
+                other => other.to_string(),
+            },
+            _ => match &j[k] {
+                serde_json::Value::String(s) => s.clone(),
+                serde_json::Value::Null => String::new(),
+                other => other.to_string(),
+            },
+        }
+    };
+    let mut row = vec![v.index.to_string(), v.label.clone()];
+    row.extend(
+        keys.iter()
+            .map(|k| v.params.get(k).cloned().unwrap_or_default()),
+    );
+    row.extend(metrics.iter().map(|k| field(k)));
+    row
+}
+
 /// Gather every finished variant of the sweep in `dir` into `results.csv`,
 /// `results.md` and `overlay.png`.
 pub fn collect(dir: &Path) -> Result<usize> {
@@ -448,25 +494,12 @@ pub fn collect(dir: &Path) -> Result<usize> {
     })?;
     let m: Manifest = serde_json::from_str(&text)
         .map_err(|e| Error::Usage(format!("{}: {e}", path.display())))?;
-    let metrics = [
-        "scene",
-        "backend",
-        "peak_stress_pa",
-        "peak_stress_net_pa",
-        "strain_at_peak",
-        "final_damage",
-        "damaged_over_075",
-        "broken",
-        "steps",
-        "wall_s",
-        "end_reason",
-    ];
     let mut w = csv::Writer::from_writer(Vec::new());
     let header: Vec<String> = ["index", "label"]
         .iter()
         .map(|s| s.to_string())
         .chain(m.keys.iter().cloned())
-        .chain(metrics.iter().map(|s| s.to_string()))
+        .chain(METRICS.iter().map(|s| s.to_string()))
         .collect();
     let csv_err = |e: csv::Error| Error::Output {
         path: dir.join("results.csv"),
@@ -500,26 +533,7 @@ pub fn collect(dir: &Path) -> Result<usize> {
         let Ok(j) = serde_json::from_str::<serde_json::Value>(&s) else {
             continue;
         };
-        let field = |k: &str| -> String {
-            match k {
-                "damaged_over_075" | "broken" => match &j["table10_whole"]["all"][k] {
-                    serde_json::Value::Null => String::new(),
-                    other => other.to_string(),
-                },
-                _ => match &j[k] {
-                    serde_json::Value::String(s) => s.clone(),
-                    serde_json::Value::Null => String::new(),
-                    other => other.to_string(),
-                },
-            }
-        };
-        let mut row = vec![v.index.to_string(), v.label.clone()];
-        row.extend(
-            m.keys
-                .iter()
-                .map(|k| v.params.get(k).cloned().unwrap_or_default()),
-        );
-        row.extend(metrics.iter().map(|k| field(k)));
+        let row = result_row(v, &m.keys, &METRICS, &j);
         w.write_record(&row).map_err(csv_err)?;
         let _ = writeln!(
             md,

@@ -68,6 +68,19 @@ impl Error {
         }
     }
 
+    /// A scene error raised while reading `context` (a study's or a sweep's
+    /// variant): the file names both; any other error is unchanged.
+    pub fn in_context(self, context: impl FnOnce(&str) -> String) -> Self {
+        match self {
+            Error::Scene { file, key, message } => Error::Scene {
+                file: context(&file),
+                key,
+                message,
+            },
+            other => other,
+        }
+    }
+
     /// An I/O error on `path`.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io {
@@ -78,7 +91,7 @@ impl Error {
 }
 
 /// The OS error without Rust's `(os error N)` suffix.
-fn describe_io(e: &std::io::Error) -> String {
+pub(crate) fn describe_io(e: &std::io::Error) -> String {
     let s = e.to_string();
     match s.find(" (os error ") {
         Some(i) => s[..i].to_string(),

@@ -423,7 +423,7 @@ fn cmd_info() -> anyhow::Result<()> {
     println!(
         "gkdem {} — CPU reference: {}",
         env!("CARGO_PKG_VERSION"),
-        gkdem::run::cpu_adapter()
+        gkdem::dem::cpu_adapter()
     );
     let adapters = gkdem::gpu::adapters();
     if adapters.is_empty() {

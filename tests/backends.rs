@@ -160,7 +160,8 @@ fn undamped_elastic_packing_conserves_energy_on_every_backend() {
                     ke += 0.5 * model.mass[p] * v * v + 0.5 * model.inertia[p] * w * w;
                 }
             }
-            let e = ke + elastic(model, s, &x_n);
+            // The walls are still (velocity 0): the top wall at 0.
+            let e = ke + dem::state::elastic_energy(model, &s.contacts, &x_n, 0.0);
             let e0 = *e0.get_or_insert(e);
             worst = worst.max(((e - e0) / e0).abs());
             assert_close(kind, "energy", n, e, e0, kind.tol(1e-4, 1e-3), e0);
@@ -172,27 +173,6 @@ fn undamped_elastic_packing_conserves_energy_on_every_backend() {
             kind.name()
         );
     });
-}
-
-/// Elastic energy: the contacts from the forces a step stores (those of
-/// the positions `x` at its start), the wall springs at `x` (walls still).
-fn elastic(m: &Model, s: &State, x: &[[f64; 3]]) -> f64 {
-    let mut e = 0.0;
-    for p in 0..m.particles() {
-        let uz = x[p][2] - m.reference[p][2];
-        e += 0.5 * (m.k_bottom[p] + m.k_top[p]) * uz * uz;
-    }
-    for (c, st) in s.contacts.iter().enumerate() {
-        let law = m.law(c);
-        let k_n = law.gk.maxwell_stiffness(m.geom[c].scale);
-        e += 0.5 * st.normal.force[0] * st.normal.force[0] / k_n;
-        if law.has_shear() {
-            let k_s = k_n * law.shear_ratio;
-            let f = st.shear.force;
-            e += 0.5 * (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]) / k_s;
-        }
-    }
-    e
 }
 
 /// Two runs of the same backend from the same state give the same bits.

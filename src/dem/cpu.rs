@@ -136,24 +136,12 @@ impl CpuStepper {
 
     /// Displacement of the top wall at the current time, m.
     pub fn wall_displacement(&self) -> f64 {
-        self.model.velocity * self.state.step as f64 * self.model.dt
+        self.model.wall_displacement(self.state.step)
     }
 
     /// Wall forces at the current positions.
     pub fn wall_forces(&self) -> WallForces {
-        let m = &self.model;
-        let s = &self.state;
-        let w = self.wall_displacement();
-        let mut f = WallForces::default();
-        for &p in &m.top_particles {
-            let p = p as usize;
-            f.top += m.k_top[p] * (w - (s.x[p][2] - m.reference[p][2]));
-        }
-        for &p in &m.bottom_particles {
-            let p = p as usize;
-            f.bottom += m.k_bottom[p] * (s.x[p][2] - m.reference[p][2]);
-        }
-        f
+        super::state::wall_forces(&self.model, &self.state)
     }
 
     /// Kinetic energy with the half-step velocities, J.
@@ -190,28 +178,11 @@ impl CpuStepper {
             .collect()
     }
 
-    /// Elastic energy stored in the contacts and wall springs at positions
-    /// `x` with the top wall at `wall`, J. Exact for the elastic laws
-    /// (`½F²/k` per direction); the GK laws' dashpots store nothing, so this
-    /// is a lower bound there.
-    #[allow(clippy::needless_range_loop)]
+    /// Elastic energy of the contacts (this state's forces) and the wall
+    /// springs at positions `x` with the top wall at `wall`, J
+    /// ([`super::state::elastic_energy`]).
     pub fn elastic_energy(&self, x: &[[f64; 3]], wall: f64) -> f64 {
-        let m = &self.model;
-        let mut e = 0.0;
-        for (c, st) in self.state.contacts.iter().enumerate() {
-            let law = m.law(c);
-            let k_n = law.gk.maxwell_stiffness(m.geom[c].scale);
-            e += 0.5 * st.normal.force[0] * st.normal.force[0] / k_n;
-            if law.has_shear() {
-                let k_s = k_n * law.shear_ratio;
-                e += 0.5 * dot(st.shear.force, st.shear.force) / k_s;
-            }
-        }
-        for p in 0..m.particles() {
-            let uz = x[p][2] - m.reference[p][2];
-            e += 0.5 * m.k_bottom[p] * uz * uz + 0.5 * m.k_top[p] * (wall - uz) * (wall - uz);
-        }
-        e
+        super::state::elastic_energy(&self.model, &self.state.contacts, x, wall)
     }
 
     /// Advance one step. Returns the wall forces at the step's start time

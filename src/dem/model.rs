@@ -99,6 +99,11 @@ impl Model {
             None => unreachable!("contact law index without a law"),
         }
     }
+    /// The top wall's displacement after `step` steps (time `step·Δt`), m.
+    pub fn wall_displacement(&self, step: u64) -> f64 {
+        self.velocity * step as f64 * self.dt
+    }
+
     /// The strain at step index `n` (time `n·Δt`): the top wall's
     /// displacement over the specimen height (SPEC §7).
     pub fn strain_at(&self, n: u64) -> f64 {

@@ -122,27 +122,10 @@ pub fn single_particle_estimate(m: &Model) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-/// A lower bound of the energy stored in the contacts and wall springs, J:
-/// `½F²/κ_m` per direction (the Kelvin springs store more, the dashpots
-/// nothing, a damaged spring more for the same force).
+/// A lower bound of the energy stored in the contacts and wall springs of
+/// state `s`, J ([`super::state::elastic_energy`] at its positions).
 pub fn stored_energy_lower_bound(m: &Model, s: &State) -> f64 {
-    let mut e = 0.0;
-    for (c, st) in s.contacts.iter().enumerate() {
-        let law = m.law(c);
-        let k_n = law.gk.maxwell_stiffness(m.geom[c].scale);
-        e += 0.5 * st.normal.force[0] * st.normal.force[0] / k_n;
-        if m.shear && law.has_shear() {
-            let k_s = k_n * law.shear_ratio;
-            let f = st.shear.force;
-            e += 0.5 * (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]) / k_s;
-        }
-    }
-    let wall = m.velocity * s.step as f64 * m.dt;
-    for p in 0..m.particles() {
-        let uz = s.x[p][2] - m.reference[p][2];
-        e += 0.5 * m.k_bottom[p] * uz * uz + 0.5 * m.k_top[p] * (wall - uz) * (wall - uz);
-    }
-    e
+    super::state::elastic_energy(m, &s.contacts, &s.x, m.wall_displacement(s.step))
 }
 
 /// Kinetic plus stored energy may exceed the energy put in (wall work and
@@ -192,15 +175,7 @@ pub fn check(m: &Model, s: &State, ke0: f64) -> Result<(), String> {
     let stored = stored_energy_lower_bound(m, s);
     // The wall work is summed with the force at each step's start, one step
     // behind the wall's position: add the current force's step of work.
-    let wall = m.velocity * s.step as f64 * m.dt;
-    let top: f64 = m
-        .top_particles
-        .iter()
-        .map(|&p| {
-            let p = p as usize;
-            m.k_top[p] * (wall - (s.x[p][2] - m.reference[p][2]))
-        })
-        .sum();
+    let top = super::state::wall_forces(m, s).top;
     let budget = s.wall_work.max(0.0) + top.abs() * m.velocity * m.dt + ke0;
     if ke + stored > ENERGY_FACTOR * budget + 1e-15 {
         let (p, e) = (0..m.particles())
@@ -222,24 +197,17 @@ pub fn check(m: &Model, s: &State, ke0: f64) -> Result<(), String> {
 /// The largest force contact `c` can carry by its strength (`max(σ_t, τ)·A_c`),
 /// if its law has one.
 fn strength_force(m: &Model, c: usize) -> Option<f64> {
-    use crate::law::Damage;
-    match m.law(c).damage {
-        Damage::Brittle(s) | Damage::Bilinear(s, _) => {
-            Some(s.tensile.max(s.cohesion) * m.geom[c].area)
-        }
-        _ => None,
-    }
+    m.law(c)
+        .strength()
+        .map(|s| s.tensile.max(s.cohesion) * m.geom[c].area)
 }
 
 /// The largest strength of any law in the model, Pa (none if no law has one).
 pub fn max_strength(m: &Model) -> Option<f64> {
-    use crate::law::Damage;
     m.laws
         .iter()
         .flatten()
-        .filter_map(|l| match l.damage {
-            Damage::Brittle(s) | Damage::Bilinear(s, _) => Some(s.tensile.max(s.cohesion)),
-            _ => None,
-        })
+        .filter_map(|l| l.strength())
+        .map(|s| s.tensile.max(s.cohesion))
         .reduce(f64::max)
 }

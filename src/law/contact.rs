@@ -89,6 +89,14 @@ impl ContactLaw {
         self.shear_ratio > 0.0
     }
 
+    /// The strength of a law that can break or soften.
+    pub fn strength(&self) -> Option<Strength> {
+        match self.damage {
+            Damage::Brittle(s) | Damage::Bilinear(s, _) => Some(s),
+            Damage::None | Damage::NoCohesion => None,
+        }
+    }
+
     /// Whether a contact of this law counts in the damage measures (SPEC §6).
     pub fn damage_capable(&self) -> bool {
         matches!(self.damage, Damage::Brittle(_) | Damage::Bilinear(..))

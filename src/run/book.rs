@@ -37,8 +37,6 @@ pub struct Book {
     pub snapshots: Vec<u64>,
     /// Wall-clock seconds spent stepping before this process (resumes).
     pub wall_s_before: f64,
-    /// Kept for the checkpoint layout (unused).
-    pub steps_before: u64,
 }
 
 impl Book {

@@ -3,8 +3,6 @@
 //! disk. A run (and `gkdem check`) that would exceed the machine is refused
 //! with the estimate (exit 2) instead of aborting half way.
 
-use std::path::Path;
-
 use crate::error::{Error, Result};
 use crate::scene::{Scene, SceneKind};
 
@@ -170,16 +168,4 @@ pub fn preflight(scene: &Scene, limit: Option<f64>) -> Result<Estimate> {
         ));
     }
     Ok(e)
-}
-
-/// The same check for a scene file given by path (for messages).
-pub fn describe(e: &Estimate, path: &Path) -> String {
-    format!(
-        "{}: about {:.0} particles, {:.0} contacts, {:.3e} steps, {} of memory",
-        path.display(),
-        e.particles,
-        e.contacts,
-        e.steps,
-        gib(e.memory_bytes)
-    )
 }

@@ -136,8 +136,3 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport> {
         SceneKind::TwoParticle(tp) => two_particle::run_scene(scene, tp, opts, out_dir),
     }
 }
-
-/// A description of the CPU reference's device.
-pub fn cpu_adapter() -> String {
-    crate::dem::cpu_adapter()
-}

@@ -515,7 +515,7 @@ fn law_names(m: &Model) -> Vec<String> {
 
 /// The wall particle whose glue spring carries the largest force.
 fn worst_wall_particle(m: &Model, s: &State) -> u32 {
-    let wall = m.velocity * s.step as f64 * m.dt;
+    let wall = m.wall_displacement(s.step);
     let force = |p: u32| {
         let p = p as usize;
         let uz = s.x[p][2] - m.reference[p][2];

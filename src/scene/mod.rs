@@ -96,19 +96,14 @@ fn read_scene_text(path: &Path) -> Result<String> {
             meta.len()
         )));
     }
-    let bytes =
-        std::fs::read(path).map_err(|e| refuse(format!("cannot read it: {}", describe(e))))?;
+    let bytes = std::fs::read(path)
+        .map_err(|e| refuse(format!("cannot read it: {}", crate::error::describe_io(&e))))?;
     String::from_utf8(bytes).map_err(|e| {
         refuse(format!(
             "not UTF-8 text at byte {} (a scene file is TOML, which is UTF-8)",
             e.utf8_error().valid_up_to()
         ))
     })
-}
-
-fn describe(e: std::io::Error) -> String {
-    let s = e.to_string();
-    s.split(" (os error ").next().unwrap_or(&s).to_string()
 }
 
 /// Validate a (possibly overridden) value tree read from `path`.

@@ -132,17 +132,8 @@ pub fn load_with(path: &Path, overrides: &[String]) -> Result<Study> {
             "scene.name",
             toml::Value::String(format!("{:02}_{}", i, slug(&v.label, &[], 40))),
         )?;
-        let sc = scene::from_value(&scene_path, value).map_err(|e| match e {
-            Error::Scene {
-                file: f,
-                key,
-                message,
-            } => Error::Scene {
-                file: format!("{file} (variant[{i}] `{}`, scene {f})", v.label),
-                key,
-                message,
-            },
-            other => other,
+        let sc = scene::from_value(&scene_path, value).map_err(|e| {
+            e.in_context(|f| format!("{file} (variant[{i}] `{}`, scene {f})", v.label))
         })?;
         variants.push(Variant {
             label: v.label,

@@ -238,17 +238,8 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<Sweep> {
             "scene.name",
             toml::Value::String(name.clone()),
         )?;
-        let sc = scene::from_value(&base_path, value).map_err(|e| match e {
-            Error::Scene {
-                file: f,
-                key,
-                message,
-            } => Error::Scene {
-                file: format!("{file} (variant {index} `{label}`, scene {f})"),
-                key,
-                message,
-            },
-            other => other,
+        let sc = scene::from_value(&base_path, value).map_err(|e| {
+            e.in_context(|f| format!("{file} (variant {index} `{label}`, scene {f})"))
         })?;
         variants.push((
             SweepVariant {

@@ -40,69 +40,90 @@ const SHEAR_SPLITS: [f64; 7] = [0.125, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0];
 /// The critical time step bound (s) of `m` and the particle that sets it.
 pub fn critical_step(m: &Model) -> (f64, u32) {
     let rotation = m.dynamics.rotation;
+    let blocks = ParticleBlocks::of(m);
+    // λ_max of each particle's rotational block, once: the split only scales it.
+    let rot_lambda: Vec<f64> = blocks.rotation.iter().map(lambda_max).collect();
     let splits: &[f64] = if rotation && m.shear {
         &SHEAR_SPLITS
     } else {
         // Without rotation the shear energy has no rotational part (s → 0).
         &[0.0]
     };
-    splits
-        .iter()
-        .map(|&s| critical_step_with_split(m, s))
-        .fold((0.0, 0), |a, b| if b.0 > a.0 { b } else { a })
-}
-
-fn critical_step_with_split(m: &Model, split: f64) -> (f64, u32) {
-    let n = m.particles();
-    let rotation = m.dynamics.rotation;
-    let mut trans = vec![Matrix3::<f64>::zeros(); n];
-    let mut rot = vec![Matrix3::<f64>::zeros(); n];
-    for (c, &[i, j]) in m.pair.iter().enumerate() {
-        let (i, j) = (i as usize, j as usize);
-        let law = m.law(c);
-        let k_n = law.gk.maxwell_stiffness(m.geom[c].scale);
-        let k_s = if m.shear && law.has_shear() {
-            k_n * law.shear_ratio
-        } else {
-            0.0
-        };
-        let d = Vector3::from(m.reference[j]) - Vector3::from(m.reference[i]);
-        let dist = d.norm();
-        let nrm = d / dist;
-        let nn = nrm * nrm.transpose();
-        let tangent = Matrix3::identity() - nn;
-        let (ri, rj) = (m.radius[i], m.radius[j]);
-        // Distances from the centres to the contact point on the radical plane.
-        let a_i = (dist * dist + ri * ri - rj * rj) / (2.0 * dist);
-        let a_j = dist - a_i;
-        let t_i = (m.mass[i] / m.mass[j]).sqrt();
-        let block = nn * k_n + tangent * ((1.0 + split) * k_s);
-        trans[i] += block * (1.0 + t_i);
-        trans[j] += block * (1.0 + 1.0 / t_i);
-        if rotation && k_s > 0.0 {
-            let q_i = (m.inertia[i] / m.inertia[j]).sqrt();
-            let r = (1.0 + 1.0 / split) * k_s;
-            rot[i] += tangent * (r * (1.0 + q_i) * a_i * a_i);
-            rot[j] += tangent * (r * (1.0 + 1.0 / q_i) * a_j * a_j);
-        }
-    }
     let damping = 1.0 + m.dynamics.damping;
-    let mut worst = (f64::INFINITY, 0u32);
-    for p in 0..n {
-        let mut t = trans[p];
-        t[(2, 2)] += m.k_top[p] + m.k_bottom[p];
-        let mut lam = lambda_max(&t) / m.mass[p];
-        if rotation {
-            lam = lam.max(lambda_max(&rot[p]) / m.inertia[p]);
-        }
-        if lam > 0.0 {
-            let dt = 2.0 / (damping * lam).sqrt();
-            if dt < worst.0 {
-                worst = (dt, p as u32);
+    let mut best = (0.0, 0u32);
+    for &split in splits {
+        let mut worst = (f64::INFINITY, 0u32);
+        for p in 0..m.particles() {
+            let mut t = blocks.normal[p] + blocks.shear[p] * (1.0 + split);
+            t[(2, 2)] += m.k_top[p] + m.k_bottom[p];
+            let mut lam = lambda_max(&t) / m.mass[p];
+            if rotation && split > 0.0 {
+                lam = lam.max((1.0 + 1.0 / split) * rot_lambda[p] / m.inertia[p]);
+            }
+            if lam > 0.0 {
+                let dt = 2.0 / (damping * lam).sqrt();
+                if dt < worst.0 {
+                    worst = (dt, p as u32);
+                }
             }
         }
+        if worst.0 > best.0 {
+            best = worst;
+        }
     }
-    worst
+    best
+}
+
+/// Every particle's share of its contacts' stiffness, before the shear
+/// split `s` is chosen: the translational block is `normal + (1 + s)·shear`
+/// and the rotational one `(1 + 1/s)·rotation`.
+struct ParticleBlocks {
+    normal: Vec<Matrix3<f64>>,
+    shear: Vec<Matrix3<f64>>,
+    rotation: Vec<Matrix3<f64>>,
+}
+
+impl ParticleBlocks {
+    fn of(m: &Model) -> Self {
+        let n = m.particles();
+        let rotation = m.dynamics.rotation;
+        let mut b = Self {
+            normal: vec![Matrix3::zeros(); n],
+            shear: vec![Matrix3::zeros(); n],
+            rotation: vec![Matrix3::zeros(); n],
+        };
+        for (c, &[i, j]) in m.pair.iter().enumerate() {
+            let (i, j) = (i as usize, j as usize);
+            let law = m.law(c);
+            let k_n = law.gk.maxwell_stiffness(m.geom[c].scale);
+            let k_s = if m.shear && law.has_shear() {
+                k_n * law.shear_ratio
+            } else {
+                0.0
+            };
+            let d = Vector3::from(m.reference[j]) - Vector3::from(m.reference[i]);
+            let dist = d.norm();
+            let nrm = d / dist;
+            let nn = nrm * nrm.transpose();
+            let tangent = Matrix3::identity() - nn;
+            let (ri, rj) = (m.radius[i], m.radius[j]);
+            // Distances from the centres to the contact point on the radical plane.
+            let a_i = (dist * dist + ri * ri - rj * rj) / (2.0 * dist);
+            let a_j = dist - a_i;
+            // Young's weights: t_i·t_j = 1, shares by mass.
+            let t_i = (m.mass[i] / m.mass[j]).sqrt();
+            for (p, w) in [(i, 1.0 + t_i), (j, 1.0 + 1.0 / t_i)] {
+                b.normal[p] += nn * (k_n * w);
+                b.shear[p] += tangent * (k_s * w);
+            }
+            if rotation && k_s > 0.0 {
+                let q_i = (m.inertia[i] / m.inertia[j]).sqrt();
+                b.rotation[i] += tangent * (k_s * (1.0 + q_i) * a_i * a_i);
+                b.rotation[j] += tangent * (k_s * (1.0 + 1.0 / q_i) * a_j * a_j);
+            }
+        }
+        b
+    }
 }
 
 /// The per-particle estimate of SPEC §7, `min_p 2·√(m_p/Σk)`, kept to show

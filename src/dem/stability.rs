@@ -38,6 +38,7 @@ fn lambda_max(m: &Matrix3<f64>) -> f64 {
 const SHEAR_SPLITS: [f64; 7] = [0.125, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0];
 
 /// The critical time step bound (s) of `m` and the particle that sets it.
+#[allow(clippy::needless_range_loop)] // particle indices across parallel arrays
 pub fn critical_step(m: &Model) -> (f64, u32) {
     let rotation = m.dynamics.rotation;
     let blocks = ParticleBlocks::of(m);

@@ -571,8 +571,14 @@ impl<'g> GpuStepper<'g> {
 
     /// Advance `steps` steps; the wall forces at the start of each step.
     pub fn advance(&mut self, steps: u64) -> Result<Vec<WallForces>> {
-        self.cache = None;
         let mut forces = Vec::with_capacity(steps as usize);
+        self.advance_into(steps, &mut forces)?;
+        Ok(forces)
+    }
+
+    /// [`Self::advance`] appending the wall forces to `forces`.
+    pub fn advance_into(&mut self, steps: u64, forces: &mut Vec<WallForces>) -> Result<()> {
+        self.cache = None;
         let mut left = steps;
         while left > 0 {
             let k = left.min(u64::from(MAX_STEPS_PER_SUBMIT));
@@ -615,7 +621,7 @@ impl<'g> GpuStepper<'g> {
             self.step += k;
             left -= k;
         }
-        Ok(forces)
+        Ok(())
     }
 
     fn read_vec4(&self, b: &wgpu::Buffer, count: usize) -> Result<Vec<[f64; 4]>> {
@@ -701,8 +707,7 @@ impl crate::dem::Stepper for GpuStepper<'_> {
     }
     fn advance(&mut self, steps: u64, forces: &mut Vec<WallForces>) -> Result<()> {
         forces.clear();
-        forces.extend(GpuStepper::advance(self, steps)?);
-        Ok(())
+        self.advance_into(steps, forces)
     }
     fn parts(&mut self) -> Result<(&Model, &State)> {
         if self.cache.is_none() {

@@ -195,6 +195,8 @@ struct Loop<'a> {
     ke0: f64,
     stress_limit: Option<f64>,
     t0: Instant,
+    /// Wall forces of the current chunk (reused: no allocation per chunk).
+    forces: Vec<dem::WallForces>,
     started: std::time::SystemTime,
     last_flush: Instant,
 }
@@ -254,6 +256,7 @@ pub(super) fn drive(
         // about the strength; compression this large is no tension test).
         stress_limit: stability::max_strength(st.model()).map(|s| STRESS_FACTOR * s),
         t0: Instant::now(),
+        forces: Vec::with_capacity(MAX_CHUNK as usize),
         started: std::time::SystemTime::now(),
         last_flush: Instant::now(),
     };
@@ -327,14 +330,18 @@ impl Loop<'_> {
         let watch_every = st.model().dynamics.watchdog_every;
         let first = st.steps_done();
         let n = self.chunk_end(first, watch_every);
-        let mut forces = Vec::with_capacity((n - first + 1) as usize);
+        // The chunk's wall forces, in a buffer kept across chunks.
+        let mut forces = std::mem::take(&mut self.forces);
         st.advance(n - first + 1, &mut forces)?;
         let frac = self.scene.stop_below_peak_fraction;
-        let post_peak = match book.track(st.model(), first, &forces, frac, self.stress_limit) {
+        let tracked = book.track(st.model(), first, &forces, frac, self.stress_limit);
+        let last_forces = forces.last().copied();
+        self.forces = forces;
+        let post_peak = match tracked {
             Ok(p) => p,
             Err(msg) => return Ok(Some(End::Unstable(self.name_the_blow_up(st, msg)?))),
         };
-        let f = *forces.last().expect("at least one step");
+        let f = last_forces.expect("at least one step");
         let at_end = n + 1 >= self.plan.total_steps;
         let stop_here = self
             .opts

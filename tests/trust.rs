@@ -636,26 +636,43 @@ fn every_signal_checkpoints_and_the_resume_equals_a_straight_run() {
     }
 }
 
-/// A two-particle run stopped by a signal writes its outputs so far.
+/// A two-particle run stopped by a signal writes its outputs so far, on
+/// the CPU and (where an adapter is) on the GPU.
 #[test]
 fn a_signal_stops_a_two_particle_run_with_its_outputs() {
-    for sig in ["INT", "TERM", "HUP"] {
+    let mut backends = vec!["cpu"];
+    if gkdem::gpu::open(gkdem::gpu::Precision::F32).is_ok() {
+        backends.push("gpu");
+    } else if std::env::var_os("GKDEM_REQUIRE_GPU").is_some() {
+        panic!("GKDEM_REQUIRE_GPU is set but there is no GPU adapter");
+    }
+    for (backend, sig) in backends
+        .iter()
+        .flat_map(|b| ["INT", "TERM", "HUP"].map(|s| (*b, s)))
+    {
         let dir = tempfile::tempdir().expect("tempdir");
         // 4.5e8 steps: seconds of work, so the signal lands mid-run.
         let child = gkdem()
-            .args(["run", "--quiet", "--backend", "cpu", "--out"])
+            .args(["run", "--quiet", "--backend", backend, "--out"])
             .arg(dir.path())
             .arg(scene(TWO_PARTICLE))
             .args(sets(&["time.dt=\"2e-8 s\""]))
             .stderr(std::process::Stdio::piped())
             .spawn()
             .expect("spawn");
-        std::thread::sleep(Duration::from_millis(600));
+        // The GPU needs its adapter (and the handler) up first.
+        let settle = if backend == "gpu" { 2500 } else { 600 };
+        std::thread::sleep(Duration::from_millis(settle));
         signal(&child, sig);
         let o = child.wait_with_output().expect("wait");
-        assert_eq!(o.status.code(), Some(130), "SIG{sig}: {}", stderr(&o));
+        assert_eq!(
+            o.status.code(),
+            Some(130),
+            "{backend} SIG{sig}: {}",
+            stderr(&o)
+        );
         let csv = std::fs::read_to_string(dir.path().join("stress_strain.csv")).expect("csv");
-        assert!(csv.lines().count() > 2, "SIG{sig}: {csv}");
+        assert!(csv.lines().count() > 2, "{backend} SIG{sig}: {csv}");
         assert!(summary(dir.path())["end_reason"]
             .as_str()
             .expect("reason")

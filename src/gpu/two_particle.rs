@@ -23,6 +23,8 @@ pub struct GpuTwoParticle {
     pub samples: Vec<(u64, f64, f64)>,
     /// Stress and damage at the last step.
     pub last: (f64, f64),
+    /// `stop` asked the run to end before its last step.
+    pub interrupted: bool,
 }
 
 /// The buffers of the two-particle pass, named as in two_particle.wgsl.
@@ -79,7 +81,9 @@ impl Buffers {
     }
 }
 
-/// Run `total` steps of opening `du` (m) on one contact of `law`.
+/// Run `total` steps of opening `du` (m) on one contact of `law`, looking
+/// at `stop` between submits (a signal: the CPU path does the same).
+#[allow(clippy::too_many_arguments)]
 pub fn run(
     gpu: &Gpu,
     precision: Precision,
@@ -88,6 +92,7 @@ pub fn run(
     du: f64,
     total: u64,
     sample_every: u64,
+    stop: &dyn Fn() -> bool,
 ) -> Result<GpuTwoParticle> {
     let total32 = u32::try_from(total)
         .map_err(|_| Error::Run("two-particle GPU run: more than 2^32 steps".into()))?;
@@ -125,11 +130,16 @@ pub fn run(
         let bytes = read_buffer(gpu, &b.control, &staging, 32)?;
         Ok(bytemuck::cast_slice::<u8, u32>(&bytes).to_vec())
     };
-    // Dispatch in batches; check the counters between them.
+    // Dispatch in batches; check the counters (and `stop`) between them.
+    let mut interrupted = false;
     loop {
         dispatch(gpu, &pl, &group, 16);
         let c = read_control()?;
         if c[2] >= total32 || c[3] != u32::MAX {
+            break;
+        }
+        if stop() {
+            interrupted = true;
             break;
         }
     }
@@ -156,6 +166,7 @@ pub fn run(
         peak: (pk[0], u64::from(c[4])),
         samples,
         last: (st[0] / geom.area, st[3]),
+        interrupted,
     })
 }
 

@@ -232,8 +232,16 @@ pub fn run_gpu(
         sample_every,
         ..
     } = setup(scene, tp);
-    let r =
-        crate::gpu::two_particle::run(gpu, precision, &law, &geom, du, total_steps, sample_every)?;
+    let r = crate::gpu::two_particle::run(
+        gpu,
+        precision,
+        &law,
+        &geom,
+        du,
+        total_steps,
+        sample_every,
+        &super::signal::interrupted,
+    )?;
     let strain = |s: u64| s as f64 * du / d0;
     let mut samples = vec![Sample {
         time_s: 0.0,
@@ -264,6 +272,6 @@ pub fn run_gpu(
         final_damage: r.last.1,
         broken_at_step: r.broken_at,
         sample_every,
-        interrupted: false,
+        interrupted: r.interrupted,
     })
 }

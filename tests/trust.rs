@@ -421,8 +421,11 @@ fn a_run_leaves_no_temporaries_and_whole_pngs() {
     )
     .expect("w");
     std::fs::write(dir.path().join("stress_strain.csv.tmp"), b"x").expect("w");
+    // A user's own file is not gkdem's temporary.
+    std::fs::write(dir.path().join("notes.tmp"), b"mine").expect("w");
     let o = run_small(dir.path(), &["time.end_strain=0.002"], &[]);
     assert!(o.status.success(), "{}", stderr(&o));
+    std::fs::remove_file(dir.path().join("notes.tmp")).expect("a user's file is kept");
     assert!(
         leftover_temporaries(dir.path()).is_empty(),
         "{:?}",

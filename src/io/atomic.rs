@@ -111,8 +111,19 @@ pub fn remove_stale_temporaries(dir: &Path) {
     for e in entries.flatten() {
         let name = e.file_name();
         let name = name.to_string_lossy();
-        // Also the `.tmp` names of builds before the unique temporaries.
-        if name.ends_with(TMP_SUFFIX) || name.contains(".gkdem-tmp.") || name.ends_with(".tmp") {
+        // Also the `<file>.<ext>.tmp` names of builds before the unique
+        // temporaries (only gkdem's own extensions: a user's `notes.tmp` stays).
+        let old_style = [
+            ".csv.tmp",
+            ".json.tmp",
+            ".png.tmp",
+            ".bin.tmp",
+            ".vtk.tmp",
+            ".mcap.tmp",
+        ]
+        .iter()
+        .any(|s| name.ends_with(s));
+        if name.ends_with(TMP_SUFFIX) || name.contains(".gkdem-tmp.") || old_style {
             let _ = std::fs::remove_file(e.path());
         }
     }

@@ -3,6 +3,9 @@
 use std::path::Path;
 use std::process::Command;
 
+#[path = "common/cli.rs"]
+mod common;
+
 fn gkdem() -> Command {
     Command::new(env!("CARGO_BIN_EXE_gkdem"))
 }
@@ -154,18 +157,7 @@ fn paper_scheme_with_dt_beyond_a_retardation_time_warns() {
 
 /// A small notched mastic scene for end-to-end specimen runs.
 fn small_specimen_args() -> Vec<String> {
-    [
-        "specimen.width=\"12 mm\"",
-        "specimen.height=\"16 mm\"",
-        "specimen.notch_depth=\"2 mm\"",
-        "specimen.notch_height=\"2 mm\"",
-        "loading.velocity=\"0.5 m/s\"",
-        // A few dozen steps are the point of these quick end-to-end runs.
-        "time.min_steps=1",
-    ]
-    .iter()
-    .flat_map(|s| ["--set".to_string(), s.to_string()])
-    .collect()
+    common::small_specimen(&[])
 }
 
 #[test]

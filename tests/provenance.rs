@@ -5,6 +5,9 @@
 use std::path::Path;
 use std::process::Command;
 
+#[path = "common/cli.rs"]
+mod common;
+
 fn gkdem() -> Command {
     Command::new(env!("CARGO_BIN_EXE_gkdem"))
 }
@@ -38,16 +41,11 @@ fn the_resolved_scene_reproduces_the_run_and_the_summary_says_how_it_ran() {
         (
             "specimen",
             root().join("scenarios/paper/mastic/reduced_gk_bilinear.toml"),
-            vec![
-                "specimen.width=\"12 mm\"",
-                "specimen.height=\"16 mm\"",
-                "specimen.notch_depth=\"2 mm\"",
-                "specimen.notch_height=\"2 mm\"",
-                "loading.velocity=\"0.5 m/s\"",
-                "time.min_steps=1",
-                "time.end_strain=0.004",
-                override_,
-            ],
+            [
+                &common::SMALL_SPECIMEN[..],
+                &["time.end_strain=0.004", override_],
+            ]
+            .concat(),
         ),
         (
             "two_particle",

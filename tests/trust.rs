@@ -8,6 +8,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output};
 use std::time::{Duration, Instant};
 
+#[path = "common/cli.rs"]
+mod common;
+use common::{sets, small_specimen};
+
 fn gkdem() -> Command {
     Command::new(env!("CARGO_BIN_EXE_gkdem"))
 }
@@ -24,26 +28,6 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-fn sets(v: &[&str]) -> Vec<String> {
-    v.iter()
-        .flat_map(|s| ["--set".to_string(), s.to_string()])
-        .collect()
-}
-
-/// A small notched mastic (about 600 particles) for end-to-end runs.
-fn small(extra: &[&str]) -> Vec<String> {
-    let mut v = vec![
-        "specimen.width=\"12 mm\"",
-        "specimen.height=\"16 mm\"",
-        "specimen.notch_depth=\"2 mm\"",
-        "specimen.notch_height=\"2 mm\"",
-        "loading.velocity=\"0.5 m/s\"",
-        "time.min_steps=1",
-    ];
-    v.extend_from_slice(extra);
-    sets(&v)
-}
-
 const BRITTLE: &str = "scenarios/paper/mastic/reduced_gk_brittle.toml";
 const NOTCHED: &str = "scenarios/studies/small_notched_gk_bilinear.toml";
 const TWO_PARTICLE: &str = "scenarios/paper/two_particle/gk_bilinear.toml";
@@ -53,7 +37,7 @@ fn run_small(out: &Path, extra: &[&str], more: &[&str]) -> Output {
         .args(["run", "--quiet", "--backend", "cpu", "--out"])
         .arg(out)
         .arg(scene(BRITTLE))
-        .args(small(extra))
+        .args(small_specimen(extra))
         .args(more)
         .output()
         .expect("spawn")
@@ -262,7 +246,7 @@ fn a_damaged_specimen_cache_is_regenerated() {
             .current_dir(work.path())
             .args(["run", "--quiet", "--backend", "cpu", "--out", out])
             .arg(scene(BRITTLE))
-            .args(small(&["time.end_strain=0.002"]))
+            .args(small_specimen(&["time.end_strain=0.002"]))
             .output()
             .expect("spawn");
         assert!(o.status.success(), "{}", stderr(&o));
@@ -297,7 +281,7 @@ fn a_damaged_specimen_cache_is_regenerated() {
             .current_dir(work.path())
             .args(["specimen", "--out", "check"])
             .arg(scene(BRITTLE))
-            .args(small(&[]))
+            .args(small_specimen(&[]))
             .output()
             .expect("spawn");
         assert!(o.status.success(), "{}", stderr(&o));
@@ -469,7 +453,7 @@ fn spawn_small(out: &Path, extra: &[&str]) -> Child {
         .args(["run", "--quiet", "--backend", "cpu", "--out"])
         .arg(out)
         .arg(scene(BRITTLE))
-        .args(small(extra))
+        .args(small_specimen(extra))
         .stderr(std::process::Stdio::piped())
         .spawn()
         .expect("spawn")

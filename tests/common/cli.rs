@@ -1,0 +1,29 @@
+//! Shared pieces of the end-to-end tests that run the `gkdem` binary.
+#![allow(dead_code)] // each test binary uses some of these
+
+/// `--set` overrides that shrink a paper mastic scene to a small notched
+/// prism (12 × 6.25 × 16 mm, about 600 particles) pulled fast enough to
+/// load within a few hundred steps.
+pub const SMALL_SPECIMEN: [&str; 6] = [
+    "specimen.width=\"12 mm\"",
+    "specimen.height=\"16 mm\"",
+    "specimen.notch_depth=\"2 mm\"",
+    "specimen.notch_height=\"2 mm\"",
+    "loading.velocity=\"0.5 m/s\"",
+    // A few dozen steps are the point of these quick end-to-end runs.
+    "time.min_steps=1",
+];
+
+/// Each `KEY=VALUE` as `--set KEY=VALUE`.
+pub fn sets(v: &[&str]) -> Vec<String> {
+    v.iter()
+        .flat_map(|s| ["--set".to_string(), s.to_string()])
+        .collect()
+}
+
+/// `--set` arguments of [`SMALL_SPECIMEN`] followed by `extra`.
+pub fn small_specimen(extra: &[&str]) -> Vec<String> {
+    let mut v = SMALL_SPECIMEN.to_vec();
+    v.extend_from_slice(extra);
+    sets(&v)
+}

@@ -189,7 +189,7 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<Sweep> {
         Error::scene(
             &file,
             "sweep.scene",
-            format!("{}: {e}", base_path.display()),
+            format!("cannot read the base scene: {e}"),
         )
     })?;
     let mut keys: Vec<String> = Vec::new();
@@ -479,8 +479,9 @@ pub fn collect(dir: &Path) -> Result<usize> {
     let path = dir.join("sweep.json");
     let text = std::fs::read_to_string(&path).map_err(|e| {
         Error::Usage(format!(
-            "{}: {e}; `gkdem collect` takes a sweep's folder",
-            path.display()
+            "{}: {}; `gkdem collect` takes a sweep's folder",
+            path.display(),
+            crate::error::describe_io(&e)
         ))
     })?;
     let m: Manifest = serde_json::from_str(&text)

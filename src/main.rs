@@ -79,6 +79,34 @@ struct SweepArgs {
     /// No per-variant lines.
     #[arg(long)]
     pub quiet: bool,
+    /// Submit the unfinished variants to Slurm as one job array instead of
+    /// running them here (`[sweep.slurm]` in the sweep file sets defaults).
+    #[arg(long)]
+    pub slurm: bool,
+    /// Slurm: wait for the array to end (`sbatch --wait`), then collect.
+    #[arg(long, requires = "slurm")]
+    pub wait: bool,
+    /// Slurm: the partition.
+    #[arg(long, requires = "slurm")]
+    pub partition: Option<String>,
+    /// Slurm: each task's time limit (`02:00:00`, `1-00:00:00`).
+    #[arg(long, requires = "slurm")]
+    pub time: Option<String>,
+    /// Slurm: CPUs (and rayon threads) per task (default 1).
+    #[arg(long, requires = "slurm", value_parser = clap::value_parser!(u32).range(1..))]
+    pub cpus_per_task: Option<u32>,
+    /// Slurm: GPUs per task (for --backend gpu).
+    #[arg(long, requires = "slurm", value_parser = clap::value_parser!(u32).range(1..))]
+    pub gpus_per_task: Option<u32>,
+    /// Slurm: memory per task (`4G`).
+    #[arg(long, requires = "slurm")]
+    pub mem: Option<String>,
+    /// Slurm: a further sbatch option, as given (repeatable).
+    #[arg(long = "sbatch-arg", requires = "slurm", allow_hyphen_values = true, value_name = "OPTION")]
+    pub sbatch_args: Vec<String>,
+    /// Write a checkpoint every N steps in each variant.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    pub checkpoint_every: Option<u64>,
 }
 
 /// Arguments of `gkdem collect`.
@@ -586,8 +614,26 @@ fn cmd_sweep(args: SweepArgs) -> anyhow::Result<()> {
         set,
         max_memory,
         quiet,
+        slurm,
+        wait,
+        partition,
+        time,
+        cpus_per_task,
+        gpus_per_task,
+        mem,
+        sbatch_args,
+        checkpoint_every,
     } = args;
     let sw = gkdem::study::sweep::load(&sweep, &set)?;
+    let slurm_settings = sw.slurm.overridden_by(&gkdem::study::slurm::SlurmSettings {
+        partition,
+        time,
+        cpus_per_task,
+        gpus_per_task,
+        mem,
+        checkpoint_every,
+        sbatch_args,
+    });
     let dir = out
         .clone()
         .unwrap_or_else(|| std::path::Path::new("out").join(&sw.name));
@@ -600,6 +646,21 @@ fn cmd_sweep(args: SweepArgs) -> anyhow::Result<()> {
         );
         for (v, _) in &sw.variants {
             println!("  {}  {}", v.name, v.label);
+        }
+        if slurm {
+            let all: Vec<usize> = (0..sw.variants.len()).collect();
+            let abs = std::path::absolute(&dir).unwrap_or(dir.clone());
+            let exe = std::env::current_exe().unwrap_or_else(|_| "gkdem".into());
+            let opts = gkdem::study::sweep::SweepOptions {
+                backend,
+                precision,
+                ..Default::default()
+            };
+            println!("\nthe Slurm array script (nothing submitted):\n");
+            print!(
+                "{}",
+                gkdem::study::slurm::script(&sw, &abs, &all, &opts, &slurm_settings, &exe)
+            );
         }
         return Ok(());
     }
@@ -616,7 +677,37 @@ fn cmd_sweep(args: SweepArgs) -> anyhow::Result<()> {
         precision,
         quiet,
         max_memory_gib: max_memory,
+        checkpoint_every,
     };
+    if slurm {
+        let done = gkdem::study::slurm::submit(&sw, out.as_deref(), &opts, &slurm_settings, wait)?;
+        match &done.submission {
+            None => println!(
+                "{}: every variant is finished; collected in {}",
+                sw.name,
+                done.dir.display()
+            ),
+            Some(s) => {
+                println!(
+                    "submitted Slurm array {} ({} tasks, {} resumed) for {}",
+                    s.job_id,
+                    s.tasks.len(),
+                    s.resumed.len(),
+                    done.dir.display()
+                );
+                if wait {
+                    println!("finished; collected in {}", done.dir.display());
+                } else {
+                    println!(
+                        "watch it with `squeue -j {}`; when it ends: gkdem collect {}",
+                        s.job_id,
+                        done.dir.display()
+                    );
+                }
+            }
+        }
+        return Ok(());
+    }
     let dir = gkdem::study::sweep::run_local(&sw, out.as_deref(), &opts)?;
     if !quiet {
         println!(

@@ -10,6 +10,7 @@ mod resume;
 pub mod signal;
 pub mod specimen;
 mod summary;
+pub use summary::rfc3339;
 mod two_particle;
 
 use std::path::{Path, PathBuf};
@@ -31,6 +32,17 @@ pub enum Backend {
     Cpu,
     /// The wgpu compute path.
     Gpu,
+}
+
+impl Backend {
+    /// The command-line name (`--backend NAME`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Auto => "auto",
+            Backend::Cpu => "cpu",
+            Backend::Gpu => "gpu",
+        }
+    }
 }
 
 /// How to run.

@@ -4,6 +4,7 @@
 //! markdown table of peak stress, strain at peak and final strain.
 
 pub mod error_vs_time;
+pub mod slurm;
 pub mod sweep;
 
 use std::collections::BTreeMap;

@@ -49,6 +49,8 @@ struct RawSweep {
     zip: BTreeMap<String, Vec<toml::Value>>,
     #[serde(default)]
     variant: Vec<RawSweepVariant>,
+    #[serde(default)]
+    slurm: super::slurm::SlurmSettings,
 }
 
 #[derive(Debug, Deserialize)]
@@ -70,6 +72,10 @@ pub struct SweepVariant {
     pub label: String,
     /// Swept key → value as given (TOML text).
     pub params: BTreeMap<String, String>,
+    /// The variant's assignments as `key=VALUE` in TOML syntax, in the
+    /// order they are applied (what a Slurm task passes to `--set`).
+    #[serde(default)]
+    pub assignments: Vec<String>,
 }
 
 /// A validated sweep.
@@ -83,6 +89,13 @@ pub struct Sweep {
     pub keys: Vec<String>,
     /// The variants with their validated scenes.
     pub variants: Vec<(SweepVariant, scene::Scene)>,
+    /// The base scene file, as an absolute path where it resolves.
+    pub base_scene: PathBuf,
+    /// The overrides given for every variant (`--set`), applied after the
+    /// sweep's own values.
+    pub overrides: Vec<String>,
+    /// `[sweep.slurm]`: how the Slurm backend submits.
+    pub slurm: super::slurm::SlurmSettings,
 }
 
 /// What `sweep.json` records for `collect`.
@@ -241,12 +254,22 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<Sweep> {
         let sc = scene::from_value(&base_path, value).map_err(|e| {
             e.in_context(|f| format!("{file} (variant {index} `{label}`, scene {f})"))
         })?;
+        let assignments = set
+            .iter()
+            .map(|(k, v)| format!("{k}={v}"))
+            .chain(overrides.iter().cloned())
+            .chain(std::iter::once(format!(
+                "scene.name={}",
+                toml::Value::String(name.clone())
+            )))
+            .collect();
         variants.push((
             SweepVariant {
                 index,
                 name,
                 label,
                 params,
+                assignments,
             },
             sc,
         ));
@@ -256,12 +279,15 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<Sweep> {
         title: raw.title,
         keys,
         variants,
+        base_scene: std::path::absolute(&base_path).unwrap_or(base_path),
+        overrides: overrides.to_vec(),
+        slurm: raw.slurm,
     })
 }
 
 /// Where a variant stands in its folder.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Status {
+pub(super) enum Status {
     /// Not run (or a failed run: run again from the start).
     Fresh,
     /// A checkpoint of an unfinished run: resume it.
@@ -270,7 +296,7 @@ enum Status {
     Finished,
 }
 
-fn status(dir: &Path) -> Status {
+pub(super) fn status(dir: &Path) -> Status {
     let finished = std::fs::read_to_string(dir.join("summary.json"))
         .ok()
         .and_then(|t| serde_json::from_str::<Summary>(&t).ok())
@@ -299,6 +325,8 @@ pub struct SweepOptions {
     pub quiet: bool,
     /// Memory limit, GiB (default: what the machine has).
     pub max_memory_gib: Option<f64>,
+    /// Checkpoint every this many steps (specimen variants).
+    pub checkpoint_every: Option<u64>,
 }
 
 /// Run every variant that is not finished into `out/<sweep>/` (or `out_dir`)
@@ -345,7 +373,7 @@ pub fn run_local(sweep: &Sweep, out_dir: Option<&Path>, opts: &SweepOptions) -> 
     Ok(dir)
 }
 
-fn write_manifest(sweep: &Sweep, dir: &Path) -> Result<()> {
+pub(super) fn write_manifest(sweep: &Sweep, dir: &Path) -> Result<()> {
     let manifest = Manifest {
         name: sweep.name.clone(),
         title: sweep.title.clone(),
@@ -363,6 +391,7 @@ fn run_variant(dir: &Path, v: &SweepVariant, sc: &scene::Scene, opts: &SweepOpti
         out_dir: Some(vdir.clone()),
         quiet: true,
         max_memory_gib: opts.max_memory_gib,
+        checkpoint_every: opts.checkpoint_every,
         scene_toml: scene::to_document(&sc.source.display().to_string(), &sc.document)?,
         overrides: v.params.iter().map(|(k, x)| format!("{k}={x}")).collect(),
         ..Default::default()

@@ -3,7 +3,6 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::Context as _;
 use clap::{Parser, Subcommand};
 
 use gkdem::gpu::Precision;
@@ -22,6 +21,9 @@ struct Cli {
     /// beside the output folder).
     #[arg(long, global = true, value_name = "DIR")]
     cache: Option<PathBuf>,
+    /// Plots as PNG (default), SVG (vector, for papers) or both.
+    #[arg(long, global = true, value_enum, default_value_t = gkdem::output::plot::PlotFormat::Png)]
+    plot_format: gkdem::output::plot::PlotFormat,
 }
 
 #[derive(Subcommand)]
@@ -42,7 +44,8 @@ enum Command {
     Check(CheckArgs),
     /// Generate (or load from out/cache/) the specimen of a scene and report its statistics.
     Specimen(SpecimenArgs),
-    /// Run a study (variants of scenes, in parallel) and plot them together.
+    /// Run a study file (a paper figure's variants; the same as `gkdem
+    /// sweep` on it) and plot them in the figure's panels.
     Study(StudyArgs),
     /// Run a parameter sweep (a grid, zipped lists, variants) on this
     /// machine; re-running skips finished variants and resumes checkpointed
@@ -242,7 +245,7 @@ struct SpecimenArgs {
     /// Output folder (default out/<scene name>/).
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Also write particles.vtk and contacts.vtk for ParaView.
+    /// Also write particles.vtu and contacts.vtu (VTK XML) for ParaView.
     #[arg(long)]
     pub vtk: bool,
     /// Override a scene key: --set key.path=VALUE, repeatable.
@@ -325,6 +328,7 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
+    gkdem::output::plot::set_format(cli.plot_format);
     if let Some(dir) = cli.cache {
         gkdem::specimen::set_cache_dir(dir);
     }
@@ -576,6 +580,8 @@ fn cmd_specimen(args: SpecimenArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// `gkdem study FILE`: the figure studies run through the sweep machinery
+/// (a study file is a sweep whose variants name their scenes and panels).
 fn cmd_study(args: StudyArgs) -> anyhow::Result<()> {
     let StudyArgs {
         study,
@@ -585,23 +591,25 @@ fn cmd_study(args: StudyArgs) -> anyhow::Result<()> {
         set,
         quiet,
     } = args;
-    let st = gkdem::study::load_with(&study, &set)?;
-    if !quiet {
-        eprintln!(
-            "study {}: {} variants on {} threads",
-            st.name,
-            st.variants.len(),
-            rayon::current_num_threads()
-        );
-    }
-    let (dir, _) = gkdem::study::run(&st, out.as_deref(), backend, precision, quiet)
-        .with_context(|| format!("study {}", study.display()))?;
-    if !quiet {
-        let md = std::fs::read_to_string(dir.join("results.md")).unwrap_or_default();
-        println!("{md}");
-        println!("outputs in {}", dir.display());
-    }
-    Ok(())
+    cmd_sweep(SweepArgs {
+        sweep: study,
+        out,
+        dry_run: false,
+        backend,
+        precision,
+        set,
+        max_memory: None,
+        quiet,
+        slurm: false,
+        wait: false,
+        partition: None,
+        time: None,
+        cpus_per_task: None,
+        gpus_per_task: None,
+        mem: None,
+        sbatch_args: Vec::new(),
+        checkpoint_every: None,
+    })
 }
 
 fn cmd_sweep(args: SweepArgs) -> anyhow::Result<()> {
@@ -664,14 +672,6 @@ fn cmd_sweep(args: SweepArgs) -> anyhow::Result<()> {
         }
         return Ok(());
     }
-    if !quiet {
-        eprintln!(
-            "sweep {}: {} variants on {} threads",
-            sw.name,
-            sw.variants.len(),
-            rayon::current_num_threads()
-        );
-    }
     let opts = gkdem::study::sweep::SweepOptions {
         backend,
         precision,
@@ -707,6 +707,14 @@ fn cmd_sweep(args: SweepArgs) -> anyhow::Result<()> {
             }
         }
         return Ok(());
+    }
+    if !quiet {
+        eprintln!(
+            "sweep {}: {} variants on {} threads",
+            sw.name,
+            sw.variants.len(),
+            rayon::current_num_threads()
+        );
     }
     let dir = gkdem::study::sweep::run_local(&sw, out.as_deref(), &opts)?;
     if !quiet {

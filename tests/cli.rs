@@ -107,7 +107,9 @@ fn every_shipped_scene_and_study_is_valid() {
         let p = e.expect("entry").path();
         let name = p.file_name().expect("name").to_string_lossy().to_string();
         if name.starts_with("fig") {
-            gkdem::study::load(&p).unwrap_or_else(|e| panic!("{name}: {e}"));
+            // The figure studies are sweeps whose variants name their scenes.
+            let sw = gkdem::study::sweep::load(&p, &[]).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert!(sw.variants.iter().all(|(v, _)| !v.panel.is_empty()), "{name}: panels");
         } else if name.ends_with(".toml") {
             gkdem::scene::load(&p, &[]).unwrap_or_else(|e| panic!("{name}: {e}"));
         }
@@ -191,14 +193,14 @@ fn specimen_run_writes_every_output_and_the_summary_keys() {
     // ParaView's file series: every snapshot, on the simulated time axis.
     for kind in ["particles", "contacts"] {
         let series: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(out.path().join(format!("vtk/{kind}.vtk.series")))
+            &std::fs::read_to_string(out.path().join(format!("vtk/{kind}.vtu.series")))
                 .expect("series"),
         )
         .expect("json");
         let files = series["files"].as_array().expect("files");
         let on_disk = vtk
             .iter()
-            .filter(|f| f.starts_with(&format!("{kind}_")) && f.ends_with(".vtk"))
+            .filter(|f| f.starts_with(&format!("{kind}_")) && f.ends_with(".vtu"))
             .count();
         assert_eq!(files.len(), on_disk, "{kind}: every snapshot listed");
         let times: Vec<f64> = files
@@ -554,4 +556,90 @@ fn every_scene_command_takes_quiet_and_study_takes_set() {
         }
     }
     assert_eq!(variants, 3);
+}
+
+/// `--plot-format svg|both`: vector plots for papers, beside or instead of
+/// the PNGs (a study's overlay and a specimen run's two figures).
+#[test]
+fn plots_can_be_svg_as_well_as_png() {
+    let out = tempfile::tempdir().expect("tempdir");
+    let o = gkdem()
+        .args(["--plot-format", "svg", "study", "--quiet", "--out"])
+        .arg(out.path())
+        .arg(root().join("scenarios/paper/two_particle/fig09_fracture_energy.toml"))
+        .output()
+        .expect("spawn");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let svg = std::fs::read_to_string(out.path().join("overlay.svg")).expect("overlay.svg");
+    assert!(svg.contains("<svg") && svg.trim_end().ends_with("</svg>"));
+    assert!(svg.contains("GI = 0.100 N/mm"), "legend text is SVG text");
+    assert!(!out.path().join("overlay.png").exists(), "svg only");
+    let run = tempfile::tempdir().expect("tempdir");
+    let o = gkdem()
+        .args(["run", "--quiet", "--backend", "cpu", "--plot-format", "both", "--out"])
+        .arg(run.path())
+        .args(common::small_specimen(&[]))
+        .output()
+        .expect("spawn");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["stress_strain", "damage_map"] {
+        assert!(run.path().join(format!("{f}.png")).is_file(), "{f}.png");
+        let t = std::fs::read_to_string(run.path().join(format!("{f}.svg"))).expect(f);
+        assert!(t.contains("<svg"), "{f}.svg");
+    }
+}
+
+/// The VTK snapshots are well-formed VTK XML unstructured grids whose
+/// arrays have one tuple per point or cell (what ParaView, `vtk` and meshio
+/// check when they read them; all three were tried on these files).
+#[test]
+fn vtk_snapshots_are_consistent_vtu_files() {
+    let run = tempfile::tempdir().expect("tempdir");
+    let o = gkdem()
+        .args(["run", "--quiet", "--backend", "cpu", "--out"])
+        .arg(run.path())
+        .args(common::small_specimen(&[]))
+        .output()
+        .expect("spawn");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut seen = 0;
+    for e in std::fs::read_dir(run.path().join("vtk")).expect("vtk").flatten() {
+        let p = e.path();
+        if p.extension().is_none_or(|x| x != "vtu") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&p).expect("read");
+        let doc = roxmltree::Document::parse(&text).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        let piece = doc
+            .descendants()
+            .find(|n| n.has_tag_name("Piece"))
+            .expect("Piece");
+        let np: usize = piece.attribute("NumberOfPoints").expect("np").parse().expect("np");
+        let nc: usize = piece.attribute("NumberOfCells").expect("nc").parse().expect("nc");
+        let count = |n: roxmltree::Node| n.text().unwrap_or("").split_whitespace().count();
+        for arr in piece.descendants().filter(|n| n.has_tag_name("DataArray")) {
+            let parent = arr.parent_element().expect("parent").tag_name().name();
+            let comps: usize = arr.attribute("NumberOfComponents").unwrap_or("1").parse().expect("c");
+            let name = arr.attribute("Name").unwrap_or("");
+            let expected = match (parent, name) {
+                ("Points", _) => 3 * np,
+                ("PointData", _) => comps * np,
+                ("CellData", _) => comps * nc,
+                ("Cells", "connectivity") => {
+                    if p.to_string_lossy().contains("contacts_") { 2 * nc } else { nc }
+                }
+                ("Cells", _) => nc,
+                _ => continue,
+            };
+            assert_eq!(count(arr), expected, "{} {parent}/{name}", p.display());
+        }
+        let field: Vec<&str> = doc
+            .descendants()
+            .filter(|n| n.has_tag_name("FieldData"))
+            .flat_map(|f| f.children().filter_map(|c| c.attribute("Name")))
+            .collect();
+        assert_eq!(field, ["time_s", "strain"], "{}", p.display());
+        seen += 1;
+    }
+    assert!(seen >= 4, "particle and contact snapshots: {seen}");
 }

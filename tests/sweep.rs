@@ -154,3 +154,58 @@ fn bad_sweeps_are_refused_with_the_key() {
         assert!(String::from_utf8_lossy(&o.stderr).contains(key), "{}", String::from_utf8_lossy(&o.stderr));
     }
 }
+
+/// A study file in the format before sweeps (`[study]`, `[[variant]]`) is
+/// still read, as the sweep it is: each variant with its scene and panel.
+#[test]
+fn an_old_style_study_file_runs_as_a_sweep_with_panels() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scenes = root().join("scenarios/paper/two_particle");
+    let study = dir.path().join("study.toml");
+    std::fs::write(
+        &study,
+        format!(
+            r#"[study]
+name = "old_style"
+title = "two laws"
+[[variant]]
+label = "brittle"
+scene = "{0}/gk_brittle.toml"
+panel = "(a) brittle"
+set = {{ "loading.velocity" = "8e-5 m/s" }}
+[[variant]]
+label = "bilinear"
+scene = "{0}/gk_bilinear.toml"
+panel = "(b) bilinear"
+set = {{ "loading.velocity" = "8e-5 m/s" }}
+"#,
+            scenes.display()
+        ),
+    )
+    .expect("write");
+    let sw = gkdem::study::sweep::load(&study, &[]).expect("loads as a sweep");
+    assert_eq!(sw.name, "old_style");
+    let panels: Vec<&str> = sw.variants.iter().map(|(v, _)| v.panel.as_str()).collect();
+    assert_eq!(panels, ["(a) brittle", "(b) bilinear"]);
+    assert!(sw.variants[0].0.scene_file.ends_with("gk_brittle.toml"));
+    assert!(sw.variants[1].0.scene_file.ends_with("gk_bilinear.toml"));
+    let out = dir.path().join("out");
+    let o = gkdem()
+        .args(["study", "--quiet", "--backend", "cpu", "--out"])
+        .arg(&out)
+        .arg(&study)
+        .output()
+        .expect("spawn");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut r = csv::Reader::from_path(out.join("results.csv")).expect("csv");
+    let h = r.headers().expect("header").clone();
+    assert_eq!(&h[2], "panel", "{h:?}");
+    let rows: Vec<csv::StringRecord> = r.records().map(|x| x.expect("row")).collect();
+    assert_eq!(rows.len(), 2);
+    let col = |name: &str| h.iter().position(|x| x == name).expect(name);
+    // The brittle contact breaks at its strength; the bilinear one softens
+    // and peaks lower at the same rate (paper Fig. 6).
+    let peak = |i: usize| rows[i][col("peak_stress_pa")].parse::<f64>().expect("peak");
+    assert!(peak(0) > peak(1), "brittle {} vs bilinear {}", peak(0), peak(1));
+    assert!(out.join("overlay.png").is_file());
+}

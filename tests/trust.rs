@@ -559,7 +559,7 @@ fn study_names_cannot_escape_the_output_folder() {
             .output()
             .expect("spawn");
         assert_eq!(o.status.code(), Some(2), "{bad:?}: {}", stderr(&o));
-        assert!(stderr(&o).contains("study.name"), "{bad:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains("sweep.name"), "{bad:?}: {}", stderr(&o));
     }
     assert!(!Path::new("/tmp/abs_study").exists());
     assert_eq!(

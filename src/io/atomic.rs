@@ -119,6 +119,7 @@ pub fn remove_stale_temporaries(dir: &Path) {
             ".png.tmp",
             ".bin.tmp",
             ".vtk.tmp",
+            ".vtu.tmp",
             ".mcap.tmp",
         ]
         .iter()

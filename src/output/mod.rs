@@ -5,6 +5,7 @@ pub mod mcap;
 pub mod plot;
 pub mod specimen;
 pub mod specimen_report;
+pub mod vtu;
 
 use std::fmt::Write as _;
 use std::path::Path;

@@ -10,8 +10,8 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
-use super::plot::{ensure_font, PALETTE};
-use super::{create_dir, write_atomic, write_json};
+use super::plot::{ensure_font, legend_height, legend_strip, render, LegendStyle, PALETTE};
+use super::{create_dir, vtu, write_atomic, write_json};
 use crate::dem::{Model, State, SEVERE_DAMAGE};
 use crate::error::{Error, Result};
 use crate::record::{SpecimenSample, SpecimenSummary};
@@ -87,76 +87,63 @@ impl Writer {
         create_dir(&vtk)?;
         let damage: Vec<f64> = s.contacts.iter().map(|c| c.damage).collect();
         let pd = particle_damage(m, &damage);
-        // Particles: current centres, displacement, radius, phase, damage.
         let np = m.particles();
-        let mut t = String::with_capacity(np * 120);
-        let _ = writeln!(
-            t,
-            "# vtk DataFile Version 3.0\ngkdem particles step {n} t = {:e} s\nASCII\nDATASET POLYDATA\n{}POINTS {np} double",
-            n as f64 * m.dt,
-            time_fields(m, n)
+        let field = [("time_s", n as f64 * m.dt), ("strain", m.strain_at(n))];
+        // Particles: current centres, displacement, radius, phase, damage.
+        let displacement: Vec<[f64; 3]> = s
+            .x
+            .iter()
+            .zip(&m.reference)
+            .map(|(x, x0)| [x[0] - x0[0], x[1] - x0[1], x[2] - x0[2]])
+            .collect();
+        let t = vtu::unstructured(
+            &s.x,
+            &vtu::Cells::Vertices,
+            &field,
+            &[
+                vtu::Array {
+                    name: "displacement",
+                    values: vtu::Values::Vec3(&displacement),
+                },
+                vtu::Array {
+                    name: "radius",
+                    values: vtu::Values::F64(&m.radius),
+                },
+                vtu::Array {
+                    name: "phase",
+                    values: vtu::Values::U8(m.phase.iter().map(|p| *p as u8).collect()),
+                },
+                vtu::Array {
+                    name: "damage",
+                    values: vtu::Values::F64(&pd),
+                },
+            ],
+            &[],
         );
-        for x in &s.x {
-            let _ = writeln!(t, "{:e} {:e} {:e}", x[0], x[1], x[2]);
-        }
-        let _ = writeln!(t, "VERTICES {np} {}", 2 * np);
-        for i in 0..np {
-            let _ = writeln!(t, "1 {i}");
-        }
-        let _ = writeln!(t, "POINT_DATA {np}\nVECTORS displacement double");
-        for (x, x0) in s.x.iter().zip(&m.reference) {
-            let _ = writeln!(
-                t,
-                "{:e} {:e} {:e}",
-                x[0] - x0[0],
-                x[1] - x0[1],
-                x[2] - x0[2]
-            );
-        }
-        let _ = writeln!(t, "SCALARS radius double 1\nLOOKUP_TABLE default");
-        for r in &m.radius {
-            let _ = writeln!(t, "{r:e}");
-        }
-        let _ = writeln!(t, "SCALARS phase int 1\nLOOKUP_TABLE default");
-        for p in &m.phase {
-            let _ = writeln!(t, "{}", *p as u8);
-        }
-        let _ = writeln!(t, "SCALARS damage double 1\nLOOKUP_TABLE default");
-        for d in &pd {
-            let _ = writeln!(t, "{d:e}");
-        }
-        write_atomic(&vtk.join(format!("particles_{n:09}.vtk")), t.as_bytes())?;
-        // Contacts as lines between the current centres, with D and type.
-        let nc = m.contacts();
-        let mut t = String::with_capacity(np * 60 + nc * 40);
-        let _ = writeln!(
-            t,
-            "# vtk DataFile Version 3.0\ngkdem contacts step {n}\nASCII\nDATASET POLYDATA\n{}POINTS {np} double",
-            time_fields(m, n)
+        write_atomic(&vtk.join(format!("particles_{n:09}.vtu")), t.as_bytes())?;
+        // Contacts as lines between the current centres, with D, type and F_n.
+        let normal_force: Vec<f64> = s.contacts.iter().map(|c| c.normal.force[0]).collect();
+        let t = vtu::unstructured(
+            &s.x,
+            &vtu::Cells::Lines(&m.pair),
+            &field,
+            &[],
+            &[
+                vtu::Array {
+                    name: "damage",
+                    values: vtu::Values::F64(&damage),
+                },
+                vtu::Array {
+                    name: "type",
+                    values: vtu::Values::U8(m.kind.iter().map(|k| *k as u8).collect()),
+                },
+                vtu::Array {
+                    name: "normal_force",
+                    values: vtu::Values::F64(&normal_force),
+                },
+            ],
         );
-        for x in &s.x {
-            let _ = writeln!(t, "{:e} {:e} {:e}", x[0], x[1], x[2]);
-        }
-        let _ = writeln!(t, "LINES {nc} {}", 3 * nc);
-        for p in &m.pair {
-            let _ = writeln!(t, "2 {} {}", p[0], p[1]);
-        }
-        let _ = writeln!(
-            t,
-            "CELL_DATA {nc}\nSCALARS damage double 1\nLOOKUP_TABLE default"
-        );
-        for d in &damage {
-            let _ = writeln!(t, "{d:e}");
-        }
-        let _ = writeln!(t, "SCALARS type int 1\nLOOKUP_TABLE default");
-        for k in &m.kind {
-            let _ = writeln!(t, "{}", *k as u8);
-        }
-        let _ = writeln!(t, "SCALARS normal_force double 1\nLOOKUP_TABLE default");
-        for c in &s.contacts {
-            let _ = writeln!(t, "{:e}", c.normal.force[0]);
-        }
-        write_atomic(&vtk.join(format!("contacts_{n:09}.vtk")), t.as_bytes())?;
+        write_atomic(&vtk.join(format!("contacts_{n:09}.vtu")), t.as_bytes())?;
         // The Foxglove point cloud, kept as a small binary beside the VTK.
         let mut cloud = Vec::with_capacity(np * CLOUD_STRIDE);
         for (x, d) in s.x.iter().zip(&pd) {
@@ -205,17 +192,7 @@ impl Writer {
     }
 }
 
-/// Dataset-level field data of a snapshot: simulated time (s) and strain,
-/// so ParaView can show them per frame.
-fn time_fields(m: &Model, n: u64) -> String {
-    format!(
-        "FIELD FieldData 2\ntime_s 1 1 double\n{:e}\nstrain 1 1 double\n{:e}\n",
-        n as f64 * m.dt,
-        m.strain_at(n)
-    )
-}
-
-/// `particles.vtk.series` and `contacts.vtk.series` (ParaView's file-series
+/// `particles.vtu.series` and `contacts.vtu.series` (ParaView's file-series
 /// JSON): every snapshot in `vtk/` with its simulated time, so the time axis
 /// is seconds of the test, not frame numbers.
 fn write_series(vtk: &Path, m: &Model) -> Result<()> {
@@ -233,14 +210,14 @@ fn write_series(vtk: &Path, m: &Model) -> Result<()> {
             .filter_map(|name| {
                 let step: u64 = name
                     .strip_prefix(&format!("{kind}_"))?
-                    .strip_suffix(".vtk")?
+                    .strip_suffix(".vtu")?
                     .parse()
                     .ok()?;
                 Some(serde_json::json!({ "name": name, "time": step as f64 * m.dt }))
             })
             .collect();
         let series = serde_json::json!({ "file-series-version": "1.0", "files": files });
-        write_json(&vtk.join(format!("{kind}.vtk.series")), &series)?;
+        write_json(&vtk.join(format!("{kind}.vtu.series")), &series)?;
     }
     Ok(())
 }
@@ -261,9 +238,9 @@ wall at z = 0 is fixed, the top wall moves up at the loading velocity).
 | `stress_strain.png` | gross and net stress and damage by contact type against strain |
 | `damage_map.png` | contacts with D > 0.75 at the peak sample and at the end (x and z in mm) |
 | `run.mcap` | Foxglove: `/stress_strain` and `/damage` (JSON), `/particles` (point cloud coloured by damage) |
-| `vtk/particles_<step>.vtk` | ParaView: particle centres (m) with `displacement` (m), `radius` (m), `phase` (0 mastic, 1 aggregate), `damage` (mean D of its contacts); field data `time_s`, `strain` |
-| `vtk/contacts_<step>.vtk` | contacts as lines between centres with `damage` (D), `type` and `normal_force` (N, tension positive) |
-| `vtk/particles.vtk.series`, `vtk/contacts.vtk.series` | ParaView file series: open one to get the snapshots on a time axis in seconds |
+| `vtk/particles_<step>.vtu` | VTK XML unstructured grid (ParaView, the `vtk` package, meshio): particle centres (m) as vertex cells with `displacement` (m), `radius` (m), `phase` (0 mastic, 1 aggregate), `damage` (mean D of its contacts); field data `time_s` (s), `strain` |
+| `vtk/contacts_<step>.vtu` | contacts as line cells between the current centres with `damage` (D), `type` (0 aggregate–aggregate, 1 aggregate–mastic, 2 mastic–mastic) and `normal_force` (N, tension positive); the same field data |
+| `vtk/particles.vtu.series`, `vtk/contacts.vtu.series` | ParaView file series: open one to get the snapshots on a time axis in seconds of the test |
 | `vtk/cloud_<step>.bin` | the point cloud of each snapshot (x, y, z, damage as f32, RGBA as u8), from which `run.mcap` is built at the end of every run and resume |
 | `checkpoint.bin`, `damage_at_peak.bin` | the state for `gkdem resume` (checksummed; only with `--checkpoint-every` or after a signal) |
 
@@ -319,15 +296,9 @@ fn curves(
     title: &str,
     samples: &[SpecimenSample],
 ) -> std::result::Result<(), Box<dyn std::error::Error>> {
-    ensure_font();
-    let png = crate::io::TempFile::beside(path);
-    let png_path = png.path().to_path_buf();
-    let root = BitMapBackend::new(&png_path, (1000, 620)).into_drawing_area();
-    root.fill(&WHITE)?;
-    draw_curves(&root, title, samples)?;
-    root.present()?;
-    png.commit()?;
-    Ok(())
+    render!(path, (1000, 620), |root| {
+        draw_curves(&root, title, samples)?;
+    })
 }
 
 /// The axis ranges of the curves: strain (%), stress (MPa), damage (%).
@@ -419,7 +390,14 @@ fn draw_curves<DB: DrawingBackend>(
         y_max,
         d_top,
     } = CurveRanges::of(samples);
-    let mut chart = ChartBuilder::on(area)
+    let series = damage_series(samples);
+    // The legend in a strip below the chart: it never covers a curve.
+    let cols = 3;
+    let h = area.dim_in_pixel().1;
+    let strip = legend_height(2 + series.len(), cols).min(h / 2);
+    let (area, legend) = area.split_vertically(h - strip);
+    let mut entries = Vec::new();
+    let mut chart = ChartBuilder::on(&area)
         .caption(title, (FONT, 22))
         .margin(14)
         .x_label_area_size(45)
@@ -448,9 +426,16 @@ fn draw_curves<DB: DrawingBackend>(
                 .iter()
                 .map(|s| (s.strain * 100.0, s.stress_gross_pa / 1e6)),
             black.stroke_width(2),
-        ))?
-        .label("stress, gross section")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], black.stroke_width(2)));
+        ))?;
+    entries.push((
+        "stress, gross section".to_string(),
+        LegendStyle {
+            colour: black,
+            width: 2,
+            dashed: false,
+            marker: None,
+        },
+    ));
     let grey = RGBColor(130, 130, 130);
     chart
         .draw_series(LineSeries::new(
@@ -458,25 +443,38 @@ fn draw_curves<DB: DrawingBackend>(
                 .iter()
                 .map(|s| (s.strain * 100.0, s.stress_net_pa / 1e6)),
             grey.stroke_width(1),
-        ))?
-        .label("stress, net section")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], grey.stroke_width(1)));
-    for (k, name, series) in damage_series(samples) {
+        ))?;
+    entries.push((
+        "stress, net section".to_string(),
+        LegendStyle {
+            colour: grey,
+            width: 1,
+            dashed: false,
+            marker: None,
+        },
+    ));
+    for (k, name, series) in series {
         let colour = PALETTE[k % PALETTE.len()];
-        chart
-            .draw_secondary_series(DashedLineSeries::new(series, 6, 4, colour.stroke_width(2)))?
-            .label(format!("damage, {name}"))
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-            });
+        // A dash pattern per series: coinciding damage curves (all and
+        // mastic–mastic in a mastic specimen) show both colours.
+        let (dash, gap) = [(6, 4), (3, 6), (10, 5), (2, 3), (8, 2)][k % 5];
+        chart.draw_secondary_series(DashedLineSeries::new(
+            series,
+            dash,
+            gap,
+            colour.stroke_width(2),
+        ))?;
+        entries.push((
+            format!("damage, {name}"),
+            LegendStyle {
+                colour,
+                width: 2,
+                dashed: true,
+                marker: None,
+            },
+        ));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font((FONT, 14))
-        .draw()?;
+    legend_strip(&legend, &entries, cols)?;
     Ok(())
 }
 
@@ -498,32 +496,27 @@ fn damage_map(
         420u32,
         (420.0 * size[2] / size[0]).clamp(200.0, 900.0) as u32,
     );
-    let png = crate::io::TempFile::beside(path);
-    let png_path = png.path().to_path_buf();
-    let root = BitMapBackend::new(
-        &png_path,
+    render!(
+        path,
         (cell.0 * states.len() as u32, cell.1 * layers as u32 + 50),
-    )
-    .into_drawing_area();
-    root.fill(&WHITE)?;
-    let root = root.titled(
-        &format!("{title}: contacts with D > {SEVERE_DAMAGE}"),
-        (FONT, 20),
-    )?;
-    let rows = root.split_evenly((layers, states.len()));
-    for layer in 0..layers {
-        let (y0, y1) = (
-            size[1] * layer as f64 / layers as f64,
-            size[1] * (layer + 1) as f64 / layers as f64,
-        );
-        for (col, (label, d)) in states.iter().enumerate() {
-            let area = &rows[layer * states.len() + col];
-            damage_panel(area, m, label, d, (y0, y1), layers, size, notch)?;
+        |root| {
+            let root = root.titled(
+                &format!("{title}: contacts with D > {SEVERE_DAMAGE}"),
+                (FONT, 20),
+            )?;
+            let rows = root.split_evenly((layers, states.len()));
+            for layer in 0..layers {
+                let (y0, y1) = (
+                    size[1] * layer as f64 / layers as f64,
+                    size[1] * (layer + 1) as f64 / layers as f64,
+                );
+                for (col, (label, d)) in states.iter().enumerate() {
+                    let area = &rows[layer * states.len() + col];
+                    damage_panel(area, m, label, d, (y0, y1), layers, size, notch)?;
+                }
+            }
         }
-    }
-    root.present()?;
-    png.commit()?;
-    Ok(())
+    )
 }
 
 /// The colour of a contact type in the damage maps.

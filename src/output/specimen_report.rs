@@ -1,11 +1,11 @@
-//! `gkdem specimen`: statistics, VTK files for ParaView, a cross-section PNG.
+//! `gkdem specimen`: statistics, VTK XML files (`.vtu`) for ParaView, a cross-section PNG.
 
-use std::fmt::Write as _;
 use std::path::Path;
 
 use plotters::prelude::*;
 
 use crate::error::{Error, Result};
+use super::vtu;
 use crate::io::{self as output, write_atomic};
 use crate::specimen::{Phase, Specimen};
 
@@ -27,71 +27,54 @@ pub fn write_report(dir: &Path, s: &Specimen, from_cache: bool, vtk: bool) -> Re
     output::write_json(&dir.join("specimen_stats.json"), &stats)?;
     cross_section(&dir.join("cross_section.png"), s)?;
     if vtk {
-        write_atomic(&dir.join("particles.vtk"), particles_vtk(s).as_bytes())?;
-        write_atomic(&dir.join("contacts.vtk"), contacts_vtk(s).as_bytes())?;
+        write_atomic(&dir.join("particles.vtu"), particles_vtu(s).as_bytes())?;
+        write_atomic(&dir.join("contacts.vtu"), contacts_vtu(s).as_bytes())?;
     }
     Ok(())
 }
 
-fn particles_vtk(s: &Specimen) -> String {
-    let n = s.centres.len();
-    let mut t = String::with_capacity(n * 80);
-    let _ = writeln!(
-        t,
-        "# vtk DataFile Version 3.0\ngkdem particles\nASCII\nDATASET POLYDATA\nPOINTS {n} double"
-    );
-    for c in &s.centres {
-        let _ = writeln!(t, "{:e} {:e} {:e}", c[0], c[1], c[2]);
-    }
-    let _ = writeln!(t, "VERTICES {n} {}", 2 * n);
-    for i in 0..n {
-        let _ = writeln!(t, "1 {i}");
-    }
-    let _ = writeln!(
-        t,
-        "POINT_DATA {n}\nSCALARS radius double 1\nLOOKUP_TABLE default"
-    );
-    for r in &s.radii {
-        let _ = writeln!(t, "{r:e}");
-    }
-    let _ = writeln!(t, "SCALARS phase int 1\nLOOKUP_TABLE default");
-    for p in &s.phases {
-        let _ = writeln!(t, "{}", *p as u8);
-    }
-    t
+fn particles_vtu(s: &Specimen) -> String {
+    vtu::unstructured(
+        &s.centres,
+        &vtu::Cells::Vertices,
+        &[],
+        &[
+            vtu::Array {
+                name: "radius",
+                values: vtu::Values::F64(&s.radii),
+            },
+            vtu::Array {
+                name: "phase",
+                values: vtu::Values::U8(s.phases.iter().map(|p| *p as u8).collect()),
+            },
+        ],
+        &[],
+    )
 }
 
-fn contacts_vtk(s: &Specimen) -> String {
-    let n = s.centres.len();
-    let m = s.contacts.len();
-    let mut t = String::with_capacity(n * 60 + m * 40);
-    let _ = writeln!(
-        t,
-        "# vtk DataFile Version 3.0\ngkdem contacts\nASCII\nDATASET POLYDATA\nPOINTS {n} double"
-    );
-    for c in &s.centres {
-        let _ = writeln!(t, "{:e} {:e} {:e}", c[0], c[1], c[2]);
-    }
-    let _ = writeln!(t, "LINES {m} {}", 3 * m);
-    for c in &s.contacts {
-        let _ = writeln!(t, "2 {} {}", c.i, c.j);
-    }
-    let _ = writeln!(
-        t,
-        "CELL_DATA {m}\nSCALARS area double 1\nLOOKUP_TABLE default"
-    );
-    for c in &s.contacts {
-        let _ = writeln!(t, "{:e}", c.area);
-    }
-    let _ = writeln!(t, "SCALARS type int 1\nLOOKUP_TABLE default");
-    for c in &s.contacts {
-        let _ = writeln!(t, "{}", c.kind as u8);
-    }
-    let _ = writeln!(t, "SCALARS notch_zone int 1\nLOOKUP_TABLE default");
-    for c in &s.contacts {
-        let _ = writeln!(t, "{}", c.notch_zone as u8);
-    }
-    t
+fn contacts_vtu(s: &Specimen) -> String {
+    let pairs: Vec<[u32; 2]> = s.contacts.iter().map(|c| [c.i, c.j]).collect();
+    let area: Vec<f64> = s.contacts.iter().map(|c| c.area).collect();
+    vtu::unstructured(
+        &s.centres,
+        &vtu::Cells::Lines(&pairs),
+        &[],
+        &[],
+        &[
+            vtu::Array {
+                name: "area",
+                values: vtu::Values::F64(&area),
+            },
+            vtu::Array {
+                name: "type",
+                values: vtu::Values::U8(s.contacts.iter().map(|c| c.kind as u8).collect()),
+            },
+            vtu::Array {
+                name: "notch_zone",
+                values: vtu::Values::U8(s.contacts.iter().map(|c| c.notch_zone as u8).collect()),
+            },
+        ],
+    )
 }
 
 /// The mid-thickness cross-section (plane y = T/2), spheres cut by it drawn
@@ -105,7 +88,6 @@ const CS_Y_LABELS: u32 = 55;
 const CS_CAPTION: u32 = 30;
 
 fn cross_section(path: &Path, s: &Specimen) -> Result<()> {
-    super::plot::ensure_font();
     let [w, t, h] = s.spec.size;
     let px_per_m = 560.0 / h;
     let (plot_w, plot_h) = ((w * px_per_m).round() as u32, (h * px_per_m).round() as u32);
@@ -113,14 +95,7 @@ fn cross_section(path: &Path, s: &Specimen) -> Result<()> {
         plot_w + CS_Y_LABELS + 2 * CS_MARGIN,
         plot_h + CS_X_LABELS + CS_CAPTION + 2 * CS_MARGIN,
     );
-    let err = |e: &dyn std::fmt::Display| Error::Output {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    };
-    let png = crate::io::TempFile::beside(path);
-    let png_path = png.path().to_path_buf();
-    let root = BitMapBackend::new(&png_path, (wp, hp)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(&e))?;
+    super::plot::render!(path, (wp, hp), |root| {
     let mut chart = ChartBuilder::on(&root)
         .caption(
             format!(
@@ -134,7 +109,7 @@ fn cross_section(path: &Path, s: &Specimen) -> Result<()> {
         .x_label_area_size(CS_X_LABELS)
         .y_label_area_size(CS_Y_LABELS)
         .build_cartesian_2d(0.0..w * 1e3, 0.0..h * 1e3)
-        .map_err(|e| err(&e))?;
+        ?;
     chart
         .configure_mesh()
         .disable_mesh()
@@ -143,7 +118,7 @@ fn cross_section(path: &Path, s: &Specimen) -> Result<()> {
         .label_style(("sans-serif", 12))
         .axis_desc_style(("sans-serif", 13))
         .draw()
-        .map_err(|e| err(&e))?;
+        ?;
     let y0 = 0.5 * t;
     for (phase, name, colour) in [
         (Phase::Mastic, "mastic", RGBColor(205, 170, 110)),
@@ -172,7 +147,7 @@ fn cross_section(path: &Path, s: &Specimen) -> Result<()> {
         }
         chart
             .draw_series(discs)
-            .map_err(|e| err(&e))?
+            ?
             .label(name)
             .legend(move |(x, y)| Circle::new((x + 6, y), 5, colour.filled()));
     }
@@ -183,7 +158,10 @@ fn cross_section(path: &Path, s: &Specimen) -> Result<()> {
         .border_style(BLACK)
         .label_font(("sans-serif", 12))
         .draw()
-        .map_err(|e| err(&e))?;
-    root.present().map_err(|e| err(&e))?;
-    png.commit()
+        ?;
+    })
+    .map_err(|e| Error::Output {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })
 }

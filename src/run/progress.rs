@@ -65,8 +65,11 @@ impl Progress {
         let bar = (!quiet && terminal).then(|| {
             let b = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::hidden());
             b.set_style(
+                // At most ~75 columns: a 12-character label, the bar,
+                // the percentage, the step, whole steps/s and the ETA
+                // (the total is in the percentage).
                 ProgressStyle::with_template(
-                    "{prefix:.14} [{bar:20}] {percent:>3}% {human_pos}/{human_len} {msg} ETA {eta}",
+                    "{prefix:.12} [{bar:16}] {percent:>3}% step {human_pos} {msg} ETA {eta}",
                 )
                 .unwrap_or_else(|_| ProgressStyle::default_bar())
                 .progress_chars("=> "),

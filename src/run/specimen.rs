@@ -115,7 +115,7 @@ pub fn prepare_in(
 /// The files a specimen run writes into its folder: a new run removes any
 /// left by an earlier one first, so no stale checkpoint can be resumed over
 /// it and no old snapshot mixes with its own.
-const RUN_FILES: [&str; 9] = [
+const RUN_FILES: [&str; 11] = [
     "scene.resolved.toml",
     "outputs.md",
     "checkpoint.bin",
@@ -124,6 +124,8 @@ const RUN_FILES: [&str; 9] = [
     "summary.json",
     "stress_strain.png",
     "damage_map.png",
+    "stress_strain.svg",
+    "damage_map.svg",
     "run.mcap",
 ];
 

@@ -359,10 +359,7 @@ fn plot(
         .iter()
         .filter(|r| r.skipped.is_none() && r.label != "cpu_f64_dt")
         .collect();
-    let png = crate::io::TempFile::beside(path);
-    let png_path = png.path().to_path_buf();
-    let root = BitMapBackend::new(&png_path, (900, 600)).into_drawing_area();
-    root.fill(&WHITE)?;
+    crate::output::plot::render!(path, (900, 600), |root| {
     // Errors on a log axis; an exact match (GPU f64 on the two-particle
     // test) is drawn at the floor.
     let floor = 1e-12;
@@ -438,7 +435,5 @@ fn plot(
         .border_style(BLACK)
         .label_font(("sans-serif", 14))
         .draw()?;
-    root.present()?;
-    png.commit()?;
-    Ok(())
+    })
 }

@@ -1,5 +1,5 @@
 //! The Slurm backend of `gkdem sweep` (`--slurm`): one job array, one task
-//! per unfinished variant, each task a plain `gkdem run` of the base scene
+//! per unfinished variant, each task a plain `gkdem run` of its base scene
 //! with the variant's `--set` values into the variant's folder (or `gkdem
 //! resume` of that folder when it holds a checkpoint). The array is
 //! submitted with `--signal=TERM@120`, so a task at its time limit writes a
@@ -151,7 +151,6 @@ pub fn script(
     );
     let _ = writeln!(s, "GKDEM={}", q(exe));
     let _ = writeln!(s, "SWEEP={}", q(dir));
-    let _ = writeln!(s, "BASE={}", q(&sweep.base_scene));
     s.push_str("case \"${SLURM_ARRAY_TASK_ID:-}\" in\n");
     for &t in tasks {
         let (v, _) = &sweep.variants[t];
@@ -162,8 +161,9 @@ pub fn script(
             .collect();
         let _ = writeln!(
             s,
-            "  {t}) NAME={}; SET=({});;",
+            "  {t}) NAME={}; BASE={}; SET=({});;",
             sh_quote(&v.name),
+            q(&v.scene_file),
             sets.join(" ")
         );
     }

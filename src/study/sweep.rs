@@ -42,7 +42,9 @@ struct RawSweep {
     name: String,
     #[serde(default)]
     title: String,
-    scene: String,
+    /// The base scene of every variant that names none itself.
+    #[serde(default)]
+    scene: Option<String>,
     #[serde(default)]
     grid: BTreeMap<String, Vec<toml::Value>>,
     #[serde(default)]
@@ -58,6 +60,13 @@ struct RawSweep {
 struct RawSweepVariant {
     #[serde(default)]
     label: String,
+    /// This variant's base scene (default: the sweep's).
+    #[serde(default)]
+    scene: Option<String>,
+    /// The sub-plot of the overlay it belongs to (a paper figure's panel).
+    #[serde(default)]
+    panel: String,
+    #[serde(default)]
     set: BTreeMap<String, toml::Value>,
 }
 
@@ -72,6 +81,12 @@ pub struct SweepVariant {
     pub label: String,
     /// Swept key → value as given (TOML text).
     pub params: BTreeMap<String, String>,
+    /// The base scene file (absolute where it resolves).
+    #[serde(default)]
+    pub scene_file: PathBuf,
+    /// Overlay panel (empty: one panel for all).
+    #[serde(default)]
+    pub panel: String,
     /// The variant's assignments as `key=VALUE` in TOML syntax, in the
     /// order they are applied (what a Slurm task passes to `--set`).
     #[serde(default)]
@@ -89,8 +104,6 @@ pub struct Sweep {
     pub keys: Vec<String>,
     /// The variants with their validated scenes.
     pub variants: Vec<(SweepVariant, scene::Scene)>,
-    /// The base scene file, as an absolute path where it resolves.
-    pub base_scene: PathBuf,
     /// The overrides given for every variant (`--set`), applied after the
     /// sweep's own values.
     pub overrides: Vec<String>,
@@ -117,8 +130,17 @@ fn value_text(v: &toml::Value) -> String {
 /// A scene key and the value a variant gives it.
 type Assignment = (String, toml::Value);
 
-/// A variant's label (empty: made from its values) and its assignments.
-type Combination = (String, Vec<Assignment>);
+/// One variant before validation.
+struct Combination {
+    /// Label (empty: made from its values).
+    label: String,
+    /// Its assignments, in order.
+    set: Vec<Assignment>,
+    /// Its own base scene, if it names one.
+    scene: Option<String>,
+    /// Its overlay panel.
+    panel: String,
+}
 
 /// The value sets of a sweep: the grid's cartesian product times the zipped
 /// rows, then the explicit variants.
@@ -172,13 +194,20 @@ fn combinations(file: &str, raw: &RawSweep) -> Result<Vec<Combination>> {
     }
     let mut out: Vec<Combination> = Vec::new();
     if !raw.grid.is_empty() || !raw.zip.is_empty() {
-        out.extend(rows.into_iter().map(|r| (String::new(), r)));
+        out.extend(rows.into_iter().map(|set| Combination {
+            label: String::new(),
+            set,
+            scene: None,
+            panel: String::new(),
+        }));
     }
     for v in &raw.variant {
-        out.push((
-            v.label.clone(),
-            v.set.iter().map(|(k, x)| (k.clone(), x.clone())).collect(),
-        ));
+        out.push(Combination {
+            label: v.label.clone(),
+            set: v.set.iter().map(|(k, x)| (k.clone(), x.clone())).collect(),
+            scene: v.scene.clone(),
+            panel: v.panel.clone(),
+        });
     }
     if out.is_empty() {
         return Err(Error::scene(
@@ -194,29 +223,44 @@ fn combinations(file: &str, raw: &RawSweep) -> Result<Vec<Combination>> {
 /// `overrides` applied to all of them after the sweep's own values.
 pub fn load(path: &Path, overrides: &[String]) -> Result<Sweep> {
     let file = path.display().to_string();
-    let raw: RawSweepFile = scene::deserialize(&file, scene::read_toml(path)?)?;
+    let raw: RawSweepFile = scene::deserialize(&file, study_as_sweep(&file, scene::read_toml(path)?)?)?;
     let raw = raw.sweep;
     scene::check_folder_name(&file, "sweep.name", raw.name.trim())?;
-    let base_path = scene::relative_to(path, &raw.scene);
-    let base = scene::read_toml(&base_path).map_err(|e| {
-        Error::scene(
-            &file,
-            "sweep.scene",
-            format!("cannot read the base scene: {e}"),
-        )
-    })?;
     let mut keys: Vec<String> = Vec::new();
     let combos = combinations(&file, &raw)?;
-    for (_, set) in &combos {
-        for (k, _) in set {
+    for c in &combos {
+        for (k, _) in &c.set {
             if !keys.contains(k) {
                 keys.push(k.clone());
             }
         }
     }
     let width = combos.len().to_string().len().max(3);
+    let mut bases: BTreeMap<PathBuf, toml::Value> = BTreeMap::new();
     let mut variants = Vec::new();
-    for (index, (label, set)) in combos.into_iter().enumerate() {
+    for (index, c) in combos.into_iter().enumerate() {
+        let (key, rel) = match (&c.scene, &raw.scene) {
+            (Some(s), _) => (format!("sweep.variant[{}].scene", index), s.clone()),
+            (None, Some(s)) => ("sweep.scene".to_string(), s.clone()),
+            (None, None) => {
+                return Err(Error::scene(
+                    &file,
+                    "sweep.scene",
+                    format!(
+                        "variant {index} names no scene: give `scene` in [sweep] or in the variant"
+                    ),
+                ))
+            }
+        };
+        let base_path = scene::relative_to(path, &rel);
+        if !bases.contains_key(&base_path) {
+            let doc = scene::read_toml(&base_path).map_err(|e| {
+                Error::scene(&file, &key, format!("cannot read the base scene: {e}"))
+            })?;
+            bases.insert(base_path.clone(), doc);
+        }
+        let base = &bases[&base_path];
+        let set = c.set;
         let params: BTreeMap<String, String> = set
             .iter()
             .map(|(k, v)| (k.clone(), value_text(v)))
@@ -228,10 +272,10 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<Sweep> {
                 format!("{short}={}", value_text(v))
             })
             .collect();
-        let label = if label.is_empty() {
+        let label = if c.label.is_empty() {
             values.join(", ")
         } else {
-            label
+            c.label
         };
         let name = format!(
             "{index:0width$}_{}",
@@ -269,6 +313,8 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<Sweep> {
                 name,
                 label,
                 params,
+                scene_file: std::path::absolute(&base_path).unwrap_or(base_path),
+                panel: c.panel,
                 assignments,
             },
             sc,
@@ -279,10 +325,37 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<Sweep> {
         title: raw.title,
         keys,
         variants,
-        base_scene: std::path::absolute(&base_path).unwrap_or(base_path),
         overrides: overrides.to_vec(),
         slurm: raw.slurm,
     })
+}
+
+/// A study file (`[study]` and `[[variant]]`, the format of gkdem before
+/// sweeps) as the sweep it is: the same variants, each with its scene and
+/// panel. A sweep file passes through unchanged.
+fn study_as_sweep(file: &str, doc: toml::Value) -> Result<toml::Value> {
+    let toml::Value::Table(mut t) = doc else {
+        return Ok(doc);
+    };
+    let Some(study) = t.remove("study") else {
+        return Ok(toml::Value::Table(t));
+    };
+    let mut sweep = match study {
+        toml::Value::Table(s) => s,
+        _ => return Err(Error::scene(file, "study", "expected a table")),
+    };
+    if let Some(name) = sweep.get("name").and_then(|n| n.as_str()) {
+        scene::check_folder_name(file, "study.name", name.trim())?;
+    }
+    if let Some(v) = t.remove("variant") {
+        sweep.insert("variant".into(), v);
+    }
+    if let Some((k, _)) = t.iter().next() {
+        return Err(Error::scene(file, k.as_str(), "unknown key in a study file"));
+    }
+    let mut out = toml::Table::new();
+    out.insert("sweep".into(), toml::Value::Table(sweep));
+    Ok(toml::Value::Table(out))
 }
 
 /// Where a variant stands in its folder.
@@ -458,12 +531,13 @@ fn md_escape(s: &str) -> String {
 
 /// The summary keys `collect` reports after the swept parameters
 /// (`damaged_over_075` and `broken` from Table 10's whole-specimen row).
-const METRICS: [&str; 11] = [
+const METRICS: [&str; 12] = [
     "scene",
     "backend",
     "peak_stress_pa",
     "peak_stress_net_pa",
     "strain_at_peak",
+    "final_strain",
     "final_damage",
     "damaged_over_075",
     "broken",
@@ -476,6 +550,7 @@ const METRICS: [&str; 11] = [
 /// of the variant's `summary.json` (`j`).
 fn result_row(
     v: &SweepVariant,
+    with_panel: bool,
     keys: &[String],
     metrics: &[&str],
     j: &serde_json::Value,
@@ -494,6 +569,9 @@ fn result_row(
         }
     };
     let mut row = vec![v.index.to_string(), v.label.clone()];
+    if with_panel {
+        row.push(v.panel.clone());
+    }
     row.extend(
         keys.iter()
             .map(|k| v.params.get(k).cloned().unwrap_or_default()),
@@ -516,9 +594,11 @@ pub fn collect(dir: &Path) -> Result<usize> {
     let m: Manifest = serde_json::from_str(&text)
         .map_err(|e| Error::Usage(format!("{}: {e}", path.display())))?;
     let mut w = csv::Writer::from_writer(Vec::new());
+    let with_panel = m.variants.iter().any(|v| !v.panel.is_empty());
     let header: Vec<String> = ["index", "label"]
         .iter()
         .map(|s| s.to_string())
+        .chain(with_panel.then(|| "panel".to_string()))
         .chain(m.keys.iter().cloned())
         .chain(METRICS.iter().map(|s| s.to_string()))
         .collect();
@@ -541,7 +621,7 @@ pub fn collect(dir: &Path) -> Result<usize> {
             .join(" | "),
         header.iter().map(|_| "---").collect::<Vec<_>>().join("|")
     );
-    let mut curves = Vec::new();
+    let mut panels: Vec<plot::Panel> = Vec::new();
     let mut collected = 0;
     for v in &m.variants {
         let vdir = dir.join(&v.name);
@@ -554,7 +634,7 @@ pub fn collect(dir: &Path) -> Result<usize> {
         let Ok(j) = serde_json::from_str::<serde_json::Value>(&s) else {
             continue;
         };
-        let row = result_row(v, &m.keys, &METRICS, &j);
+        let row = result_row(v, with_panel, &m.keys, &METRICS, &j);
         w.write_record(&row).map_err(csv_err)?;
         let _ = writeln!(
             md,
@@ -564,10 +644,18 @@ pub fn collect(dir: &Path) -> Result<usize> {
                 .collect::<Vec<_>>()
                 .join(" | ")
         );
-        curves.push(plot::Curve {
+        let curve = plot::Curve {
             label: v.label.clone(),
             samples: read_curve(&vdir),
-        });
+        };
+        // One sub-plot per panel, in the order they first appear.
+        match panels.iter_mut().find(|p| p.title == v.panel) {
+            Some(p) => p.curves.push(curve),
+            None => panels.push(plot::Panel {
+                title: v.panel.clone(),
+                curves: vec![curve],
+            }),
+        }
         collected += 1;
     }
     let bytes = w.into_inner().map_err(|e| Error::Output {
@@ -576,12 +664,9 @@ pub fn collect(dir: &Path) -> Result<usize> {
     })?;
     output::write_atomic(&dir.join("results.csv"), &bytes)?;
     output::write_atomic(&dir.join("results.md"), md.as_bytes())?;
-    if !curves.is_empty() {
-        let panel = plot::Panel {
-            title: String::new(),
-            curves,
-        };
-        plot::panels(&dir.join("overlay.png"), &m.title, &[panel], (900, 600))?;
+    if !panels.is_empty() {
+        let size = if panels.len() > 1 { (800, 560) } else { (900, 600) };
+        plot::panels(&dir.join("overlay.png"), &m.title, &panels, size)?;
     }
     Ok(collected)
 }

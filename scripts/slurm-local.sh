@@ -108,6 +108,11 @@ start() {
 stop() {
     pkill -x slurmd 2>/dev/null || true
     pkill -x slurmctld 2>/dev/null || true
+    # Wait for them to exit, so a `start` right after starts fresh daemons.
+    for _ in $(seq 1 40); do
+        pgrep -x slurmd >/dev/null || pgrep -x slurmctld >/dev/null || break
+        sleep 0.25
+    done
     echo "stopped (state kept in $DIR; remove it to start afresh)"
 }
 

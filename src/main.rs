@@ -105,7 +105,12 @@ struct SweepArgs {
     #[arg(long, requires = "slurm")]
     pub mem: Option<String>,
     /// Slurm: a further sbatch option, as given (repeatable).
-    #[arg(long = "sbatch-arg", requires = "slurm", allow_hyphen_values = true, value_name = "OPTION")]
+    #[arg(
+        long = "sbatch-arg",
+        requires = "slurm",
+        allow_hyphen_values = true,
+        value_name = "OPTION"
+    )]
     pub sbatch_args: Vec<String>,
     /// Write a checkpoint every N steps in each variant.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
@@ -329,6 +334,8 @@ fn main() -> ExitCode {
 
 fn run(cli: Cli) -> anyhow::Result<()> {
     gkdem::output::plot::set_format(cli.plot_format);
+    // A bad GKDEM_SIMD is refused before anything runs.
+    gkdem::dem::lanes::SimdLevel::detect().map_err(gkdem::error::Error::Usage)?;
     if let Some(dir) = cli.cache {
         gkdem::specimen::set_cache_dir(dir);
     }

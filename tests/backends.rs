@@ -94,7 +94,7 @@ fn lattice_under_affine_strain_carries_the_exact_stress_on_every_backend() {
     let (d, e_mod) = (2e-3, 1e9);
     let k = e_mod * d;
     let eps = m.velocity * m.dt / m.height;
-    let mut state = CpuStepper::new(m.clone()).state;
+    let mut state = CpuStepper::new(m.clone()).into_state();
     state.step = 1;
     state.x = m
         .reference
@@ -137,7 +137,7 @@ fn lattice_under_affine_strain_carries_the_exact_stress_on_every_backend() {
 #[test]
 fn undamped_elastic_packing_conserves_energy_on_every_backend() {
     let m = verify_model("elastic_packing.toml", &[]);
-    let start = CpuStepper::new(m.clone()).state;
+    let start = CpuStepper::new(m.clone()).into_state();
     on_every_backend(&m, &start, |kind, st| {
         let mut forces = Vec::new();
         let mut e0 = None;
@@ -179,7 +179,7 @@ fn undamped_elastic_packing_conserves_energy_on_every_backend() {
 #[test]
 fn every_backend_is_deterministic() {
     let m = verify_model("elastic_packing.toml", &["dynamics.damping=0.7"]);
-    let start = CpuStepper::new(m.clone()).state;
+    let start = CpuStepper::new(m.clone()).into_state();
     let runs = std::cell::RefCell::new(Vec::<(Kind, State)>::new());
     for _ in 0..2 {
         on_every_backend(&m, &start, |kind, st| {

@@ -109,7 +109,10 @@ fn every_shipped_scene_and_study_is_valid() {
         if name.starts_with("fig") {
             // The figure studies are sweeps whose variants name their scenes.
             let sw = gkdem::study::sweep::load(&p, &[]).unwrap_or_else(|e| panic!("{name}: {e}"));
-            assert!(sw.variants.iter().all(|(v, _)| !v.panel.is_empty()), "{name}: panels");
+            assert!(
+                sw.variants.iter().all(|(v, _)| !v.panel.is_empty()),
+                "{name}: panels"
+            );
         } else if name.ends_with(".toml") {
             gkdem::scene::load(&p, &[]).unwrap_or_else(|e| panic!("{name}: {e}"));
         }
@@ -576,7 +579,15 @@ fn plots_can_be_svg_as_well_as_png() {
     assert!(!out.path().join("overlay.png").exists(), "svg only");
     let run = tempfile::tempdir().expect("tempdir");
     let o = gkdem()
-        .args(["run", "--quiet", "--backend", "cpu", "--plot-format", "both", "--out"])
+        .args([
+            "run",
+            "--quiet",
+            "--backend",
+            "cpu",
+            "--plot-format",
+            "both",
+            "--out",
+        ])
         .arg(run.path())
         .args(common::small_specimen(&[]))
         .output()
@@ -603,30 +614,50 @@ fn vtk_snapshots_are_consistent_vtu_files() {
         .expect("spawn");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let mut seen = 0;
-    for e in std::fs::read_dir(run.path().join("vtk")).expect("vtk").flatten() {
+    for e in std::fs::read_dir(run.path().join("vtk"))
+        .expect("vtk")
+        .flatten()
+    {
         let p = e.path();
         if p.extension().is_none_or(|x| x != "vtu") {
             continue;
         }
         let text = std::fs::read_to_string(&p).expect("read");
-        let doc = roxmltree::Document::parse(&text).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        let doc =
+            roxmltree::Document::parse(&text).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
         let piece = doc
             .descendants()
             .find(|n| n.has_tag_name("Piece"))
             .expect("Piece");
-        let np: usize = piece.attribute("NumberOfPoints").expect("np").parse().expect("np");
-        let nc: usize = piece.attribute("NumberOfCells").expect("nc").parse().expect("nc");
+        let np: usize = piece
+            .attribute("NumberOfPoints")
+            .expect("np")
+            .parse()
+            .expect("np");
+        let nc: usize = piece
+            .attribute("NumberOfCells")
+            .expect("nc")
+            .parse()
+            .expect("nc");
         let count = |n: roxmltree::Node| n.text().unwrap_or("").split_whitespace().count();
         for arr in piece.descendants().filter(|n| n.has_tag_name("DataArray")) {
             let parent = arr.parent_element().expect("parent").tag_name().name();
-            let comps: usize = arr.attribute("NumberOfComponents").unwrap_or("1").parse().expect("c");
+            let comps: usize = arr
+                .attribute("NumberOfComponents")
+                .unwrap_or("1")
+                .parse()
+                .expect("c");
             let name = arr.attribute("Name").unwrap_or("");
             let expected = match (parent, name) {
                 ("Points", _) => 3 * np,
                 ("PointData", _) => comps * np,
                 ("CellData", _) => comps * nc,
                 ("Cells", "connectivity") => {
-                    if p.to_string_lossy().contains("contacts_") { 2 * nc } else { nc }
+                    if p.to_string_lossy().contains("contacts_") {
+                        2 * nc
+                    } else {
+                        nc
+                    }
                 }
                 ("Cells", _) => nc,
                 _ => continue,

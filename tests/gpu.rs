@@ -337,16 +337,16 @@ fn specimen_cross_check(precision: Precision, tol_1: f64, tol_100: f64, tol_peak
     for _ in 0..150 {
         cpu.step();
     }
-    let start = cpu.state.clone();
+    let start = cpu.state().clone();
     let mut gpu = gkdem::gpu::GpuStepper::new(&g, slow, &start, precision).expect("upload");
     cpu.step();
     gpu.advance(1).expect("step");
-    let (d1, f1) = max_force_diff(&cpu.state, &gpu.read_state().expect("read"));
+    let (d1, f1) = max_force_diff(cpu.state(), &gpu.read_state().expect("read"));
     for _ in 0..99 {
         cpu.step();
     }
     gpu.advance(99).expect("steps");
-    let (d100, f100) = max_force_diff(&cpu.state, &gpu.read_state().expect("read"));
+    let (d100, f100) = max_force_diff(cpu.state(), &gpu.read_state().expect("read"));
     eprintln!(
         "{}: after 1 step max |ΔF|/max|F| = {:.2e}, after 100 steps {:.2e}",
         precision.name(),
@@ -362,7 +362,7 @@ fn specimen_cross_check(precision: Precision, tol_1: f64, tol_100: f64, tol_peak
         "after 100 steps {d100:e} of {f100:e} N"
     );
     assert!(
-        !cpu.state.contacts.iter().any(|c| c.broken),
+        !cpu.state().contacts.iter().any(|c| c.broken),
         "nothing may break yet"
     );
     // A whole damped run from rest to past the peak. GK-Bilinear: a brittle
@@ -372,7 +372,7 @@ fn specimen_cross_check(precision: Precision, tol_1: f64, tol_100: f64, tol_peak
     let steps = 3000;
     let mut cpu = gkdem::dem::CpuStepper::new(model.clone());
     let peak_cpu = (0..steps).map(|_| cpu.step().top).fold(0.0, f64::max);
-    let start = gkdem::dem::CpuStepper::new(model.clone()).state;
+    let start = gkdem::dem::CpuStepper::new(model.clone()).into_state();
     let mut gpu = gkdem::gpu::GpuStepper::new(&g, model, &start, precision).expect("upload");
     let peak_gpu = gpu
         .advance(steps)
@@ -386,7 +386,12 @@ fn specimen_cross_check(precision: Precision, tol_1: f64, tol_100: f64, tol_peak
         precision.name()
     );
     assert!(rel <= tol_peak, "peak differs by {rel:e}");
-    let damaged = cpu.state.contacts.iter().filter(|c| c.damage > 0.0).count();
+    let damaged = cpu
+        .state()
+        .contacts
+        .iter()
+        .filter(|c| c.damage > 0.0)
+        .count();
     assert!(damaged > 0, "the run should damage contacts by its peak");
 }
 
@@ -406,7 +411,7 @@ fn two_gpu_runs_give_identical_results() {
         return;
     };
     let model = small_model(&["dynamics.damping=0.7"]);
-    let start = gkdem::dem::CpuStepper::new(model.clone()).state;
+    let start = gkdem::dem::CpuStepper::new(model.clone()).into_state();
     let run = || {
         let mut s =
             gkdem::gpu::GpuStepper::new(&g, model.clone(), &start, Precision::F32).expect("upload");
@@ -524,15 +529,15 @@ fn small_mixture_with_three_laws_matches_the_cpu() {
             cpu.step();
         }
         let mut gpu =
-            gkdem::gpu::GpuStepper::new(&g, model.clone(), &cpu.state, precision).expect("upload");
+            gkdem::gpu::GpuStepper::new(&g, model.clone(), cpu.state(), precision).expect("upload");
         cpu.step();
         gpu.advance(1).expect("step");
-        let (d1, f1) = max_force_diff(&cpu.state, &gpu.read_state().expect("read"));
+        let (d1, f1) = max_force_diff(cpu.state(), &gpu.read_state().expect("read"));
         for _ in 0..99 {
             cpu.step();
         }
         gpu.advance(99).expect("steps");
-        let (d100, f100) = max_force_diff(&cpu.state, &gpu.read_state().expect("read"));
+        let (d100, f100) = max_force_diff(cpu.state(), &gpu.read_state().expect("read"));
         eprintln!(
             "mixture {}: after 1 step {:.2e}, after 100 steps {:.2e} of max |F|",
             precision.name(),

@@ -78,7 +78,10 @@ fn ok(o: &std::process::Output) -> String {
 fn results_without_wall_time(dir: &Path) -> Vec<Vec<String>> {
     let mut r = csv::Reader::from_path(dir.join("results.csv")).expect("results.csv");
     let headers = r.headers().expect("header").clone();
-    let wall = headers.iter().position(|h| h == "wall_s").expect("wall_s column");
+    let wall = headers
+        .iter()
+        .position(|h| h == "wall_s")
+        .expect("wall_s column");
     let mut rows: Vec<Vec<String>> = vec![headers
         .iter()
         .enumerate()
@@ -117,7 +120,12 @@ fn same_curves(a: &Path, b: &Path, variants: usize) {
         );
         n += 1;
     }
-    assert_eq!(n, variants, "variant folders with a curve in {}", a.display());
+    assert_eq!(
+        n,
+        variants,
+        "variant folders with a curve in {}",
+        a.display()
+    );
     assert_eq!(
         results_without_wall_time(a),
         results_without_wall_time(b),
@@ -142,7 +150,10 @@ fn job_state(job: &str) -> String {
 fn wait_gone(job: &str, limit: Duration) {
     let t0 = Instant::now();
     while !job_state(job).is_empty() {
-        assert!(t0.elapsed() < limit, "job {job} still queued after {limit:?}");
+        assert!(
+            t0.elapsed() < limit,
+            "job {job} still queued after {limit:?}"
+        );
         std::thread::sleep(Duration::from_millis(500));
     }
 }
@@ -151,7 +162,11 @@ fn wait_gone(job: &str, limit: Duration) {
 /// parses, and no gkdem temporary (`.*.tmp*`) is left.
 fn nothing_half_written(dir: &Path) {
     for e in walk(dir) {
-        let name = e.file_name().and_then(|n| n.to_str()).unwrap_or("").to_string();
+        let name = e
+            .file_name()
+            .and_then(|n| n.to_str())
+            .unwrap_or("")
+            .to_string();
         assert!(!name.contains(".tmp"), "temporary left: {}", e.display());
         if name.ends_with(".json") {
             let t = std::fs::read_to_string(&e).expect("read json");
@@ -194,11 +209,19 @@ fn two_particle_sweep_on_slurm_equals_the_local_backend() {
     let local = tmp.path().join("local");
     let slurm = tmp.path().join("slurm");
     ok(&sweep(&["--backend", "cpu", "--quiet"], &file, &local));
-    let said = ok(&sweep(&["--backend", "cpu", "--slurm", "--wait"], &file, &slurm));
+    let said = ok(&sweep(
+        &["--backend", "cpu", "--slurm", "--wait"],
+        &file,
+        &slurm,
+    ));
     assert!(said.contains("4 tasks"), "{said}");
     same_curves(&local, &slurm, 4);
     // A second submission finds everything finished and submits nothing.
-    let said = ok(&sweep(&["--backend", "cpu", "--slurm", "--wait"], &file, &slurm));
+    let said = ok(&sweep(
+        &["--backend", "cpu", "--slurm", "--wait"],
+        &file,
+        &slurm,
+    ));
     assert!(said.contains("every variant is finished"), "{said}");
     assert_eq!(submissions(&slurm).as_array().map(Vec::len), Some(1));
 }
@@ -232,7 +255,11 @@ fn specimen_sweep_on_slurm_equals_local_and_resumes_after_sigterm() {
     let local = tmp.path().join("quick_local");
     let slurm = tmp.path().join("quick_slurm");
     ok(&sweep(&["--backend", "cpu", "--quiet"], &quick, &local));
-    ok(&sweep(&["--backend", "cpu", "--slurm", "--wait"], &quick, &slurm));
+    ok(&sweep(
+        &["--backend", "cpu", "--slurm", "--wait"],
+        &quick,
+        &slurm,
+    ));
     same_curves(&local, &slurm, 2);
 
     // One longer variant (~10–20 s on one core), stopped mid-run.
@@ -254,7 +281,10 @@ fn specimen_sweep_on_slurm_equals_local_and_resumes_after_sigterm() {
     // the specimen loaded (or a progress line).
     let t0 = Instant::now();
     loop {
-        assert!(t0.elapsed() < Duration::from_secs(120), "job {job} never ran");
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "job {job} never ran"
+        );
         if job_state(&job) == "RUNNING" && t0.elapsed() > Duration::from_secs(4) {
             break;
         }
@@ -280,7 +310,11 @@ fn specimen_sweep_on_slurm_equals_local_and_resumes_after_sigterm() {
     assert!(reason.starts_with("interrupted"), "end_reason {reason}");
     nothing_half_written(&slurm);
     // Resubmitted: the variant resumes and ends as the uninterrupted run.
-    let said = ok(&sweep(&["--backend", "cpu", "--slurm", "--wait"], &long, &slurm));
+    let said = ok(&sweep(
+        &["--backend", "cpu", "--slurm", "--wait"],
+        &long,
+        &slurm,
+    ));
     assert!(said.contains("1 resumed"), "{said}");
     same_curves(&local, &slurm, 1);
 }
@@ -307,7 +341,10 @@ fn scancel_leaves_nothing_half_written() {
         .to_string();
     let t0 = Instant::now();
     while !job_state(&job).contains("RUNNING") {
-        assert!(t0.elapsed() < Duration::from_secs(120), "job {job} never ran");
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "job {job} never ran"
+        );
         std::thread::sleep(Duration::from_millis(250));
     }
     std::thread::sleep(Duration::from_secs(3));
@@ -320,10 +357,17 @@ fn scancel_leaves_nothing_half_written() {
         .into_iter()
         .filter(|p| p.ends_with("checkpoint.bin"))
         .count();
-    assert!(checkpoints >= 1, "the cancelled runs wrote no checkpoint on SIGTERM");
+    assert!(
+        checkpoints >= 1,
+        "the cancelled runs wrote no checkpoint on SIGTERM"
+    );
     // Whatever was left is whole: resubmitted, every variant finishes
     // (a checkpoint is verified by its SHA-256 before it is resumed).
-    let said = ok(&sweep(&["--backend", "cpu", "--slurm", "--wait"], &file, &out));
+    let said = ok(&sweep(
+        &["--backend", "cpu", "--slurm", "--wait"],
+        &file,
+        &out,
+    ));
     assert!(said.contains("2 tasks"), "{said}");
     assert!(said.contains(&format!("{checkpoints} resumed")), "{said}");
     let rows = results_without_wall_time(&out);

@@ -206,6 +206,11 @@ set = {{ "loading.velocity" = "8e-5 m/s" }}
     // The brittle contact breaks at its strength; the bilinear one softens
     // and peaks lower at the same rate (paper Fig. 6).
     let peak = |i: usize| rows[i][col("peak_stress_pa")].parse::<f64>().expect("peak");
-    assert!(peak(0) > peak(1), "brittle {} vs bilinear {}", peak(0), peak(1));
+    assert!(
+        peak(0) > peak(1),
+        "brittle {} vs bilinear {}",
+        peak(0),
+        peak(1)
+    );
     assert!(out.join("overlay.png").is_file());
 }

@@ -63,7 +63,7 @@ fn lattice_affine_strain_gives_the_exact_stress() {
         .iter()
         .map(|p| [0.0, 0.0, eps * p[2] / dt])
         .collect();
-    let mut state = st.state.clone();
+    let mut state = st.state().clone();
     state.step = 1;
     state.x = x.clone();
     state.v = v;
@@ -129,10 +129,10 @@ fn energy_drift(dt_factor: f64) -> f64 {
     assert!(st.model.shear && st.model.dynamics.rotation);
     let mut e0 = None;
     let mut worst: f64 = 0.0;
-    let mut v_prev = st.state.v.clone();
-    let mut w_prev = st.state.w.clone();
+    let mut v_prev = st.velocities().to_vec();
+    let mut w_prev = st.angular_velocities().to_vec();
     for _ in 0..steps {
-        let x = st.state.x.clone();
+        let x = st.positions().to_vec();
         let wall = st.wall_displacement();
         st.step();
         // Kinetic energy at the full step from the mean of the half steps.
@@ -140,16 +140,16 @@ fn energy_drift(dt_factor: f64) -> f64 {
         let mut ke = 0.0;
         for p in 0..m.particles() {
             for q in 0..3 {
-                let v = 0.5 * (v_prev[p][q] + st.state.v[p][q]);
-                let w = 0.5 * (w_prev[p][q] + st.state.w[p][q]);
+                let v = 0.5 * (v_prev[p][q] + st.velocities()[p][q]);
+                let w = 0.5 * (w_prev[p][q] + st.angular_velocities()[p][q]);
                 ke += 0.5 * m.mass[p] * v * v + 0.5 * m.inertia[p] * w * w;
             }
         }
         let e = ke + st.elastic_energy(&x, wall);
         let e0 = *e0.get_or_insert(e);
         worst = worst.max(((e - e0) / e0).abs());
-        v_prev.clone_from(&st.state.v);
-        w_prev.clone_from(&st.state.w);
+        v_prev.copy_from_slice(st.velocities());
+        w_prev.copy_from_slice(st.angular_velocities());
     }
     worst
 }
@@ -190,7 +190,7 @@ fn brittle_bond_breaks_with_energy_conserved() {
         let l = norm(d);
         d.map(|c| c / l)
     };
-    let mut state = st.state.clone();
+    let mut state = st.state().clone();
     state.v[i] = dir.map(|c| -c);
     state.v[j] = dir;
     st.set_state(state);
@@ -202,21 +202,21 @@ fn brittle_bond_breaks_with_energy_conserved() {
     let mut worst_before: f64 = 0.0;
     let mut worst: f64 = 0.0;
     for n in 0..scene.steps.expect("fixed steps") {
-        let x = st.state.x.clone();
-        let v_prev = st.state.v.clone();
+        let x = st.positions().to_vec();
+        let v_prev = st.velocities().to_vec();
         st.step();
         let m = &st.model;
         let mut h = st.elastic_energy(&x, 0.0);
         for p in 0..2 {
             let vp = v_prev[p];
-            let vn = st.state.v[p];
+            let vn = st.velocities()[p];
             h += 0.5 * m.mass[p] * (vp[0] * vn[0] + vp[1] * vn[1] + vp[2] * vn[2]);
         }
-        if st.state.contacts[0].broken && broke_at.is_none() {
+        if st.contact(0).broken && broke_at.is_none() {
             broke_at = Some(n);
             // The bond's share of H at the break step: ½k·u² plus the
             // half-step work ½Δt·Σ v·F its dropped force would have done.
-            let u = st.state.contacts[0].opening;
+            let u = st.contact(0).opening;
             let d = [0, 1, 2].map(|q| x[j][q] - x[i][q]);
             let l = norm(d);
             let nrm = d.map(|c| c / l);
@@ -246,7 +246,7 @@ fn brittle_bond_breaks_with_energy_conserved() {
     );
     assert!(worst < 1e-6, "energy balance off by {worst:e}");
     // Afterwards the spheres fly apart freely: the bond carries nothing.
-    assert_eq!(st.state.contacts[0].normal.force[0], 0.0);
+    assert_eq!(st.contact(0).normal.force[0], 0.0);
 }
 
 /// The stepper gives the same bits on one thread and on several.
@@ -272,7 +272,7 @@ fn stepper_is_deterministic_across_thread_counts() {
             for _ in 0..300 {
                 st.step();
             }
-            st.state
+            st.into_state()
         })
     };
     let one = run(1);

@@ -15,6 +15,7 @@
 use rand::Rng as _;
 use rayon::prelude::*;
 
+use super::lanes::{self, ContactBlocks, SimdLevel, LANES};
 use super::model::{Model, SIDE_J};
 pub use super::state::{kinetic_energy, State, WallForces};
 use crate::law::{step_contact_with, ContactIncrement, ContactState};
@@ -26,34 +27,37 @@ const CONTACT_CHUNK: usize = 2048;
 const PARTICLE_CHUNK: usize = 512;
 
 /// What a contact hands to the gather: the force on `i` (`j` gets minus
-/// it) and the distance from i's centre to the contact point.
+/// it), and with rotation `n × F` and the distances from the centres to
+/// the contact point. The torques are `arm_i·(n × F)` on i and
+/// `arm_j·(n × F)` on j (only the shear part has a moment about the
+/// centres). One cache line: the gather of a contact touches one line.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C, align(64))]
 pub struct ContactOut {
     /// Force on particle i, N.
     pub force: [f64; 3],
     /// Distance from i's centre to the contact point along n, m.
     pub arm_i: f64,
-}
-
-/// With rotation: `n × F` and the distance from j's centre to the contact
-/// point. The torques are `arm_i·(n × F)` on i and `arm_j·(n × F)` on j
-/// (only the shear part has a moment about the centres).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct ContactMoment {
-    /// `n × F`, N.
+    /// `n × F`, N (rotation only).
     pub n_cross_f: [f64; 3],
-    /// Distance from j's centre to the contact point, m.
+    /// Distance from j's centre to the contact point, m (rotation only).
     pub arm_j: f64,
 }
 
 /// The CPU stepper: model, state and the per-contact scratch.
+///
+/// The contact states live in [`ContactBlocks`] while stepping (the SIMD
+/// layout); `state.contacts` is brought up to date only when the state is
+/// asked for ([`Self::state`], [`Self::into_state`]).
 pub struct CpuStepper {
     /// The fixed model.
     pub model: Model,
-    /// The state.
-    pub state: State,
+    state: State,
+    blocks: ContactBlocks,
+    /// `state.contacts` is older than `blocks`.
+    contacts_stale: bool,
+    level: SimdLevel,
     out: Vec<ContactOut>,
-    moment: Vec<ContactMoment>,
 }
 
 #[inline(always)]
@@ -115,23 +119,103 @@ impl CpuStepper {
             wall_work: 0.0,
         };
         let out = vec![ContactOut::default(); model.contacts()];
-        // Without rotation no moments are needed: one stub entry per chunk.
-        let moment = if model.dynamics.rotation {
-            vec![ContactMoment::default(); model.contacts()]
-        } else {
-            vec![ContactMoment::default(); model.contacts().div_ceil(CONTACT_CHUNK).max(1)]
-        };
+        let kelvin = model.max_kelvin();
+        let blocks = ContactBlocks::of(&state.contacts, kelvin);
         Self {
             model,
             state,
+            blocks,
+            contacts_stale: false,
+            level: SimdLevel::detect().unwrap_or(SimdLevel::Baseline),
             out,
-            moment,
         }
+    }
+
+    /// Step the contacts with `level` from now on (tests and benchmarks
+    /// compare the levels; the default is [`SimdLevel::detect`]). A level
+    /// this CPU lacks is refused.
+    pub fn set_simd_level(&mut self, level: SimdLevel) -> crate::error::Result<()> {
+        if !level.supported() {
+            return Err(crate::error::Error::Usage(format!(
+                "SIMD level {} is not supported by this CPU",
+                level.name()
+            )));
+        }
+        self.level = level;
+        Ok(())
+    }
+
+    /// The contact loop in use.
+    pub fn simd_level(&self) -> SimdLevel {
+        self.level
     }
 
     /// Replace the state (resume from a checkpoint).
     pub fn set_state(&mut self, state: State) {
+        self.blocks = ContactBlocks::of(&state.contacts, self.model.max_kelvin());
         self.state = state;
+        self.contacts_stale = false;
+    }
+
+    /// The current state (the contact states copied out of the blocks if
+    /// they changed since the last call).
+    pub fn state(&mut self) -> &State {
+        self.sync_contacts();
+        &self.state
+    }
+
+    /// The model and the current state.
+    pub fn model_and_state(&mut self) -> (&Model, &State) {
+        self.sync_contacts();
+        (&self.model, &self.state)
+    }
+
+    /// The model and the state, giving up the stepper.
+    pub fn into_parts(mut self) -> (Model, State) {
+        self.sync_contacts();
+        (self.model, self.state)
+    }
+
+    /// The state, giving up the stepper.
+    pub fn into_state(mut self) -> State {
+        self.sync_contacts();
+        self.state
+    }
+
+    /// Steps done.
+    pub fn step_count(&self) -> u64 {
+        self.state.step
+    }
+
+    /// Positions, m (current; no contact sync needed).
+    pub fn positions(&self) -> &[[f64; 3]] {
+        &self.state.x
+    }
+
+    /// Half-step velocities, m/s.
+    pub fn velocities(&self) -> &[[f64; 3]] {
+        &self.state.v
+    }
+
+    /// Half-step angular velocities, rad/s.
+    pub fn angular_velocities(&self) -> &[[f64; 3]] {
+        &self.state.w
+    }
+
+    /// The state of contact `c` (current).
+    pub fn contact(&self, c: usize) -> crate::law::ContactState {
+        if self.contacts_stale {
+            self.blocks.get(c)
+        } else {
+            self.state.contacts[c]
+        }
+    }
+
+    fn sync_contacts(&mut self) {
+        if self.contacts_stale {
+            self.state.contacts = self.blocks.to_vec();
+            self.contacts_stale = false;
+        }
     }
 
     /// Displacement of the top wall at the current time, m.
@@ -182,7 +266,14 @@ impl CpuStepper {
     /// springs at positions `x` with the top wall at `wall`, J
     /// ([`super::state::elastic_energy`]).
     pub fn elastic_energy(&self, x: &[[f64; 3]], wall: f64) -> f64 {
-        super::state::elastic_energy(&self.model, &self.state.contacts, x, wall)
+        let fresh;
+        let contacts = if self.contacts_stale {
+            fresh = self.blocks.to_vec();
+            &fresh
+        } else {
+            &self.state.contacts
+        };
+        super::state::elastic_energy(&self.model, contacts, x, wall)
     }
 
     /// Advance one step. Returns the wall forces at the step's start time
@@ -199,29 +290,41 @@ impl CpuStepper {
     fn step_with<const SHEAR: bool, const ROT: bool>(&mut self) -> WallForces {
         let m = &self.model;
         {
-            let s = &mut self.state;
-            let (x, v, w) = (&s.x, &s.v, &s.w);
-            let moment_chunk = if ROT { CONTACT_CHUNK } else { 1 };
-            s.contacts
-                .par_chunks_mut(CONTACT_CHUNK)
+            let s = &self.state;
+            let pass = lanes::Pass {
+                m,
+                x: &s.x,
+                v: &s.v,
+                w: &s.w,
+                fields_k: self.blocks.kelvin(),
+            };
+            let level = self.level;
+            let words_per_chunk = CONTACT_CHUNK / LANES * self.blocks.block_words();
+            self.blocks
+                .words_mut()
+                .par_chunks_mut(words_per_chunk)
                 .zip(self.out.par_chunks_mut(CONTACT_CHUNK))
-                .zip(self.moment.par_chunks_mut(moment_chunk))
                 .enumerate()
-                .for_each(|(k, ((cs, out), mo))| {
-                    contact_kernel::<SHEAR, ROT>(m, x, v, w, cs, out, mo, k * CONTACT_CHUNK)
+                .for_each(|(k, (words, out))| {
+                    let base = k * CONTACT_CHUNK;
+                    if level == SimdLevel::Scalar {
+                        lanes::scalar_chunk::<SHEAR, ROT>(&pass, words, out, base);
+                    } else {
+                        lanes::chunk::<SHEAR, ROT>(level, &pass, words, out, base);
+                    }
                 });
         }
+        self.contacts_stale = true;
         let forces = self.wall_forces();
         let wall = self.wall_displacement();
         let s = &mut self.state;
         let out = &self.out;
-        let moment = &self.moment;
         s.x.par_chunks_mut(PARTICLE_CHUNK)
             .zip(s.v.par_chunks_mut(PARTICLE_CHUNK))
             .zip(s.w.par_chunks_mut(PARTICLE_CHUNK))
             .enumerate()
             .for_each(|(k, ((x, v), w))| {
-                particle_kernel::<ROT>(m, out, moment, wall, x, v, w, k * PARTICLE_CHUNK)
+                particle_kernel::<ROT>(m, out, wall, x, v, w, k * PARTICLE_CHUNK)
             });
         s.wall_work += forces.top * m.velocity * m.dt;
         s.step += 1;
@@ -229,74 +332,70 @@ impl CpuStepper {
     }
 }
 
-/// Rotate, step the law, and store the force of every contact in `cs`
-/// (contacts `base..base + cs.len()`).
+/// The scalar reference of one contact `c`: the normal and increments from
+/// the particles, the shear history rotated, the law stepped, and the
+/// force on `i` (and the torques) written to `o`. The SIMD blocks
+/// ([`super::lanes`]) repeat exactly this arithmetic.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)] // the pass's slices, as the WGSL bindings
-fn contact_kernel<const SHEAR: bool, const ROT: bool>(
+pub(super) fn scalar_contact<const SHEAR: bool, const ROT: bool>(
     m: &Model,
     x: &[[f64; 3]],
     v: &[[f64; 3]],
     w: &[[f64; 3]],
-    cs: &mut [ContactState],
-    out: &mut [ContactOut],
-    moment: &mut [ContactMoment],
-    base: usize,
+    st: &mut ContactState,
+    o: &mut ContactOut,
+    c: usize,
 ) {
     let dt = m.dt;
-    for (k, (st, o)) in cs.iter_mut().zip(out.iter_mut()).enumerate() {
-        let c = base + k;
-        let [i, j] = m.pair[c];
-        let (i, j) = (i as usize, j as usize);
-        let d = sub(x[j], x[i]);
-        let dist2 = dot(d, d);
-        let dist = dist2.sqrt();
-        let inv = 1.0 / dist;
-        let n = [d[0] * inv, d[1] * inv, d[2] * inv];
-        let mut vrel = sub(v[j], v[i]);
-        let (mut a_i, mut a_j) = (0.0, 0.0);
-        if ROT {
-            // Contact point on the radical plane (SPEC §2).
-            let (ri, rj) = (m.radius[i], m.radius[j]);
-            a_i = (dist2 + ri * ri - rj * rj) * 0.5 * inv;
-            a_j = dist - a_i;
-            let wi = cross(w[i], n);
-            let wj = cross(w[j], n);
-            for q in 0..3 {
-                vrel[q] += -a_j * wj[q] - a_i * wi[q];
-            }
+    let [i, j] = m.pair[c];
+    let (i, j) = (i as usize, j as usize);
+    let d = sub(x[j], x[i]);
+    let dist2 = dot(d, d);
+    let dist = dist2.sqrt();
+    let inv = 1.0 / dist;
+    let n = [d[0] * inv, d[1] * inv, d[2] * inv];
+    let mut vrel = sub(v[j], v[i]);
+    let (mut a_i, mut a_j) = (0.0, 0.0);
+    if ROT {
+        // Contact point on the radical plane (SPEC §2).
+        let (ri, rj) = (m.radius[i], m.radius[j]);
+        a_i = (dist2 + ri * ri - rj * rj) * 0.5 * inv;
+        a_j = dist - a_i;
+        let wi = cross(w[i], n);
+        let wj = cross(w[j], n);
+        for q in 0..3 {
+            vrel[q] += -a_j * wj[q] - a_i * wi[q];
         }
-        let vn = dot(vrel, n);
-        let law = m.law(c);
-        // The law's shear and Kelvin count as constants: unrolled GK loops.
-        // (A scene may mix laws with and without shear.)
-        let g = &m.geom[c];
-        match (SHEAR && law.has_shear(), law.gk.n_kelvin) {
-            (true, 0) => contact_law::<true, 0>(law, g, st, n, vrel, vn, dt),
-            (true, 1) => contact_law::<true, 1>(law, g, st, n, vrel, vn, dt),
-            (true, 2) => contact_law::<true, 2>(law, g, st, n, vrel, vn, dt),
-            (true, 3) => contact_law::<true, 3>(law, g, st, n, vrel, vn, dt),
-            (true, _) => contact_law::<true, 4>(law, g, st, n, vrel, vn, dt),
-            (false, 0) => contact_law::<false, 0>(law, g, st, n, vrel, vn, dt),
-            (false, 1) => contact_law::<false, 1>(law, g, st, n, vrel, vn, dt),
-            (false, 2) => contact_law::<false, 2>(law, g, st, n, vrel, vn, dt),
-            (false, 3) => contact_law::<false, 3>(law, g, st, n, vrel, vn, dt),
-            (false, _) => contact_law::<false, 4>(law, g, st, n, vrel, vn, dt),
-        }
-        let f_n = st.normal.force[0];
-        let mut f = [n[0] * f_n, n[1] * f_n, n[2] * f_n];
-        if SHEAR {
-            let fs = st.shear.force;
-            f = [f[0] + fs[0], f[1] + fs[1], f[2] + fs[2]];
-        }
-        o.force = f;
-        o.arm_i = a_i;
-        if ROT {
-            moment[k] = ContactMoment {
-                n_cross_f: cross(n, f),
-                arm_j: a_j,
-            };
-        }
+    }
+    let vn = dot(vrel, n);
+    let law = m.law(c);
+    // The law's shear and Kelvin count as constants: unrolled GK loops.
+    // (A scene may mix laws with and without shear.)
+    let g = &m.geom[c];
+    match (SHEAR && law.has_shear(), law.gk.n_kelvin) {
+        (true, 0) => contact_law::<true, 0>(law, g, st, n, vrel, vn, dt),
+        (true, 1) => contact_law::<true, 1>(law, g, st, n, vrel, vn, dt),
+        (true, 2) => contact_law::<true, 2>(law, g, st, n, vrel, vn, dt),
+        (true, 3) => contact_law::<true, 3>(law, g, st, n, vrel, vn, dt),
+        (true, _) => contact_law::<true, 4>(law, g, st, n, vrel, vn, dt),
+        (false, 0) => contact_law::<false, 0>(law, g, st, n, vrel, vn, dt),
+        (false, 1) => contact_law::<false, 1>(law, g, st, n, vrel, vn, dt),
+        (false, 2) => contact_law::<false, 2>(law, g, st, n, vrel, vn, dt),
+        (false, 3) => contact_law::<false, 3>(law, g, st, n, vrel, vn, dt),
+        (false, _) => contact_law::<false, 4>(law, g, st, n, vrel, vn, dt),
+    }
+    let f_n = st.normal.force[0];
+    let mut f = [n[0] * f_n, n[1] * f_n, n[2] * f_n];
+    if SHEAR {
+        let fs = st.shear.force;
+        f = [f[0] + fs[0], f[1] + fs[1], f[2] + fs[2]];
+    }
+    o.force = f;
+    o.arm_i = a_i;
+    if ROT {
+        o.n_cross_f = cross(n, f);
+        o.arm_j = a_j;
     }
 }
 
@@ -321,7 +420,7 @@ fn contact_law<const SHEAR: bool, const K: usize>(
             (vrel[1] - vn * n[1]) * dt,
             (vrel[2] - vn * n[2]) * dt,
         ];
-        st.rotate_shear_fast::<K>(n);
+        st.rotate_shear(n, K);
     }
     step_contact_with::<SHEAR, K>(law, geom, st, &inc);
 }
@@ -344,7 +443,6 @@ fn damp(f: f64, v: f64, alpha: f64) -> f64 {
 fn particle_kernel<const ROT: bool>(
     m: &Model,
     out: &[ContactOut],
-    moment: &[ContactMoment],
     wall: f64,
     x: &mut [[f64; 3]],
     v: &mut [[f64; 3]],
@@ -366,9 +464,8 @@ fn particle_kernel<const ROT: bool>(
                     f[q] -= o.force[q];
                 }
                 if ROT {
-                    let mo = &moment[c];
                     for q in 0..3 {
-                        t[q] += mo.n_cross_f[q] * mo.arm_j;
+                        t[q] += o.n_cross_f[q] * o.arm_j;
                     }
                 }
             } else {
@@ -376,9 +473,8 @@ fn particle_kernel<const ROT: bool>(
                     f[q] += o.force[q];
                 }
                 if ROT {
-                    let mo = &moment[c];
                     for q in 0..3 {
-                        t[q] += mo.n_cross_f[q] * o.arm_i;
+                        t[q] += o.n_cross_f[q] * o.arm_i;
                     }
                 }
             }

@@ -3,6 +3,7 @@
 
 pub mod checkpoint;
 pub mod cpu;
+pub mod lanes;
 pub mod model;
 pub mod stability;
 pub mod state;
@@ -10,7 +11,7 @@ pub mod stepper;
 
 use serde::{Deserialize, Serialize};
 
-pub use cpu::{ContactMoment, ContactOut, CpuStepper};
+pub use cpu::{ContactOut, CpuStepper};
 pub use model::{build, Model};
 pub use state::{kinetic_energy, State, WallForces};
 pub use stepper::{cpu_adapter, Stepper};

@@ -86,7 +86,17 @@ impl Model {
     pub fn particles(&self) -> usize {
         self.reference.len()
     }
-    /// Number of inter-particle contacts.
+    /// The most Kelvin units of any law (the contact state is sized to it).
+    pub fn max_kelvin(&self) -> usize {
+        self.laws
+            .iter()
+            .flatten()
+            .map(|l| l.gk.n_kelvin)
+            .max()
+            .unwrap_or(0)
+    }
+
+    /// Number of contacts.
     pub fn contacts(&self) -> usize {
         self.pair.len()
     }

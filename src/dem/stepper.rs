@@ -26,10 +26,14 @@ pub trait Stepper {
     fn adapter(&self) -> String;
 }
 
-/// The CPU reference as described in summaries: threads and architecture.
+/// The CPU reference as described in summaries: threads, architecture
+/// and the SIMD level of the contact pass.
 pub fn cpu_adapter() -> String {
+    let simd = super::lanes::SimdLevel::detect()
+        .map(|l| l.name())
+        .unwrap_or("baseline");
     format!(
-        "CPU reference ({} threads, {})",
+        "CPU reference ({} threads, {}, {simd} contact lanes)",
         rayon::current_num_threads(),
         std::env::consts::ARCH
     )
@@ -40,7 +44,7 @@ impl Stepper for super::CpuStepper {
         &self.model
     }
     fn steps_done(&self) -> u64 {
-        self.state.step
+        self.step_count()
     }
     fn advance(&mut self, steps: u64, forces: &mut Vec<WallForces>) -> Result<()> {
         forces.clear();
@@ -50,7 +54,7 @@ impl Stepper for super::CpuStepper {
         Ok(())
     }
     fn parts(&mut self) -> Result<(&Model, &State)> {
-        Ok((&self.model, &self.state))
+        Ok(self.model_and_state())
     }
     fn backend(&self) -> &'static str {
         "cpu"

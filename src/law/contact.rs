@@ -266,59 +266,6 @@ impl ContactState {
         }
         self.shear_displacement = rotate_into_plane(self.shear_displacement, n);
     }
-
-    /// [`Self::rotate_shear`] with one division for all the vectors instead
-    /// of one each: the ε = (v·n)²/|v|² of every vector from the reciprocal
-    /// of the product of the |v|² (prefix and suffix products). ε is needed
-    /// only to ~1e-3 relative (it moves `s = 1 + ε/2 + …` by ε² ~ 1e-28), so
-    /// the few ulps this costs never show in the result; a product outside
-    /// the normal range falls back to [`Self::rotate_shear`].
-    #[inline(always)]
-    pub fn rotate_shear_fast<const K: usize>(&mut self, n: [f64; 3]) {
-        const MAX: usize = MAX_KELVIN + 2;
-        let mut v = [[0.0f64; 3]; MAX];
-        v[0] = self.shear.force;
-        v[1..K + 1].copy_from_slice(&self.shear.kelvin[..K]);
-        v[K + 1] = self.shear_displacement;
-        let count = K + 2;
-        let mut len2 = [1.0f64; MAX];
-        let mut dot = [0.0f64; MAX];
-        for k in 0..count {
-            let a = v[k];
-            let l = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
-            // A zero vector stays as it is: count it as length 1, dot 0.
-            len2[k] = if l > 0.0 { l } else { 1.0 };
-            dot[k] = a[0] * n[0] + a[1] * n[1] + a[2] * n[2];
-        }
-        let mut prefix = [1.0f64; MAX + 1];
-        for k in 0..count {
-            prefix[k + 1] = prefix[k] * len2[k];
-        }
-        let total = prefix[count];
-        if !total.is_normal() || !(1.0 / total).is_normal() {
-            self.rotate_shear(n, K);
-            return;
-        }
-        let inv_total = 1.0 / total;
-        let mut suffix = 1.0f64;
-        for k in (0..count).rev() {
-            let inv_len2 = inv_total * prefix[k] * suffix;
-            suffix *= len2[k];
-            let d = dot[k];
-            let eps = d * d * inv_len2;
-            let a = v[k];
-            let p = [a[0] - d * n[0], a[1] - d * n[1], a[2] - d * n[2]];
-            v[k] = if eps < 1e-6 {
-                let s = 1.0 + eps * (0.5 + 0.375 * eps);
-                [p[0] * s, p[1] * s, p[2] * s]
-            } else {
-                rotate_into_plane(a, n)
-            };
-        }
-        self.shear.force = v[0];
-        self.shear.kelvin[..K].copy_from_slice(&v[1..K + 1]);
-        self.shear_displacement = v[K + 1];
-    }
 }
 
 /// Advance one contact by one step (SPEC §4–5). `geom` and `law` are fixed

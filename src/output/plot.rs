@@ -231,13 +231,19 @@ fn legend_marker<DB: DrawingBackend>(
         0 => area.draw(&Circle::new((x, y), 4, colour.filled())),
         1 => area.draw(&TriangleMarker::new((x, y), 5, colour.filled())),
         2 => area.draw(&Cross::new((x, y), 4, colour.stroke_width(2))),
-        _ => area.draw(&Rectangle::new([(x - 4, y - 4), (x + 4, y + 4)], colour.stroke_width(2))),
+        _ => area.draw(&Rectangle::new(
+            [(x - 4, y - 4), (x + 4, y + 4)],
+            colour.stroke_width(2),
+        )),
     }
 }
 
 /// The markers of curve `k` at `points` (chart coordinates).
 fn draw_markers<DB: DrawingBackend>(
-    chart: &mut ChartContext<DB, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>,
+    chart: &mut ChartContext<
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
     points: Vec<(f64, f64)>,
     k: usize,
     colour: RGBColor,
@@ -268,7 +274,9 @@ fn marker_indices(n: usize, k: usize, count: usize) -> impl Iterator<Item = usiz
     const MARKS: usize = 10;
     let step = (n / MARKS).max(1);
     let offset = step * k / count.max(1);
-    (0..MARKS).map(move |m| offset + m * step).filter(move |&i| i < n)
+    (0..MARKS)
+        .map(move |m| offset + m * step)
+        .filter(move |&i| i < n)
 }
 
 fn draw_panel<DB: DrawingBackend>(
@@ -338,7 +346,9 @@ fn draw_panel<DB: DrawingBackend>(
             color.stroke_width(1),
         ))?;
         if many {
-            let marks = marker_indices(pts.len(), i, count).map(|k| pts[k]).collect();
+            let marks = marker_indices(pts.len(), i, count)
+                .map(|k| pts[k])
+                .collect();
             draw_markers(&mut chart, marks, i, color)?;
             entries.push((
                 c.label.clone(),

@@ -90,12 +90,11 @@ impl Writer {
         let np = m.particles();
         let field = [("time_s", n as f64 * m.dt), ("strain", m.strain_at(n))];
         // Particles: current centres, displacement, radius, phase, damage.
-        let displacement: Vec<[f64; 3]> = s
-            .x
-            .iter()
-            .zip(&m.reference)
-            .map(|(x, x0)| [x[0] - x0[0], x[1] - x0[1], x[2] - x0[2]])
-            .collect();
+        let displacement: Vec<[f64; 3]> =
+            s.x.iter()
+                .zip(&m.reference)
+                .map(|(x, x0)| [x[0] - x0[0], x[1] - x0[1], x[2] - x0[2]])
+                .collect();
         let t = vtu::unstructured(
             &s.x,
             &vtu::Cells::Vertices,
@@ -420,13 +419,12 @@ fn draw_curves<DB: DrawingBackend>(
         .axis_desc_style((FONT, 17))
         .draw()?;
     let black = RGBColor(20, 20, 20);
-    chart
-        .draw_series(LineSeries::new(
-            samples
-                .iter()
-                .map(|s| (s.strain * 100.0, s.stress_gross_pa / 1e6)),
-            black.stroke_width(2),
-        ))?;
+    chart.draw_series(LineSeries::new(
+        samples
+            .iter()
+            .map(|s| (s.strain * 100.0, s.stress_gross_pa / 1e6)),
+        black.stroke_width(2),
+    ))?;
     entries.push((
         "stress, gross section".to_string(),
         LegendStyle {
@@ -437,13 +435,12 @@ fn draw_curves<DB: DrawingBackend>(
         },
     ));
     let grey = RGBColor(130, 130, 130);
-    chart
-        .draw_series(LineSeries::new(
-            samples
-                .iter()
-                .map(|s| (s.strain * 100.0, s.stress_net_pa / 1e6)),
-            grey.stroke_width(1),
-        ))?;
+    chart.draw_series(LineSeries::new(
+        samples
+            .iter()
+            .map(|s| (s.strain * 100.0, s.stress_net_pa / 1e6)),
+        grey.stroke_width(1),
+    ))?;
     entries.push((
         "stress, net section".to_string(),
         LegendStyle {

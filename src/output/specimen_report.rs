@@ -4,8 +4,8 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use crate::error::{Error, Result};
 use super::vtu;
+use crate::error::{Error, Result};
 use crate::io::{self as output, write_atomic};
 use crate::specimen::{Phase, Specimen};
 
@@ -96,69 +96,65 @@ fn cross_section(path: &Path, s: &Specimen) -> Result<()> {
         plot_h + CS_X_LABELS + CS_CAPTION + 2 * CS_MARGIN,
     );
     super::plot::render!(path, (wp, hp), |root| {
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!(
-                "{} specimen, section at y = {:.2} mm",
-                s.spec.kind,
-                t * 500.0
-            ),
-            ("sans-serif", 16),
-        )
-        .margin(CS_MARGIN)
-        .x_label_area_size(CS_X_LABELS)
-        .y_label_area_size(CS_Y_LABELS)
-        .build_cartesian_2d(0.0..w * 1e3, 0.0..h * 1e3)
-        ?;
-    chart
-        .configure_mesh()
-        .disable_mesh()
-        .x_desc("x (mm)")
-        .y_desc("z (mm), loading axis")
-        .label_style(("sans-serif", 12))
-        .axis_desc_style(("sans-serif", 13))
-        .draw()
-        ?;
-    let y0 = 0.5 * t;
-    for (phase, name, colour) in [
-        (Phase::Mastic, "mastic", RGBColor(205, 170, 110)),
-        (Phase::Aggregate, "aggregate", RGBColor(110, 110, 120)),
-    ] {
-        let discs: Vec<_> = s
-            .centres
-            .iter()
-            .zip(&s.radii)
-            .zip(&s.phases)
-            .filter(|(_, ph)| **ph == phase)
-            .filter_map(|((c, &r), _)| {
-                let dy = c[1] - y0;
-                (dy.abs() < r).then(|| {
-                    let rr = (r * r - dy * dy).sqrt();
-                    Circle::new(
-                        (c[0] * 1e3, c[2] * 1e3),
-                        ((rr * px_per_m).max(1.0)) as i32,
-                        colour.filled(),
-                    )
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!(
+                    "{} specimen, section at y = {:.2} mm",
+                    s.spec.kind,
+                    t * 500.0
+                ),
+                ("sans-serif", 16),
+            )
+            .margin(CS_MARGIN)
+            .x_label_area_size(CS_X_LABELS)
+            .y_label_area_size(CS_Y_LABELS)
+            .build_cartesian_2d(0.0..w * 1e3, 0.0..h * 1e3)?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc("x (mm)")
+            .y_desc("z (mm), loading axis")
+            .label_style(("sans-serif", 12))
+            .axis_desc_style(("sans-serif", 13))
+            .draw()?;
+        let y0 = 0.5 * t;
+        for (phase, name, colour) in [
+            (Phase::Mastic, "mastic", RGBColor(205, 170, 110)),
+            (Phase::Aggregate, "aggregate", RGBColor(110, 110, 120)),
+        ] {
+            let discs: Vec<_> = s
+                .centres
+                .iter()
+                .zip(&s.radii)
+                .zip(&s.phases)
+                .filter(|(_, ph)| **ph == phase)
+                .filter_map(|((c, &r), _)| {
+                    let dy = c[1] - y0;
+                    (dy.abs() < r).then(|| {
+                        let rr = (r * r - dy * dy).sqrt();
+                        Circle::new(
+                            (c[0] * 1e3, c[2] * 1e3),
+                            ((rr * px_per_m).max(1.0)) as i32,
+                            colour.filled(),
+                        )
+                    })
                 })
-            })
-            .collect();
-        if discs.is_empty() {
-            continue;
+                .collect();
+            if discs.is_empty() {
+                continue;
+            }
+            chart
+                .draw_series(discs)?
+                .label(name)
+                .legend(move |(x, y)| Circle::new((x + 6, y), 5, colour.filled()));
         }
         chart
-            .draw_series(discs)
-            ?
-            .label(name)
-            .legend(move |(x, y)| Circle::new((x + 6, y), 5, colour.filled()));
-    }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 12))
-        .draw()
-        ?;
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 12))
+            .draw()?;
     })
     .map_err(|e| Error::Output {
         path: path.to_path_buf(),

@@ -55,13 +55,13 @@ fn data_array(t: &mut String, a: &Array) {
         Values::Vec3(_) => ("Float64", 3),
         Values::U8(_) => ("UInt8", 1),
     };
-    let _ = write!(
+    let _ = writeln!(
         t,
-        "<DataArray type=\"{ty}\" Name=\"{}\" NumberOfComponents=\"{comps}\" format=\"ascii\">\n",
+        "<DataArray type=\"{ty}\" Name=\"{}\" NumberOfComponents=\"{comps}\" format=\"ascii\">",
         a.name
     );
     match &a.values {
-        Values::F64(v) => join(t, v.iter().map(|x| *x)),
+        Values::F64(v) => join(t, v.iter().copied()),
         Values::Vec3(v) => join(t, v.iter().flatten().copied()),
         Values::U8(v) => {
             for chunk in v.chunks(32) {
@@ -118,9 +118,9 @@ pub fn unstructured(
     if !field.is_empty() {
         t.push_str("<FieldData>\n");
         for (name, v) in field {
-            let _ = write!(
+            let _ = writeln!(
                 t,
-                "<DataArray type=\"Float64\" Name=\"{name}\" NumberOfTuples=\"1\" format=\"ascii\">\n"
+                "<DataArray type=\"Float64\" Name=\"{name}\" NumberOfTuples=\"1\" format=\"ascii\">"
             );
             join(&mut t, std::iter::once(*v));
             t.push_str("</DataArray>\n");
@@ -139,7 +139,7 @@ pub fn unstructured(
     t.push_str("</Points>\n<Cells>\n");
     t.push_str("<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n");
     match cells {
-        Cells::Vertices => ints(&mut t, (0..np as u64).map(|i| i)),
+        Cells::Vertices => ints(&mut t, 0..np as u64),
         Cells::Lines(l) => ints(&mut t, l.iter().flatten().map(|&i| i as u64)),
     }
     t.push_str("</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n");
@@ -206,6 +206,9 @@ mod tests {
         // Shortest round-trip floats: what was written reads back exactly.
         assert!(t.contains("0.001 0.5 -2.0"), "{t}");
         assert!(t.contains("0.001 0.002"), "{t}");
-        assert_eq!(t.matches("<DataArray").count(), t.matches("</DataArray>").count());
+        assert_eq!(
+            t.matches("<DataArray").count(),
+            t.matches("</DataArray>").count()
+        );
     }
 }

@@ -15,7 +15,7 @@ pub fn engine(
     match gpu {
         None => Ok(Box::new(cpu)),
         Some(g) => {
-            let CpuStepper { model, state, .. } = cpu;
+            let (model, state) = cpu.into_parts();
             Ok(Box::new(GpuStepper::new(g, model, &state, precision)?))
         }
     }

@@ -177,7 +177,8 @@ fn explain_unknown(msg: &str) -> String {
     };
     if matches!(field, "study" | "variant" | "sweep") {
         return format!(
-            "`[{field}]` belongs in a study file, not a scene: run it with `gkdem study FILE`"
+            "`[{field}]` belongs in a sweep (or study) file, not a scene: run it with \
+             `gkdem sweep FILE` (`--slurm` for a cluster) or `gkdem study FILE`"
         );
     }
     let valid: Vec<&str> = expected

@@ -360,80 +360,82 @@ fn plot(
         .filter(|r| r.skipped.is_none() && r.label != "cpu_f64_dt")
         .collect();
     crate::output::plot::render!(path, (900, 600), |root| {
-    // Errors on a log axis; an exact match (GPU f64 on the two-particle
-    // test) is drawn at the floor.
-    let floor = 1e-12;
-    let t_min = rows
-        .iter()
-        .filter(|r| r.wall_s.is_finite())
-        .map(|r| r.wall_s)
-        .fold(f64::INFINITY, f64::min)
-        .max(1e-3);
-    let t_max = rows
-        .iter()
-        .filter(|r| r.wall_s.is_finite())
-        .map(|r| r.wall_s)
-        .fold(0.0, f64::max)
-        .max(t_min * 2.0);
-    let e_max = ran
-        .iter()
-        .map(|r| r.curve_error.max(r.peak_error))
-        .fold(floor * 10.0, f64::max);
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!("{name}: error against run time (reference: CPU f64 at Δt)"),
-            ("sans-serif", 20),
-        )
-        .margin(14)
-        .x_label_area_size(45)
-        .y_label_area_size(70)
-        .build_cartesian_2d(
-            (t_min * 0.7..t_max * 1.4).log_scale(),
-            (floor..e_max * 3.0).log_scale(),
-        )?;
-    chart
-        .configure_mesh()
-        .x_desc("wall time (s)")
-        .y_desc("error (relative to the reference peak)")
-        .x_label_formatter(&|v| format!("{v:.2}"))
-        .y_label_formatter(&|v| format!("{v:.0e}"))
-        .label_style(("sans-serif", 14))
-        .axis_desc_style(("sans-serif", 16))
-        .draw()?;
-    let colour = |r: &Row| {
-        if r.backend == "gpu" {
-            RGBColor(214, 39, 40)
-        } else {
-            RGBColor(31, 119, 180)
-        }
-    };
-    chart
-        .draw_series(
-            ran.iter()
-                .map(|r| Circle::new((r.wall_s, r.curve_error.max(floor)), 6, colour(r).filled())),
-        )?
-        .label("largest stress difference over the curve")
-        .legend(|(x, y)| Circle::new((x + 10, y), 5, BLACK.filled()));
-    chart
-        .draw_series(
-            ran.iter()
-                .map(|r| TriangleMarker::new((r.wall_s, r.peak_error.max(floor)), 6, colour(r))),
-        )?
-        .label("peak stress")
-        .legend(|(x, y)| TriangleMarker::new((x + 10, y), 5, BLACK));
-    chart.draw_series(ran.iter().map(|r| {
-        Text::new(
-            r.label.clone(),
-            (r.wall_s, r.curve_error.max(floor) * 1.6),
-            ("sans-serif", 13),
-        )
-    }))?;
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .draw()?;
+        // Errors on a log axis; an exact match (GPU f64 on the two-particle
+        // test) is drawn at the floor.
+        let floor = 1e-12;
+        let t_min = rows
+            .iter()
+            .filter(|r| r.wall_s.is_finite())
+            .map(|r| r.wall_s)
+            .fold(f64::INFINITY, f64::min)
+            .max(1e-3);
+        let t_max = rows
+            .iter()
+            .filter(|r| r.wall_s.is_finite())
+            .map(|r| r.wall_s)
+            .fold(0.0, f64::max)
+            .max(t_min * 2.0);
+        let e_max = ran
+            .iter()
+            .map(|r| r.curve_error.max(r.peak_error))
+            .fold(floor * 10.0, f64::max);
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!("{name}: error against run time (reference: CPU f64 at Δt)"),
+                ("sans-serif", 20),
+            )
+            .margin(14)
+            .x_label_area_size(45)
+            .y_label_area_size(70)
+            .build_cartesian_2d(
+                (t_min * 0.7..t_max * 1.4).log_scale(),
+                (floor..e_max * 3.0).log_scale(),
+            )?;
+        chart
+            .configure_mesh()
+            .x_desc("wall time (s)")
+            .y_desc("error (relative to the reference peak)")
+            .x_label_formatter(&|v| format!("{v:.2}"))
+            .y_label_formatter(&|v| format!("{v:.0e}"))
+            .label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 16))
+            .draw()?;
+        let colour = |r: &Row| {
+            if r.backend == "gpu" {
+                RGBColor(214, 39, 40)
+            } else {
+                RGBColor(31, 119, 180)
+            }
+        };
+        chart
+            .draw_series(
+                ran.iter().map(|r| {
+                    Circle::new((r.wall_s, r.curve_error.max(floor)), 6, colour(r).filled())
+                }),
+            )?
+            .label("largest stress difference over the curve")
+            .legend(|(x, y)| Circle::new((x + 10, y), 5, BLACK.filled()));
+        chart
+            .draw_series(
+                ran.iter().map(|r| {
+                    TriangleMarker::new((r.wall_s, r.peak_error.max(floor)), 6, colour(r))
+                }),
+            )?
+            .label("peak stress")
+            .legend(|(x, y)| TriangleMarker::new((x + 10, y), 5, BLACK));
+        chart.draw_series(ran.iter().map(|r| {
+            Text::new(
+                r.label.clone(),
+                (r.wall_s, r.curve_error.max(floor) * 1.6),
+                ("sans-serif", 13),
+            )
+        }))?;
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 14))
+            .draw()?;
     })
 }

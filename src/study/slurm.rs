@@ -119,7 +119,11 @@ pub fn script(
 ) -> String {
     let q = |p: &Path| sh_quote(&p.display().to_string());
     let mut s = String::from("#!/bin/bash\n");
-    let _ = writeln!(s, "#SBATCH --job-name={}", sh_quote(&format!("gkdem-{}", sweep.name)));
+    let _ = writeln!(
+        s,
+        "#SBATCH --job-name={}",
+        sh_quote(&format!("gkdem-{}", sweep.name))
+    );
     let _ = writeln!(s, "#SBATCH --array={}", array_spec(tasks));
     let _ = writeln!(
         s,
@@ -130,7 +134,11 @@ pub fn script(
     // A task at its limit gets SIGTERM two minutes early: gkdem writes a
     // checkpoint and stops; the next submission resumes it.
     let _ = writeln!(s, "#SBATCH --signal=TERM@120");
-    let _ = writeln!(s, "#SBATCH --cpus-per-task={}", settings.cpus_per_task.unwrap_or(1));
+    let _ = writeln!(
+        s,
+        "#SBATCH --cpus-per-task={}",
+        settings.cpus_per_task.unwrap_or(1)
+    );
     if let Some(p) = &settings.partition {
         let _ = writeln!(s, "#SBATCH --partition={}", sh_quote(p));
     }
@@ -195,9 +203,8 @@ pub fn script(
 
 /// Whether `program` is on the PATH.
 fn on_path(program: &str) -> bool {
-    std::env::var_os("PATH").is_some_and(|paths| {
-        std::env::split_paths(&paths).any(|d| d.join(program).is_file())
-    })
+    std::env::var_os("PATH")
+        .is_some_and(|paths| std::env::split_paths(&paths).any(|d| d.join(program).is_file()))
 }
 
 /// What [`submit`] did.

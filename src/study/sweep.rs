@@ -223,7 +223,8 @@ fn combinations(file: &str, raw: &RawSweep) -> Result<Vec<Combination>> {
 /// `overrides` applied to all of them after the sweep's own values.
 pub fn load(path: &Path, overrides: &[String]) -> Result<Sweep> {
     let file = path.display().to_string();
-    let raw: RawSweepFile = scene::deserialize(&file, study_as_sweep(&file, scene::read_toml(path)?)?)?;
+    let raw: RawSweepFile =
+        scene::deserialize(&file, study_as_sweep(&file, scene::read_toml(path)?)?)?;
     let raw = raw.sweep;
     scene::check_folder_name(&file, "sweep.name", raw.name.trim())?;
     let mut keys: Vec<String> = Vec::new();
@@ -351,7 +352,11 @@ fn study_as_sweep(file: &str, doc: toml::Value) -> Result<toml::Value> {
         sweep.insert("variant".into(), v);
     }
     if let Some((k, _)) = t.iter().next() {
-        return Err(Error::scene(file, k.as_str(), "unknown key in a study file"));
+        return Err(Error::scene(
+            file,
+            k.as_str(),
+            "unknown key in a study file",
+        ));
     }
     let mut out = toml::Table::new();
     out.insert("sweep".into(), toml::Value::Table(sweep));
@@ -665,7 +670,11 @@ pub fn collect(dir: &Path) -> Result<usize> {
     output::write_atomic(&dir.join("results.csv"), &bytes)?;
     output::write_atomic(&dir.join("results.md"), md.as_bytes())?;
     if !panels.is_empty() {
-        let size = if panels.len() > 1 { (800, 560) } else { (900, 600) };
+        let size = if panels.len() > 1 {
+            (800, 560)
+        } else {
+            (900, 600)
+        };
         plot::panels(&dir.join("overlay.png"), &m.title, &panels, size)?;
     }
     Ok(collected)

@@ -1,0 +1,132 @@
+//! The SIMD contact pass (`src/dem/lanes.rs`) against the scalar reference:
+//! bit for bit, on every SIMD level this CPU has, for specimens that damage,
+//! soften and break within the steps run (GK-Bilinear mastic with shear and
+//! rotation, GK-Brittle, and a mixture with three laws in one model), and
+//! for one and several threads.
+
+use std::path::Path;
+
+use gkdem::dem::lanes::SimdLevel;
+use gkdem::dem::{self, CpuStepper, Model, State};
+use gkdem::scene::SceneKind;
+
+/// A small notched specimen pulled fast enough to crack within ~400 steps.
+fn model(scene: &str, extra: &[&str]) -> Model {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(scene);
+    let mut o: Vec<String> = [
+        "specimen.width=\"12 mm\"",
+        "specimen.height=\"16 mm\"",
+        "specimen.notch_depth=\"2 mm\"",
+        "specimen.notch_height=\"2 mm\"",
+        "loading.velocity=\"0.5 m/s\"",
+        "time.min_steps=1",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    o.extend(extra.iter().map(|s| s.to_string()));
+    let sc = gkdem::scene::load(&path, &o).expect("scene");
+    let SceneKind::Specimen(spec) = &sc.kind else {
+        panic!("specimen scene")
+    };
+    let specimen = gkdem::specimen::generate(spec).expect("specimen");
+    dem::build(&sc, &specimen).expect("model")
+}
+
+fn run(model: &Model, level: SimdLevel, steps: u64) -> State {
+    let mut st = CpuStepper::new(model.clone());
+    st.set_simd_level(level).expect("supported");
+    for _ in 0..steps {
+        st.step();
+    }
+    st.into_state()
+}
+
+fn bits(s: &State) -> Vec<u64> {
+    let mut v: Vec<u64> = Vec::new();
+    for p in s.x.iter().chain(&s.v).chain(&s.w) {
+        v.extend(p.iter().map(|x| x.to_bits()));
+    }
+    for c in &s.contacts {
+        v.extend(c.to_words().iter().map(|x| x.to_bits()));
+    }
+    v.push(s.wall_work.to_bits());
+    v
+}
+
+fn same_on_every_level(what: &str, model: &Model, steps: u64, must_break: bool) {
+    let reference = run(model, SimdLevel::Scalar, steps);
+    let damaged = reference.contacts.iter().filter(|c| c.damage > 0.0).count();
+    let broken = reference.contacts.iter().filter(|c| c.broken).count();
+    let max_d = reference
+        .contacts
+        .iter()
+        .map(|c| c.damage)
+        .fold(0.0, f64::max);
+    eprintln!(
+        "{what}: {} contacts, {damaged} damaged (max D {max_d:.3}), {broken} broken after {steps} steps; levels {:?}",
+        model.contacts(),
+        SimdLevel::available()
+    );
+    // The comparison means something only if the rare paths were taken.
+    assert!(
+        damaged > 0 && (broken > 0 || !must_break),
+        "{what}: no damage reached"
+    );
+    let want = bits(&reference);
+    for level in SimdLevel::available() {
+        let got = run(model, level, steps);
+        let diff = bits(&got).iter().zip(&want).filter(|(a, b)| a != b).count();
+        assert_eq!(diff, 0, "{what}: {} words differ at {level:?}", diff);
+    }
+}
+
+#[test]
+fn bilinear_mastic_with_shear_and_rotation_is_bit_identical_on_every_level() {
+    let m = model("scenarios/studies/small_notched_gk_bilinear.toml", &[]);
+    assert!(m.shear && m.dynamics.rotation);
+    same_on_every_level("GK-Bilinear", &m, 1500, false);
+}
+
+#[test]
+fn brittle_mastic_is_bit_identical_on_every_level() {
+    let m = model("scenarios/paper/mastic/reduced_gk_brittle.toml", &[]);
+    same_on_every_level("GK-Brittle", &m, 400, true);
+}
+
+#[test]
+fn mixture_with_three_laws_is_bit_identical_on_every_level() {
+    // The small mixture of tests/stability.rs: aggregate–aggregate (BSM),
+    // aggregate–mastic and mastic–mastic (GK-Bilinear) laws in one model.
+    let m = model(
+        "scenarios/paper/mixture/case4_gk_bilinear_bsm.toml",
+        &[
+            "specimen.width=\"20 mm\"",
+            "specimen.thickness=\"12 mm\"",
+            "specimen.height=\"24 mm\"",
+            "specimen.notch_depth=\"3 mm\"",
+            "specimen.notch_height=\"3 mm\"",
+            "specimen.mastic_volume=\"4900 mm^3\"",
+            "specimen.aggregate=[{sieve=\"4.75 mm\", count=12, volume=\"500 mm^3\"}, {sieve=\"2.0 mm\", count=60, volume=\"350 mm^3\"}]",
+            "loading.velocity=\"1.0 m/s\"",
+        ],
+    );
+    same_on_every_level("mixture Case 4", &m, 500, false);
+}
+
+#[test]
+fn the_simd_pass_does_not_depend_on_the_thread_count() {
+    let m = model("scenarios/studies/small_notched_gk_bilinear.toml", &[]);
+    let level = *SimdLevel::available().last().expect("a level");
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("pool")
+        .install(|| run(&m, level, 200));
+    let three = rayon::ThreadPoolBuilder::new()
+        .num_threads(3)
+        .build()
+        .expect("pool")
+        .install(|| run(&m, level, 200));
+    assert!(bits(&one) == bits(&three));
+}

@@ -9,6 +9,7 @@ fn small_mastic(seed: u64) -> SpecimenSpec {
         size: [12e-3, 5e-3, 16e-3],
         seed,
         mastic_diameter: [1.5e-3, 2.0e-3],
+        mastic_diameter_mean: 1.8e-3,
         mastic_volume: 12e-3 * 5e-3 * 16e-3,
         aggregates: vec![],
         notch_depth: 2e-3,
@@ -26,6 +27,7 @@ fn small_mixture() -> SpecimenSpec {
         size: [16e-3, 12e-3, 20e-3],
         seed: 7,
         mastic_diameter: [1.5e-3, 2.0e-3],
+        mastic_diameter_mean: 1.7e-3,
         mastic_volume: 2.2e-6,
         aggregates: vec![(8e-3, 2), (5e-3, 4), (2.8e-3, 20)],
         notch_depth: 3e-3,
@@ -99,6 +101,7 @@ fn grid_search_finds_the_same_cells_as_checking_every_particle() {
         spec.size,
         1.5e-3,
         2.0e-3,
+        1.8e-3,
         spec.mastic_volume,
     );
     packing::relax(&mut p, spec.size, 30);
@@ -163,4 +166,79 @@ fn specimen_file_round_trips_and_the_cache_is_reused() {
     assert!(!cached);
     assert_eq!(a.contacts, c.contacts);
     assert!(specimen::read_specimen(&dir.path().join("missing.gkspec")).is_err());
+}
+
+/// The mastic diameters have the paper's stated means (1.8 mm in the
+/// mastic specimens, 1.7 mm in the mixture) and stay in [1.5, 2.0] mm:
+/// Beta(3, 2) and Beta(2, 3) scaled to the range, standard deviation
+/// 0.1 mm (closed forms: mean α/(α+β), variance αβ/((α+β)²(α+β+1))).
+#[test]
+fn mastic_diameters_have_the_stated_mean_and_range() {
+    use rand_distr::Distribution as _;
+    for (mean, seed) in [(1.8e-3, 1), (1.7e-3, 2)] {
+        let shape = packing::diameter_shape(1.5e-3, 2.0e-3, mean).expect("a shape");
+        let mut rng = packing::rng(seed);
+        let n = 200_000;
+        let d: Vec<f64> = (0..n)
+            .map(|_| 1.5e-3 + 0.5e-3 * shape.sample(&mut rng))
+            .collect();
+        let m = d.iter().sum::<f64>() / n as f64;
+        let var = d.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / n as f64;
+        // Standard error of the mean: 0.1 mm / √n = 2.2e-4 mm; allow 5×.
+        assert!((m - mean).abs() < 1.2e-6, "mean {m} for {mean}");
+        assert!((var.sqrt() - 1e-4).abs() < 2e-6, "std {}", var.sqrt());
+        assert!(d.iter().all(|&x| (1.5e-3..=2.0e-3).contains(&x)));
+    }
+    assert!(packing::diameter_shape(1.8e-3, 1.8e-3, 1.8e-3).is_none());
+}
+
+/// `specimen.contact_area`: the Laguerre face by default, or the
+/// cross-section of the smaller sphere (eqs. 19–20's reading), in both the
+/// stiffness scale and the strength forces.
+#[test]
+fn the_contact_area_reading_is_a_scene_key() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios/studies/small_notched_gk_bilinear.toml");
+    let small: Vec<String> = [
+        "specimen.width=\"12 mm\"",
+        "specimen.height=\"16 mm\"",
+        "specimen.notch_depth=\"2 mm\"",
+        "specimen.notch_height=\"2 mm\"",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let model = |extra: &[&str]| {
+        let mut o = small.clone();
+        o.extend(extra.iter().map(|s| s.to_string()));
+        let sc = gkdem::scene::load(&path, &o).expect("scene");
+        let gkdem::scene::SceneKind::Specimen(spec) = &sc.kind else {
+            panic!("specimen")
+        };
+        let sp = gkdem::specimen::generate(spec).expect("specimen");
+        (gkdem::dem::build(&sc, &sp).expect("model"), sp)
+    };
+    let (face, sp) = model(&[]);
+    let (sphere, _) = model(&["specimen.contact_area=\"sphere_cross_section\""]);
+    let mut face_sum = 0.0;
+    let mut sphere_sum = 0.0;
+    for c in 0..face.contacts() {
+        let [i, j] = sphere.pair[c];
+        let r = sphere.radius[i as usize].min(sphere.radius[j as usize]);
+        let want = std::f64::consts::PI * r * r;
+        assert!((sphere.geom[c].area - want).abs() <= 1e-15 * want);
+        // The stiffness scale follows the area (κ = E·δ·A_c/L).
+        let ratio = sphere.geom[c].scale / face.geom[c].scale;
+        assert!((ratio - sphere.geom[c].area / face.geom[c].area).abs() < 1e-12 * ratio);
+        face_sum += face.geom[c].area;
+        sphere_sum += sphere.geom[c].area;
+    }
+    let faces: f64 = sp.contacts.iter().map(|c| c.area).sum();
+    assert!(
+        (face_sum - faces).abs() < 1e-9 * faces,
+        "default: the face areas"
+    );
+    let r = sphere_sum / face_sum;
+    eprintln!("sphere cross-section / face area: {r:.2}");
+    assert!(r > 2.0 && r < 3.5, "the ~2.7× of the issue: {r}");
 }

@@ -81,13 +81,16 @@ fn walk(dir: &Path) -> Vec<PathBuf> {
 
 /// The issue's reproducers: Δt = 5.9e-7 and 5.7e-7 s on the small notched
 /// scene and 5.6e-7 s on the paper's reduced mastic were reported as
-/// successes with wrong peaks. Now the bound refuses them, and with
-/// `allow_unstable_dt` the watchdog fails them with `unstable` in the summary.
+/// successes with wrong peaks. With the mean-1.8 mm diameters (issue 13)
+/// the small notched specimen is stable up to ~6e-7 s, so its reproducers
+/// are now 6.2e-7 and 6.5e-7 s, beyond its real limit: the bound refuses
+/// them, and with `allow_unstable_dt` the watchdog fails them with
+/// `unstable` in the summary.
 #[test]
 fn an_unstable_time_step_is_refused_or_fails_never_succeeds() {
     for (file, dt, extra) in [
-        (NOTCHED, "5.9e-7 s", "time.end_strain=0.002"),
-        (NOTCHED, "5.7e-7 s", "time.end_strain=0.002"),
+        (NOTCHED, "6.5e-7 s", "time.end_strain=0.002"),
+        (NOTCHED, "6.2e-7 s", "time.end_strain=0.002"),
         (
             "scenarios/paper/mastic/reduced_gk_bilinear.toml",
             "5.6e-7 s",
@@ -117,7 +120,10 @@ fn an_unstable_time_step_is_refused_or_fails_never_succeeds() {
             assert!(stderr(&o).contains("time.dt") && stderr(&o).contains("Δt_c"));
         }
     }
-    for dt in ["5.9e-7 s", "5.7e-7 s"] {
+    // The small notched specimen's real limit lies between 5.9e-7 and
+    // 6.2e-7 s (5.9e-7 runs to its end; measured with the mean-1.8 mm
+    // diameters); its bound Δt_c is 5.0e-7 s.
+    for dt in ["6.5e-7 s", "6.2e-7 s"] {
         let out = tempfile::tempdir().expect("tempdir");
         let o = gkdem()
             .args(["run", "--quiet", "--backend", "cpu", "--out"])
@@ -153,7 +159,7 @@ fn the_post_peak_stop_passes_the_watchdog_first() {
         .arg(out.path())
         .arg(scene(NOTCHED))
         .args(sets(&[
-            "time.dt=\"5.9e-7 s\"",
+            "time.dt=\"6.5e-7 s\"",
             "time.end_strain=0.002",
             "time.allow_unstable_dt=true",
             "dynamics.watchdog_every=100000",

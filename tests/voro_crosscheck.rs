@@ -13,7 +13,7 @@ fn laguerre_cells_match_voro_plus_plus_radical_tessellation() {
     for (d, n) in [(8e-3, 2usize), (5e-3, 4), (2.8e-3, 20)] {
         packing::place_aggregates(&mut p, &mut rng, size, 0.5 * d, n, 20_000, 0.2).expect("place");
     }
-    packing::add_mastic(&mut p, &mut rng, size, 1.5e-3, 2.0e-3, 2.2e-6);
+    packing::add_mastic(&mut p, &mut rng, size, 1.5e-3, 2.0e-3, 1.8e-3, 2.2e-6);
     packing::relax(&mut p, size, 30);
     let ours = laguerre::tessellate(&p.centres, &p.radii, [0.0; 3], size, 2.0e-3);
 

@@ -242,7 +242,7 @@ fn build_in_order(scene: &Scene, specimen: &Specimen) -> Result<Model> {
         kind,
         notch_zone,
         point,
-    } = contact_arrays(specimen, &models);
+    } = contact_arrays(specimen, &models, scene.contact_area);
     let (csr_start, csr) = csr_lists(n, &pair);
     let (mass, inertia) = masses(specimen, &dynamics);
     let (k_bottom, k_top) = wall_springs(scene, specimen, &file)?;
@@ -346,7 +346,11 @@ struct ContactArrays {
     point: Vec<[f64; 3]>,
 }
 
-fn contact_arrays(specimen: &Specimen, models: &[Option<&ContactModel>; 3]) -> ContactArrays {
+fn contact_arrays(
+    specimen: &Specimen,
+    models: &[Option<&ContactModel>; 3],
+    area_model: crate::scene::SpecimenArea,
+) -> ContactArrays {
     // Sort contacts by law so the branch on the law in the hot loop is
     // predictable; the order is fixed by the specimen, so runs are repeatable.
     let mut order: Vec<usize> = (0..specimen.contacts.len()).collect();
@@ -363,10 +367,14 @@ fn contact_arrays(specimen: &Specimen, models: &[Option<&ContactModel>; 3]) -> C
         let li = law_index(ct.kind);
         let model = models[li as usize].expect("checked above");
         pair.push([ct.i, ct.j]);
-        geom.push(ContactGeometry::new(
-            scale(model, ct.area, ct.length),
-            ct.area,
-        ));
+        let area = match area_model {
+            crate::scene::SpecimenArea::Face => ct.area,
+            crate::scene::SpecimenArea::SphereCrossSection => {
+                let r = specimen.radii[ct.i as usize].min(specimen.radii[ct.j as usize]);
+                std::f64::consts::PI * r * r
+            }
+        };
+        geom.push(ContactGeometry::new(scale(model, area, ct.length), area));
         law_of.push(li);
         kind.push(ct.kind);
         notch_zone.push(ct.notch_zone);

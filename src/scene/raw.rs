@@ -76,6 +76,29 @@ pub struct RawTwoParticle {
     pub contact_area: AreaModel,
 }
 
+/// How a specimen contact's area A_c is taken (eqs. 19–20 and the
+/// strength forces `σ·A_c`).
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum SpecimenArea {
+    /// The Laguerre face shared by the two cells (§5.2.1; default).
+    #[default]
+    Face,
+    /// `π·min(r_i, r_j)²`, "the cross-sectional area of the spheres" of
+    /// eqs. 19–20 (about 2.7× a face on the mastic specimens).
+    SphereCrossSection,
+}
+
+impl SpecimenArea {
+    /// The scene-file name.
+    pub fn name(self) -> &'static str {
+        match self {
+            SpecimenArea::Face => "face",
+            SpecimenArea::SphereCrossSection => "sphere_cross_section",
+        }
+    }
+}
+
 fn default_area() -> AreaModel {
     AreaModel::SphereCrossSection
 }
@@ -98,6 +121,8 @@ pub enum SpecimenKind {
 pub struct RawSpecimen {
     /// `mastic`, `mixture` or `lattice`.
     pub kind: SpecimenKind,
+    /// How contact areas are taken: `face` (default) or `sphere_cross_section`.
+    pub contact_area: Option<SpecimenArea>,
     /// Lattice spacing (= particle diameter) of a `lattice` specimen, m.
     pub lattice_spacing: Option<Quantity<Length>>,
     /// Glue the bottom and top layers to the walls (default true).
@@ -114,6 +139,9 @@ pub struct RawSpecimen {
     pub mastic_diameter_min: Option<Quantity<Length>>,
     /// Largest mastic diameter (default 2.0 mm).
     pub mastic_diameter_max: Option<Quantity<Length>>,
+    /// Mean mastic diameter (default: the paper's 1.8 mm in a mastic
+    /// specimen, 1.7 mm in a mixture).
+    pub mastic_diameter_mean: Option<Quantity<Length>>,
     /// Total mastic sphere volume (default: the box volume for a mastic; required for a mixture).
     pub mastic_volume: Option<Quantity<Volume>>,
     /// Notch depth from each side (default 8.0 mm; 0 = no notches).

@@ -21,8 +21,12 @@ pub struct SpecimenSpec {
     pub size: [f64; 3],
     /// Random seed.
     pub seed: u64,
-    /// Mastic diameters, uniform in [min, max], m.
+    /// Mastic diameter range [min, max], m.
     pub mastic_diameter: [f64; 2],
+    /// Mean mastic diameter, m: diameters follow a Beta(α, 5 − α)
+    /// distribution scaled to the range, α set by this mean
+    /// (docs/DECISIONS.md "Mastic diameters").
+    pub mastic_diameter_mean: f64,
     /// Total mastic sphere volume, m³ (the box volume for a mastic specimen).
     pub mastic_volume: f64,
     /// Aggregate classes, largest first: (diameter m, count).

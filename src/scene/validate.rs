@@ -114,6 +114,8 @@ pub struct Scene {
     pub sample_every: Option<u64>,
     /// Contact models by type.
     pub contacts: ContactTypes,
+    /// Specimen scenes: how contact areas are taken.
+    pub contact_area: super::raw::SpecimenArea,
 }
 
 /// The test set-ups.
@@ -280,6 +282,11 @@ pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Sce
     let dynamics_given = raw.dynamics_given();
     let name = raw.scene.name.trim().to_string();
     check_folder_name(file, "scene.name", &name)?;
+    let contact_area = raw
+        .specimen
+        .as_ref()
+        .and_then(|s| s.contact_area)
+        .unwrap_or_default();
     let kind = test_setup(&cx, raw.two_particle, raw.specimen)?;
     let RunLength {
         dt,
@@ -323,6 +330,7 @@ pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Sce
         velocity,
         sample_every,
         contacts,
+        contact_area,
     })
 }
 
@@ -604,6 +612,28 @@ fn specimen_spec(cx: &Ctx, sp: RawSpecimen) -> Result<SpecimenSpec> {
             format!("{dmin} m is above mastic_diameter_max ({dmax} m)"),
         ));
     }
+    // The paper's stated means (§5.2.1, §5.2.2), kept inside the range.
+    let paper_mean = match sp.kind {
+        SpecimenKind::Mixture => 1.7e-3,
+        _ => 1.8e-3,
+    };
+    let dmean = match sp.mastic_diameter_mean {
+        Some(q) => cx.positive("specimen.mastic_diameter_mean", q.si)?,
+        None if dmin < paper_mean && paper_mean < dmax => paper_mean,
+        None => 0.5 * (dmin + dmax),
+    };
+    if dmin < dmax && !(dmin < dmean && dmean < dmax) {
+        return Err(cx.err(
+            "specimen.mastic_diameter_mean",
+            format!(
+                "{:.4} mm must lie strictly between mastic_diameter_min ({:.4} mm) and mastic_diameter_max ({:.4} mm)",
+                dmean * 1e3,
+                dmin * 1e3,
+                dmax * 1e3
+            ),
+        ));
+    }
+    let dmean = if dmin == dmax { dmin } else { dmean };
     let vbox = size[0] * size[1] * size[2];
     let lattice_spacing = lattice_spacing(cx, &sp, &size)?;
     let mastic_volume = match (sp.kind, sp.mastic_volume) {
@@ -657,6 +687,7 @@ fn specimen_spec(cx: &Ctx, sp: RawSpecimen) -> Result<SpecimenSpec> {
         size,
         seed,
         mastic_diameter: [dmin, dmax],
+        mastic_diameter_mean: dmean,
         mastic_volume,
         aggregates,
         notch_depth,

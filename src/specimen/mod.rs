@@ -243,6 +243,7 @@ pub fn generate(spec: &SpecimenSpec) -> Result<Specimen> {
         spec.size,
         spec.mastic_diameter[0],
         spec.mastic_diameter[1],
+        spec.mastic_diameter_mean,
         spec.mastic_volume,
     );
     packing::relax(&mut p, spec.size, spec.relax_sweeps);

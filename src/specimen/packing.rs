@@ -75,20 +75,40 @@ pub fn place_aggregates(
     Ok(())
 }
 
-/// Add mastic spheres with diameters uniform in [d_min, d_max] until their
-/// total volume reaches `volume` (m³); centres at random, outside aggregates.
+/// The mastic diameter distribution: Beta(α, β) with α + β = 5 scaled to
+/// [d_min, d_max], α = 5·(mean − d_min)/(d_max − d_min) (the paper's
+/// means give Beta(3, 2) for 1.8 mm and Beta(2, 3) for 1.7 mm on
+/// [1.5, 2.0] mm: standard deviation 0.1 mm). `None` for a single size.
+pub fn diameter_shape(d_min: f64, d_max: f64, mean: f64) -> Option<rand_distr::Beta<f64>> {
+    if d_max <= d_min {
+        return None;
+    }
+    let alpha = 5.0 * (mean - d_min) / (d_max - d_min);
+    rand_distr::Beta::new(alpha, 5.0 - alpha).ok()
+}
+
+/// Add mastic spheres with diameters in [d_min, d_max] of mean `mean`
+/// ([`diameter_shape`]) until their total volume reaches `volume` (m³);
+/// centres at random, outside aggregates.
+#[allow(clippy::too_many_arguments)]
 pub fn add_mastic(
     p: &mut Packing,
     rng: &mut ChaCha8Rng,
     size: [f64; 3],
     d_min: f64,
     d_max: f64,
+    mean: f64,
     volume: f64,
 ) {
+    use rand_distr::Distribution as _;
+    let shape = diameter_shape(d_min, d_max, mean);
     let n_agg = p.centres.len();
     let mut v = 0.0;
     while v < volume {
-        let d = rng.random_range(d_min..=d_max);
+        let d = match &shape {
+            Some(b) => d_min + (d_max - d_min) * b.sample(rng),
+            None => d_min,
+        };
         let vol = std::f64::consts::PI / 6.0 * d * d * d;
         // Stop at the count whose volume is nearest the target.
         if v + vol - volume > volume - v {

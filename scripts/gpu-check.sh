@@ -1,18 +1,27 @@
 #!/usr/bin/env bash
-# One command for an NVIDIA H100/H200 machine without network: build (or
-# use the binaries carried along), run the GPU-vs-CPU tests on the real GPU,
-# benchmark the reduced and full mastic GK-Bilinear scenes on GPU f32, GPU
-# f64 and the CPU, and print a table. Under 8 minutes in all.
+# One short, bounded run on a real GPU machine (an NVIDIA H100/H200 without
+# network): the GPU-vs-CPU tests on the hardware adapter, throughput against
+# contact count, a real-run wall time, and the CPU-vs-GPU cross-check at the
+# paper's loading rate, all in one small result file.
 #
-#   scripts/gpu-check.sh --prepare  # here: stripped release binaries into gpu-bundle/
-#   scripts/gpu-check.sh            # there: results also in $OUT (or out/gpu-check)
+#   scripts/gpu-check.sh --prepare   # here: stripped release binaries into gpu-bundle/
+#   scripts/gpu-check.sh             # there: $OUT/gpu-check.md (or out/gpu-check/)
+#
+# Guards: it refuses to report (exit 3) when the adapter is not a hardware
+# GPU (lavapipe satisfies GKDEM_REQUIRE_GPU=1, but its numbers mean
+# nothing); every step has its own timeout; the whole script stops starting
+# new steps once its budget is spent ($GKDEM_CHECK_BUDGET_S, default 360 s —
+# a 15-minute device budget leaves room for the machine's start and one
+# rerun). What is not measured is written as such, never left blank.
 #
 # The device machine has no network, so it cannot fetch crates: prepare the
 # bundle here and carry `gpu-bundle` (about 30 MiB, git-ignored) with the run.
-#
 # Vulkan comes from the NVIDIA driver (its ICD json); if the Vulkan loader
 # (libvulkan.so.1) is missing, Debian packages under shared/debs/ are
 # unpacked locally and put on LD_LIBRARY_PATH.
+#
+# Not measurable yet (issue 11, items 2–4, not done): `--precision mixed`
+# and per-pass GPU timestamps; the result file says so.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 if [ "${1:-}" = "--prepare" ]; then
@@ -32,8 +41,23 @@ if [ "${1:-}" = "--prepare" ]; then
 fi
 OUT="${OUT:-out/gpu-check}"
 mkdir -p "$OUT"
-log() { echo "== $*" | tee -a "$OUT/gpu-check.log"; }
+RES="$OUT/gpu-check.md"
 start=$(date +%s)
+BUDGET="${GKDEM_CHECK_BUDGET_S:-360}"
+log() { echo "== $*" | tee -a "$OUT/gpu-check.log"; }
+left() { echo $(( start + BUDGET - $(date +%s) )); }
+# step LIMIT_S CMD…: run CMD with a timeout of LIMIT_S, cut to what the
+# budget has left; refuse to start with under 15 s left.
+step() {
+    local limit=$1; shift
+    local l; l=$(left)
+    if [ "$l" -lt 15 ]; then
+        log "budget spent: skipped: $*"
+        return 124
+    fi
+    [ "$limit" -gt $(( l - 5 )) ] && limit=$(( l - 5 ))
+    timeout "$limit" "$@"
+}
 
 if ! ldconfig -p 2>/dev/null | grep -q 'libvulkan.so.1'; then
     for deb in shared/debs/libvulkan1_*.deb; do
@@ -48,32 +72,111 @@ export GKDEM_ROOT="$PWD"
 export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-$(mktemp -d)}"
 
 BIN=gpu-bundle/gkdem
-if [ -x "$BIN" ]; then
-    log "using the carried bundle"
-    ( cd . && GKDEM_REQUIRE_GPU=1 gpu-bundle/gpu-tests --nocapture 2>&1 ) | tee "$OUT/gpu-tests.txt" \
-        | grep -E 'kernel:|f32:|f64:|mixture|test result|FAILED'
-    [ -x gpu-bundle/backend-tests ] && gpu-bundle/backend-tests --nocapture 2>&1 | tee "$OUT/backend-tests.txt" \
-        | grep -E 'gpu f|cpu f|test result|FAILED'
-elif command -v cargo >/dev/null && cargo build --release --offline --locked 2>>"$OUT/gpu-check.log"; then
-    BIN=target/release/gkdem
-    log "built in release ($(( $(date +%s) - start )) s)"
-    cargo test --release --offline --locked --test gpu --test backends -- --nocapture 2>&1 | tee "$OUT/gpu-tests.txt" \
-        | grep -E 'kernel:|f32:|f64:|mixture|gpu f|cpu f|test result|FAILED'
-else
-    log "no bundle and no offline build: run 'scripts/gpu-check.sh --prepare' here and carry gpu-bundle"; exit 1
+if [ ! -x "$BIN" ]; then
+    if command -v cargo >/dev/null && step 240 cargo build --release --offline --locked 2>>"$OUT/gpu-check.log"; then
+        BIN=target/release/gkdem
+        log "built in release ($(( $(date +%s) - start )) s)"
+    else
+        log "no bundle and no offline build: run 'scripts/gpu-check.sh --prepare' here and carry gpu-bundle"
+        exit 1
+    fi
 fi
 
-"$BIN" info | tee "$OUT/info.txt"
-printf '| scene | backend | precision | contacts | contact_updates_per_s |\n|---|---|---|---:|---:|\n' > "$OUT/bench.md"
-for scene in scenarios/paper/mastic/reduced_gk_bilinear.toml scenarios/paper/mastic/full_gk_bilinear.toml; do
-    for cfg in "gpu f32 3000" "gpu f64 1000" "cpu f32 100"; do
+# The adapter first: a software one ends the check before any figure.
+step 30 "$BIN" info > "$OUT/info.txt" 2>&1
+command -v nvidia-smi >/dev/null && step 20 nvidia-smi > "$OUT/nvidia-smi.txt" 2>&1
+HW='— [A-Za-z0-9]+ (DiscreteGpu|IntegratedGpu|VirtualGpu) '
+if ! grep -qE "$HW" "$OUT/info.txt"; then
+    if [ "${GKDEM_CHECK_ALLOW_SOFTWARE:-0}" != 1 ]; then
+        log "no hardware GPU adapter (gkdem info below): refusing to report GPU figures"
+        cat "$OUT/info.txt"
+        exit 3
+    fi
+    # Only to try the script's own plumbing on a software adapter.
+    HW='— [A-Za-z0-9]+ Cpu '
+    log "GKDEM_CHECK_ALLOW_SOFTWARE=1: a software adapter; the figures below mean nothing"
+fi
+adapter=$(grep -E "$HW" "$OUT/info.txt" | head -1)
+{
+    echo "# gkdem GPU check — $(date -u +%FT%TZ)"
+    echo
+    echo "- adapter: $adapter"
+    echo "- gpu: $(head -12 "$OUT/nvidia-smi.txt" 2>/dev/null | grep -E 'NVIDIA|MiB' | tr -s ' ' | head -2 | tr '\n' ' ')"
+    echo "- cpu: $(grep -m1 'CPU reference' "$OUT/info.txt")"
+    echo "- not measured (not implemented): --precision mixed; per-pass GPU timestamps"
+    echo
+} > "$RES"
+
+# 1. The GPU-vs-CPU tests on this adapter.
+if [ -x gpu-bundle/gpu-tests ]; then
+    step 120 gpu-bundle/gpu-tests --nocapture > "$OUT/gpu-tests.txt" 2>&1
+    echo "- gpu tests: $(grep -E 'test result' "$OUT/gpu-tests.txt" | tail -1)" >> "$RES"
+    if [ -x gpu-bundle/backend-tests ]; then
+        step 90 gpu-bundle/backend-tests --nocapture > "$OUT/backend-tests.txt" 2>&1
+        echo "- backend tests: $(grep -E 'test result' "$OUT/backend-tests.txt" | tail -1)" >> "$RES"
+    fi
+elif [ "$BIN" = target/release/gkdem ]; then
+    step 180 cargo test --release --offline --locked --test gpu --test backends -- --nocapture \
+        > "$OUT/gpu-tests.txt" 2>&1
+    echo "- gpu + backend tests: $(grep -E 'test result' "$OUT/gpu-tests.txt" | tr '\n' ' ')" >> "$RES"
+fi
+
+# 2. Throughput against contact count: the reduced mastic at four
+# thicknesses (6.25 mm is the paper's reduced specimen, 50 mm the full one).
+REDUCED=scenarios/paper/mastic/reduced_gk_bilinear.toml
+printf '\n| thickness | contacts | gpu f32 | gpu f64 | cpu f64 |\n|---:|---:|---:|---:|---:|\n' >> "$RES"
+for t in 6.25 12.5 25 50; do
+    row="| $t mm |"
+    nc=""
+    for cfg in "gpu f32 2000" "gpu f64 600" "cpu f32 60"; do
         set -- $cfg
-        res=$(timeout 150 "$BIN" bench "$scene" --backend "$1" --precision "$2" --steps "$3" 2>/dev/null)
-        cu=$(echo "$res" | awk '/^contact_updates_per_s:/ {print $2}')
-        nc=$(echo "$res" | awk '/^contacts:/ {print $2}')
-        prec=$2; [ "$1" = cpu ] && prec=f64
-        echo "| $(basename "$scene" .toml) | $1 | $prec | ${nc:-?} | ${cu:-failed} |" | tee -a "$OUT/bench.md"
+        r=$(step 60 "$BIN" bench "$REDUCED" --backend "$1" --precision "$2" --steps "$3" \
+            --set "specimen.thickness=\"$t mm\"" 2>/dev/null)
+        [ -z "$nc" ] && nc=$(echo "$r" | awk '/^contacts:/ {print $2}')
+        cu=$(echo "$r" | awk '/^contact_updates_per_s:/ {print $2}')
+        row="$row ${cu:-not measured} |"
     done
+    echo "| $t mm | ${nc:-?} |${row#| $t mm |}" >> "$RES"
 done
-log "done in $(( $(date +%s) - start )) s"
-cat "$OUT/bench.md"
+
+# 3. A real run (samples, watchdog, outputs) of the full mastic: wall time
+# per 1e5 steps, from 2e4 steps at the paper's rate (strain 3.77e-9 a step).
+FULL=scenarios/paper/mastic/full_gk_bilinear.toml
+t0=$(date +%s.%N)
+if step 150 "$BIN" run "$FULL" --backend gpu --precision f32 --quiet --out "$OUT/full_run" \
+    --set time.end_strain=7.54e-5 > "$OUT/full_run.txt" 2>&1; then
+    t1=$(date +%s.%N)
+    echo "- full mastic real run, gpu f32: $(python3 -c "print('%.1f s per 1e5 steps' % (($t1 - $t0) * 5))") (2e4 steps, including the specimen load)" >> "$RES"
+else
+    echo "- full mastic real run: not measured (failed or out of budget; $OUT/full_run.txt)" >> "$RES"
+fi
+
+# 4. CPU against GPU at the paper's rate: the reduced mastic, 2e4 steps
+# from rest, the stress curves compared sample by sample.
+for b in "cpu f32" "gpu f64" "gpu f32"; do
+    set -- $b
+    step 120 "$BIN" run "$REDUCED" --backend "$1" --precision "$2" --quiet \
+        --out "$OUT/rate_$1_$2" --set time.end_strain=7.54e-5 > /dev/null 2>&1
+done
+python3 - "$OUT" >> "$RES" <<'EOF'
+import csv, sys, os
+out = sys.argv[1]
+def curve(d):
+    p = os.path.join(out, d, "stress_strain.csv")
+    if not os.path.exists(p):
+        return None
+    r = csv.DictReader(open(p))
+    return [float(x["stress_gross_pa"]) for x in r]
+ref = curve("rate_cpu_f32")
+for d in ("rate_gpu_f64", "rate_gpu_f32"):
+    c = curve(d)
+    if ref is None or c is None or len(c) != len(ref):
+        print(f"- cross-check at 8e-4 m/s, {d[5:]}: not measured")
+        continue
+    peak = max(abs(x) for x in ref) or 1.0
+    err = max(abs(a - b) for a, b in zip(c, ref)) / peak
+    print(f"- cross-check at 8e-4 m/s (2e4 steps), {d[5:].replace('_', ' ')} vs cpu f64: max |Δσ|/σ_peak = {err:.2e} over {len(ref)} samples")
+EOF
+log "done in $(( $(date +%s) - start )) s (budget $BUDGET s)"
+echo "- check wall time: $(( $(date +%s) - start )) s of a $BUDGET s budget" >> "$RES"
+cat "$RES"

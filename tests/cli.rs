@@ -165,6 +165,19 @@ fn small_specimen_args() -> Vec<String> {
     common::small_specimen(&[])
 }
 
+/// `gkdem [global…] run --quiet --backend cpu --out DIR` of the embedded
+/// default shrunk to the small specimen; asserts it succeeded.
+fn run_small_default(global: &[&str], dir: &Path) {
+    let o = gkdem()
+        .args(global)
+        .args(["run", "--quiet", "--backend", "cpu", "--out"])
+        .arg(dir)
+        .args(small_specimen_args())
+        .output()
+        .expect("spawn");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
 #[test]
 fn specimen_run_writes_every_output_and_the_summary_keys() {
     let out = tempfile::tempdir().expect("tempdir");
@@ -578,21 +591,7 @@ fn plots_can_be_svg_as_well_as_png() {
     assert!(svg.contains("GI = 0.100 N/mm"), "legend text is SVG text");
     assert!(!out.path().join("overlay.png").exists(), "svg only");
     let run = tempfile::tempdir().expect("tempdir");
-    let o = gkdem()
-        .args([
-            "run",
-            "--quiet",
-            "--backend",
-            "cpu",
-            "--plot-format",
-            "both",
-            "--out",
-        ])
-        .arg(run.path())
-        .args(common::small_specimen(&[]))
-        .output()
-        .expect("spawn");
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    run_small_default(&["--plot-format", "both"], run.path());
     for f in ["stress_strain", "damage_map"] {
         assert!(run.path().join(format!("{f}.png")).is_file(), "{f}.png");
         let t = std::fs::read_to_string(run.path().join(format!("{f}.svg"))).expect(f);
@@ -606,13 +605,7 @@ fn plots_can_be_svg_as_well_as_png() {
 #[test]
 fn vtk_snapshots_are_consistent_vtu_files() {
     let run = tempfile::tempdir().expect("tempdir");
-    let o = gkdem()
-        .args(["run", "--quiet", "--backend", "cpu", "--out"])
-        .arg(run.path())
-        .args(common::small_specimen(&[]))
-        .output()
-        .expect("spawn");
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    run_small_default(&[], run.path());
     let mut seen = 0;
     for e in std::fs::read_dir(run.path().join("vtk"))
         .expect("vtk")

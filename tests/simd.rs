@@ -6,6 +6,9 @@
 
 use std::path::Path;
 
+#[path = "common/cli.rs"]
+mod common;
+
 use gkdem::dem::lanes::SimdLevel;
 use gkdem::dem::{self, CpuStepper, Model, State};
 use gkdem::scene::SceneKind;
@@ -13,17 +16,10 @@ use gkdem::scene::SceneKind;
 /// A small notched specimen pulled fast enough to crack within ~400 steps.
 fn model(scene: &str, extra: &[&str]) -> Model {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(scene);
-    let mut o: Vec<String> = [
-        "specimen.width=\"12 mm\"",
-        "specimen.height=\"16 mm\"",
-        "specimen.notch_depth=\"2 mm\"",
-        "specimen.notch_height=\"2 mm\"",
-        "loading.velocity=\"0.5 m/s\"",
-        "time.min_steps=1",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
+    let mut o: Vec<String> = common::SMALL_SPECIMEN
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
     o.extend(extra.iter().map(|s| s.to_string()));
     let sc = gkdem::scene::load(&path, &o).expect("scene");
     let SceneKind::Specimen(spec) = &sc.kind else {
@@ -98,19 +94,9 @@ fn brittle_mastic_is_bit_identical_on_every_level() {
 fn mixture_with_three_laws_is_bit_identical_on_every_level() {
     // The small mixture of tests/stability.rs: aggregate–aggregate (BSM),
     // aggregate–mastic and mastic–mastic (GK-Bilinear) laws in one model.
-    let m = model(
-        "scenarios/paper/mixture/case4_gk_bilinear_bsm.toml",
-        &[
-            "specimen.width=\"20 mm\"",
-            "specimen.thickness=\"12 mm\"",
-            "specimen.height=\"24 mm\"",
-            "specimen.notch_depth=\"3 mm\"",
-            "specimen.notch_height=\"3 mm\"",
-            "specimen.mastic_volume=\"4900 mm^3\"",
-            "specimen.aggregate=[{sieve=\"4.75 mm\", count=12, volume=\"500 mm^3\"}, {sieve=\"2.0 mm\", count=60, volume=\"350 mm^3\"}]",
-            "loading.velocity=\"1.0 m/s\"",
-        ],
-    );
+    let mut extra = common::SMALL_MIXTURE.to_vec();
+    extra.push("loading.velocity=\"1.0 m/s\"");
+    let m = model("scenarios/paper/mixture/case4_gk_bilinear_bsm.toml", &extra);
     same_on_every_level("mixture Case 4", &m, 500, false);
 }
 

@@ -146,6 +146,28 @@ fn job_state(job: &str) -> String {
     String::from_utf8_lossy(&o.stdout).trim().to_string()
 }
 
+/// The job id of a sweep folder's first submission.
+fn first_job(dir: &Path) -> String {
+    submissions(dir)[0]["job_id"]
+        .as_str()
+        .expect("job id")
+        .to_string()
+}
+
+/// Wait (bounded) until the job runs, then 3 s more: past the specimen's
+/// generation, in the middle of its steps.
+fn running_for_a_while(job: &str) {
+    let t0 = Instant::now();
+    while !job_state(job).contains("RUNNING") {
+        assert!(
+            t0.elapsed() < Duration::from_secs(120),
+            "job {job} never ran"
+        );
+        std::thread::sleep(Duration::from_millis(250));
+    }
+    std::thread::sleep(Duration::from_secs(3));
+}
+
 /// Wait until the job has left the queue (bounded).
 fn wait_gone(job: &str, limit: Duration) {
     let t0 = Instant::now();
@@ -273,24 +295,8 @@ fn specimen_sweep_on_slurm_equals_local_and_resumes_after_sigterm() {
     let slurm = tmp.path().join("long_slurm");
     ok(&sweep(&["--backend", "cpu", "--quiet"], &long, &local));
     ok(&sweep(&["--backend", "cpu", "--slurm"], &long, &slurm));
-    let job = submissions(&slurm)[0]["job_id"]
-        .as_str()
-        .expect("job id")
-        .to_string();
-    // Running, and past its first checkpointable steps: the task log shows
-    // the specimen loaded (or a progress line).
-    let t0 = Instant::now();
-    loop {
-        assert!(
-            t0.elapsed() < Duration::from_secs(120),
-            "job {job} never ran"
-        );
-        if job_state(&job) == "RUNNING" && t0.elapsed() > Duration::from_secs(4) {
-            break;
-        }
-        std::thread::sleep(Duration::from_millis(250));
-    }
-    std::thread::sleep(Duration::from_secs(3));
+    let job = first_job(&slurm);
+    running_for_a_while(&job);
     let o = Command::new("scancel")
         .args(["--batch", "--signal=TERM", &job])
         .output()
@@ -335,19 +341,8 @@ fn scancel_leaves_nothing_half_written() {
     );
     let out = tmp.path().join("out");
     ok(&sweep(&["--backend", "cpu", "--slurm"], &file, &out));
-    let job = submissions(&out)[0]["job_id"]
-        .as_str()
-        .expect("job id")
-        .to_string();
-    let t0 = Instant::now();
-    while !job_state(&job).contains("RUNNING") {
-        assert!(
-            t0.elapsed() < Duration::from_secs(120),
-            "job {job} never ran"
-        );
-        std::thread::sleep(Duration::from_millis(250));
-    }
-    std::thread::sleep(Duration::from_secs(3));
+    let job = first_job(&out);
+    running_for_a_while(&job);
     // Plain scancel: SIGTERM to every process of the job, SIGKILL after KillWait.
     let o = Command::new("scancel").arg(&job).output().expect("scancel");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

@@ -8,6 +8,9 @@
 //! can overshoot, which only makes the measured limit lower, i.e. the test
 //! stricter).
 
+#[path = "common/cli.rs"]
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use gkdem::dem::{self, CpuStepper};
@@ -43,15 +46,7 @@ fn cases() -> Vec<Case> {
         Case {
             name: "small mixture, Case 4 laws (shear, rotation, α = 0.7)",
             scene: "scenarios/paper/mixture/case4_gk_bilinear_bsm.toml",
-            overrides: s(&[
-                "specimen.width=\"20 mm\"",
-                "specimen.thickness=\"12 mm\"",
-                "specimen.height=\"24 mm\"",
-                "specimen.notch_depth=\"3 mm\"",
-                "specimen.notch_height=\"3 mm\"",
-                "specimen.mastic_volume=\"4900 mm^3\"",
-                "specimen.aggregate=[{sieve=\"4.75 mm\", count=12, volume=\"500 mm^3\"}, {sieve=\"2.0 mm\", count=60, volume=\"350 mm^3\"}]",
-            ]),
+            overrides: s(&common::SMALL_MIXTURE),
         },
     ]
 }

@@ -14,6 +14,19 @@ pub const SMALL_SPECIMEN: [&str; 6] = [
     "time.min_steps=1",
 ];
 
+/// `--set` overrides that shrink a paper mixture scene to a small notched
+/// prism (20 × 12 × 24 mm: 12 + 60 aggregates in about 1,900 particles)
+/// with all three of its contact laws.
+pub const SMALL_MIXTURE: [&str; 7] = [
+    "specimen.width=\"20 mm\"",
+    "specimen.thickness=\"12 mm\"",
+    "specimen.height=\"24 mm\"",
+    "specimen.notch_depth=\"3 mm\"",
+    "specimen.notch_height=\"3 mm\"",
+    "specimen.mastic_volume=\"4900 mm^3\"",
+    "specimen.aggregate=[{sieve=\"4.75 mm\", count=12, volume=\"500 mm^3\"}, {sieve=\"2.0 mm\", count=60, volume=\"350 mm^3\"}]",
+];
+
 /// Each `KEY=VALUE` as `--set KEY=VALUE`.
 pub fn sets(v: &[&str]) -> Vec<String> {
     v.iter()

@@ -438,6 +438,20 @@ fn cmd_bench(args: BenchArgs) -> anyhow::Result<()> {
         b.wall_s,
         b.steps as f64 / b.wall_s
     );
+    if let (Some(bytes), Some(projected)) = (
+        b.bytes_per_contact_step,
+        b.projected_h100_contact_updates_per_s,
+    ) {
+        // Visible without a GPU: the distance to the bandwidth floor.
+        println!(
+            "dispatches_per_step: {}",
+            b.dispatches_per_step.unwrap_or(0)
+        );
+        println!("bytes_per_contact_step: {bytes:.0}");
+        println!(
+            "projected_h100_contact_updates_per_s: {projected:.3e} (3 TB/s at 70 % of peak, this traffic)"
+        );
+    }
     println!("contact_updates_per_s: {:.4e}", b.contact_updates_per_s);
     Ok(())
 }

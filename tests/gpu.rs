@@ -547,3 +547,41 @@ fn small_mixture_with_three_laws_matches_the_cpu() {
         assert!(d1 <= tol_1 * f1 && d100 <= tol_100 * f100);
     }
 }
+
+/// The traffic model behind `gkdem bench --backend gpu`'s
+/// `bytes_per_contact_step`: at least every per-contact stream the contact
+/// pass reads and writes (a floor computed here by hand from the layout),
+/// f64 close to twice f32, and the four dispatches of today's step.
+#[test]
+fn bytes_per_contact_step_follow_the_bound_buffers() {
+    let model = small_model_of("gk_bilinear", &[]);
+    let start = gkdem::dem::CpuStepper::new(model.clone()).into_state();
+    let mut per = Vec::new();
+    for p in [Precision::F32, Precision::F64] {
+        let Some(g) = open(p) else {
+            return;
+        };
+        if p == Precision::F64 && !g.has_f64 {
+            eprintln!("skipped: no SHADER_F64");
+            return;
+        }
+        let s = gkdem::gpu::GpuStepper::new(&g, model.clone(), &start, p).expect("upload");
+        let b = s.bytes_per_contact_step();
+        // Floor: the contact state (F_n, u_n, max u_n, D; K = 3 normal
+        // Kelvin; F_s and 3 shear Kelvin vectors; shear displacement) read
+        // and written, the output force and moment written and gathered
+        // twice, two particles' x, v, ω read: in words of this precision.
+        let words = 2.0 * (4.0 + 3.0 + 4.0 * 3.0 + 3.0) + 3.0 * 2.0 * 3.0 + 2.0 * 9.0;
+        let floor = words * p.size() as f64;
+        assert!(b > floor, "{p:?}: {b} B under the floor {floor} B");
+        assert!(b < 4.0 * floor, "{p:?}: {b} B implausibly above {floor} B");
+        assert_eq!(s.dispatches_per_step(), 4);
+        per.push(b);
+    }
+    let ratio = per[1] / per[0];
+    assert!((1.6..=2.05).contains(&ratio), "f64/f32 = {ratio}");
+    eprintln!(
+        "bytes per contact-step: f32 {:.0}, f64 {:.0}",
+        per[0], per[1]
+    );
+}

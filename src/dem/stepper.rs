@@ -24,6 +24,15 @@ pub trait Stepper {
     fn precision(&self) -> &'static str;
     /// The device that steps, in words.
     fn adapter(&self) -> String;
+    /// Device-memory bytes a step moves per contact, where the stepper has
+    /// a traffic model (the GPU path).
+    fn bytes_per_contact_step(&self) -> Option<f64> {
+        None
+    }
+    /// Dispatches per step (the GPU path).
+    fn dispatches_per_step(&self) -> Option<usize> {
+        None
+    }
 }
 
 /// The CPU reference as described in summaries: threads, architecture

@@ -377,6 +377,54 @@ struct Pass {
     pipeline: wgpu::ComputePipeline,
     bind_group: wgpu::BindGroup,
     workgroups: u32,
+    /// The bound buffers' names and sizes (bytes), for the traffic model.
+    bound: Vec<(String, u64)>,
+}
+
+/// How a pass moves a bound buffer in one step (the traffic model of
+/// [`GpuStepper::bytes_per_contact_step`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Access {
+    /// Uniform-like (parameters, the law table, the clock): cached, free.
+    Cached,
+    /// Read once.
+    Read,
+    /// Written once.
+    Write,
+    /// Read and written once.
+    ReadWrite,
+    /// A per-particle record read at both ends of every contact.
+    PerContactEnd,
+    /// A per-contact record read from both of its particles' CSR entries.
+    PerCsrEntry,
+    /// Only the wall particles' records (`n_wall` of `n`).
+    WallParticles,
+}
+
+/// The access of buffer `name` by pass `pass` (`WallParticles` for the
+/// wall pass's per-particle reads). Every buffer a pass binds is listed:
+/// [`Pass::bound`] panics in the tests on one missing here.
+fn access(pass: &str, name: &str) -> Option<Access> {
+    use Access::*;
+    Some(match (pass, name) {
+        (_, "params" | "laws" | "clock") => Cached,
+        ("contact", "contact_pair" | "contact_geometry" | "reference_separation") => Read,
+        ("contact", "reference_radius" | "displacement" | "velocity" | "angular_velocity") => {
+            PerContactEnd
+        }
+        (
+            "contact",
+            "kelvin_normal" | "shear_history" | "contact_normal" | "shear_displacement",
+        ) => ReadWrite,
+        ("contact", "contact_force" | "contact_moment") => Write,
+        ("wall", "top" | "bottom") => Read,
+        ("wall", "particle_springs" | "displacement") => WallParticles,
+        ("wall", "wall_force_ring") => Cached,
+        ("particle", "csr_start" | "csr" | "particle_springs") => Read,
+        ("particle", "contact_force" | "contact_moment") => PerCsrEntry,
+        ("particle", "displacement" | "velocity" | "angular_velocity") => ReadWrite,
+        _ => return None,
+    })
 }
 
 impl Pass {
@@ -416,6 +464,10 @@ impl StepPasses {
                     pipeline,
                     bind_group,
                     workgroups,
+                    bound: buffers
+                        .iter()
+                        .map(|(name, b)| (name.to_string(), b.size()))
+                        .collect(),
                 })
             };
         let (mb, sb) = (model, state);
@@ -472,6 +524,16 @@ impl StepPasses {
             )?,
             clock: make("tick", 1, &[("clock", &sb.clock)])?,
         })
+    }
+
+    /// The passes with their entry names, in step order.
+    fn named(&self) -> [(&'static str, &Pass); 4] {
+        [
+            ("contact", &self.contact),
+            ("wall", &self.wall),
+            ("particle", &self.particle),
+            ("tick", &self.clock),
+        ]
     }
 
     fn encode_step(&self, pass: &mut wgpu::ComputePass<'_>) {
@@ -698,6 +760,47 @@ impl<'g> GpuStepper<'g> {
     }
 }
 
+impl GpuStepper<'_> {
+    /// Device-memory bytes one step moves per contact, from the buffers the
+    /// passes bind: every stream read or written once at its bound size,
+    /// every gathered record counted at each access (no cache reuse: an
+    /// upper bound of the DRAM traffic, the reading the issue's "~300 B
+    /// floor" and "~720 B" use), uniforms free.
+    pub fn bytes_per_contact_step(&self) -> f64 {
+        let (n, m) = (self.model.particles(), self.model.contacts());
+        let n_wall = self.model.top_particles.len() + self.model.bottom_particles.len();
+        let mut bytes = 0.0;
+        for (entry, pass) in self.passes.named() {
+            for (name, size) in &pass.bound {
+                let size = *size as f64;
+                let per_particle = size / n.max(1) as f64;
+                bytes += match access(entry, name) {
+                    Some(Access::Cached) => 0.0,
+                    Some(Access::Read | Access::Write) => size,
+                    Some(Access::ReadWrite) => 2.0 * size,
+                    Some(Access::PerContactEnd) => 2.0 * m as f64 * per_particle,
+                    Some(Access::PerCsrEntry) => 2.0 * size,
+                    Some(Access::WallParticles) => n_wall as f64 * per_particle,
+                    None => {
+                        unreachable!("pass {entry} binds {name}, which the traffic model lacks")
+                    }
+                };
+            }
+        }
+        bytes / m.max(1) as f64
+    }
+
+    /// Dispatches per step.
+    pub fn dispatches_per_step(&self) -> usize {
+        self.passes.named().len()
+    }
+}
+
+/// H100 SXM peak memory bandwidth, B/s (the projection's device).
+pub const H100_BANDWIDTH: f64 = 3.0e12;
+/// The share of peak bandwidth a well-formed streaming kernel reaches.
+pub const ACHIEVED_BANDWIDTH: f64 = 0.7;
+
 impl crate::dem::Stepper for GpuStepper<'_> {
     fn model(&self) -> &Model {
         &self.model
@@ -726,5 +829,11 @@ impl crate::dem::Stepper for GpuStepper<'_> {
     }
     fn adapter(&self) -> String {
         self.gpu.describe()
+    }
+    fn bytes_per_contact_step(&self) -> Option<f64> {
+        Some(GpuStepper::bytes_per_contact_step(self))
+    }
+    fn dispatches_per_step(&self) -> Option<usize> {
+        Some(GpuStepper::dispatches_per_step(self))
     }
 }

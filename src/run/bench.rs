@@ -40,6 +40,14 @@ pub struct BenchResult {
     pub wall_s: f64,
     /// Contacts × steps / wall time.
     pub contact_updates_per_s: f64,
+    /// GPU: device-memory bytes a step moves per contact (the traffic
+    /// model of the bound buffers).
+    pub bytes_per_contact_step: Option<f64>,
+    /// GPU: dispatches per step.
+    pub dispatches_per_step: Option<usize>,
+    /// GPU: the rate an H100 (3 TB/s) at 70 % of its bandwidth would reach
+    /// at this traffic, contact updates/s.
+    pub projected_h100_contact_updates_per_s: Option<f64>,
 }
 
 /// Benchmark `steps` steps of a specimen scene on `backend`.
@@ -82,5 +90,10 @@ pub fn run(
         steps,
         wall_s,
         contact_updates_per_s: m.contacts() as f64 * steps as f64 / wall_s.max(1e-12),
+        bytes_per_contact_step: st.bytes_per_contact_step(),
+        dispatches_per_step: st.dispatches_per_step(),
+        projected_h100_contact_updates_per_s: st.bytes_per_contact_step().map(|b| {
+            crate::gpu::stepper::H100_BANDWIDTH * crate::gpu::stepper::ACHIEVED_BANDWIDTH / b
+        }),
     })
 }

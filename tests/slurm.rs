@@ -368,3 +368,34 @@ fn scancel_leaves_nothing_half_written() {
     let rows = results_without_wall_time(&out);
     assert_eq!(rows.len(), 3, "header and two finished variants: {rows:?}");
 }
+
+/// Options sbatch refuses (an unknown partition, a bad time limit) are exit
+/// 2 with sbatch's own message, and nothing is recorded as submitted.
+#[test]
+fn refused_submissions_are_usage_errors() {
+    if !cluster("refused_submissions_are_usage_errors") {
+        return;
+    }
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let scene = root().join("scenarios/paper/two_particle/gk_bilinear.toml");
+    let file = write_sweep(
+        tmp.path(),
+        "refused",
+        &scene,
+        "[sweep.grid]\n\"loading.velocity\" = [\"2e-5 m/s\"]\n",
+    );
+    for (flag, value, words) in [
+        ("--partition", "no_such_partition", "partition"),
+        ("--time", "banana", "time"),
+    ] {
+        let out = tmp.path().join(format!("out_{words}"));
+        let o = sweep(&["--slurm", flag, value], &file, &out);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{flag} {value}: {err}");
+        assert!(
+            err.contains("sbatch refused") && err.contains(words),
+            "{err}"
+        );
+        assert!(!out.join("slurm/submissions.json").exists());
+    }
+}

@@ -286,10 +286,14 @@ pub fn submit(
         .filter(|j| !j.is_empty() && j.chars().all(|c| c.is_ascii_digit()))
         .map(str::to_string);
     let Some(job_id) = job_id else {
-        return Err(Error::Run(format!(
-            "sbatch refused the array ({}): {}",
+        // Refused at submission: the options or the cluster's limits (an
+        // unknown partition, a bad --time), so exit 2 with sbatch's words.
+        return Err(Error::Usage(format!(
+            "sbatch refused the array ({}): {}\n  the script is {}; its #SBATCH lines come from \
+             [sweep.slurm] and the --partition/--time/--cpus-per-task/--gpus-per-task/--mem/--sbatch-arg flags",
             out.status,
-            String::from_utf8_lossy(&out.stderr).trim()
+            String::from_utf8_lossy(&out.stderr).trim(),
+            path.display()
         )));
     };
     let submission = Submission {

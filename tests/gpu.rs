@@ -3,6 +3,8 @@
 //! lavapipe installed), which turns a missing adapter into a failure.
 #![allow(clippy::field_reassign_with_default, clippy::needless_range_loop)]
 
+#[path = "common/cli.rs"]
+mod common;
 use gkdem::gpu::kernel::{step_laws, LawCase};
 use gkdem::gpu::{self, Gpu, Precision};
 use gkdem::law::{
@@ -497,20 +499,11 @@ fn two_particle_scenes_on_the_gpu_match_the_cpu() {
 #[test]
 fn small_mixture_with_three_laws_matches_the_cpu() {
     let path = root().join("scenarios/paper/mixture/case4_gk_bilinear_bsm.toml");
-    let o: Vec<String> = [
-        "specimen.width=\"20 mm\"",
-        "specimen.thickness=\"12 mm\"",
-        "specimen.height=\"24 mm\"",
-        "specimen.notch_depth=\"3 mm\"",
-        "specimen.notch_height=\"3 mm\"",
-        "specimen.mastic_volume=\"4900 mm^3\"",
-        "specimen.aggregate=[{sieve=\"4.75 mm\", count=12, volume=\"500 mm^3\"}, {sieve=\"2.0 mm\", count=60, volume=\"350 mm^3\"}]",
-        "loading.velocity=\"0.05 m/s\"",
-        "dynamics.damping=0.0",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
+    let o: Vec<String> = common::SMALL_MIXTURE
+        .iter()
+        .chain(&["loading.velocity=\"0.05 m/s\"", "dynamics.damping=0.0"])
+        .map(|s| s.to_string())
+        .collect();
     let sc = gkdem::scene::load(&path, &o).expect("scene");
     let gkdem::scene::SceneKind::Specimen(spec) = &sc.kind else {
         panic!("specimen")

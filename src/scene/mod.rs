@@ -39,7 +39,7 @@ pub fn load_with_toml(path: &Path, overrides: &[String]) -> Result<(Scene, Strin
 }
 
 /// The scene `gkdem run` uses when given none: what the tool is for — a
-/// small notched GK-Bilinear mastic specimen (about 1,300 particles, Tables
+/// small notched GK-Bilinear mastic specimen (about 1,200 particles, Tables
 /// 8–9 contacts) pulled until it cracks, in well under a minute on two
 /// cores, writing the curve, the damage map, MCAP and VTK. Embedded in the
 /// binary.

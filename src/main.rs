@@ -46,7 +46,7 @@ enum Command {
     Specimen(SpecimenArgs),
     /// Run a study file (a paper figure's variants; the same as `gkdem
     /// sweep` on it) and plot them in the figure's panels.
-    Study(StudyArgs),
+    Study(SweepArgs),
     /// Run a parameter sweep (a grid, zipped lists, variants) on this
     /// machine; re-running skips finished variants and resumes checkpointed
     /// ones; then collect.
@@ -261,29 +261,6 @@ struct SpecimenArgs {
     pub quiet: bool,
 }
 
-/// Arguments of `gkdem study`.
-#[derive(clap::Args)]
-struct StudyArgs {
-    /// The study file (TOML).
-    pub study: PathBuf,
-    /// Output folder (default out/<study name>/).
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-    /// Backend for every variant.
-    #[arg(long, value_enum, default_value_t = Backend::Auto)]
-    pub backend: Backend,
-    /// GPU state precision for every variant.
-    #[arg(long, value_enum, default_value_t = Precision::F32)]
-    pub precision: Precision,
-    /// Override a scene key of every variant (after the variant's own):
-    /// --set key.path=VALUE, repeatable.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
-    pub set: Vec<String>,
-    /// No per-variant lines.
-    #[arg(long)]
-    pub quiet: bool,
-}
-
 /// More threads than this from RAYON_NUM_THREADS is a typo, not a machine.
 const MAX_THREADS: usize = 1024;
 
@@ -347,7 +324,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Info => cmd_info(),
         Command::Check(args) => cmd_check(args),
         Command::Specimen(args) => cmd_specimen(args),
-        Command::Study(args) => cmd_study(args),
+        // A study file is a sweep whose variants name their scenes and panels.
+        Command::Study(args) => cmd_sweep(args),
         Command::Sweep(args) => cmd_sweep(args),
         Command::Collect(args) => cmd_collect(args),
     }
@@ -599,38 +577,6 @@ fn cmd_specimen(args: SpecimenArgs) -> anyhow::Result<()> {
     );
     println!("outputs in {}", dir.display());
     Ok(())
-}
-
-/// `gkdem study FILE`: the figure studies run through the sweep machinery
-/// (a study file is a sweep whose variants name their scenes and panels).
-fn cmd_study(args: StudyArgs) -> anyhow::Result<()> {
-    let StudyArgs {
-        study,
-        out,
-        backend,
-        precision,
-        set,
-        quiet,
-    } = args;
-    cmd_sweep(SweepArgs {
-        sweep: study,
-        out,
-        dry_run: false,
-        backend,
-        precision,
-        set,
-        max_memory: None,
-        quiet,
-        slurm: false,
-        wait: false,
-        partition: None,
-        time: None,
-        cpus_per_task: None,
-        gpus_per_task: None,
-        mem: None,
-        sbatch_args: Vec::new(),
-        checkpoint_every: None,
-    })
 }
 
 fn cmd_sweep(args: SweepArgs) -> anyhow::Result<()> {

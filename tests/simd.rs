@@ -32,6 +32,12 @@ fn model(scene: &str, extra: &[&str]) -> Model {
 fn run(model: &Model, level: SimdLevel, steps: u64) -> State {
     let mut st = CpuStepper::new(model.clone());
     st.set_simd_level(level).expect("supported");
+    // Summaries name the loop that really ran.
+    let adapter = gkdem::dem::Stepper::adapter(&st);
+    assert!(
+        adapter.contains(&format!("{} contact lanes", level.name())),
+        "{adapter}"
+    );
     for _ in 0..steps {
         st.step();
     }

@@ -38,13 +38,16 @@ pub trait Stepper {
 /// The CPU reference as described in summaries: threads, architecture
 /// and the SIMD level of the contact pass.
 pub fn cpu_adapter() -> String {
-    let simd = super::lanes::SimdLevel::detect()
-        .map(|l| l.name())
-        .unwrap_or("baseline");
+    cpu_adapter_with(super::lanes::SimdLevel::detect().unwrap_or(super::lanes::SimdLevel::Baseline))
+}
+
+/// [`cpu_adapter`] for a stepper whose contact loop is `level`.
+pub fn cpu_adapter_with(level: super::lanes::SimdLevel) -> String {
     format!(
-        "CPU reference ({} threads, {}, {simd} contact lanes)",
+        "CPU reference ({} threads, {}, {} contact lanes)",
         rayon::current_num_threads(),
-        std::env::consts::ARCH
+        std::env::consts::ARCH,
+        level.name()
     )
 }
 
@@ -72,6 +75,7 @@ impl Stepper for super::CpuStepper {
         "f64"
     }
     fn adapter(&self) -> String {
-        cpu_adapter()
+        // The level this stepper really uses (set_simd_level may change it).
+        cpu_adapter_with(self.simd_level())
     }
 }

@@ -213,7 +213,13 @@ impl CpuStepper {
 
     fn sync_contacts(&mut self) {
         if self.contacts_stale {
-            self.state.contacts = self.blocks.to_vec();
+            // In place: a sample every few hundred steps reuses the vector.
+            self.state
+                .contacts
+                .resize(self.blocks.len(), Default::default());
+            for (c, st) in self.state.contacts.iter_mut().enumerate() {
+                *st = self.blocks.get(c);
+            }
             self.contacts_stale = false;
         }
     }

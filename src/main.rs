@@ -54,6 +54,49 @@ enum Command {
     /// Gather a sweep folder's finished variants into results.csv,
     /// results.md and overlay.png.
     Collect(CollectArgs),
+    /// Run the paper's cases to their ends (each resumable, in
+    /// out/reproduce/<case>/) and write RESULTS.md beside the paper's numbers.
+    Reproduce(ReproduceArgs),
+}
+
+/// Arguments of `gkdem reproduce`.
+#[derive(clap::Args)]
+struct ReproduceArgs {
+    /// Cases or groups to run (default: all, cheapest first); see --list.
+    pub cases: Vec<String>,
+    /// List every case with where it stands; run nothing.
+    #[arg(long)]
+    pub list: bool,
+    /// The cases' run folders go under this folder.
+    #[arg(long, default_value = "out/reproduce")]
+    pub out: PathBuf,
+    /// Copy each case's small outputs into DIR/results/<case>/ and write
+    /// DIR/RESULTS.md from everything published there (`--publish docs`
+    /// in the gkdem checkout); else the report is OUT/RESULTS.md.
+    #[arg(long, value_name = "DIR")]
+    pub publish: Option<PathBuf>,
+    /// The scenarios folder (holding paper/).
+    #[arg(long, default_value = "scenarios", value_name = "DIR")]
+    pub scenarios: PathBuf,
+    /// Only publish what the run folders hold and rewrite the report.
+    #[arg(long)]
+    pub report_only: bool,
+    /// Start stale or failed cases over (their run folders are deleted).
+    #[arg(long)]
+    pub fresh: bool,
+    /// Backend of every run.
+    #[arg(long, value_enum, default_value_t = Backend::Auto)]
+    pub backend: Backend,
+    /// GPU state precision.
+    #[arg(long, value_enum, default_value_t = Precision::F32)]
+    pub precision: Precision,
+    /// Checkpoint every N steps in specimen cases.
+    #[arg(long, value_name = "N", default_value_t = gkdem::study::reproduce::DEFAULT_CHECKPOINT_EVERY,
+          value_parser = clap::value_parser!(u64).range(1..))]
+    pub checkpoint_every: u64,
+    /// No progress bars.
+    #[arg(long)]
+    pub quiet: bool,
 }
 
 /// Arguments of `gkdem sweep`.
@@ -291,6 +334,14 @@ fn thread_pool() -> Result<(), String> {
 }
 
 fn main() -> ExitCode {
+    // Rust ignores SIGPIPE, so a print into a closed pipe (`gkdem … | head`)
+    // would panic; the default action ends the process quietly instead.
+    #[cfg(unix)]
+    // SAFETY: setting a signal's disposition to the default before any
+    // thread starts has no preconditions.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     if let Err(m) = thread_pool() {
         eprintln!("error: {m}");
@@ -328,6 +379,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Study(args) => cmd_sweep(args),
         Command::Sweep(args) => cmd_sweep(args),
         Command::Collect(args) => cmd_collect(args),
+        Command::Reproduce(args) => cmd_reproduce(args),
     }
 }
 
@@ -700,6 +752,80 @@ fn cmd_collect(args: CollectArgs) -> anyhow::Result<()> {
         "{}: {n} finished variants in results.csv, results.md, overlay.png",
         args.dir.display()
     );
+    Ok(())
+}
+
+fn cmd_reproduce(args: ReproduceArgs) -> anyhow::Result<()> {
+    use gkdem::study::reproduce as rp;
+    let ReproduceArgs {
+        cases,
+        list,
+        out,
+        publish,
+        scenarios,
+        report_only,
+        fresh,
+        backend,
+        precision,
+        checkpoint_every,
+        quiet,
+    } = args;
+    if !scenarios.join("paper").is_dir() {
+        return Err(gkdem::Error::Usage(format!(
+            "--scenarios {}: no paper/ folder there (run from the gkdem checkout, or give the scenarios folder)",
+            scenarios.display()
+        ))
+        .into());
+    }
+    let opts = rp::ReproduceOptions {
+        scenarios,
+        out,
+        publish,
+        backend,
+        precision,
+        checkpoint_every,
+        fresh,
+        quiet,
+    };
+    let chosen = rp::select(&cases)?;
+    if list {
+        println!("{:<32} {:<34} status", "case", "figures");
+        for (c, st, published) in rp::list(&opts)? {
+            if !chosen.iter().any(|x| x.id == c.id) {
+                continue;
+            }
+            let mut line = format!("{:<32} {:<34} {}", c.id, c.figures, st.text());
+            if let Some(p) = published {
+                line.push_str(&format!("; published: {}", p.text()));
+            }
+            println!("{line}");
+        }
+        return Ok(());
+    }
+    if report_only {
+        let report = rp::refresh_report(&chosen, &opts)?;
+        println!("report: {}", report.display());
+        return Ok(());
+    }
+    let (report, failures) = rp::run(&chosen, &opts, |c, what| {
+        if !quiet {
+            eprintln!("{:<32} {what}", c.id);
+        }
+    })?;
+    println!("report: {}", report.display());
+    if !failures.is_empty() {
+        return Err(gkdem::Error::Run(format!(
+            "{} of {} cases failed:\n  {}",
+            failures.len(),
+            chosen.len(),
+            failures
+                .iter()
+                .map(|(k, v)| format!("{k}: {v}"))
+                .collect::<Vec<_>>()
+                .join("\n  ")
+        ))
+        .into());
+    }
     Ok(())
 }
 

@@ -64,6 +64,28 @@ impl DirLock {
     }
 }
 
+/// The process id written by the run that holds `dir`'s lock now, if one
+/// does (`"unknown"` when it wrote none); `None` when the folder is free.
+pub fn held_by(dir: &Path) -> Option<String> {
+    let path = dir.join(LOCK_FILE);
+    let mut file = OpenOptions::new().read(true).write(true).open(&path).ok()?;
+    match file.try_lock() {
+        // Free: the probe's lock goes with the handle.
+        Ok(()) => None,
+        Err(std::fs::TryLockError::WouldBlock) => {
+            let mut owner = String::new();
+            let _ = file.read_to_string(&mut owner);
+            let owner = owner.trim();
+            Some(if owner.is_empty() {
+                "unknown".into()
+            } else {
+                owner.to_string()
+            })
+        }
+        Err(std::fs::TryLockError::Error(_)) => None,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -76,7 +98,9 @@ mod tests {
         assert_eq!(e.exit_code(), 2);
         let msg = e.to_string();
         assert!(msg.contains(&std::process::id().to_string()), "{msg}");
+        assert_eq!(held_by(dir.path()), Some(std::process::id().to_string()));
         drop(first);
+        assert_eq!(held_by(dir.path()), None);
         DirLock::acquire(dir.path()).unwrap();
     }
 }

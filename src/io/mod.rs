@@ -8,4 +8,4 @@ pub mod binary;
 mod lock;
 
 pub use atomic::{create_dir, remove_stale_temporaries, write_atomic, write_json, TempFile};
-pub use lock::DirLock;
+pub use lock::{held_by, DirLock};

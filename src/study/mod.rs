@@ -1,8 +1,10 @@
 //! Many runs at once: parameter sweeps (`gkdem sweep`, local or one Slurm
 //! job array), the paper's figure studies (sweep files whose variants name
-//! their scenes and panels, `gkdem study`), and the error-vs-run-time study.
+//! their scenes and panels, `gkdem study`), the error-vs-run-time study,
+//! and the paper's cases run to their ends (`gkdem reproduce`).
 
 pub mod error_vs_time;
+pub mod reproduce;
 pub mod slurm;
 pub mod sweep;
 

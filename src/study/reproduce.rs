@@ -1,0 +1,1930 @@
+//! `gkdem reproduce`: the paper's cases (Câmara et al. 2024) run to their
+//! ends, each in its own folder `<out>/<case>/` (a long case resumes from
+//! its last checkpoint), and then `RESULTS.md`: for every case the paper's
+//! figure or number next to gkdem's, with the plots, the settings and the
+//! run time.
+//!
+//! A case is a shipped scene (or a figure study) with fixed overrides: the
+//! two-particle figures 6–12, the reduced and full mastic, the mixture
+//! Cases 1–4 and the fine-tuned 1a/4a/4b, the other area reading (issue 13,
+//! item 4) and the packing scatter (item 6). `--publish DIR` copies each
+//! case's small outputs (summary, curve, plots) into `DIR/results/<case>/`
+//! and writes `DIR/RESULTS.md` from everything published there, so results
+//! gathered over several sessions add up; a hand-written `notes.md` beside
+//! them (the measured explanation of a difference) is put into the report
+//! and never overwritten.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use super::sweep::{self, Status};
+use crate::error::{Error, Result};
+use crate::output::plot::{self, Curve, Panel};
+use crate::run::{self, Backend, RunOptions, Sample};
+use crate::scene;
+
+/// The checkpoint interval of a case run when none is given, steps: about
+/// 2.5 minutes of the reduced mastic on two cores, so an interrupted case
+/// loses little and a checkpoint (≈ 10 MB) is not written too often.
+pub const DEFAULT_CHECKPOINT_EVERY: u64 = 100_000;
+
+/// A quantity of one two-particle run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Quantity {
+    /// Peak stress, Pa.
+    Peak,
+    /// Strain at the end of the run (the contact broke, or the end strain).
+    FailureStrain,
+    /// Post-peak ductility: the strain from the peak until the stress has
+    /// fallen below half the peak (to the run's end if it never does).
+    Softening,
+}
+
+impl Quantity {
+    fn name(self) -> &'static str {
+        match self {
+            Quantity::Peak => "peak stress (MPa)",
+            Quantity::FailureStrain => "strain at failure (%)",
+            Quantity::Softening => "post-peak strain to half the peak (%)",
+        }
+    }
+
+    fn shown(self, v: f64) -> String {
+        match self {
+            Quantity::Peak => format!("{:.4}", v / 1e6),
+            _ => format!("{:.4}", v * 100.0),
+        }
+    }
+}
+
+/// What a quantity does across a figure panel's variants, in file order.
+#[derive(Clone, Copy, Debug)]
+pub enum Relation {
+    /// Strictly increasing.
+    Rises,
+    /// Strictly decreasing.
+    Falls,
+    /// Every variant within this relative distance of the first (the reference).
+    SameAsFirst(f64),
+    /// No variant above the first (the reference).
+    NotAboveFirst,
+    /// Equal to these values, in order, to 1e-3 relative (the input strengths, Pa).
+    Equals(&'static [f64]),
+    /// Every variant below this value (Pa).
+    Below(f64),
+}
+
+impl Relation {
+    fn text(self) -> String {
+        match self {
+            Relation::Rises => "rises".into(),
+            Relation::Falls => "falls".into(),
+            Relation::SameAsFirst(t) => format!("within {} % of the reference", t * 100.0),
+            Relation::NotAboveFirst => "no higher than the reference".into(),
+            Relation::Equals(v) => format!(
+                "equals the input ({}) MPa",
+                v.iter()
+                    .map(|x| format!("{}", x / 1e6))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+            Relation::Below(x) => format!("stays below {} MPa", x / 1e6),
+        }
+    }
+
+    /// Whether `values` (in variant order) satisfy the relation.
+    pub fn holds(self, values: &[f64]) -> bool {
+        if values.is_empty() || values.iter().any(|v| !v.is_finite()) {
+            return false;
+        }
+        let first = values[0];
+        match self {
+            Relation::Rises => values.windows(2).all(|w| w[1] > w[0]),
+            Relation::Falls => values.windows(2).all(|w| w[1] < w[0]),
+            Relation::SameAsFirst(t) => values.iter().all(|v| (v - first).abs() <= t * first.abs()),
+            Relation::NotAboveFirst => values.iter().all(|v| *v <= first * (1.0 + 1e-9)),
+            Relation::Equals(want) => {
+                want.len() == values.len()
+                    && values
+                        .iter()
+                        .zip(want)
+                        .all(|(v, w)| (v - w).abs() <= 1e-3 * w.abs())
+            }
+            Relation::Below(x) => values.iter().all(|v| *v < x),
+        }
+    }
+}
+
+/// One of the paper's §4 statements about a figure panel.
+#[derive(Clone, Copy, Debug)]
+pub struct Trend {
+    /// The study panel it is about (as the study file names it).
+    pub panel: &'static str,
+    /// The variants (labels, the reference first) it is about; empty: the
+    /// whole panel.
+    pub only: &'static [&'static str],
+    /// The quantity.
+    pub quantity: Quantity,
+    /// What it does across the panel's variants.
+    pub relation: Relation,
+    /// The paper's words, with the section.
+    pub paper: &'static str,
+}
+
+/// A number of a specimen run that the paper states.
+#[derive(Clone, Copy, Debug)]
+pub enum Metric {
+    /// Peak of the top-wall stress on the gross section, MPa.
+    PeakGross,
+    /// Peak on the net (ligament) section, MPa.
+    PeakNet,
+    /// Strain at the peak, %.
+    StrainAtPeak,
+    /// Broken contacts at the end.
+    BrokenAtEnd,
+    /// Contacts with D > 0.75 at the end.
+    Over075AtEnd,
+    /// Contacts with D > 0.75 at the sample nearest the peak, % of the
+    /// damage-capable contacts.
+    Over075AtPeakPct,
+    /// Damage measure of a contact type (index into `dem::TALLY_NAMES`) at the end, %.
+    DamageAtEndPct(usize),
+    /// Damage measure of the notch zone at the end, %.
+    NotchZoneDamageAtEndPct,
+    /// A Table 10 cell: contacts of a type (index into `dem::TALLY_NAMES`)
+    /// with D = 1 (`broken`) or D > 0.75, in the notch zone or the whole specimen.
+    Table10 {
+        /// Contact type index.
+        ty: usize,
+        /// Notch zone (else the whole specimen).
+        notch: bool,
+        /// Count D = 1 (else D > 0.75).
+        broken: bool,
+    },
+    /// Gross peak against another case's gross peak, % difference.
+    PeakAgainst(&'static str),
+}
+
+/// What the paper gives for a metric.
+#[derive(Clone, Copy, Debug)]
+pub enum PaperValue {
+    /// A stated number (in the metric's unit).
+    Number(f64),
+    /// A stated range.
+    Range(f64, f64),
+    /// Only drawn in a figure: gkdem's value is shown for reading against it.
+    Figure(&'static str),
+}
+
+/// A paper figure or number to set beside a specimen case's result.
+#[derive(Clone, Copy, Debug)]
+pub struct Compare {
+    /// What is measured.
+    pub metric: Metric,
+    /// The paper's value.
+    pub paper: PaperValue,
+    /// Where the paper says it.
+    pub source: &'static str,
+}
+
+/// What a case runs.
+#[derive(Clone, Copy, Debug)]
+pub enum Kind {
+    /// A two-particle figure study (`[sweep]` file) and the trends the
+    /// paper states about it.
+    Study(&'static [Trend]),
+    /// A specimen scene and what the paper says of its result.
+    Specimen(&'static [Compare]),
+}
+
+/// One of the paper's cases.
+#[derive(Clone, Copy, Debug)]
+pub struct Case {
+    /// Folder and command-line name.
+    pub id: &'static str,
+    /// Group (a command-line name for several cases).
+    pub group: &'static str,
+    /// What it is.
+    pub title: &'static str,
+    /// The paper's figures and tables it reproduces.
+    pub figures: &'static str,
+    /// The scene or study file, relative to the scenarios folder.
+    pub file: &'static str,
+    /// Overrides (`key=value`, TOML syntax) on top of the file.
+    pub set: &'static [&'static str],
+    /// The paper's run time of this case, where it says.
+    pub paper_run_time: Option<&'static str>,
+    /// What runs and what it is compared with.
+    pub kind: Kind,
+}
+
+const MPA: f64 = 1e6;
+
+/// Run a specimen case only until just after its peak (the stress has
+/// fallen to 80 % of the peak): enough for the peak and the strain at it.
+const TO_THE_PEAK: &str = "time.stop_below_peak_fraction=0.8";
+
+const MASTIC_BRITTLE: &[Compare] = &[
+    Compare {
+        metric: Metric::PeakGross,
+        paper: PaperValue::Figure("Fig. 15a"),
+        source: "§6.1, Fig. 15a (the text gives no value)",
+    },
+    Compare {
+        metric: Metric::StrainAtPeak,
+        paper: PaperValue::Figure("Fig. 15a"),
+        source: "§6.1, Fig. 15a",
+    },
+    Compare {
+        metric: Metric::BrokenAtEnd,
+        paper: PaperValue::Number(704.0),
+        source: "§6.1: 704 contacts completely damaged after the test",
+    },
+];
+
+const MASTIC_BILINEAR: &[Compare] = &[
+    Compare {
+        metric: Metric::PeakGross,
+        paper: PaperValue::Figure("Fig. 15b"),
+        source: "§6.1, Fig. 15b (the text gives no value)",
+    },
+    Compare {
+        metric: Metric::StrainAtPeak,
+        paper: PaperValue::Figure("Fig. 15b"),
+        source: "§6.1, Fig. 15b",
+    },
+    Compare {
+        metric: Metric::Over075AtPeakPct,
+        paper: PaperValue::Number(6.0),
+        source: "§6.1: \"nearly 6.0 % of contacts\" with D > 0.75 before the peak",
+    },
+    Compare {
+        metric: Metric::Over075AtEnd,
+        paper: PaperValue::Number(2655.0),
+        source: "§6.1: 2,655 contacts with D > 0.75 after the test",
+    },
+];
+
+const FULL_BRITTLE: &[Compare] = &[
+    Compare {
+        metric: Metric::PeakGross,
+        paper: PaperValue::Figure("Fig. 18a"),
+        source: "§6.2, Fig. 18a",
+    },
+    Compare {
+        metric: Metric::PeakAgainst("reduced_gk_brittle"),
+        paper: PaperValue::Range(-2.0, 0.0),
+        source: "§6.2: the full specimen's peak less than 2 % below the reduced one's",
+    },
+];
+
+const FULL_BILINEAR: &[Compare] = &[
+    Compare {
+        metric: Metric::PeakGross,
+        paper: PaperValue::Figure("Fig. 18b"),
+        source: "§6.2, Fig. 18b",
+    },
+    Compare {
+        metric: Metric::PeakAgainst("reduced_gk_bilinear"),
+        paper: PaperValue::Range(-2.0, 0.0),
+        source: "§6.2: the full specimen's peak less than 2 % below the reduced one's",
+    },
+];
+
+/// A Table 10 cell: contacts of type `ty` with D = 1 (`broken`) or
+/// D > 0.75, in the notch zone or the whole specimen.
+const fn cell(ty: usize, notch: bool, broken: bool, paper: f64) -> Compare {
+    Compare {
+        metric: Metric::Table10 { ty, notch, broken },
+        paper: PaperValue::Number(paper),
+        source: if notch {
+            "Table 10, notch zone"
+        } else {
+            "Table 10, whole specimen"
+        },
+    }
+}
+
+const CASE1: &[Compare] = &[
+    Compare {
+        metric: Metric::PeakGross,
+        paper: PaperValue::Number(2.41),
+        source: "§6.3.1: peak 2.41 MPa (Case 1, BRM)",
+    },
+    Compare {
+        metric: Metric::PeakNet,
+        paper: PaperValue::Number(2.41),
+        source: "§6.3.1 (the paper does not say gross or net)",
+    },
+    Compare {
+        metric: Metric::DamageAtEndPct(0),
+        paper: PaperValue::Number(33.0),
+        source: "§6.3.2, Fig. 21a: aggregate–aggregate damage ~33 % at the end",
+    },
+    Compare {
+        metric: Metric::NotchZoneDamageAtEndPct,
+        paper: PaperValue::Number(22.5),
+        source: "§6.3.2: notch-zone damage 22.5 % at the end",
+    },
+    cell(0, true, true, 454.0),
+    cell(0, false, true, 1559.0),
+    cell(1, true, true, 1422.0),
+    cell(1, false, true, 1534.0),
+    cell(2, true, true, 1291.0),
+    cell(2, false, true, 1293.0),
+];
+
+const CASE2: &[Compare] = &[
+    Compare {
+        metric: Metric::PeakGross,
+        paper: PaperValue::Number(2.30),
+        source: "§6.3.1: peak 2.30 MPa (Case 2, BRM-NT)",
+    },
+    Compare {
+        metric: Metric::PeakNet,
+        paper: PaperValue::Number(2.30),
+        source: "§6.3.1 (the paper does not say gross or net)",
+    },
+    Compare {
+        metric: Metric::NotchZoneDamageAtEndPct,
+        paper: PaperValue::Number(20.2),
+        source: "§6.3.2: notch-zone damage 20.2 % at the end",
+    },
+    cell(1, true, true, 1386.0),
+    cell(1, false, true, 1498.0),
+    cell(2, true, true, 1234.0),
+    cell(2, false, true, 1234.0),
+];
+
+const CASE3: &[Compare] = &[
+    Compare {
+        metric: Metric::PeakGross,
+        paper: PaperValue::Figure("Fig. 20b"),
+        source: "§6.3.1, Fig. 20b",
+    },
+    Compare {
+        metric: Metric::NotchZoneDamageAtEndPct,
+        paper: PaperValue::Number(27.6),
+        source: "§6.3.2: notch-zone damage \"nearly 27.6 %\"",
+    },
+    cell(1, true, false, 1890.0),
+    cell(1, false, false, 3161.0),
+    cell(2, true, false, 1721.0),
+    cell(2, false, false, 2037.0),
+];
+
+const CASE4: &[Compare] = &[
+    Compare {
+        metric: Metric::PeakGross,
+        paper: PaperValue::Figure("Fig. 20b"),
+        source: "§6.3.1, Fig. 20b",
+    },
+    Compare {
+        metric: Metric::NotchZoneDamageAtEndPct,
+        paper: PaperValue::Number(38.4),
+        source: "§6.3.2: notch-zone damage 38.4 %",
+    },
+    cell(0, true, false, 265.0),
+    cell(0, false, false, 390.0),
+    cell(1, true, false, 1933.0),
+    cell(1, false, false, 2169.0),
+    cell(2, true, false, 2297.0),
+    cell(2, false, false, 2317.0),
+];
+
+const EXPERIMENT: &[Compare] = &[
+    Compare {
+        metric: Metric::PeakGross,
+        paper: PaperValue::Range(5.01, 5.71),
+        source: "§6.3.3, Fig. 25: the fine-tuned case approaches the experiment's 5.01–5.71 MPa",
+    },
+    Compare {
+        metric: Metric::PeakNet,
+        paper: PaperValue::Range(5.01, 5.71),
+        source: "§6.3.3 (the paper does not say gross or net)",
+    },
+];
+
+const PEAK_ONLY: &[Compare] = &[
+    Compare {
+        metric: Metric::PeakGross,
+        paper: PaperValue::Figure("—"),
+        source: "to the peak only",
+    },
+    Compare {
+        metric: Metric::StrainAtPeak,
+        paper: PaperValue::Figure("—"),
+        source: "to the peak only",
+    },
+];
+
+const BRITTLE_STRENGTHS: &[f64] = &[1.0 * MPA, 1.5 * MPA, 2.0 * MPA];
+const COMBINED_STRENGTHS: &[f64] = &[2.0 * MPA, 3.0 * MPA, 4.0 * MPA];
+
+/// Every case, in the order `gkdem reproduce` runs them (cheap first).
+pub const CASES: &[Case] = &[
+    Case {
+        id: "fig06",
+        group: "two_particle",
+        title: "two particles: loading velocity",
+        figures: "Fig. 6",
+        file: "paper/two_particle/fig06_velocity.toml",
+        set: &[],
+        paper_run_time: None,
+        kind: Kind::Study(&[
+            Trend {
+                panel: "(a) GK-Brittle",
+                only: &[],
+                quantity: Quantity::Peak,
+                relation: Relation::SameAsFirst(1e-3),
+                paper: "§4.1: the GK-Brittle peak is the input strength at every velocity",
+            },
+            Trend {
+                panel: "(a) GK-Brittle",
+                only: &[],
+                quantity: Quantity::FailureStrain,
+                relation: Relation::Falls,
+                paper: "§4.1, Fig. 6a: a faster loading breaks the contact at a smaller strain",
+            },
+            Trend {
+                panel: "(b) GK-Bilinear",
+                only: &[],
+                quantity: Quantity::Peak,
+                relation: Relation::Rises,
+                paper: "§4.1: the GK-Bilinear peak increases with the loading velocity",
+            },
+            Trend {
+                panel: "(b) GK-Bilinear",
+                only: &[],
+                quantity: Quantity::Peak,
+                relation: Relation::Below(2.0 * MPA),
+                paper: "§4.1: the input strength (2.0 MPa) is never reached",
+            },
+        ]),
+    },
+    Case {
+        id: "fig07",
+        group: "two_particle",
+        title: "two particles: contact tensile strength",
+        figures: "Fig. 7",
+        file: "paper/two_particle/fig07_tensile_strength.toml",
+        set: &[],
+        paper_run_time: None,
+        kind: Kind::Study(&[
+            Trend {
+                panel: "(a) GK-Brittle",
+                only: &[],
+                quantity: Quantity::Peak,
+                relation: Relation::Equals(BRITTLE_STRENGTHS),
+                paper: "§4.2: in the GK-Brittle model the predicted strength matches the input",
+            },
+            Trend {
+                panel: "(a) GK-Brittle",
+                only: &[],
+                quantity: Quantity::FailureStrain,
+                relation: Relation::Rises,
+                paper: "§4.2: a higher strength increases the cumulative strain",
+            },
+            Trend {
+                panel: "(b) GK-Bilinear",
+                only: &[],
+                quantity: Quantity::Softening,
+                relation: Relation::Falls,
+                paper: "§4.2: in the GK-Bilinear a higher strength gives a more brittle post-peak",
+            },
+        ]),
+    },
+    Case {
+        id: "fig08",
+        group: "two_particle",
+        title: "two particles: velocity and strength together",
+        figures: "Fig. 8, Table 3",
+        file: "paper/two_particle/fig08_velocity_strength.toml",
+        set: &[],
+        paper_run_time: None,
+        kind: Kind::Study(&[
+            Trend {
+                panel: "(a) GK-Brittle",
+                only: &[],
+                quantity: Quantity::Peak,
+                relation: Relation::Equals(COMBINED_STRENGTHS),
+                paper: "§4.3: the GK-Brittle stress reaches the input strength",
+            },
+            Trend {
+                panel: "(b) GK-Bilinear",
+                only: &[],
+                quantity: Quantity::Softening,
+                relation: Relation::Falls,
+                paper: "§4.3: post-peak brittleness increases with both velocity and strength",
+            },
+        ]),
+    },
+    Case {
+        id: "fig09",
+        group: "two_particle",
+        title: "two particles: fracture energy in mode I",
+        figures: "Fig. 9",
+        file: "paper/two_particle/fig09_fracture_energy.toml",
+        set: &[],
+        paper_run_time: None,
+        kind: Kind::Study(&[
+            Trend {
+                panel: "GK-Bilinear",
+                only: &[],
+                quantity: Quantity::Peak,
+                relation: Relation::Rises,
+                paper: "§4.4: a higher G_I increases the peak stress",
+            },
+            Trend {
+                panel: "GK-Bilinear",
+                only: &[],
+                quantity: Quantity::Softening,
+                relation: Relation::Rises,
+                paper: "§4.4: … and the post-peak ductility, more markedly",
+            },
+        ]),
+    },
+    Case {
+        id: "fig10",
+        group: "two_particle",
+        title: "two particles: strength and fracture energy together",
+        figures: "Fig. 10, Table 4",
+        file: "paper/two_particle/fig10_strength_energy.toml",
+        set: &[],
+        paper_run_time: None,
+        kind: Kind::Study(&[
+            Trend {
+                panel: "GK-Bilinear",
+                only: &[],
+                quantity: Quantity::Peak,
+                relation: Relation::Rises,
+                paper: "§4.5: raising both strength parameters raises the peak",
+            },
+            Trend {
+                panel: "GK-Bilinear",
+                only: &[],
+                quantity: Quantity::Softening,
+                relation: Relation::Rises,
+                paper: "§4.5: … and the post-peak ductility",
+            },
+            Trend {
+                panel: "GK-Bilinear",
+                only: &[],
+                quantity: Quantity::FailureStrain,
+                relation: Relation::Rises,
+                paper: "§4.5: … and the post-peak ductility (read as the strain at failure)",
+            },
+        ]),
+    },
+    Case {
+        id: "fig11",
+        group: "two_particle",
+        title: "two particles: GK parameters, GK-Brittle",
+        figures: "Fig. 11",
+        file: "paper/two_particle/fig11_gk_parameters_brittle.toml",
+        set: &[],
+        paper_run_time: None,
+        kind: Kind::Study(&[
+            Trend {
+                panel: "(a) stiffnesses",
+                only: &[],
+                quantity: Quantity::Peak,
+                relation: Relation::SameAsFirst(1e-3),
+                paper: "§4.6: the GK-Brittle peak is independent of the viscoelastic parameters",
+            },
+            Trend {
+                panel: "(b) viscosities",
+                only: &[],
+                quantity: Quantity::Peak,
+                relation: Relation::SameAsFirst(1e-3),
+                paper: "§4.6: the GK-Brittle peak is independent of the viscoelastic parameters",
+            },
+            Trend {
+                panel: "(a) stiffnesses",
+                only: &[],
+                quantity: Quantity::FailureStrain,
+                relation: Relation::NotAboveFirst,
+                paper: "§4.6: raising κ_m or a κ_i increases the brittleness",
+            },
+            Trend {
+                panel: "(b) viscosities",
+                // The statement is about κ_m, η_m and the κ_i, not the η_i.
+                only: &["reference (Table 1)", "ηm +25 %"],
+                quantity: Quantity::FailureStrain,
+                relation: Relation::Falls,
+                paper: "§4.6: … especially noticeable with an increase in η_m",
+            },
+        ]),
+    },
+    Case {
+        id: "fig12",
+        group: "two_particle",
+        title: "two particles: GK parameters, GK-Bilinear",
+        figures: "Fig. 12",
+        file: "paper/two_particle/fig12_gk_parameters_bilinear.toml",
+        set: &[],
+        paper_run_time: None,
+        kind: Kind::Study(&[
+            Trend {
+                panel: "(a) stiffnesses",
+                only: &[],
+                quantity: Quantity::Peak,
+                relation: Relation::SameAsFirst(0.10),
+                paper: "§4.6: the GK-Bilinear peak is only slightly influenced",
+            },
+            Trend {
+                panel: "(b) viscosities",
+                only: &[],
+                quantity: Quantity::Peak,
+                relation: Relation::SameAsFirst(0.10),
+                paper: "§4.6: the GK-Bilinear peak is only slightly influenced",
+            },
+        ]),
+    },
+    Case {
+        id: "reduced_gk_brittle",
+        group: "mastic",
+        title: "reduced mastic, GK-Brittle",
+        figures: "Figs. 15a, 16b–c",
+        file: "paper/mastic/reduced_gk_brittle.toml",
+        set: &[],
+        paper_run_time: Some("≈ 2 days"),
+        kind: Kind::Specimen(MASTIC_BRITTLE),
+    },
+    Case {
+        id: "reduced_gk_bilinear",
+        group: "mastic",
+        title: "reduced mastic, GK-Bilinear",
+        figures: "Figs. 15b, 16d–f",
+        file: "paper/mastic/reduced_gk_bilinear.toml",
+        set: &[],
+        paper_run_time: Some("≈ 8 days"),
+        kind: Kind::Specimen(MASTIC_BILINEAR),
+    },
+    Case {
+        id: "reduced_gk_brittle_sphere_area",
+        group: "area",
+        title: "reduced mastic, GK-Brittle, A_c = sphere cross-section, to the peak",
+        figures: "eqs. 19–20 against §5.2.1",
+        file: "paper/mastic/reduced_gk_brittle.toml",
+        set: &[
+            "specimen.contact_area=\"sphere_cross_section\"",
+            TO_THE_PEAK,
+        ],
+        paper_run_time: None,
+        kind: Kind::Specimen(PEAK_ONLY),
+    },
+    Case {
+        id: "full_gk_brittle",
+        group: "mastic_full",
+        title: "full mastic, GK-Brittle",
+        figures: "Fig. 18a, 19",
+        file: "paper/mastic/full_gk_brittle.toml",
+        set: &[],
+        paper_run_time: None,
+        kind: Kind::Specimen(FULL_BRITTLE),
+    },
+    Case {
+        id: "full_gk_bilinear",
+        group: "mastic_full",
+        title: "full mastic, GK-Bilinear",
+        figures: "Fig. 18b, 19",
+        file: "paper/mastic/full_gk_bilinear.toml",
+        set: &[],
+        paper_run_time: None,
+        kind: Kind::Specimen(FULL_BILINEAR),
+    },
+    Case {
+        id: "case1",
+        group: "mixture",
+        title: "mixture Case 1: GK-Brittle, BRM",
+        figures: "Figs. 20a, 21a, 23a–c, Table 10",
+        file: "paper/mixture/case1_gk_brittle_brm.toml",
+        set: &[],
+        paper_run_time: None,
+        kind: Kind::Specimen(CASE1),
+    },
+    Case {
+        id: "case2",
+        group: "mixture",
+        title: "mixture Case 2: GK-Brittle, BRM-NT",
+        figures: "Figs. 20a, 21b, 23d–f, Table 10",
+        file: "paper/mixture/case2_gk_brittle_brmnt.toml",
+        set: &[],
+        paper_run_time: None,
+        kind: Kind::Specimen(CASE2),
+    },
+    Case {
+        id: "case3",
+        group: "mixture",
+        title: "mixture Case 3: GK-Bilinear, BRM-NT",
+        figures: "Figs. 20b, 22a, 24a–c, Table 10",
+        file: "paper/mixture/case3_gk_bilinear_brmnt.toml",
+        set: &[],
+        paper_run_time: None,
+        kind: Kind::Specimen(CASE3),
+    },
+    Case {
+        id: "case4",
+        group: "mixture",
+        title: "mixture Case 4: GK-Bilinear, BSM",
+        figures: "Figs. 20b, 22b, 24d–f, Table 10",
+        file: "paper/mixture/case4_gk_bilinear_bsm.toml",
+        set: &[],
+        paper_run_time: None,
+        kind: Kind::Specimen(CASE4),
+    },
+    Case {
+        id: "case1a",
+        group: "fine_tuned",
+        title: "mixture Case 1a (fine-tuned Case 1)",
+        figures: "Fig. 25a",
+        file: "paper/mixture/case1a_gk_brittle_brm.toml",
+        set: &[],
+        paper_run_time: None,
+        kind: Kind::Specimen(EXPERIMENT),
+    },
+    Case {
+        id: "case4a",
+        group: "fine_tuned",
+        title: "mixture Case 4a (fine-tuned Case 4)",
+        figures: "Fig. 25b",
+        file: "paper/mixture/case4a_gk_bilinear_bsm.toml",
+        set: &[],
+        paper_run_time: None,
+        kind: Kind::Specimen(EXPERIMENT),
+    },
+    Case {
+        id: "case4b",
+        group: "fine_tuned",
+        title: "mixture Case 4b (Case 4a, G_I −25 % in the mastic too)",
+        figures: "Fig. 25b",
+        file: "paper/mixture/case4b_gk_bilinear_bsm.toml",
+        set: &[],
+        paper_run_time: None,
+        kind: Kind::Specimen(EXPERIMENT),
+    },
+    Case {
+        id: "case1_sphere_area",
+        group: "area",
+        title: "mixture Case 1, A_c = sphere cross-section, to the peak",
+        figures: "eqs. 19–20 against §5.2.1",
+        file: "paper/mixture/case1_gk_brittle_brm.toml",
+        set: &[
+            "specimen.contact_area=\"sphere_cross_section\"",
+            TO_THE_PEAK,
+        ],
+        paper_run_time: None,
+        kind: Kind::Specimen(PEAK_ONLY),
+    },
+];
+
+/// Look up cases by id or group name (`all` for every case), in registry
+/// order, each once; an unknown name is a usage error listing the names.
+pub fn select(names: &[String]) -> Result<Vec<&'static Case>> {
+    if names.is_empty() {
+        return Ok(CASES.iter().collect());
+    }
+    let mut chosen = vec![false; CASES.len()];
+    for n in names {
+        let mut any = false;
+        for (i, c) in CASES.iter().enumerate() {
+            if n == "all" || c.id == n || c.group == n {
+                chosen[i] = true;
+                any = true;
+            }
+        }
+        if !any {
+            let mut groups: Vec<&str> = CASES.iter().map(|c| c.group).collect();
+            groups.dedup();
+            return Err(Error::Usage(format!(
+                "unknown case `{n}`: the cases are {}; the groups {} and `all` (see `gkdem reproduce --list`)",
+                CASES.iter().map(|c| c.id).collect::<Vec<_>>().join(", "),
+                groups.join(", ")
+            )));
+        }
+    }
+    Ok(CASES
+        .iter()
+        .zip(chosen)
+        .filter_map(|(c, on)| on.then_some(c))
+        .collect())
+}
+
+/// Where a case's run folder stands.
+#[derive(Clone, Debug, PartialEq)]
+pub enum CaseState {
+    /// Nothing run.
+    NotRun,
+    /// Started: a checkpoint (or a run in progress) up to this strain.
+    InProgress {
+        /// Strain of the last written sample.
+        strain: f64,
+        /// For a study: finished variants of all.
+        variants: Option<(usize, usize)>,
+        /// A checkpoint is here to resume from.
+        resumable: bool,
+    },
+    /// A run is writing into the folder now (that process's id).
+    Running {
+        /// Its process id.
+        pid: String,
+        /// Strain of the last written sample.
+        strain: f64,
+    },
+    /// Run to its end.
+    Finished {
+        /// Strain at the end.
+        strain: f64,
+        /// Why it ended.
+        reason: String,
+    },
+    /// The last run failed (its summary says why); running it again starts over.
+    Failed(String),
+    /// The folder holds a run of another scene (the file or the overrides
+    /// changed since): `--fresh` starts it again.
+    Stale(String),
+}
+
+impl CaseState {
+    /// One line for `--list` and the report.
+    pub fn text(&self) -> String {
+        match self {
+            CaseState::NotRun => "not run".into(),
+            CaseState::InProgress {
+                variants: Some((k, n)),
+                ..
+            } => format!("in progress: {k} of {n} variants finished"),
+            CaseState::InProgress {
+                strain, resumable, ..
+            } => format!(
+                "in progress: at ε = {:.3} %{}",
+                strain * 100.0,
+                if *resumable {
+                    ", resumable"
+                } else {
+                    " (no checkpoint in this folder)"
+                }
+            ),
+            CaseState::Running { pid, strain } => format!(
+                "running now (process {pid}), at ε = {:.3} %",
+                strain * 100.0
+            ),
+            CaseState::Finished { strain, reason } if strain.is_nan() => {
+                format!("finished ({reason})")
+            }
+            CaseState::Finished { strain, reason } => {
+                format!("finished at ε = {:.3} % ({reason})", strain * 100.0)
+            }
+            CaseState::Failed(why) => format!("failed: {why}"),
+            CaseState::Stale(why) => format!("stale: {why}"),
+        }
+    }
+}
+
+/// How `gkdem reproduce` runs.
+#[derive(Clone, Debug)]
+pub struct ReproduceOptions {
+    /// The scenarios folder (holding `paper/`).
+    pub scenarios: PathBuf,
+    /// The run folders' parent (`out/reproduce` by default).
+    pub out: PathBuf,
+    /// Where to publish the report and the cases' small outputs.
+    pub publish: Option<PathBuf>,
+    /// Backend of every run.
+    pub backend: Backend,
+    /// GPU precision.
+    pub precision: crate::gpu::Precision,
+    /// Checkpoint interval of specimen runs, steps.
+    pub checkpoint_every: u64,
+    /// Start stale or failed cases over (their folders are cleared).
+    pub fresh: bool,
+    /// No progress bars.
+    pub quiet: bool,
+}
+
+/// A case's scenes: one for a specimen, one per variant for a study.
+/// Loaded once per case and command, so the sizes do not matter.
+#[allow(clippy::large_enum_variant)]
+enum Loaded {
+    Study(super::sweep::Sweep),
+    Specimen(scene::Scene),
+}
+
+fn load(case: &Case, scenarios: &Path) -> Result<Loaded> {
+    let path = scenarios.join(case.file);
+    if !path.is_file() {
+        return Err(Error::Usage(format!(
+            "case {}: scene file {} not found (give the scenarios folder with --scenarios DIR)",
+            case.id,
+            path.display()
+        )));
+    }
+    let set: Vec<String> = case.set.iter().map(|s| s.to_string()).collect();
+    Ok(match case.kind {
+        Kind::Study(_) => Loaded::Study(sweep::load(&path, &set)?),
+        Kind::Specimen(_) => Loaded::Specimen(scene::load(&path, &set)?),
+    })
+}
+
+/// Whether every key of `want` is in `have` with the same value (`have`
+/// may hold more: the defaults a resolved scene writes out).
+fn contained(want: &toml::Value, have: &toml::Value) -> bool {
+    match (want, have) {
+        (toml::Value::Table(w), toml::Value::Table(h)) => w
+            .iter()
+            .all(|(k, v)| h.get(k).is_some_and(|hv| contained(v, hv))),
+        (toml::Value::Array(w), toml::Value::Array(h)) => {
+            w.len() == h.len() && w.iter().zip(h).all(|(a, b)| contained(a, b))
+        }
+        (a, b) => a == b,
+    }
+}
+
+/// Whether the run in `dir` ran `sc` (its scene.resolved.toml contains the
+/// scene's document), or the reason it did not.
+fn same_scene(dir: &Path, sc: &scene::Scene) -> std::result::Result<(), String> {
+    let path = dir.join("scene.resolved.toml");
+    let Ok(text) = std::fs::read_to_string(&path) else {
+        return Ok(());
+    };
+    let have: toml::Value =
+        toml::from_str(&text).map_err(|e| format!("{} is not TOML ({e})", path.display()))?;
+    if contained(&sc.document, &have) {
+        Ok(())
+    } else {
+        Err(format!(
+            "{} ran another scene than {} with the case's overrides",
+            dir.display(),
+            sc.source.display()
+        ))
+    }
+}
+
+/// The last sample's strain in a run folder's stress_strain.csv.
+fn last_strain(dir: &Path) -> f64 {
+    read_rows(dir).last().map_or(0.0, |r| r.strain)
+}
+
+fn summary_of(dir: &Path) -> Option<serde_json::Value> {
+    let t = std::fs::read_to_string(dir.join("summary.json")).ok()?;
+    serde_json::from_str(&t).ok()
+}
+
+fn specimen_state(dir: &Path, sc: &scene::Scene) -> CaseState {
+    if !dir.join("scene.resolved.toml").is_file() {
+        return CaseState::NotRun;
+    }
+    if let Err(why) = same_scene(dir, sc) {
+        return CaseState::Stale(why);
+    }
+    if let Some(pid) = crate::io::held_by(dir) {
+        return CaseState::Running {
+            pid,
+            strain: last_strain(dir),
+        };
+    }
+    let summary = summary_of(dir);
+    let reason = summary
+        .as_ref()
+        .and_then(|s| s["end_reason"].as_str().map(str::to_string))
+        .unwrap_or_default();
+    match sweep::status(dir) {
+        Status::Finished => CaseState::Finished {
+            strain: summary
+                .as_ref()
+                .and_then(|s| s["final_strain"].as_f64())
+                .unwrap_or_else(|| last_strain(dir)),
+            reason,
+        },
+        Status::Resumable => CaseState::InProgress {
+            strain: last_strain(dir),
+            variants: None,
+            resumable: true,
+        },
+        Status::Fresh if reason.starts_with("unstable") => CaseState::Failed(reason),
+        // Started, no checkpoint yet: running now, or killed before its
+        // first one (it starts over).
+        Status::Fresh => CaseState::InProgress {
+            strain: last_strain(dir),
+            variants: None,
+            resumable: false,
+        },
+    }
+}
+
+fn study_state(dir: &Path, sw: &super::sweep::Sweep) -> CaseState {
+    let mut finished = 0;
+    let mut started = false;
+    for (v, sc) in &sw.variants {
+        let vdir = dir.join(&v.name);
+        if let Err(why) = same_scene(&vdir, sc) {
+            return CaseState::Stale(why);
+        }
+        started |= vdir.join("scene.resolved.toml").is_file();
+        if sweep::status(&vdir) == Status::Finished {
+            finished += 1;
+        }
+    }
+    let n = sw.variants.len();
+    if finished == n {
+        CaseState::Finished {
+            strain: f64::NAN,
+            reason: format!("{n} variants"),
+        }
+    } else if started {
+        CaseState::InProgress {
+            strain: f64::NAN,
+            variants: Some((finished, n)),
+            resumable: true,
+        }
+    } else {
+        CaseState::NotRun
+    }
+}
+
+/// Where `case` stands in `out/<case>/`.
+pub fn state(case: &Case, opts: &ReproduceOptions) -> Result<CaseState> {
+    let dir = opts.out.join(case.id);
+    Ok(match load(case, &opts.scenarios)? {
+        Loaded::Study(sw) => study_state(&dir, &sw),
+        Loaded::Specimen(sc) => specimen_state(&dir, &sc),
+    })
+}
+
+/// Run (or resume, or skip when finished) one case into `out/<case>/`.
+/// Returns what was done.
+pub fn run_case(case: &Case, opts: &ReproduceOptions) -> Result<&'static str> {
+    let dir = opts.out.join(case.id);
+    let loaded = load(case, &opts.scenarios)?;
+    let st = match &loaded {
+        Loaded::Study(sw) => study_state(&dir, sw),
+        Loaded::Specimen(sc) => specimen_state(&dir, sc),
+    };
+    let restart = match &st {
+        CaseState::Finished { .. } => return Ok("finished before: skipped"),
+        CaseState::Running { pid, .. } => {
+            return Err(Error::Usage(format!(
+                "case {}: process {pid} is running it now in {}",
+                case.id,
+                dir.display()
+            )))
+        }
+        CaseState::Stale(why) | CaseState::Failed(why) if !opts.fresh => {
+            return Err(Error::Usage(format!(
+                "case {}: {why}; run it again from the start with `gkdem reproduce {} --fresh`",
+                case.id, case.id
+            )))
+        }
+        CaseState::Stale(_) | CaseState::Failed(_) => true,
+        _ => false,
+    };
+    if restart {
+        std::fs::remove_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
+    }
+    match loaded {
+        Loaded::Study(sw) => {
+            let sopts = sweep::SweepOptions {
+                backend: opts.backend,
+                precision: opts.precision,
+                quiet: true,
+                ..Default::default()
+            };
+            sweep::run_local(&sw, Some(&dir), &sopts)?;
+            Ok("ran")
+        }
+        Loaded::Specimen(sc) => {
+            let ropts = RunOptions {
+                backend: opts.backend,
+                precision: opts.precision,
+                out_dir: Some(dir.clone()),
+                quiet: opts.quiet,
+                checkpoint_every: Some(opts.checkpoint_every),
+                scene_toml: scene::to_document(&sc.source.display().to_string(), &sc.document)?,
+                overrides: case.set.iter().map(|s| s.to_string()).collect(),
+                ..Default::default()
+            };
+            if sweep::status(&dir) == Status::Resumable {
+                run::specimen::resume(&dir, &ropts, None)?;
+                Ok("resumed")
+            } else {
+                run::run_scene(&sc, &ropts)?;
+                Ok("ran")
+            }
+        }
+    }
+}
+
+/// The files of a case folder worth publishing (small; the checkpoint,
+/// VTK and MCAP stay in the run folder).
+const PUBLISHED: [&str; 9] = [
+    "summary.json",
+    "stress_strain.csv",
+    "stress_strain.png",
+    "damage_map.png",
+    "scene.resolved.toml",
+    "results.csv",
+    "sweep.json",
+    "overlay.png",
+    "results.md",
+];
+
+fn copy_published(from: &Path, to: &Path, depth: usize) -> Result<()> {
+    crate::io::create_dir(to)?;
+    for f in PUBLISHED {
+        let src = from.join(f);
+        // A study's variants keep their curves and summaries, not their plots.
+        if src.is_file() && (depth == 0 || matches!(f, "summary.json" | "stress_strain.csv")) {
+            let bytes = std::fs::read(&src).map_err(|e| Error::io(&src, e))?;
+            crate::io::write_atomic(&to.join(f), &bytes)?;
+        }
+    }
+    if depth == 0 {
+        let entries = std::fs::read_dir(from).map_err(|e| Error::io(from, e))?;
+        for e in entries.flatten() {
+            let p = e.path();
+            if p.is_dir() && p.join("summary.json").is_file() {
+                copy_published(&p, &to.join(e.file_name()), 1)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Copy `case`'s small outputs from its run folder into `publish/results/<case>/`.
+pub fn publish_case(case: &Case, opts: &ReproduceOptions, publish: &Path) -> Result<bool> {
+    let from = opts.out.join(case.id);
+    if !from.join("scene.resolved.toml").is_file() && !from.join("sweep.json").is_file() {
+        return Ok(false);
+    }
+    copy_published(&from, &publish.join("results").join(case.id), 0)?;
+    Ok(true)
+}
+
+/// One row of a specimen run's stress_strain.csv (the columns the report uses).
+#[derive(Clone, Debug, Default, serde::Deserialize)]
+struct Row {
+    step: u64,
+    strain: f64,
+    stress_gross_pa: f64,
+    #[serde(default)]
+    damage_aggregate_aggregate: f64,
+    #[serde(default)]
+    damage_aggregate_mastic: f64,
+    #[serde(default)]
+    damage_mastic_mastic: f64,
+    #[serde(default)]
+    damage_all: f64,
+    #[serde(default)]
+    damage_notch_zone: f64,
+    #[serde(default)]
+    damaged_over_075: u64,
+    #[serde(default)]
+    broken: u64,
+}
+
+fn read_rows(dir: &Path) -> Vec<Row> {
+    let Ok(mut r) = csv::Reader::from_path(dir.join("stress_strain.csv")) else {
+        return Vec::new();
+    };
+    r.deserialize().flatten().collect()
+}
+
+/// A two-particle run's curve (time, strain, stress, damage).
+fn read_curve(dir: &Path) -> Vec<Sample> {
+    #[derive(serde::Deserialize)]
+    struct R {
+        time_s: f64,
+        strain: f64,
+        stress_pa: f64,
+        damage: f64,
+    }
+    let Ok(mut r) = csv::Reader::from_path(dir.join("stress_strain.csv")) else {
+        return Vec::new();
+    };
+    r.deserialize::<R>()
+        .flatten()
+        .map(|x| Sample {
+            time_s: x.time_s,
+            strain: x.strain,
+            stress_pa: x.stress_pa,
+            damage: x.damage,
+        })
+        .collect()
+}
+
+/// One two-particle variant's measured quantities.
+#[derive(Clone, Debug)]
+pub struct VariantResult {
+    /// Its label.
+    pub label: String,
+    /// Its panel.
+    pub panel: String,
+    /// Peak stress, Pa.
+    pub peak: f64,
+    /// Strain at the end.
+    pub failure_strain: f64,
+    /// Strain from the peak to half the peak after it.
+    pub softening: f64,
+}
+
+impl VariantResult {
+    fn get(&self, q: Quantity) -> f64 {
+        match q {
+            Quantity::Peak => self.peak,
+            Quantity::FailureStrain => self.failure_strain,
+            Quantity::Softening => self.softening,
+        }
+    }
+}
+
+/// The strain from the peak of `curve` until the stress first falls below
+/// half the peak after it (to the curve's end if it never does).
+pub fn softening_strain(curve: &[Sample]) -> f64 {
+    let Some((ip, p)) = curve
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.stress_pa.total_cmp(&b.1.stress_pa))
+    else {
+        return f64::NAN;
+    };
+    let end = curve[ip..]
+        .iter()
+        .find(|s| s.stress_pa < 0.5 * p.stress_pa)
+        .or(curve.last())
+        .map_or(p.strain, |s| s.strain);
+    end - p.strain
+}
+
+/// The variants of a published (or run) study folder, in file order.
+pub fn study_results(dir: &Path) -> Vec<VariantResult> {
+    let Ok(t) = std::fs::read_to_string(dir.join("sweep.json")) else {
+        return Vec::new();
+    };
+    let Ok(m) = serde_json::from_str::<serde_json::Value>(&t) else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    for v in m["variants"].as_array().into_iter().flatten() {
+        let name = v["name"].as_str().unwrap_or_default();
+        let vdir = dir.join(name);
+        let Some(s) = summary_of(&vdir) else { continue };
+        let curve = read_curve(&vdir);
+        out.push(VariantResult {
+            label: v["label"].as_str().unwrap_or(name).to_string(),
+            panel: v["panel"].as_str().unwrap_or_default().to_string(),
+            peak: s["peak_stress_pa"].as_f64().unwrap_or(f64::NAN),
+            failure_strain: s["final_strain"].as_f64().unwrap_or(f64::NAN),
+            softening: softening_strain(&curve),
+        });
+    }
+    out
+}
+
+/// A trend's values across its panel and whether it holds.
+pub fn trend_result(t: &Trend, results: &[VariantResult]) -> (Vec<f64>, bool) {
+    let values: Vec<f64> = results
+        .iter()
+        .filter(|r| r.panel == t.panel && (t.only.is_empty() || t.only.contains(&r.label.as_str())))
+        .map(|r| r.get(t.quantity))
+        .collect();
+    let holds = t.relation.holds(&values);
+    (values, holds)
+}
+
+/// A metric of a published specimen case, in its unit; `root` holds the
+/// other cases (for [`Metric::PeakAgainst`]).
+fn metric_value(m: Metric, dir: &Path, root: &Path) -> Option<f64> {
+    let s = summary_of(dir)?;
+    let rows = read_rows(dir);
+    let last = rows.last();
+    let tally = |ty: usize| crate::dem::TALLY_NAMES[ty];
+    Some(match m {
+        Metric::PeakGross => s["peak_stress_pa"].as_f64()? / MPA,
+        Metric::PeakNet => s["peak_stress_net_pa"].as_f64()? / MPA,
+        Metric::StrainAtPeak => s["strain_at_peak"].as_f64()? * 100.0,
+        Metric::BrokenAtEnd => last?.broken as f64,
+        Metric::Over075AtEnd => last?.damaged_over_075 as f64,
+        Metric::Over075AtPeakPct => {
+            let peak_step = s["peak_step"].as_u64()?;
+            let near = rows.iter().min_by_key(|r| r.step.abs_diff(peak_step))?;
+            let capable = s["table10_whole"]["all"]["contacts"].as_f64()?;
+            100.0 * near.damaged_over_075 as f64 / capable
+        }
+        Metric::DamageAtEndPct(ty) => {
+            let r = last?;
+            100.0
+                * match ty {
+                    0 => r.damage_aggregate_aggregate,
+                    1 => r.damage_aggregate_mastic,
+                    2 => r.damage_mastic_mastic,
+                    _ => r.damage_all,
+                }
+        }
+        Metric::NotchZoneDamageAtEndPct => 100.0 * last?.damage_notch_zone,
+        Metric::Table10 { ty, notch, broken } => {
+            let table = if notch {
+                "table10_notch_zone"
+            } else {
+                "table10_whole"
+            };
+            let key = if broken { "broken" } else { "damaged_over_075" };
+            s[table][tally(ty)][key].as_f64()?
+        }
+        Metric::PeakAgainst(other) => {
+            let o = summary_of(&root.join(other))?;
+            let mine = s["peak_stress_pa"].as_f64()?;
+            let theirs = o["peak_stress_pa"].as_f64()?;
+            100.0 * (mine - theirs) / theirs
+        }
+    })
+}
+
+fn metric_name(m: Metric) -> String {
+    let ty = |t: usize| crate::dem::TALLY_NAMES[t].replace('_', "–");
+    match m {
+        Metric::PeakGross => "peak stress, gross section (MPa)".into(),
+        Metric::PeakNet => "peak stress, net section (MPa)".into(),
+        Metric::StrainAtPeak => "strain at the peak (%)".into(),
+        Metric::BrokenAtEnd => "broken contacts at the end".into(),
+        Metric::Over075AtEnd => "contacts with D > 0.75 at the end".into(),
+        Metric::Over075AtPeakPct => "contacts with D > 0.75 at the peak (%)".into(),
+        Metric::DamageAtEndPct(t) => format!("{} damage at the end (%)", ty(t)),
+        Metric::NotchZoneDamageAtEndPct => "notch-zone damage at the end (%)".into(),
+        Metric::Table10 {
+            ty: t,
+            notch,
+            broken,
+        } => format!(
+            "{} contacts {}, {}",
+            ty(t),
+            if broken {
+                "with D = 1"
+            } else {
+                "with D > 0.75"
+            },
+            if notch {
+                "notch zone"
+            } else {
+                "whole specimen"
+            }
+        ),
+        Metric::PeakAgainst(o) => format!("gross peak against {o} (%)"),
+    }
+}
+
+fn shown(v: f64) -> String {
+    if v.fract() == 0.0 && v.abs() >= 10.0 {
+        format!("{v:.0}")
+    } else {
+        format!("{v:.3}")
+    }
+}
+
+/// The paper value, gkdem's, and the difference (with `**` past 10 %).
+fn compare_cells(c: &Compare, v: Option<f64>) -> (String, String, String) {
+    let Some(v) = v else {
+        return (paper_text(c.paper), "—".into(), String::new());
+    };
+    let diff = match c.paper {
+        PaperValue::Number(p) if p != 0.0 => {
+            let d = 100.0 * (v - p) / p;
+            let s = format!("{d:+.1} %");
+            if d.abs() > 10.0 {
+                format!("**{s}**")
+            } else {
+                s
+            }
+        }
+        PaperValue::Range(lo, hi) => {
+            if (lo..=hi).contains(&v) {
+                "inside".into()
+            } else {
+                let d = if v < lo { v - lo } else { v - hi };
+                format!("**{d:+.3} outside**")
+            }
+        }
+        _ => "read from the figure".into(),
+    };
+    (paper_text(c.paper), shown(v), diff)
+}
+
+fn paper_text(p: PaperValue) -> String {
+    match p {
+        PaperValue::Number(x) => shown(x),
+        PaperValue::Range(lo, hi) => format!("{} to {}", shown(lo), shown(hi)),
+        PaperValue::Figure(f) => f.to_string(),
+    }
+}
+
+/// Path of `target` relative to the folder `base` (both under one root).
+fn rel(base: &Path, target: &Path) -> String {
+    let b: Vec<_> = base.components().collect();
+    let t: Vec<_> = target.components().collect();
+    let common = b.iter().zip(&t).take_while(|(x, y)| x == y).count();
+    let mut p = PathBuf::new();
+    for _ in common..b.len() {
+        p.push("..");
+    }
+    for c in &t[common..] {
+        p.push(c);
+    }
+    p.display().to_string()
+}
+
+fn hms(s: f64) -> String {
+    let s = s.max(0.0).round() as u64;
+    if s >= 3600 {
+        format!("{} h {:02} min", s / 3600, (s % 3600) / 60)
+    } else if s >= 60 {
+        format!("{} min {:02} s", s / 60, s % 60)
+    } else {
+        format!("{s} s")
+    }
+}
+
+/// The state of a published case folder (no scene check: the folder is a copy).
+fn published_state(case: &Case, dir: &Path) -> CaseState {
+    match case.kind {
+        Kind::Study(_) => {
+            let results = study_results(dir);
+            if results.is_empty() {
+                CaseState::NotRun
+            } else {
+                CaseState::Finished {
+                    strain: f64::NAN,
+                    reason: format!("{} variants", results.len()),
+                }
+            }
+        }
+        Kind::Specimen(_) => match summary_of(dir) {
+            None if dir.join("stress_strain.csv").is_file() => CaseState::InProgress {
+                strain: last_strain(dir),
+                variants: None,
+                resumable: false,
+            },
+            None => CaseState::NotRun,
+            Some(s) => {
+                let reason = s["end_reason"].as_str().unwrap_or_default().to_string();
+                let strain = s["final_strain"].as_f64().unwrap_or(f64::NAN);
+                if reason.starts_with("interrupted") || reason.starts_with("stopped after") {
+                    CaseState::InProgress {
+                        strain,
+                        variants: None,
+                        resumable: false,
+                    }
+                } else if reason.starts_with("unstable") {
+                    CaseState::Failed(reason)
+                } else {
+                    CaseState::Finished { strain, reason }
+                }
+            }
+        },
+    }
+}
+
+/// Figures drawn from several cases, in the paper's layout: (file stem,
+/// title, panels of (panel title, cases)).
+type Layout = (
+    &'static str,
+    &'static str,
+    &'static [(&'static str, &'static [&'static str])],
+);
+
+const LAYOUTS: &[Layout] = &[
+    (
+        "fig15",
+        "Figure 15: reduced mastic, stress (solid) and damage (dashed)",
+        &[
+            ("(a) GK-Brittle", &["reduced_gk_brittle"]),
+            ("(b) GK-Bilinear", &["reduced_gk_bilinear"]),
+        ],
+    ),
+    (
+        "fig18",
+        "Figure 18: full against reduced mastic",
+        &[
+            ("(a) GK-Brittle", &["reduced_gk_brittle", "full_gk_brittle"]),
+            (
+                "(b) GK-Bilinear",
+                &["reduced_gk_bilinear", "full_gk_bilinear"],
+            ),
+        ],
+    ),
+    (
+        "fig20",
+        "Figure 20: asphalt mixture",
+        &[
+            ("(a) GK-Brittle", &["case1", "case2"]),
+            ("(b) GK-Bilinear", &["case3", "case4"]),
+        ],
+    ),
+    (
+        "fig25",
+        "Figure 25: fine-tuned mixture",
+        &[
+            ("(a) GK-Brittle", &["case1", "case1a"]),
+            ("(b) GK-Bilinear", &["case4", "case4a", "case4b"]),
+        ],
+    ),
+];
+
+/// Draw the layouts whose cases have curves; returns the files drawn.
+fn draw_layouts(root: &Path, img: &Path) -> Result<Vec<(String, PathBuf)>> {
+    let mut drawn = Vec::new();
+    for (stem, title, panels) in LAYOUTS {
+        let mut ps = Vec::new();
+        let mut any = false;
+        for (ptitle, ids) in *panels {
+            let mut curves = Vec::new();
+            for id in *ids {
+                let rows = read_rows(&root.join(id));
+                if rows.is_empty() {
+                    continue;
+                }
+                any = true;
+                curves.push(Curve {
+                    label: id.to_string(),
+                    samples: rows
+                        .iter()
+                        .map(|r| Sample {
+                            time_s: 0.0,
+                            strain: r.strain,
+                            stress_pa: r.stress_gross_pa,
+                            damage: r.damage_all,
+                        })
+                        .collect(),
+                });
+            }
+            ps.push(Panel {
+                title: ptitle.to_string(),
+                curves,
+            });
+        }
+        if any {
+            crate::io::create_dir(img)?;
+            let path = img.join(format!("{stem}.png"));
+            plot::panels(&path, title, &ps, (700, 520))?;
+            drawn.push((title.to_string(), path));
+        }
+    }
+    Ok(drawn)
+}
+
+/// Write the report `report` from the case folders under `root` (a run
+/// folder or a publish folder's `results/`); images go to `report`'s
+/// folder's `img/`.
+pub fn write_report(root: &Path, report: &Path) -> Result<()> {
+    let base = report.parent().unwrap_or(Path::new("."));
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "# The paper's cases reproduced\n\n\
+         Câmara et al., Infrastructures 2024, 9, 118, against gkdem. **This file is written by \
+         `gkdem reproduce`** from the case folders in `{}`; a case's `notes.md` there (the \
+         measured explanation of a difference) is set under its table. Run a case with \
+         `gkdem reproduce CASE` (resumable; `--list` shows where each stands). Differences \
+         beyond 10 % are in bold.\n",
+        rel(base, root)
+    );
+    let _ = writeln!(
+        md,
+        "## Status\n\n| case | figures | status | steps | wall time | contact updates/s | paper's run time |\n|---|---|---|---:|---:|---:|---|"
+    );
+    for c in CASES {
+        let dir = root.join(c.id);
+        let st = published_state(c, &dir);
+        let s = summary_of(&dir);
+        let num = |k: &str| s.as_ref().and_then(|s| s[k].as_f64());
+        let _ = writeln!(
+            md,
+            "| [{}](#{}) {} | {} | {} | {} | {} | {} | {} |",
+            c.id,
+            c.id,
+            c.title,
+            c.figures,
+            st.text(),
+            num("steps").map_or(String::new(), |x| format!("{x:.0}")),
+            num("wall_s").map_or(String::new(), hms),
+            num("contact_updates_per_s").map_or(String::new(), |x| format!("{x:.2e}")),
+            c.paper_run_time.unwrap_or("")
+        );
+    }
+    let layouts = draw_layouts(root, &base.join("img"))?;
+    if !layouts.is_empty() {
+        let _ = writeln!(md, "\n## Figures in the paper's layout\n");
+        for (title, p) in &layouts {
+            let _ = writeln!(md, "![{title}]({})\n", rel(base, p));
+        }
+    }
+    for c in CASES {
+        let dir = root.join(c.id);
+        let st = published_state(c, &dir);
+        if st == CaseState::NotRun {
+            continue;
+        }
+        let _ = writeln!(
+            md,
+            "\n## {}\n\n{} — {} (`scenarios/{}`{}). Status: {}.\n",
+            c.id,
+            c.title,
+            c.figures,
+            c.file,
+            if c.set.is_empty() {
+                String::new()
+            } else {
+                format!(", with `{}`", c.set.join("`, `"))
+            },
+            st.text()
+        );
+        match c.kind {
+            Kind::Study(trends) => {
+                let results = study_results(&dir);
+                let _ = writeln!(
+                    md,
+                    "| panel | quantity | the paper says | gkdem, variant by variant | holds |\n|---|---|---|---|---|"
+                );
+                for t in trends {
+                    let (values, holds) = trend_result(t, &results);
+                    let _ = writeln!(
+                        md,
+                        "| {}{} | {} {} | {} | {} | {} |",
+                        t.panel,
+                        if t.only.is_empty() {
+                            String::new()
+                        } else {
+                            format!(" ({})", t.only.join(", "))
+                        },
+                        t.quantity.name(),
+                        t.relation.text(),
+                        t.paper,
+                        values
+                            .iter()
+                            .map(|v| t.quantity.shown(*v))
+                            .collect::<Vec<_>>()
+                            .join(", "),
+                        if holds { "yes" } else { "**no**" }
+                    );
+                }
+                if dir.join("overlay.png").is_file() {
+                    let _ = writeln!(md, "\n![{}]({})", c.id, rel(base, &dir.join("overlay.png")));
+                }
+            }
+            Kind::Specimen(compares) => {
+                if let Some(s) = summary_of(&dir) {
+                    let by_type = s["contacts_by_type"]
+                        .as_object()
+                        .map(|m| {
+                            m.iter()
+                                .filter(|(_, v)| v.as_u64().unwrap_or(0) > 0)
+                                .map(|(k, v)| format!("{} {}", k.replace('_', "–"), v))
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        })
+                        .unwrap_or_default();
+                    let dt = s["dt_s"].as_f64().unwrap_or(f64::NAN);
+                    let dtc = s["dt_critical_s"].as_f64().unwrap_or(f64::NAN);
+                    let _ = writeln!(
+                        md,
+                        "Settings: {} ({}, {} threads), Δt = {:.3e} s (Δt/Δt_c = {:.3}), mass scaling {}, \
+                         damping α = {}, {} particles; contacts {}. Ended: {}.\n",
+                        s["adapter"].as_str().unwrap_or_default(),
+                        s["precision"].as_str().unwrap_or_default(),
+                        s["threads"].as_u64().unwrap_or(0),
+                        dt,
+                        dt / dtc,
+                        s["mass_scaling"].as_f64().unwrap_or(1.0),
+                        s["damping"].as_f64().unwrap_or(f64::NAN),
+                        s["particles"].as_u64().unwrap_or(0),
+                        by_type,
+                        s["end_reason"].as_str().unwrap_or_default(),
+                    );
+                }
+                let _ = writeln!(
+                    md,
+                    "| | gkdem | paper | difference | source |\n|---|---:|---:|---|---|"
+                );
+                for cmp in compares {
+                    let v = metric_value(cmp.metric, &dir, root);
+                    let (p, g, d) = compare_cells(cmp, v);
+                    let _ = writeln!(
+                        md,
+                        "| {} | {g} | {p} | {d} | {} |",
+                        metric_name(cmp.metric),
+                        cmp.source
+                    );
+                }
+                for (f, what) in [
+                    (
+                        "stress_strain.png",
+                        "stress–strain and damage by contact type",
+                    ),
+                    (
+                        "damage_map.png",
+                        "contacts with D > 0.75 at the peak and at the end",
+                    ),
+                ] {
+                    if dir.join(f).is_file() {
+                        let _ = writeln!(md, "\n![{} — {what}]({})", c.id, rel(base, &dir.join(f)));
+                    }
+                }
+            }
+        }
+        if let Ok(notes) = std::fs::read_to_string(dir.join("notes.md")) {
+            let _ = writeln!(md, "\n{}", notes.trim_end());
+        }
+    }
+    crate::io::write_atomic(report, md.as_bytes())
+}
+
+/// Per-case lines of `--list`: id, figures, state (and the published one).
+pub fn list(opts: &ReproduceOptions) -> Result<Vec<(&'static Case, CaseState, Option<CaseState>)>> {
+    let mut out = Vec::new();
+    for c in CASES {
+        let st = state(c, opts)?;
+        let published = opts
+            .publish
+            .as_ref()
+            .map(|p| published_state(c, &p.join("results").join(c.id)));
+        out.push((c, st, published));
+    }
+    Ok(out)
+}
+
+/// The report's path and the folder its cases are read from.
+pub fn report_paths(opts: &ReproduceOptions) -> (PathBuf, PathBuf) {
+    match &opts.publish {
+        Some(p) => (p.join("results"), p.join("RESULTS.md")),
+        None => (opts.out.clone(), opts.out.join("RESULTS.md")),
+    }
+}
+
+/// Publish (when asked) and rewrite the report.
+pub fn refresh_report(cases: &[&Case], opts: &ReproduceOptions) -> Result<PathBuf> {
+    if let Some(p) = &opts.publish {
+        for c in cases {
+            publish_case(c, opts, p)?;
+        }
+    }
+    let (root, report) = report_paths(opts);
+    crate::io::create_dir(&root)?;
+    write_report(&root, &report)?;
+    Ok(report)
+}
+
+/// Run `cases` in order (each resumed or skipped as its folder says),
+/// refreshing the report after each; stops at the first interrupted case.
+/// Returns the report's path and the failures (case id, error).
+pub fn run(
+    cases: &[&'static Case],
+    opts: &ReproduceOptions,
+    mut progress: impl FnMut(&Case, &str),
+) -> Result<(PathBuf, BTreeMap<&'static str, String>)> {
+    // Refuse up front what would stop half-way: a missing scene, a folder
+    // of another scene, a failed case (without --fresh), one running now.
+    let mut refused = Vec::new();
+    for c in cases {
+        match state(c, opts)? {
+            CaseState::Stale(why) | CaseState::Failed(why) if !opts.fresh => {
+                refused.push(format!("{}: {why}", c.id))
+            }
+            CaseState::Running { pid, .. } => {
+                refused.push(format!("{}: process {pid} is running it now", c.id))
+            }
+            _ => {}
+        }
+    }
+    if !refused.is_empty() {
+        return Err(Error::Usage(format!(
+            "nothing run:\n  {}\n(start a stale or failed case over with `gkdem reproduce CASE --fresh`)",
+            refused.join("\n  ")
+        )));
+    }
+    crate::io::create_dir(&opts.out)?;
+    let mut failures = BTreeMap::new();
+    for c in cases {
+        if matches!(c.kind, Kind::Specimen(_)) {
+            progress(
+                c,
+                "running (Ctrl-C writes a checkpoint; run again to go on)",
+            );
+        }
+        match run_case(c, opts) {
+            Ok(what) => progress(c, what),
+            Err(e @ Error::Interrupted(_)) => {
+                refresh_report(cases, opts)?;
+                return Err(e);
+            }
+            Err(e) => {
+                progress(c, &format!("failed: {e}"));
+                failures.insert(c.id, e.to_string());
+            }
+        }
+        refresh_report(&[c], opts)?;
+        if run::signal::interrupted() {
+            return Err(Error::Interrupted(format!(
+                "interrupted after case {}; run `gkdem reproduce` again to go on",
+                c.id
+            )));
+        }
+    }
+    let report = refresh_report(&[], opts)?;
+    Ok((report, failures))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn curve(points: &[(f64, f64)]) -> Vec<Sample> {
+        points
+            .iter()
+            .map(|&(strain, stress_pa)| Sample {
+                time_s: 0.0,
+                strain,
+                stress_pa,
+                damage: 0.0,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn relations_judge_sequences() {
+        assert!(Relation::Rises.holds(&[1.0, 2.0, 3.0]));
+        assert!(!Relation::Rises.holds(&[1.0, 3.0, 2.0]));
+        assert!(Relation::Falls.holds(&[3.0, 2.0]));
+        assert!(Relation::SameAsFirst(0.1).holds(&[1.0, 1.05, 0.95]));
+        assert!(!Relation::SameAsFirst(0.1).holds(&[1.0, 1.2]));
+        assert!(Relation::NotAboveFirst.holds(&[2.0, 1.0, 2.0]));
+        assert!(!Relation::NotAboveFirst.holds(&[2.0, 2.1]));
+        assert!(Relation::Equals(&[1e6, 2e6]).holds(&[1.0000005e6, 1.9999e6]));
+        assert!(!Relation::Equals(&[1e6, 2e6]).holds(&[1e6]));
+        assert!(Relation::Below(2e6).holds(&[1.9e6]));
+        assert!(!Relation::Below(2e6).holds(&[2e6]));
+        assert!(!Relation::Rises.holds(&[]), "no variants is not a trend");
+        assert!(!Relation::Rises.holds(&[1.0, f64::NAN]));
+    }
+
+    #[test]
+    fn softening_runs_from_the_peak_to_half_of_it() {
+        let c = curve(&[(0.0, 0.0), (1.0, 10.0), (2.0, 8.0), (3.0, 4.0), (4.0, 0.0)]);
+        assert_eq!(softening_strain(&c), 2.0);
+        // Never below half: to the end.
+        let c = curve(&[(0.0, 0.0), (1.0, 10.0), (5.0, 6.0)]);
+        assert_eq!(softening_strain(&c), 4.0);
+    }
+
+    #[test]
+    fn selection_by_id_group_and_all() {
+        let ids = |v: Vec<&Case>| v.iter().map(|c| c.id).collect::<Vec<_>>();
+        assert_eq!(ids(select(&["fig07".into()]).unwrap()), ["fig07"]);
+        let tp = ids(select(&["two_particle".into()]).unwrap());
+        assert_eq!(tp.len(), 7);
+        // Each once, registry order.
+        let both = ids(select(&["fig07".into(), "two_particle".into()]).unwrap());
+        assert_eq!(both, tp);
+        assert_eq!(select(&["all".into()]).unwrap().len(), CASES.len());
+        let e = select(&["fig99".into()]).unwrap_err();
+        assert_eq!(e.exit_code(), 2);
+        assert!(e.to_string().contains("fig99") && e.to_string().contains("reduced_gk_brittle"));
+    }
+
+    #[test]
+    fn case_ids_are_unique_and_folder_safe() {
+        let mut ids: Vec<&str> = CASES.iter().map(|c| c.id).collect();
+        ids.sort();
+        ids.dedup();
+        assert_eq!(ids.len(), CASES.len());
+        for c in CASES {
+            assert!(c
+                .id
+                .chars()
+                .all(|ch| ch.is_ascii_lowercase() || ch.is_ascii_digit() || ch == '_'));
+            // A group name never shadows a case id.
+            assert!(!CASES.iter().any(|o| o.id == c.group), "{}", c.group);
+        }
+    }
+
+    #[test]
+    fn containment_allows_filled_defaults_only() {
+        let want: toml::Value = toml::from_str("a = 1\n[b]\nc = \"x\"\n").unwrap();
+        let more: toml::Value = toml::from_str("a = 1\nz = 2\n[b]\nc = \"x\"\nd = 3\n").unwrap();
+        let other: toml::Value = toml::from_str("a = 2\n[b]\nc = \"x\"\n").unwrap();
+        assert!(contained(&want, &more));
+        assert!(!contained(&want, &other));
+        assert!(!contained(&more, &want));
+    }
+
+    #[test]
+    fn relative_paths_between_report_and_images() {
+        assert_eq!(
+            rel(Path::new("docs"), Path::new("docs/results/x/a.png")),
+            "results/x/a.png"
+        );
+        assert_eq!(
+            rel(Path::new("out/r"), Path::new("out/img/a.png")),
+            "../img/a.png"
+        );
+    }
+}

@@ -225,6 +225,16 @@ const MPA: f64 = 1e6;
 /// fallen to 80 % of the peak): enough for the peak and the strain at it.
 const TO_THE_PEAK: &str = "time.stop_below_peak_fraction=0.8";
 
+/// The scatter groups: (group, the case at the paper's settings that seed 1
+/// is checked against). Their runs use 4Δt with 16× mass (Δt/Δt_c as at the
+/// paper's Δt) so five seeds fit in a session; seed 1 against the paper
+/// settings' run measures what that costs.
+pub const SCATTER: &[(&str, &str)] = &[
+    ("scatter_brittle", "reduced_gk_brittle"),
+    ("scatter_bilinear", "reduced_gk_bilinear"),
+    ("scatter_case4", "case4"),
+];
+
 const MASTIC_BRITTLE: &[Compare] = &[
     Compare {
         metric: Metric::PeakGross,
@@ -422,7 +432,8 @@ const PEAK_ONLY: &[Compare] = &[
 const BRITTLE_STRENGTHS: &[f64] = &[1.0 * MPA, 1.5 * MPA, 2.0 * MPA];
 const COMBINED_STRENGTHS: &[f64] = &[2.0 * MPA, 3.0 * MPA, 4.0 * MPA];
 
-/// Every case, in the order `gkdem reproduce` runs them (cheap first).
+/// Every case, in the order `gkdem reproduce` runs them: the cheap ones
+/// first, each scatter group after its case, the full mastic (the longest) last.
 pub const CASES: &[Case] = &[
     Case {
         id: "fig06",
@@ -653,16 +664,6 @@ pub const CASES: &[Case] = &[
         kind: Kind::Specimen(MASTIC_BRITTLE),
     },
     Case {
-        id: "reduced_gk_bilinear",
-        group: "mastic",
-        title: "reduced mastic, GK-Bilinear",
-        figures: "Figs. 15b, 16d–f",
-        file: "paper/mastic/reduced_gk_bilinear.toml",
-        set: &[],
-        paper_run_time: Some("≈ 8 days"),
-        kind: Kind::Specimen(MASTIC_BILINEAR),
-    },
-    Case {
         id: "reduced_gk_brittle_sphere_area",
         group: "area",
         title: "reduced mastic, GK-Brittle, A_c = sphere cross-section, to the peak",
@@ -676,24 +677,164 @@ pub const CASES: &[Case] = &[
         kind: Kind::Specimen(PEAK_ONLY),
     },
     Case {
-        id: "full_gk_brittle",
-        group: "mastic_full",
-        title: "full mastic, GK-Brittle",
-        figures: "Fig. 18a, 19",
-        file: "paper/mastic/full_gk_brittle.toml",
-        set: &[],
+        id: "scatter_brittle_seed1",
+        group: "scatter_brittle",
+        title: "reduced mastic GK-Brittle, packing seed 1, to the peak (4Δt, mass × 16)",
+        figures: "scatter (beyond the paper)",
+        file: "paper/mastic/reduced_gk_brittle.toml",
+        set: &[
+            "specimen.seed=1",
+            "time.dt=\"1.508e-6 s\"",
+            "time.mass_scaling=16",
+            TO_THE_PEAK,
+        ],
         paper_run_time: None,
-        kind: Kind::Specimen(FULL_BRITTLE),
+        kind: Kind::Specimen(PEAK_ONLY),
     },
     Case {
-        id: "full_gk_bilinear",
-        group: "mastic_full",
-        title: "full mastic, GK-Bilinear",
-        figures: "Fig. 18b, 19",
-        file: "paper/mastic/full_gk_bilinear.toml",
-        set: &[],
+        id: "scatter_brittle_seed2",
+        group: "scatter_brittle",
+        title: "reduced mastic GK-Brittle, packing seed 2, to the peak (4Δt, mass × 16)",
+        figures: "scatter (beyond the paper)",
+        file: "paper/mastic/reduced_gk_brittle.toml",
+        set: &[
+            "specimen.seed=2",
+            "time.dt=\"1.508e-6 s\"",
+            "time.mass_scaling=16",
+            TO_THE_PEAK,
+        ],
         paper_run_time: None,
-        kind: Kind::Specimen(FULL_BILINEAR),
+        kind: Kind::Specimen(PEAK_ONLY),
+    },
+    Case {
+        id: "scatter_brittle_seed3",
+        group: "scatter_brittle",
+        title: "reduced mastic GK-Brittle, packing seed 3, to the peak (4Δt, mass × 16)",
+        figures: "scatter (beyond the paper)",
+        file: "paper/mastic/reduced_gk_brittle.toml",
+        set: &[
+            "specimen.seed=3",
+            "time.dt=\"1.508e-6 s\"",
+            "time.mass_scaling=16",
+            TO_THE_PEAK,
+        ],
+        paper_run_time: None,
+        kind: Kind::Specimen(PEAK_ONLY),
+    },
+    Case {
+        id: "scatter_brittle_seed4",
+        group: "scatter_brittle",
+        title: "reduced mastic GK-Brittle, packing seed 4, to the peak (4Δt, mass × 16)",
+        figures: "scatter (beyond the paper)",
+        file: "paper/mastic/reduced_gk_brittle.toml",
+        set: &[
+            "specimen.seed=4",
+            "time.dt=\"1.508e-6 s\"",
+            "time.mass_scaling=16",
+            TO_THE_PEAK,
+        ],
+        paper_run_time: None,
+        kind: Kind::Specimen(PEAK_ONLY),
+    },
+    Case {
+        id: "scatter_brittle_seed5",
+        group: "scatter_brittle",
+        title: "reduced mastic GK-Brittle, packing seed 5, to the peak (4Δt, mass × 16)",
+        figures: "scatter (beyond the paper)",
+        file: "paper/mastic/reduced_gk_brittle.toml",
+        set: &[
+            "specimen.seed=5",
+            "time.dt=\"1.508e-6 s\"",
+            "time.mass_scaling=16",
+            TO_THE_PEAK,
+        ],
+        paper_run_time: None,
+        kind: Kind::Specimen(PEAK_ONLY),
+    },
+    Case {
+        id: "reduced_gk_bilinear",
+        group: "mastic",
+        title: "reduced mastic, GK-Bilinear",
+        figures: "Figs. 15b, 16d–f",
+        file: "paper/mastic/reduced_gk_bilinear.toml",
+        set: &[],
+        paper_run_time: Some("≈ 8 days"),
+        kind: Kind::Specimen(MASTIC_BILINEAR),
+    },
+    Case {
+        id: "scatter_bilinear_seed1",
+        group: "scatter_bilinear",
+        title: "reduced mastic GK-Bilinear, packing seed 1, to the peak (4Δt, mass × 16)",
+        figures: "scatter (beyond the paper)",
+        file: "paper/mastic/reduced_gk_bilinear.toml",
+        set: &[
+            "specimen.seed=1",
+            "time.dt=\"1.508e-6 s\"",
+            "time.mass_scaling=16",
+            TO_THE_PEAK,
+        ],
+        paper_run_time: None,
+        kind: Kind::Specimen(PEAK_ONLY),
+    },
+    Case {
+        id: "scatter_bilinear_seed2",
+        group: "scatter_bilinear",
+        title: "reduced mastic GK-Bilinear, packing seed 2, to the peak (4Δt, mass × 16)",
+        figures: "scatter (beyond the paper)",
+        file: "paper/mastic/reduced_gk_bilinear.toml",
+        set: &[
+            "specimen.seed=2",
+            "time.dt=\"1.508e-6 s\"",
+            "time.mass_scaling=16",
+            TO_THE_PEAK,
+        ],
+        paper_run_time: None,
+        kind: Kind::Specimen(PEAK_ONLY),
+    },
+    Case {
+        id: "scatter_bilinear_seed3",
+        group: "scatter_bilinear",
+        title: "reduced mastic GK-Bilinear, packing seed 3, to the peak (4Δt, mass × 16)",
+        figures: "scatter (beyond the paper)",
+        file: "paper/mastic/reduced_gk_bilinear.toml",
+        set: &[
+            "specimen.seed=3",
+            "time.dt=\"1.508e-6 s\"",
+            "time.mass_scaling=16",
+            TO_THE_PEAK,
+        ],
+        paper_run_time: None,
+        kind: Kind::Specimen(PEAK_ONLY),
+    },
+    Case {
+        id: "scatter_bilinear_seed4",
+        group: "scatter_bilinear",
+        title: "reduced mastic GK-Bilinear, packing seed 4, to the peak (4Δt, mass × 16)",
+        figures: "scatter (beyond the paper)",
+        file: "paper/mastic/reduced_gk_bilinear.toml",
+        set: &[
+            "specimen.seed=4",
+            "time.dt=\"1.508e-6 s\"",
+            "time.mass_scaling=16",
+            TO_THE_PEAK,
+        ],
+        paper_run_time: None,
+        kind: Kind::Specimen(PEAK_ONLY),
+    },
+    Case {
+        id: "scatter_bilinear_seed5",
+        group: "scatter_bilinear",
+        title: "reduced mastic GK-Bilinear, packing seed 5, to the peak (4Δt, mass × 16)",
+        figures: "scatter (beyond the paper)",
+        file: "paper/mastic/reduced_gk_bilinear.toml",
+        set: &[
+            "specimen.seed=5",
+            "time.dt=\"1.508e-6 s\"",
+            "time.mass_scaling=16",
+            TO_THE_PEAK,
+        ],
+        paper_run_time: None,
+        kind: Kind::Specimen(PEAK_ONLY),
     },
     Case {
         id: "case1",
@@ -704,6 +845,19 @@ pub const CASES: &[Case] = &[
         set: &[],
         paper_run_time: None,
         kind: Kind::Specimen(CASE1),
+    },
+    Case {
+        id: "case1_sphere_area",
+        group: "area",
+        title: "mixture Case 1, A_c = sphere cross-section, to the peak",
+        figures: "eqs. 19–20 against §5.2.1",
+        file: "paper/mixture/case1_gk_brittle_brm.toml",
+        set: &[
+            "specimen.contact_area=\"sphere_cross_section\"",
+            TO_THE_PEAK,
+        ],
+        paper_run_time: None,
+        kind: Kind::Specimen(PEAK_ONLY),
     },
     Case {
         id: "case2",
@@ -736,6 +890,81 @@ pub const CASES: &[Case] = &[
         kind: Kind::Specimen(CASE4),
     },
     Case {
+        id: "scatter_case4_seed1",
+        group: "scatter_case4",
+        title: "mixture Case 4, packing seed 1, to the peak (4Δt, mass × 16)",
+        figures: "scatter (beyond the paper)",
+        file: "paper/mixture/case4_gk_bilinear_bsm.toml",
+        set: &[
+            "specimen.seed=1",
+            "time.dt=\"7.92e-7 s\"",
+            "time.mass_scaling=16",
+            TO_THE_PEAK,
+        ],
+        paper_run_time: None,
+        kind: Kind::Specimen(PEAK_ONLY),
+    },
+    Case {
+        id: "scatter_case4_seed2",
+        group: "scatter_case4",
+        title: "mixture Case 4, packing seed 2, to the peak (4Δt, mass × 16)",
+        figures: "scatter (beyond the paper)",
+        file: "paper/mixture/case4_gk_bilinear_bsm.toml",
+        set: &[
+            "specimen.seed=2",
+            "time.dt=\"7.92e-7 s\"",
+            "time.mass_scaling=16",
+            TO_THE_PEAK,
+        ],
+        paper_run_time: None,
+        kind: Kind::Specimen(PEAK_ONLY),
+    },
+    Case {
+        id: "scatter_case4_seed3",
+        group: "scatter_case4",
+        title: "mixture Case 4, packing seed 3, to the peak (4Δt, mass × 16)",
+        figures: "scatter (beyond the paper)",
+        file: "paper/mixture/case4_gk_bilinear_bsm.toml",
+        set: &[
+            "specimen.seed=3",
+            "time.dt=\"7.92e-7 s\"",
+            "time.mass_scaling=16",
+            TO_THE_PEAK,
+        ],
+        paper_run_time: None,
+        kind: Kind::Specimen(PEAK_ONLY),
+    },
+    Case {
+        id: "scatter_case4_seed4",
+        group: "scatter_case4",
+        title: "mixture Case 4, packing seed 4, to the peak (4Δt, mass × 16)",
+        figures: "scatter (beyond the paper)",
+        file: "paper/mixture/case4_gk_bilinear_bsm.toml",
+        set: &[
+            "specimen.seed=4",
+            "time.dt=\"7.92e-7 s\"",
+            "time.mass_scaling=16",
+            TO_THE_PEAK,
+        ],
+        paper_run_time: None,
+        kind: Kind::Specimen(PEAK_ONLY),
+    },
+    Case {
+        id: "scatter_case4_seed5",
+        group: "scatter_case4",
+        title: "mixture Case 4, packing seed 5, to the peak (4Δt, mass × 16)",
+        figures: "scatter (beyond the paper)",
+        file: "paper/mixture/case4_gk_bilinear_bsm.toml",
+        set: &[
+            "specimen.seed=5",
+            "time.dt=\"7.92e-7 s\"",
+            "time.mass_scaling=16",
+            TO_THE_PEAK,
+        ],
+        paper_run_time: None,
+        kind: Kind::Specimen(PEAK_ONLY),
+    },
+    Case {
         id: "case1a",
         group: "fine_tuned",
         title: "mixture Case 1a (fine-tuned Case 1)",
@@ -766,17 +995,24 @@ pub const CASES: &[Case] = &[
         kind: Kind::Specimen(EXPERIMENT),
     },
     Case {
-        id: "case1_sphere_area",
-        group: "area",
-        title: "mixture Case 1, A_c = sphere cross-section, to the peak",
-        figures: "eqs. 19–20 against §5.2.1",
-        file: "paper/mixture/case1_gk_brittle_brm.toml",
-        set: &[
-            "specimen.contact_area=\"sphere_cross_section\"",
-            TO_THE_PEAK,
-        ],
+        id: "full_gk_brittle",
+        group: "mastic_full",
+        title: "full mastic, GK-Brittle",
+        figures: "Fig. 18a, 19",
+        file: "paper/mastic/full_gk_brittle.toml",
+        set: &[],
         paper_run_time: None,
-        kind: Kind::Specimen(PEAK_ONLY),
+        kind: Kind::Specimen(FULL_BRITTLE),
+    },
+    Case {
+        id: "full_gk_bilinear",
+        group: "mastic_full",
+        title: "full mastic, GK-Bilinear",
+        figures: "Fig. 18b, 19",
+        file: "paper/mastic/full_gk_bilinear.toml",
+        set: &[],
+        paper_run_time: None,
+        kind: Kind::Specimen(FULL_BILINEAR),
     },
 ];
 
@@ -1618,10 +1854,11 @@ pub fn write_report(root: &Path, report: &Path) -> Result<()> {
             let _ = writeln!(md, "![{title}]({})\n", rel(base, p));
         }
     }
+    scatter_section(&mut md, root);
     for c in CASES {
         let dir = root.join(c.id);
         let st = published_state(c, &dir);
-        if st == CaseState::NotRun {
+        if st == CaseState::NotRun || c.group.starts_with("scatter") {
             continue;
         }
         let _ = writeln!(
@@ -1736,6 +1973,86 @@ pub fn write_report(root: &Path, report: &Path) -> Result<()> {
         }
     }
     crate::io::write_atomic(report, md.as_bytes())
+}
+
+/// Mean and sample standard deviation.
+fn mean_sd(x: &[f64]) -> (f64, f64) {
+    let n = x.len() as f64;
+    let mean = x.iter().sum::<f64>() / n;
+    let var = if x.len() > 1 {
+        x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)
+    } else {
+        f64::NAN
+    };
+    (mean, var.sqrt())
+}
+
+/// The packing-scatter table: mean ± standard deviation over the seeds
+/// run, and seed 1 at the faster setting against the paper-settings run.
+fn scatter_section(md: &mut String, root: &Path) {
+    let mut lines = Vec::new();
+    for (group, reference) in SCATTER {
+        let dirs: Vec<PathBuf> = CASES
+            .iter()
+            .filter(|c| c.group == *group)
+            .map(|c| root.join(c.id))
+            .filter(|d| matches!(summary_of(d), Some(ref s) if s["end_reason"].as_str().is_some_and(|r| !r.starts_with("interrupted") && !r.starts_with("unstable"))))
+            .collect();
+        if dirs.is_empty() {
+            continue;
+        }
+        let get = |m: Metric| -> Vec<f64> {
+            dirs.iter()
+                .filter_map(|d| metric_value(m, d, root))
+                .collect()
+        };
+        let cell = |v: Vec<f64>| {
+            let (m, sd) = mean_sd(&v);
+            format!("{m:.3} ± {sd:.3}")
+        };
+        let check = match (
+            summary_of(&root.join(format!("{group}_seed1"))),
+            summary_of(&root.join(reference)),
+        ) {
+            (Some(fast), Some(paper)) => {
+                let rel = |k: &str| {
+                    let (f, p) = (
+                        fast[k].as_f64().unwrap_or(f64::NAN),
+                        paper[k].as_f64().unwrap_or(f64::NAN),
+                    );
+                    100.0 * (f - p) / p
+                };
+                format!(
+                    "peak {:+.2} %, strain at peak {:+.2} %",
+                    rel("peak_stress_pa"),
+                    rel("strain_at_peak")
+                )
+            }
+            _ => format!("not yet ({reference} at the paper's settings not published)"),
+        };
+        lines.push(format!(
+            "| {group} | {} | {} | {} | {} | {check} |",
+            dirs.len(),
+            cell(get(Metric::PeakGross)),
+            cell(get(Metric::PeakNet)),
+            cell(get(Metric::StrainAtPeak)),
+        ));
+    }
+    if lines.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        md,
+        "\n## Scatter over packings\n\n\
+         The paper used one packing per specimen. These runs repeat a case on other packing \
+         seeds, to the peak, at 4Δt with 16× mass (the same Δt/Δt_c); the last column is \
+         what that faster setting costs, seed 1 against the run at the paper's settings.\n\n\
+         | group | seeds | peak, gross (MPa) | peak, net (MPa) | strain at peak (%) | seed 1, 4Δt against Δt |\n\
+         |---|---:|---:|---:|---:|---|"
+    );
+    for l in lines {
+        let _ = writeln!(md, "{l}");
+    }
 }
 
 /// Per-case lines of `--list`: id, figures, state (and the published one).

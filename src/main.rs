@@ -81,7 +81,8 @@ struct ReproduceArgs {
     /// Only publish what the run folders hold and rewrite the report.
     #[arg(long)]
     pub report_only: bool,
-    /// Start stale or failed cases over (their run folders are deleted).
+    /// Start the chosen cases over from step 0, finished ones too (their run
+    /// folders are deleted first); needed for a stale or failed case.
     #[arg(long)]
     pub fresh: bool,
     /// Backend of every run.

@@ -102,13 +102,17 @@ impl Book {
         self.samples.push(s);
     }
 
-    /// Whether the post-peak stop holds at the last sample.
+    /// Whether the post-peak stop holds at the last sample: the stress is
+    /// below `frac` of the peak past the peak, and the specimen is damaged
+    /// (a drop before any contact is damaged is the elastic start-up
+    /// oscillation, which a heavy mass scaling makes deep, not a post-peak).
     pub fn post_peak_stop_holds(&self, frac: f64) -> bool {
         self.samples.last().is_some_and(|s| {
             frac > 0.0
                 && self.peak_gross > 0.0
                 && s.stress_gross_pa < frac * self.peak_gross
                 && s.strain > POST_PEAK_STRAIN_FACTOR * self.strain_at_peak
+                && s.damage[dem::DAMAGE_ALL] > 0.0
         })
     }
 
@@ -143,5 +147,47 @@ fn take_sample(m: &Model, state: &State, f: WallForces) -> SpecimenSample {
         broken: d.whole[all].broken,
         kinetic_energy_j: dem::kinetic_energy(m, state),
         wall_work_j: state.wall_work,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(strain: f64, stress: f64, damage: f64) -> SpecimenSample {
+        SpecimenSample {
+            step: 0,
+            time_s: 0.0,
+            strain,
+            stress_gross_pa: stress,
+            stress_net_pa: stress,
+            stress_bottom_pa: stress,
+            damage: [0.0, 0.0, damage, damage],
+            damage_notch_zone: damage,
+            damaged_over_075: 0,
+            broken: 0,
+            kinetic_energy_j: 0.0,
+            wall_work_j: 0.0,
+        }
+    }
+
+    #[test]
+    fn the_post_peak_stop_needs_the_drop_past_the_peak_and_damage() {
+        let mut b = Book::new();
+        b.peak_gross = 1.0e6;
+        b.strain_at_peak = 1e-5;
+        // A start-up oscillation: deep below the peak, nothing damaged.
+        b.samples.push(sample(1e-4, 0.1e6, 0.0));
+        assert!(!b.post_peak_stop_holds(0.8));
+        // The same drop with damage is a post-peak.
+        b.samples.push(sample(1e-4, 0.1e6, 0.01));
+        assert!(b.post_peak_stop_holds(0.8));
+        assert!(!b.post_peak_stop_holds(0.0), "0 turns the stop off");
+        // Too close to the peak's strain (a transient at the peak).
+        b.samples.push(sample(1.1e-5, 0.1e6, 0.01));
+        assert!(!b.post_peak_stop_holds(0.8));
+        // Above the fraction.
+        b.samples.push(sample(1e-4, 0.9e6, 0.01));
+        assert!(!b.post_peak_stop_holds(0.8));
     }
 }

@@ -339,7 +339,9 @@ impl Loop<'_> {
         let tracked = book.track(st.model(), first, &forces, frac, self.stress_limit);
         let last_forces = forces.last().copied();
         self.forces = forces;
-        let post_peak = match tracked {
+        // A step past the peak below the fraction makes a sample; the stop
+        // holds if that sample says so too (it also needs damage).
+        let post_peak_candidate = match tracked {
             Ok(p) => p,
             Err(msg) => return Ok(Some(End::Unstable(self.name_the_blow_up(st, msg)?))),
         };
@@ -349,7 +351,7 @@ impl Loop<'_> {
             .opts
             .stop_after
             .is_some_and(|k| n + 1 - self.start_step >= k);
-        if Self::event(n, self.plan.sample_every) || at_end || post_peak || stop_here {
+        if Self::event(n, self.plan.sample_every) || at_end || post_peak_candidate || stop_here {
             let (m, state) = st.parts()?;
             book.sample(m, state, f);
             if let Some(s) = book.samples.last() {
@@ -357,6 +359,7 @@ impl Loop<'_> {
                     .status(s.strain, s.stress_gross_pa, s.damage[dem::DAMAGE_ALL]);
             }
         }
+        let post_peak = post_peak_candidate && book.post_peak_stop_holds(frac);
         if Self::event(n, self.plan.snapshot_every) || at_end || post_peak {
             let (m, state) = st.parts()?;
             self.out.snapshot(m, state, n)?;

@@ -762,6 +762,16 @@ pub const CASES: &[Case] = &[
         kind: Kind::Specimen(MASTIC_BILINEAR),
     },
     Case {
+        id: "reduced_gk_bilinear_fast",
+        group: "mastic",
+        title: "reduced mastic, GK-Bilinear, at 4Δt with 16× mass (until the paper-settings run is done)",
+        figures: "Figs. 15b, 16d–f",
+        file: "paper/mastic/reduced_gk_bilinear.toml",
+        set: &["time.dt=\"1.508e-6 s\"", "time.mass_scaling=16"],
+        paper_run_time: Some("≈ 8 days"),
+        kind: Kind::Specimen(MASTIC_BILINEAR),
+    },
+    Case {
         id: "scatter_bilinear_seed1",
         group: "scatter_bilinear",
         title: "reduced mastic GK-Bilinear, packing seed 1, to the peak (4Δt, mass × 16)",
@@ -1134,7 +1144,8 @@ pub struct ReproduceOptions {
     pub precision: crate::gpu::Precision,
     /// Checkpoint interval of specimen runs, steps.
     pub checkpoint_every: u64,
-    /// Start stale or failed cases over (their folders are cleared).
+    /// Start the chosen cases over, whatever their state (their run
+    /// folders are deleted first); without it a stale or failed case is refused.
     pub fresh: bool,
     /// No progress bars.
     pub quiet: bool,
@@ -1299,6 +1310,8 @@ pub fn run_case(case: &Case, opts: &ReproduceOptions) -> Result<&'static str> {
         Loaded::Specimen(sc) => specimen_state(&dir, sc),
     };
     let restart = match &st {
+        CaseState::NotRun => false,
+        _ if opts.fresh && !matches!(st, CaseState::Running { .. }) => true,
         CaseState::Finished { .. } => return Ok("finished before: skipped"),
         CaseState::Running { pid, .. } => {
             return Err(Error::Usage(format!(
@@ -1313,7 +1326,6 @@ pub fn run_case(case: &Case, opts: &ReproduceOptions) -> Result<&'static str> {
                 case.id, case.id
             )))
         }
-        CaseState::Stale(_) | CaseState::Failed(_) => true,
         _ => false,
     };
     if restart {
@@ -1734,7 +1746,10 @@ const LAYOUTS: &[Layout] = &[
         "Figure 15: reduced mastic, stress (solid) and damage (dashed)",
         &[
             ("(a) GK-Brittle", &["reduced_gk_brittle"]),
-            ("(b) GK-Bilinear", &["reduced_gk_bilinear"]),
+            (
+                "(b) GK-Bilinear",
+                &["reduced_gk_bilinear", "reduced_gk_bilinear_fast"],
+            ),
         ],
     ),
     (

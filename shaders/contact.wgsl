@@ -2,7 +2,10 @@
 // separation plus the displacements, increments from the relative velocity
 // at the contact point (SPEC §2), the shear history rotated into the new
 // plane, the contact law, and the force on i (and its moment arms) stored
-// for the gather. CPU mirror: dem::cpu::contact_kernel.
+// for the gather. CPU mirror: dem::cpu::contact_kernel. Its workgroup 0
+// also sums the previous step's wall forces and advances the clock
+// (common/wall_sum.wgsl), so a step is two dispatches: this and the
+// particle pass.
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> laws: array<LawRow>;
@@ -19,9 +22,21 @@
 @group(0) @binding(12) var<storage, read_write> shear_displacement: array<vec4<real>>;
 @group(0) @binding(13) var<storage, read_write> contact_force: array<vec4<real>>;
 @group(0) @binding(14) var<storage, read_write> contact_moment: array<vec4<real>>;
+@group(0) @binding(15) var<storage, read_write> clock: array<u32>;
+@group(0) @binding(16) var<storage, read> top: array<u32>;
+@group(0) @binding(17) var<storage, read> bottom: array<u32>;
+@group(0) @binding(18) var<storage, read> wall_part: array<vec2<real>>;
+@group(0) @binding(19) var<storage, read_write> wall_force_ring: array<vec2<real>>;
 
 @compute @workgroup_size(WG)
-fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
+fn main(
+    @builtin(global_invocation_id) gid: vec3<u32>,
+    @builtin(local_invocation_id) lid: vec3<u32>,
+    @builtin(workgroup_id) wid: vec3<u32>,
+) {
+    if (wid.x == 0u) {
+        wall_sum(lid.x, true);
+    }
     let c = gid.x;
     if (c >= params.n_contacts) {
         return;

@@ -1,6 +1,8 @@
 // The particle pass: one invocation per particle. The sum of its contact
 // forces in CSR order (deterministic), the glued wall springs, Cundall's
 // local damping, then leapfrog: v += F/m·Δt, u += v·Δt (and ω likewise).
+// The wall particles also leave their spring forces in `wall_part` for the
+// next contact pass's wall sum (common/wall_sum.wgsl).
 // CPU mirror: dem::cpu::particle_kernel.
 
 @group(0) @binding(0) var<uniform> params: Params;
@@ -13,6 +15,7 @@
 @group(0) @binding(7) var<storage, read_write> displacement: array<vec4<real>>;
 @group(0) @binding(8) var<storage, read_write> velocity: array<vec4<real>>;
 @group(0) @binding(9) var<storage, read_write> angular_velocity: array<vec4<real>>;
+@group(0) @binding(10) var<storage, read_write> wall_part: array<vec2<real>>;
 
 const SIDE_J: u32 = 0x80000000u;
 
@@ -54,7 +57,13 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let dt = params.dt;
     let wall = params.velocity * real(clock[0]) * dt;
     var u = displacement[p].xyz;
-    f.z += -b.z * u.z + b.w * (wall - u.z);
+    // The plates' pull at the step's start: the load cell's terms.
+    let wall_top = b.w * (wall - u.z);
+    let wall_bottom = b.z * u.z;
+    f.z += -wall_bottom + wall_top;
+    if (b.z != 0.0 || b.w != 0.0) {
+        wall_part[p] = vec2<real>(wall_top, wall_bottom);
+    }
     var v = velocity[p].xyz;
     let alpha = params.damping;
     if (DAMPING) {

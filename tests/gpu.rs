@@ -544,7 +544,7 @@ fn small_mixture_with_three_laws_matches_the_cpu() {
 /// The traffic model behind `gkdem bench --backend gpu`'s
 /// `bytes_per_contact_step`: at least every per-contact stream the contact
 /// pass reads and writes (a floor computed here by hand from the layout),
-/// f64 close to twice f32, and the four dispatches of today's step.
+/// f64 close to twice f32, and the two dispatches of a step.
 #[test]
 fn bytes_per_contact_step_follow_the_bound_buffers() {
     let model = small_model_of("gk_bilinear", &[]);
@@ -568,7 +568,7 @@ fn bytes_per_contact_step_follow_the_bound_buffers() {
         let floor = words * p.size() as f64;
         assert!(b > floor, "{p:?}: {b} B under the floor {floor} B");
         assert!(b < 4.0 * floor, "{p:?}: {b} B implausibly above {floor} B");
-        assert_eq!(s.dispatches_per_step(), 4);
+        assert_eq!(s.dispatches_per_step(), 2);
         per.push(b);
     }
     let ratio = per[1] / per[0];
@@ -576,5 +576,59 @@ fn bytes_per_contact_step_follow_the_bound_buffers() {
     eprintln!(
         "bytes per contact-step: f32 {:.0}, f64 {:.0}",
         per[0], per[1]
+    );
+}
+
+/// The wall forces of a step are summed by the next step's contact pass,
+/// or by the wall pass after a submit's last step: the same forces and
+/// state whatever the submits' lengths, and the CPU's forces to f32
+/// rounding.
+#[test]
+fn wall_forces_do_not_depend_on_where_the_submits_end() {
+    // Undamped and slow, as the cross-check above: damping's sign(v) would
+    // amplify rounding differences to O(F).
+    let model = small_model(&["loading.velocity=\"0.05 m/s\"", "dynamics.damping=0.0"]);
+    let start = gkdem::dem::CpuStepper::new(model.clone()).into_state();
+    let Some(g) = open(Precision::F32) else {
+        return;
+    };
+    let mut whole =
+        gkdem::gpu::GpuStepper::new(&g, model.clone(), &start, Precision::F32).expect("upload");
+    let mut split =
+        gkdem::gpu::GpuStepper::new(&g, model.clone(), &start, Precision::F32).expect("upload");
+    let a = whole.advance(300).expect("steps");
+    let mut b = Vec::new();
+    for k in [1, 7, 1, 291] {
+        b.extend(split.advance(k).expect("steps"));
+    }
+    assert_eq!(a.len(), 300);
+    for (s, (x, y)) in a.iter().zip(&b).enumerate() {
+        assert_eq!((x.top, x.bottom), (y.top, y.bottom), "step {s}");
+    }
+    let (sw, ss) = (
+        whole.read_state().expect("read"),
+        split.read_state().expect("read"),
+    );
+    assert_eq!(sw.x, ss.x);
+    // Against the CPU reference: the load cell of every step.
+    let mut cpu = gkdem::dem::CpuStepper::new(model.clone());
+    let mut worst: f64 = 0.0;
+    let mut scale: f64 = 0.0;
+    for f in &a {
+        let c = cpu.wall_forces();
+        worst = worst
+            .max((c.top - f.top).abs())
+            .max((c.bottom - f.bottom).abs());
+        scale = scale.max(c.top.abs()).max(c.bottom.abs());
+        cpu.step();
+    }
+    assert!(scale > 0.0, "the plates must pull within 300 steps");
+    eprintln!(
+        "wall forces: GPU f32 against the CPU {:.2e} of the largest",
+        worst / scale
+    );
+    assert!(
+        worst <= 1e-4 * scale,
+        "wall forces differ by {worst} of {scale}"
     );
 }

@@ -191,6 +191,9 @@ pub fn shader_source(precision: Precision, entry: &str) -> String {
         single = precision == Precision::F32
     );
     s.push_str(include_str!("../../shaders/common/params.wgsl"));
+    if matches!(entry, "contact" | "wall") {
+        s.push_str(include_str!("../../shaders/common/wall_sum.wgsl"));
+    }
     if matches!(entry, "contact" | "law_test" | "two_particle") {
         // The laws in the order of src/law/: table, GK, contact, brittle, bilinear.
         for part in [
@@ -207,7 +210,6 @@ pub fn shader_source(precision: Precision, entry: &str) -> String {
         "contact" => include_str!("../../shaders/contact.wgsl"),
         "particle" => include_str!("../../shaders/particle.wgsl"),
         "wall" => include_str!("../../shaders/wall.wgsl"),
-        "tick" => include_str!("../../shaders/tick.wgsl"),
         "law_test" => include_str!("../../shaders/law_test.wgsl"),
         "two_particle" => include_str!("../../shaders/two_particle.wgsl"),
         other => unreachable!("no shader {other}"),

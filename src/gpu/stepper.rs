@@ -1,7 +1,8 @@
-//! The GPU stepper: the CPU reference's step (dem::cpu) as four compute
-//! passes per step — contacts, walls, particles, clock — many steps per
-//! submit, read back only when the run loop asks, through one reused
-//! staging buffer. The buffers are named as in the WGSL, and each pass
+//! The GPU stepper: the CPU reference's step (dem::cpu) as two compute
+//! passes per step — contacts (whose workgroup 0 also sums the previous
+//! step's wall forces and advances the clock) and particles — plus one
+//! wall-sum dispatch per submit, many steps per submit, read back only when
+//! the run loop asks, through one reused staging buffer. The buffers are named as in the WGSL, and each pass
 //! binds them by name ([`bind_named`] checks the names against the shader).
 
 use wgpu::util::DeviceExt as _;
@@ -11,8 +12,10 @@ use super::{pack, shader_source, unpack, Gpu, Precision};
 use crate::dem::{Model, State, WallForces};
 use crate::error::{Error, Result};
 
-/// Workgroup size of the contact and particle passes.
+/// Workgroup size of the contact and particle passes (and of the wall sum:
+/// a power of two within its 256-entry workgroup arrays).
 pub const WORKGROUP: u32 = 64;
+const _: () = assert!(WORKGROUP.is_power_of_two() && WORKGROUP <= 256);
 
 /// Steps per submit at most (the wall-force ring's length).
 pub const MAX_STEPS_PER_SUBMIT: u32 = 2048;
@@ -283,7 +286,11 @@ struct StateBuffers {
     contact_moment: wgpu::Buffer,
     /// The wall forces of the last `MAX_STEPS_PER_SUBMIT` steps.
     wall_force_ring: wgpu::Buffer,
-    /// The step counter (advanced by the clock pass).
+    /// Per particle the top and bottom plates' spring forces at the last
+    /// step's start (written for the wall particles only).
+    wall_part: wgpu::Buffer,
+    /// One less than the step the next contact pass starts (it advances it
+    /// first, in its workgroup 0).
     clock: wgpu::Buffer,
 }
 
@@ -306,7 +313,8 @@ impl StateBuffers {
         };
         let out_len = m * 4 * p.size();
         let clock = u32::try_from(state.step)
-            .map_err(|_| Error::Run("GPU clock: more than 2^32 steps".into()))?;
+            .map_err(|_| Error::Run("GPU clock: more than 2^32 steps".into()))?
+            .wrapping_sub(1);
         Ok(Self {
             displacement: storage(
                 gpu,
@@ -367,6 +375,7 @@ impl StateBuffers {
                 "wall_force_ring",
                 &vec![0u8; MAX_STEPS_PER_SUBMIT as usize * 2 * p.size()],
             ),
+            wall_part: storage(gpu, "wall_part", &vec![0u8; n * 2 * p.size()]),
             clock: storage(gpu, "clock", bytemuck::cast_slice(&[clock, 0, 0, 0])),
         })
     }
@@ -417,12 +426,14 @@ fn access(pass: &str, name: &str) -> Option<Access> {
             "kelvin_normal" | "shear_history" | "contact_normal" | "shear_displacement",
         ) => ReadWrite,
         ("contact", "contact_force" | "contact_moment") => Write,
-        ("wall", "top" | "bottom") => Read,
-        ("wall", "particle_springs" | "displacement") => WallParticles,
-        ("wall", "wall_force_ring") => Cached,
+        // The wall sum in the contact pass's workgroup 0 (and the wall pass).
+        ("contact" | "wall", "top" | "bottom") => Read,
+        ("contact" | "wall", "wall_part") => WallParticles,
+        ("contact" | "wall", "wall_force_ring") => Cached,
         ("particle", "csr_start" | "csr" | "particle_springs") => Read,
         ("particle", "contact_force" | "contact_moment") => PerCsrEntry,
         ("particle", "displacement" | "velocity" | "angular_velocity") => ReadWrite,
+        ("particle", "wall_part") => WallParticles,
         _ => return None,
     })
 }
@@ -435,14 +446,14 @@ impl Pass {
     }
 }
 
-/// The four passes of a step, in their order: contacts (`contact.wgsl`),
-/// wall forces (`wall.wgsl`, one workgroup), particles (`particle.wgsl`),
-/// the clock (`tick.wgsl`).
+/// The two passes of a step, in their order — contacts (`contact.wgsl`,
+/// with the previous step's wall sum and the clock in its workgroup 0) and
+/// particles (`particle.wgsl`) — and the wall sum of a submit's last step
+/// (`wall.wgsl`, one workgroup, once per submit).
 struct StepPasses {
     contact: Pass,
-    wall: Pass,
     particle: Pass,
-    clock: Pass,
+    wall: Pass,
 }
 
 impl StepPasses {
@@ -491,18 +502,10 @@ impl StepPasses {
                     ("shear_displacement", &sb.shear_displacement),
                     ("contact_force", &sb.contact_force),
                     ("contact_moment", &sb.contact_moment),
-                ],
-            )?,
-            wall: make(
-                "wall",
-                1,
-                &[
-                    ("params", &mb.params),
                     ("clock", &sb.clock),
                     ("top", &mb.top),
                     ("bottom", &mb.bottom),
-                    ("particle_springs", &mb.particle_springs),
-                    ("displacement", &sb.displacement),
+                    ("wall_part", &sb.wall_part),
                     ("wall_force_ring", &sb.wall_force_ring),
                 ],
             )?,
@@ -520,27 +523,37 @@ impl StepPasses {
                     ("displacement", &sb.displacement),
                     ("velocity", &sb.velocity),
                     ("angular_velocity", &sb.angular_velocity),
+                    ("wall_part", &sb.wall_part),
                 ],
             )?,
-            clock: make("tick", 1, &[("clock", &sb.clock)])?,
+            wall: make(
+                "wall",
+                1,
+                &[
+                    ("params", &mb.params),
+                    ("clock", &sb.clock),
+                    ("top", &mb.top),
+                    ("bottom", &mb.bottom),
+                    ("wall_part", &sb.wall_part),
+                    ("wall_force_ring", &sb.wall_force_ring),
+                ],
+            )?,
         })
     }
 
-    /// The passes with their entry names, in step order.
-    fn named(&self) -> [(&'static str, &Pass); 4] {
-        [
-            ("contact", &self.contact),
-            ("wall", &self.wall),
-            ("particle", &self.particle),
-            ("tick", &self.clock),
-        ]
+    /// The passes of one step with their entry names, in step order.
+    fn named(&self) -> [(&'static str, &Pass); 2] {
+        [("contact", &self.contact), ("particle", &self.particle)]
     }
 
     fn encode_step(&self, pass: &mut wgpu::ComputePass<'_>) {
         self.contact.encode(pass);
-        self.wall.encode(pass);
         self.particle.encode(pass);
-        self.clock.encode(pass);
+    }
+
+    /// After a submit's last step: its wall forces into the ring.
+    fn encode_submit_end(&self, pass: &mut wgpu::ComputePass<'_>) {
+        self.wall.encode(pass);
     }
 }
 
@@ -571,6 +584,15 @@ impl<'g> GpuStepper<'g> {
         if precision == Precision::F64 && !gpu.has_f64 {
             return Err(Error::Usage(format!(
                 "--precision f64: {} has no SHADER_F64",
+                gpu.info.name
+            )));
+        }
+        // The contact pass binds the most storage buffers.
+        const CONTACT_STORAGE_BUFFERS: u32 = 19;
+        let have = gpu.device.limits().max_storage_buffers_per_shader_stage;
+        if have < CONTACT_STORAGE_BUFFERS {
+            return Err(Error::Usage(format!(
+                "{}: {have} storage buffers per shader stage, the contact pass needs {CONTACT_STORAGE_BUFFERS}; use --backend cpu",
                 gpu.info.name
             )));
         }
@@ -658,6 +680,7 @@ impl<'g> GpuStepper<'g> {
                 for _ in 0..k {
                     self.passes.encode_step(&mut pass);
                 }
+                self.passes.encode_submit_end(&mut pass);
             }
             self.gpu.queue.submit([enc.finish()]);
             let size = (MAX_STEPS_PER_SUBMIT as usize * 2 * self.precision.size()) as u64;
@@ -790,7 +813,8 @@ impl GpuStepper<'_> {
         bytes / m.max(1) as f64
     }
 
-    /// Dispatches per step.
+    /// Dispatches per step (the wall sum of a submit's last step, one per
+    /// up to [`MAX_STEPS_PER_SUBMIT`] steps, not counted).
     pub fn dispatches_per_step(&self) -> usize {
         self.passes.named().len()
     }

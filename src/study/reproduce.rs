@@ -416,6 +416,24 @@ const EXPERIMENT: &[Compare] = &[
     },
 ];
 
+const CASE1_PEAK: &[Compare] = &[
+    Compare {
+        metric: Metric::PeakGross,
+        paper: PaperValue::Number(2.41),
+        source: "§6.3.1: peak 2.41 MPa (Case 1, BRM)",
+    },
+    Compare {
+        metric: Metric::PeakNet,
+        paper: PaperValue::Number(2.41),
+        source: "§6.3.1 (the paper does not say gross or net)",
+    },
+    Compare {
+        metric: Metric::StrainAtPeak,
+        paper: PaperValue::Figure("Fig. 20a"),
+        source: "§6.3.1, Fig. 20a",
+    },
+];
+
 const PEAK_ONLY: &[Compare] = &[
     Compare {
         metric: Metric::PeakGross,
@@ -857,17 +875,33 @@ pub const CASES: &[Case] = &[
         kind: Kind::Specimen(CASE1),
     },
     Case {
-        id: "case1_sphere_area",
+        id: "case1_face_peak",
         group: "area",
-        title: "mixture Case 1, A_c = sphere cross-section, to the peak",
-        figures: "eqs. 19–20 against §5.2.1",
+        title: "mixture Case 1, A_c = Laguerre face, to the peak (4Δt, mass × 16)",
+        figures: "Fig. 20a; eqs. 19–20 against §5.2.1",
         file: "paper/mixture/case1_gk_brittle_brm.toml",
         set: &[
-            "specimen.contact_area=\"sphere_cross_section\"",
+            "time.dt=\"7.92e-7 s\"",
+            "time.mass_scaling=16",
             TO_THE_PEAK,
         ],
         paper_run_time: None,
-        kind: Kind::Specimen(PEAK_ONLY),
+        kind: Kind::Specimen(CASE1_PEAK),
+    },
+    Case {
+        id: "case1_sphere_area",
+        group: "area",
+        title: "mixture Case 1, A_c = sphere cross-section, to the peak (4Δt, mass × 16)",
+        figures: "Fig. 20a; eqs. 19–20 against §5.2.1",
+        file: "paper/mixture/case1_gk_brittle_brm.toml",
+        set: &[
+            "specimen.contact_area=\"sphere_cross_section\"",
+            "time.dt=\"7.92e-7 s\"",
+            "time.mass_scaling=16",
+            TO_THE_PEAK,
+        ],
+        paper_run_time: None,
+        kind: Kind::Specimen(CASE1_PEAK),
     },
     Case {
         id: "case2",
@@ -1869,6 +1903,7 @@ pub fn write_report(root: &Path, report: &Path) -> Result<()> {
             let _ = writeln!(md, "![{title}]({})\n", rel(base, p));
         }
     }
+    area_section(&mut md, root);
     scatter_section(&mut md, root);
     for c in CASES {
         let dir = root.join(c.id);
@@ -1988,6 +2023,66 @@ pub fn write_report(root: &Path, report: &Path) -> Result<()> {
         }
     }
     crate::io::write_atomic(report, md.as_bytes())
+}
+
+/// The two readings of A_c side by side: (specimen, face case, sphere
+/// case, the paper's peak in MPa where it gives one).
+const AREA_PAIRS: &[(&str, &str, &str, Option<f64>)] = &[
+    (
+        "reduced mastic GK-Brittle (the paper's Δt)",
+        "reduced_gk_brittle",
+        "reduced_gk_brittle_sphere_area",
+        None,
+    ),
+    (
+        "mixture Case 1 (4Δt, 16× mass)",
+        "case1_face_peak",
+        "case1_sphere_area",
+        Some(2.41),
+    ),
+];
+
+/// Eqs. 19–20's "cross-sectional area of the spheres" against §5.2.1's
+/// Laguerre contact areas, on the cases run both ways.
+fn area_section(md: &mut String, root: &Path) {
+    let mut rows = Vec::new();
+    for (what, face, sphere, paper) in AREA_PAIRS {
+        let (f, sp) = (root.join(face), root.join(sphere));
+        if summary_of(&f).is_none() && summary_of(&sp).is_none() {
+            continue;
+        }
+        for (m, unit) in [
+            (Metric::PeakGross, "peak, gross (MPa)"),
+            (Metric::PeakNet, "peak, net (MPa)"),
+            (Metric::StrainAtPeak, "strain at peak (%)"),
+        ] {
+            let cell = |d: &Path| metric_value(m, d, root).map_or("—".into(), shown);
+            let p = match (m, paper) {
+                (Metric::StrainAtPeak, _) | (_, None) => "figure only".to_string(),
+                (_, Some(x)) => shown(*x),
+            };
+            rows.push(format!(
+                "| {what} | {unit} | {} | {} | {p} |",
+                cell(&f),
+                cell(&sp)
+            ));
+        }
+    }
+    if rows.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        md,
+        "\n## What the contact-area reading does\n\n\
+         A_c enters every contact's stiffness and strength (eqs. 19–20). The paper's equations \
+         say \"the cross-sectional area of the spheres\" (π·min(r_i, r_j)²), §5.2.1 the Laguerre \
+         contact areas (this code's default; about 2.7× smaller on these packings). Each \
+         specimen run both ways, to the peak:\n\n\
+         | specimen | | A_c = Laguerre face | A_c = sphere cross-section | paper |\n|---|---|---:|---:|---:|"
+    );
+    for r in rows {
+        let _ = writeln!(md, "{r}");
+    }
 }
 
 /// Mean and sample standard deviation.

@@ -531,6 +531,10 @@ fn cmd_info() -> anyhow::Result<()> {
             a.max_compute_invocations_per_workgroup
         );
     }
+    println!(
+        "precision f32 on a GPU: {}",
+        gkdem::gpu::F32_SPECIMEN_LIMITS
+    );
     Ok(())
 }
 

@@ -632,3 +632,53 @@ fn wall_forces_do_not_depend_on_where_the_submits_end() {
         "wall forces differ by {worst} of {scale}"
     );
 }
+
+/// GPU against the CPU f64 reference at the paper's loading rate (8e-4
+/// m/s, Δt = 3.77e-7 s: wall increments ~1e-8 of the height per step),
+/// from the same start, undamped (damping's sign(v) would amplify rounding
+/// to O(F)): the relative error of the load cell and of the contact forces
+/// after `steps`.
+fn paper_rate_errors(precision: Precision, steps: u64) -> Option<(f64, f64)> {
+    let g = open(precision)?;
+    if precision == Precision::F64 && !g.has_f64 {
+        return None;
+    }
+    let model = small_model_of(
+        "gk_bilinear",
+        &["loading.velocity=\"8.0e-4 m/s\"", "dynamics.damping=0.0"],
+    );
+    let mut cpu = gkdem::dem::CpuStepper::new(model.clone());
+    let start = cpu.state().clone();
+    let mut gpu = gkdem::gpu::GpuStepper::new(&g, model, &start, precision).expect("upload");
+    let fg = gpu.advance(steps).expect("steps");
+    let mut worst_wall: f64 = 0.0;
+    let mut scale: f64 = 0.0;
+    for f in &fg {
+        let c = cpu.step();
+        worst_wall = worst_wall.max((c.top - f.top).abs());
+        scale = scale.max(c.top.abs());
+    }
+    let (d, fmax) = max_force_diff(cpu.state(), &gpu.read_state().expect("read"));
+    Some((worst_wall / scale, d / fmax))
+}
+
+/// At 5,000 steps from rest (20,000 measured 2.3e-5 at f32 and 1.9e-10 at
+/// f64 on the load cell, docs/error_vs_time.md).
+#[test]
+fn gpu_matches_the_cpu_at_the_papers_loading_rate() {
+    for (p, tol) in [(Precision::F32, 1e-4), (Precision::F64, 1e-8)] {
+        let Some((wall, forces)) = paper_rate_errors(p, 5_000) else {
+            eprintln!("skipped: no {} adapter", p.name());
+            continue;
+        };
+        eprintln!(
+            "paper rate, {}: load cell {wall:.2e}, contact forces {forces:.2e}",
+            p.name()
+        );
+        assert!(
+            wall <= tol && forces <= tol,
+            "{}: {wall:e}, {forces:e} (tolerance {tol:e})",
+            p.name()
+        );
+    }
+}

@@ -169,7 +169,7 @@ fn the_two_particle_cases_run_through_reproduce_and_show_the_papers_section_4_tr
     ));
     let soft: Vec<f64> = panel(&v, "(b) GK-Bilinear")
         .iter()
-        .map(|b| softening(&results.join("fig07").join(&b.folder)))
+        .map(|b| softening(&out.join("fig07").join(&b.folder)))
         .collect();
     assert!(falling(&soft), "{soft:?}");
 
@@ -178,7 +178,7 @@ fn the_two_particle_cases_run_through_reproduce_and_show_the_papers_section_4_tr
     let peaks: Vec<f64> = v.iter().map(|b| b.peak).collect();
     let soft: Vec<f64> = v
         .iter()
-        .map(|b| softening(&results.join("fig09").join(&b.folder)))
+        .map(|b| softening(&out.join("fig09").join(&b.folder)))
         .collect();
     assert!(rising(&peaks) && rising(&soft), "{peaks:?} {soft:?}");
 
@@ -215,10 +215,23 @@ fn the_two_particle_cases_run_through_reproduce_and_show_the_papers_section_4_tr
     let v = variants(&results.join("fig10"));
     let soft10: Vec<f64> = v
         .iter()
-        .map(|b| softening(&results.join("fig10").join(&b.folder)))
+        .map(|b| softening(&out.join("fig10").join(&b.folder)))
         .collect();
     let want = if rising(&soft10) { "yes" } else { "**no**" };
     assert_eq!(report_holds(&report, "fig10", "post-peak strain"), want);
+    // The published table's softening column is the curves' (read here).
+    let mut r = csv::Reader::from_path(results.join("fig10/results.csv")).unwrap();
+    let h = r.headers().unwrap().clone();
+    let so = h
+        .iter()
+        .position(|x| x == "softening_strain")
+        .expect("softening column");
+    for (rec, mine) in r.records().zip(&soft10) {
+        let theirs: f64 = rec.unwrap()[so].parse().unwrap();
+        assert!((theirs - mine).abs() <= 1e-12, "{theirs} vs {mine}");
+    }
+    // Studies publish their table and overlay, not every variant's folder.
+    assert!(!results.join("fig10").join(&v[0].folder).exists());
     for id in [
         "fig06", "fig07", "fig08", "fig09", "fig10", "fig11", "fig12",
     ] {

@@ -215,7 +215,10 @@ pub(super) fn drive(
 ) -> Result<RunReport> {
     super::signal::install();
     super::signal::reset();
-    let warnings = run_warnings(scene, st.model());
+    let mut warnings = run_warnings(scene, st.model());
+    if st.backend() == "gpu" && st.precision() == "f32" {
+        warnings.push(crate::gpu::F32_SPECIMEN_LIMITS.to_string());
+    }
     if !opts.quiet {
         for w in &warnings {
             eprintln!("warning: {w}");

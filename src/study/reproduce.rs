@@ -1346,7 +1346,13 @@ pub fn run_case(case: &Case, opts: &ReproduceOptions) -> Result<&'static str> {
     let restart = match &st {
         CaseState::NotRun => false,
         _ if opts.fresh && !matches!(st, CaseState::Running { .. }) => true,
-        CaseState::Finished { .. } => return Ok("finished before: skipped"),
+        CaseState::Finished { .. } => {
+            // A study's table is re-collected: cheap, and current.
+            if matches!(loaded, Loaded::Study(_)) {
+                sweep::collect(&dir)?;
+            }
+            return Ok("finished before: skipped");
+        }
         CaseState::Running { pid, .. } => {
             return Err(Error::Usage(format!(
                 "case {}: process {pid} is running it now in {}",
@@ -1412,23 +1418,15 @@ const PUBLISHED: [&str; 9] = [
     "results.md",
 ];
 
-fn copy_published(from: &Path, to: &Path, depth: usize) -> Result<()> {
+/// A study publishes its collected table and overlay, not its variants'
+/// folders (results.csv carries every measure the report uses).
+fn copy_published(from: &Path, to: &Path) -> Result<()> {
     crate::io::create_dir(to)?;
     for f in PUBLISHED {
         let src = from.join(f);
-        // A study's variants keep their curves and summaries, not their plots.
-        if src.is_file() && (depth == 0 || matches!(f, "summary.json" | "stress_strain.csv")) {
+        if src.is_file() {
             let bytes = std::fs::read(&src).map_err(|e| Error::io(&src, e))?;
             crate::io::write_atomic(&to.join(f), &bytes)?;
-        }
-    }
-    if depth == 0 {
-        let entries = std::fs::read_dir(from).map_err(|e| Error::io(from, e))?;
-        for e in entries.flatten() {
-            let p = e.path();
-            if p.is_dir() && p.join("summary.json").is_file() {
-                copy_published(&p, &to.join(e.file_name()), 1)?;
-            }
         }
     }
     Ok(())
@@ -1440,7 +1438,7 @@ pub fn publish_case(case: &Case, opts: &ReproduceOptions, publish: &Path) -> Res
     if !from.join("scene.resolved.toml").is_file() && !from.join("sweep.json").is_file() {
         return Ok(false);
     }
-    copy_published(&from, &publish.join("results").join(case.id), 0)?;
+    copy_published(&from, &publish.join("results").join(case.id))?;
     Ok(true)
 }
 
@@ -1473,29 +1471,6 @@ fn read_rows(dir: &Path) -> Vec<Row> {
     r.deserialize().flatten().collect()
 }
 
-/// A two-particle run's curve (time, strain, stress, damage).
-fn read_curve(dir: &Path) -> Vec<Sample> {
-    #[derive(serde::Deserialize)]
-    struct R {
-        time_s: f64,
-        strain: f64,
-        stress_pa: f64,
-        damage: f64,
-    }
-    let Ok(mut r) = csv::Reader::from_path(dir.join("stress_strain.csv")) else {
-        return Vec::new();
-    };
-    r.deserialize::<R>()
-        .flatten()
-        .map(|x| Sample {
-            time_s: x.time_s,
-            strain: x.strain,
-            stress_pa: x.stress_pa,
-            damage: x.damage,
-        })
-        .collect()
-}
-
 /// One two-particle variant's measured quantities.
 #[derive(Clone, Debug)]
 pub struct VariantResult {
@@ -1521,47 +1496,41 @@ impl VariantResult {
     }
 }
 
-/// The strain from the peak of `curve` until the stress first falls below
-/// half the peak after it (to the curve's end if it never does).
-pub fn softening_strain(curve: &[Sample]) -> f64 {
-    let Some((ip, p)) = curve
-        .iter()
-        .enumerate()
-        .max_by(|a, b| a.1.stress_pa.total_cmp(&b.1.stress_pa))
-    else {
-        return f64::NAN;
-    };
-    let end = curve[ip..]
-        .iter()
-        .find(|s| s.stress_pa < 0.5 * p.stress_pa)
-        .or(curve.last())
-        .map_or(p.strain, |s| s.strain);
-    end - p.strain
-}
-
-/// The variants of a published (or run) study folder, in file order.
+/// The variants of a published (or run) study folder, in file order, from
+/// its `results.csv` (peaks, failure strains and softening strains).
 pub fn study_results(dir: &Path) -> Vec<VariantResult> {
-    let Ok(t) = std::fs::read_to_string(dir.join("sweep.json")) else {
+    let Ok(mut r) = csv::Reader::from_path(dir.join("results.csv")) else {
         return Vec::new();
     };
-    let Ok(m) = serde_json::from_str::<serde_json::Value>(&t) else {
+    let Ok(h) = r.headers().cloned() else {
         return Vec::new();
     };
-    let mut out = Vec::new();
-    for v in m["variants"].as_array().into_iter().flatten() {
-        let name = v["name"].as_str().unwrap_or_default();
-        let vdir = dir.join(name);
-        let Some(s) = summary_of(&vdir) else { continue };
-        let curve = read_curve(&vdir);
-        out.push(VariantResult {
-            label: v["label"].as_str().unwrap_or(name).to_string(),
-            panel: v["panel"].as_str().unwrap_or_default().to_string(),
-            peak: s["peak_stress_pa"].as_f64().unwrap_or(f64::NAN),
-            failure_strain: s["final_strain"].as_f64().unwrap_or(f64::NAN),
-            softening: softening_strain(&curve),
-        });
-    }
-    out
+    let col = |n: &str| h.iter().position(|x| x == n);
+    let (Some(l), Some(pk), Some(fs), Some(so)) = (
+        col("label"),
+        col("peak_stress_pa"),
+        col("final_strain"),
+        col("softening_strain"),
+    ) else {
+        return Vec::new();
+    };
+    let panel = col("panel");
+    let num = |rec: &csv::StringRecord, i: usize| {
+        rec.get(i).and_then(|x| x.parse().ok()).unwrap_or(f64::NAN)
+    };
+    r.records()
+        .flatten()
+        .map(|rec| VariantResult {
+            label: rec.get(l).unwrap_or_default().to_string(),
+            panel: panel
+                .and_then(|i| rec.get(i))
+                .unwrap_or_default()
+                .to_string(),
+            peak: num(&rec, pk),
+            failure_strain: num(&rec, fs),
+            softening: num(&rec, so),
+        })
+        .collect()
 }
 
 /// A trend's values across its panel and whether it holds.
@@ -2295,11 +2264,13 @@ mod tests {
 
     #[test]
     fn softening_runs_from_the_peak_to_half_of_it() {
+        use super::sweep::softening_strain;
         let c = curve(&[(0.0, 0.0), (1.0, 10.0), (2.0, 8.0), (3.0, 4.0), (4.0, 0.0)]);
         assert_eq!(softening_strain(&c), 2.0);
         // Never below half: to the end.
         let c = curve(&[(0.0, 0.0), (1.0, 10.0), (5.0, 6.0)]);
         assert_eq!(softening_strain(&c), 4.0);
+        assert!(softening_strain(&[]).is_nan());
     }
 
     #[test]

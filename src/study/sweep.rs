@@ -495,6 +495,25 @@ fn run_variant(dir: &Path, v: &SweepVariant, sc: &scene::Scene, opts: &SweepOpti
     Ok(())
 }
 
+/// Post-peak ductility of a curve: the strain from its peak until the
+/// stress first falls below half the peak after it (to the curve's end if
+/// it never does); NaN for an empty curve. A `results.csv` column.
+pub fn softening_strain(curve: &[Sample]) -> f64 {
+    let Some((ip, p)) = curve
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.stress_pa.total_cmp(&b.1.stress_pa))
+    else {
+        return f64::NAN;
+    };
+    let end = curve[ip..]
+        .iter()
+        .find(|s| s.stress_pa < 0.5 * p.stress_pa)
+        .or(curve.last())
+        .map_or(p.strain, |s| s.strain);
+    end - p.strain
+}
+
 /// The (strain, stress, damage) curve of a run folder's stress_strain.csv.
 fn read_curve(dir: &Path) -> Vec<Sample> {
     let Ok(mut r) = csv::Reader::from_path(dir.join("stress_strain.csv")) else {
@@ -606,6 +625,7 @@ pub fn collect(dir: &Path) -> Result<usize> {
         .chain(with_panel.then(|| "panel".to_string()))
         .chain(m.keys.iter().cloned())
         .chain(METRICS.iter().map(|s| s.to_string()))
+        .chain(std::iter::once("softening_strain".to_string()))
         .collect();
     let csv_err = |e: csv::Error| Error::Output {
         path: dir.join("results.csv"),
@@ -639,7 +659,9 @@ pub fn collect(dir: &Path) -> Result<usize> {
         let Ok(j) = serde_json::from_str::<serde_json::Value>(&s) else {
             continue;
         };
-        let row = result_row(v, with_panel, &m.keys, &METRICS, &j);
+        let samples = read_curve(&vdir);
+        let mut row = result_row(v, with_panel, &m.keys, &METRICS, &j);
+        row.push(format!("{}", softening_strain(&samples)));
         w.write_record(&row).map_err(csv_err)?;
         let _ = writeln!(
             md,
@@ -651,7 +673,7 @@ pub fn collect(dir: &Path) -> Result<usize> {
         );
         let curve = plot::Curve {
             label: v.label.clone(),
-            samples: read_curve(&vdir),
+            samples,
         };
         // One sub-plot per panel, in the order they first appear.
         match panels.iter_mut().find(|p| p.title == v.panel) {

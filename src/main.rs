@@ -64,7 +64,9 @@ enum Command {
 struct ReproduceArgs {
     /// Cases or groups to run (default: all, cheapest first); see --list.
     pub cases: Vec<String>,
-    /// List every case with where it stands; run nothing.
+    /// List every case with where it stands and its estimated steps and
+    /// contact updates to the end (divide by `gkdem bench`'s rate for a
+    /// run time); run nothing.
     #[arg(long)]
     pub list: bool,
     /// The cases' run folders go under this folder.
@@ -794,12 +796,19 @@ fn cmd_reproduce(args: ReproduceArgs) -> anyhow::Result<()> {
     };
     let chosen = rp::select(&cases)?;
     if list {
-        println!("{:<32} {:<34} status", "case", "figures");
+        println!(
+            "{:<32} {:<36} {:>22}  status",
+            "case", "figures", "steps, updates (est.)"
+        );
         for (c, st, published) in rp::list(&opts)? {
             if !chosen.iter().any(|x| x.id == c.id) {
                 continue;
             }
-            let mut line = format!("{:<32} {:<34} {}", c.id, c.figures, st.text());
+            let cost = match rp::cost(c, &opts)? {
+                Some((steps, updates)) => format!("{steps:.1e}, {updates:.1e}"),
+                None => "seconds".into(),
+            };
+            let mut line = format!("{:<32} {:<36} {cost:>22}  {}", c.id, c.figures, st.text());
             if let Some(p) = published {
                 line.push_str(&format!("; published: {}", p.text()));
             }

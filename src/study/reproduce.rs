@@ -1334,6 +1334,19 @@ pub fn state(case: &Case, opts: &ReproduceOptions) -> Result<CaseState> {
     })
 }
 
+/// The estimated steps to a specimen case's end strain and its contact
+/// updates (an upper bound: the post-peak stop may end it sooner); `None`
+/// for a study (seconds).
+pub fn cost(case: &Case, opts: &ReproduceOptions) -> Result<Option<(f64, f64)>> {
+    Ok(match load(case, &opts.scenarios)? {
+        Loaded::Study(_) => None,
+        Loaded::Specimen(sc) => {
+            let e = run::budget::estimate(&sc);
+            Some((e.steps, e.steps * e.contacts))
+        }
+    })
+}
+
 /// Run (or resume, or skip when finished) one case into `out/<case>/`.
 /// Returns what was done.
 pub fn run_case(case: &Case, opts: &ReproduceOptions) -> Result<&'static str> {

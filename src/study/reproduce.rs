@@ -684,11 +684,14 @@ pub const CASES: &[Case] = &[
     Case {
         id: "reduced_gk_brittle_sphere_area",
         group: "area",
-        title: "reduced mastic, GK-Brittle, A_c = sphere cross-section, to the peak",
+        title: "reduced mastic, GK-Brittle, A_c = sphere cross-section, to the peak (2× mass)",
         figures: "eqs. 19–20 against §5.2.1",
         file: "paper/mastic/reduced_gk_brittle.toml",
+        // The sphere reading's stiffer contacts put the paper's Δt at 1.21 Δt_c:
+        // 2× mass brings it to 0.85 (docs/DECISIONS.md).
         set: &[
             "specimen.contact_area=\"sphere_cross_section\"",
+            "time.mass_scaling=2",
             TO_THE_PEAK,
         ],
         paper_run_time: None,
@@ -891,13 +894,14 @@ pub const CASES: &[Case] = &[
     Case {
         id: "case1_sphere_area",
         group: "area",
-        title: "mixture Case 1, A_c = sphere cross-section, to the peak (4Δt, mass × 16)",
+        title: "mixture Case 1, A_c = sphere cross-section, to the peak (4Δt, mass × 32)",
         figures: "Fig. 20a; eqs. 19–20 against §5.2.1",
         file: "paper/mixture/case1_gk_brittle_brm.toml",
         set: &[
             "specimen.contact_area=\"sphere_cross_section\"",
             "time.dt=\"7.92e-7 s\"",
-            "time.mass_scaling=16",
+            // 16× mass leaves 4Δt at 1.23 Δt_c with the stiffer sphere reading.
+            "time.mass_scaling=32",
             TO_THE_PEAK,
         ],
         paper_run_time: None,
@@ -2011,13 +2015,13 @@ pub fn write_report(root: &Path, report: &Path) -> Result<()> {
 /// case, the paper's peak in MPa where it gives one).
 const AREA_PAIRS: &[(&str, &str, &str, Option<f64>)] = &[
     (
-        "reduced mastic GK-Brittle (the paper's Δt)",
+        "reduced mastic GK-Brittle (the paper's Δt; 2× mass for the sphere reading)",
         "reduced_gk_brittle",
         "reduced_gk_brittle_sphere_area",
         None,
     ),
     (
-        "mixture Case 1 (4Δt, 16× mass)",
+        "mixture Case 1 (4Δt; 16× mass for the face, 32× for the sphere reading)",
         "case1_face_peak",
         "case1_sphere_area",
         Some(2.41),

@@ -1960,11 +1960,10 @@ pub fn write_report(root: &Path, report: &Path) -> Result<()> {
                     let dtc = s["dt_critical_s"].as_f64().unwrap_or(f64::NAN);
                     let _ = writeln!(
                         md,
-                        "Settings: {} ({}, {} threads), Δt = {:.3e} s (Δt/Δt_c = {:.3}), mass scaling {}, \
+                        "Settings: {}, {}, Δt = {:.3e} s (Δt/Δt_c = {:.3}), mass scaling {}, \
                          damping α = {}, {} particles; contacts {}. Ended: {}.\n",
                         s["adapter"].as_str().unwrap_or_default(),
                         s["precision"].as_str().unwrap_or_default(),
-                        s["threads"].as_u64().unwrap_or(0),
                         dt,
                         dt / dtc,
                         s["mass_scaling"].as_f64().unwrap_or(1.0),
@@ -2225,9 +2224,12 @@ pub fn run(
         }
         match run_case(c, opts) {
             Ok(what) => progress(c, what),
-            Err(e @ Error::Interrupted(_)) => {
-                refresh_report(cases, opts)?;
-                return Err(e);
+            Err(Error::Interrupted(why)) => {
+                refresh_report(&[c], opts)?;
+                return Err(Error::Interrupted(format!(
+                    "case {}: {why}; `gkdem reproduce` with the same cases goes on from there",
+                    c.id
+                )));
             }
             Err(e) => {
                 progress(c, &format!("failed: {e}"));

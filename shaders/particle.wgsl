@@ -16,6 +16,10 @@
 @group(0) @binding(8) var<storage, read_write> velocity: array<vec4<real>>;
 @group(0) @binding(9) var<storage, read_write> angular_velocity: array<vec4<real>>;
 @group(0) @binding(10) var<storage, read_write> wall_part: array<vec2<real>>;
+// f32 only (a stub at f64): the Kahan compensation of each displacement,
+// kept across steps, so increments far below the displacement's ulp (the
+// paper's rate moves a particle ~1e-10 m a step) do not drift it.
+@group(0) @binding(11) var<storage, read_write> displacement_c: array<vec4<real>>;
 
 const SIDE_J: u32 = 0x80000000u;
 
@@ -70,7 +74,15 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         f = vec3<real>(damp(f.x, v.x, alpha), damp(f.y, v.y, alpha), damp(f.z, v.z, alpha));
     }
     v += f * b.x * dt;
-    u += v * dt;
+    if (SINGLE) {
+        let c = displacement_c[p].xyz;
+        let y = v * dt - c;
+        let t = u + y;
+        displacement_c[p] = vec4<real>((t - u) - y, 0.0);
+        u = t;
+    } else {
+        u += v * dt;
+    }
     velocity[p] = vec4<real>(v, 0.0);
     displacement[p] = vec4<real>(u, 0.0);
     if (ROTATION) {

@@ -50,11 +50,12 @@ impl Precision {
 /// What an f32 specimen run on the GPU can and cannot resolve (a warning in
 /// its summary, a line of `gkdem info`; measured in tests/gpu.rs and
 /// docs/error_vs_time.md).
-pub const F32_SPECIMEN_LIMITS: &str = "GPU f32 state: the compensated sums of F_n and the normal Kelvin \
-     displacements last one step, and positions, openings and the shear history are plain f32 sums, so \
-     increments far below a value's ulp are lost; at the paper's loading rate this was measured within \
-     2.3e-5 of the CPU f64 load cell over 20,000 steps from rest (docs/error_vs_time.md), and the error \
-     grows with the displacements: quote results from --precision f64 (or the CPU reference)";
+pub const F32_SPECIMEN_LIMITS: &str = "GPU f32 state: the displacements are compensated sums kept \
+     across steps, but the compensated sums of F_n and the normal Kelvin displacements last one step, and \
+     the openings and the shear history are plain f32 sums, so their increments far below a value's ulp \
+     are lost; at the paper's loading rate this was measured within 2.3e-5 of the CPU f64 load cell over \
+     20,000 steps from rest (docs/error_vs_time.md), and the error grows as the values do: quote results \
+     from --precision f64 (or the CPU reference)";
 
 /// An open device.
 pub struct Gpu {

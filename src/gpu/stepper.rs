@@ -268,6 +268,9 @@ impl ModelBuffers {
 struct StateBuffers {
     /// Per particle the displacement from the reference centre.
     displacement: wgpu::Buffer,
+    /// f32: per particle the Kahan compensation of the displacement, kept
+    /// across steps (the true displacement is `u − c`); a stub at f64.
+    displacement_c: wgpu::Buffer,
     /// Per particle the half-step velocity.
     velocity: wgpu::Buffer,
     /// Per particle the half-step angular velocity.
@@ -324,6 +327,11 @@ impl StateBuffers {
                     [x[0] - x0[0], x[1] - x0[1], x[2] - x0[2], 0.0]
                 }),
             ),
+            displacement_c: if p == Precision::F32 {
+                storage(gpu, "displacement_c", &vec![0u8; n * 4 * p.size()])
+            } else {
+                stub("displacement_c")
+            },
             velocity: storage(
                 gpu,
                 "velocity",
@@ -434,6 +442,7 @@ fn access(pass: &str, name: &str) -> Option<Access> {
         ("particle", "contact_force" | "contact_moment") => PerCsrEntry,
         ("particle", "displacement" | "velocity" | "angular_velocity") => ReadWrite,
         ("particle", "wall_part") => WallParticles,
+        ("particle", "displacement_c") => ReadWrite,
         _ => return None,
     })
 }
@@ -524,6 +533,7 @@ impl StepPasses {
                     ("velocity", &sb.velocity),
                     ("angular_velocity", &sb.angular_velocity),
                     ("wall_part", &sb.wall_part),
+                    ("displacement_c", &sb.displacement_c),
                 ],
             )?,
             wall: make(
@@ -727,7 +737,16 @@ impl<'g> GpuStepper<'g> {
         let m = self.model.contacts();
         let (shear, rotation, k) = (self.model.shear, self.model.dynamics.rotation, self.k);
         let sb = &self.state_buffers;
-        let displacement = self.read_vec4(&sb.displacement, n)?;
+        let mut displacement = self.read_vec4(&sb.displacement, n)?;
+        if self.precision == Precision::F32 {
+            // The compensated sum is u − c.
+            let c = self.read_vec4(&sb.displacement_c, n)?;
+            for (u, c) in displacement.iter_mut().zip(&c) {
+                for q in 0..3 {
+                    u[q] -= c[q];
+                }
+            }
+        }
         let velocity = self.read_vec4(&sb.velocity, n)?;
         let angular_velocity = if rotation {
             self.read_vec4(&sb.angular_velocity, n)?

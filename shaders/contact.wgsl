@@ -12,7 +12,7 @@
 @group(0) @binding(2) var<storage, read> contact_pair: array<vec4<u32>>;
 @group(0) @binding(3) var<storage, read> contact_geometry: array<vec4<real>>;
 @group(0) @binding(4) var<storage, read> reference_separation: array<vec4<real>>;
-@group(0) @binding(5) var<storage, read> reference_radius: array<vec4<real>>;
+@group(0) @binding(5) var<storage, read> radius: array<real>;
 @group(0) @binding(6) var<storage, read> displacement: array<vec4<real>>;
 @group(0) @binding(7) var<storage, read> velocity: array<vec4<real>>;
 @group(0) @binding(8) var<storage, read> angular_velocity: array<vec4<real>>;
@@ -57,8 +57,8 @@ fn main(
     var a_i: real = 0.0;
     var a_j: real = 0.0;
     if (ROTATION) {
-        let ri = reference_radius[i].w;
-        let rj = reference_radius[j].w;
+        let ri = radius[i];
+        let rj = radius[j];
         a_i = (dist2 + ri * ri - rj * rj) * 0.5 * inv;
         a_j = dist - a_i;
         let wi = cross(angular_velocity[i].xyz, n);

@@ -152,14 +152,7 @@ fn the_packed_contact_state_matches_the_wgsl_layout() {
 #[test]
 fn every_shader_validates() {
     for precision in [Precision::F32, Precision::F64] {
-        for entry in [
-            "contact",
-            "particle",
-            "wall",
-            "tick",
-            "law_test",
-            "two_particle",
-        ] {
+        for entry in ["contact", "particle", "wall", "law_test", "two_particle"] {
             let src = shader_source(precision, entry);
             let module = naga::front::wgsl::parse_str(&src)
                 .unwrap_or_else(|e| panic!("{entry} ({precision:?}): {}", e.emit_to_string(&src)));

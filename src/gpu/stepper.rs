@@ -173,8 +173,8 @@ struct ModelBuffers {
     /// Per contact the reference separation `x_j − x_i` (no large
     /// absolute coordinates in f32).
     reference_separation: wgpu::Buffer,
-    /// Per particle the reference centre and the radius.
-    reference_radius: wgpu::Buffer,
+    /// Per particle the radius (m).
+    radius: wgpu::Buffer,
     /// Per particle `(1/m, 1/I, k_bottom, k_top)`.
     particle_springs: wgpu::Buffer,
     /// CSR row starts and entries (`SIDE_J` marks the contact's `j`).
@@ -235,14 +235,8 @@ impl ModelBuffers {
                     [b[0] - a[0], b[1] - a[1], b[2] - a[2], 0.0]
                 }),
             ),
-            reference_radius: storage(
-                gpu,
-                "reference_radius",
-                &vec4s(n, p, |i| {
-                    let x = model.reference[i];
-                    [x[0], x[1], x[2], model.radius[i]]
-                }),
-            ),
+            // One real a particle: the contact pass reads nothing else of it.
+            radius: storage(gpu, "radius", &pack(&model.radius, p)),
             particle_springs: storage(
                 gpu,
                 "particle_springs",
@@ -426,9 +420,7 @@ fn access(pass: &str, name: &str) -> Option<Access> {
     Some(match (pass, name) {
         (_, "params" | "laws" | "clock") => Cached,
         ("contact", "contact_pair" | "contact_geometry" | "reference_separation") => Read,
-        ("contact", "reference_radius" | "displacement" | "velocity" | "angular_velocity") => {
-            PerContactEnd
-        }
+        ("contact", "radius" | "displacement" | "velocity" | "angular_velocity") => PerContactEnd,
         (
             "contact",
             "kelvin_normal" | "shear_history" | "contact_normal" | "shear_displacement",
@@ -501,7 +493,7 @@ impl StepPasses {
                     ("contact_pair", &mb.contact_pair),
                     ("contact_geometry", &mb.contact_geometry),
                     ("reference_separation", &mb.reference_separation),
-                    ("reference_radius", &mb.reference_radius),
+                    ("radius", &mb.radius),
                     ("displacement", &sb.displacement),
                     ("velocity", &sb.velocity),
                     ("angular_velocity", &sb.angular_velocity),

@@ -12,21 +12,20 @@
 @group(0) @binding(2) var<storage, read> contact_pair: array<vec4<u32>>;
 @group(0) @binding(3) var<storage, read> contact_geometry: array<vec4<real>>;
 @group(0) @binding(4) var<storage, read> reference_separation: array<vec4<real>>;
-@group(0) @binding(5) var<storage, read> radius: array<real>;
-@group(0) @binding(6) var<storage, read> displacement: array<vec4<real>>;
-@group(0) @binding(7) var<storage, read> velocity: array<vec4<real>>;
-@group(0) @binding(8) var<storage, read> angular_velocity: array<vec4<real>>;
-@group(0) @binding(9) var<storage, read_write> kelvin_normal: array<vec4<real>>;
-@group(0) @binding(10) var<storage, read_write> shear_history: array<vec4<real>>;
-@group(0) @binding(11) var<storage, read_write> contact_normal: array<vec4<real>>;
-@group(0) @binding(12) var<storage, read_write> shear_displacement: array<vec4<real>>;
-@group(0) @binding(13) var<storage, read_write> contact_force: array<vec4<real>>;
-@group(0) @binding(14) var<storage, read_write> contact_moment: array<vec4<real>>;
-@group(0) @binding(15) var<storage, read_write> clock: array<u32>;
-@group(0) @binding(16) var<storage, read> top: array<u32>;
-@group(0) @binding(17) var<storage, read> bottom: array<u32>;
-@group(0) @binding(18) var<storage, read> wall_part: array<vec2<real>>;
-@group(0) @binding(19) var<storage, read_write> wall_force_ring: array<vec2<real>>;
+@group(0) @binding(5) var<storage, read> displacement: array<vec4<real>>;
+@group(0) @binding(6) var<storage, read> velocity: array<vec4<real>>;
+@group(0) @binding(7) var<storage, read> angular_velocity: array<vec4<real>>;
+@group(0) @binding(8) var<storage, read_write> kelvin_normal: array<vec4<real>>;
+@group(0) @binding(9) var<storage, read_write> shear_history: array<vec4<real>>;
+@group(0) @binding(10) var<storage, read_write> contact_normal: array<vec4<real>>;
+@group(0) @binding(11) var<storage, read_write> shear_displacement: array<vec4<real>>;
+@group(0) @binding(12) var<storage, read_write> contact_force: array<vec4<real>>;
+@group(0) @binding(13) var<storage, read_write> contact_moment: array<vec4<real>>;
+@group(0) @binding(14) var<storage, read_write> clock: array<u32>;
+@group(0) @binding(15) var<storage, read> top: array<u32>;
+@group(0) @binding(16) var<storage, read> bottom: array<u32>;
+@group(0) @binding(17) var<storage, read> wall_part: array<vec2<real>>;
+@group(0) @binding(18) var<storage, read_write> wall_force_ring: array<vec2<real>>;
 
 @compute @workgroup_size(WG)
 fn main(
@@ -48,7 +47,10 @@ fn main(
     let g = contact_geometry[c];
     // Separation from the reference one plus the displacements: no large
     // absolute coordinates in f32.
-    let d = reference_separation[c].xyz + (displacement[j].xyz - displacement[i].xyz);
+    // The displacements carry the radii in .w (a lane that would be unused).
+    let ui = displacement[i];
+    let uj = displacement[j];
+    let d = reference_separation[c].xyz + (uj.xyz - ui.xyz);
     let dist2 = dot(d, d);
     let dist = sqrt(dist2);
     let inv = 1.0 / dist;
@@ -57,8 +59,8 @@ fn main(
     var a_i: real = 0.0;
     var a_j: real = 0.0;
     if (ROTATION) {
-        let ri = radius[i];
-        let rj = radius[j];
+        let ri = ui.w;
+        let rj = uj.w;
         a_i = (dist2 + ri * ri - rj * rj) * 0.5 * inv;
         a_j = dist - a_i;
         let wi = cross(angular_velocity[i].xyz, n);

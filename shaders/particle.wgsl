@@ -60,7 +60,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let b = particle_springs[p];
     let dt = params.dt;
     let wall = params.velocity * real(clock[0]) * dt;
-    var u = displacement[p].xyz;
+    // .w is the radius (read by the contact pass), kept as it is.
+    let u0 = displacement[p];
+    var u = u0.xyz;
     // The plates' pull at the step's start: the load cell's terms.
     let wall_top = b.w * (wall - u.z);
     let wall_bottom = b.z * u.z;
@@ -84,7 +86,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         u += v * dt;
     }
     velocity[p] = vec4<real>(v, 0.0);
-    displacement[p] = vec4<real>(u, 0.0);
+    displacement[p] = vec4<real>(u, u0.w);
     if (ROTATION) {
         var w = angular_velocity[p].xyz;
         if (DAMPING) {

@@ -173,8 +173,6 @@ struct ModelBuffers {
     /// Per contact the reference separation `x_j − x_i` (no large
     /// absolute coordinates in f32).
     reference_separation: wgpu::Buffer,
-    /// Per particle the radius (m).
-    radius: wgpu::Buffer,
     /// Per particle `(1/m, 1/I, k_bottom, k_top)`.
     particle_springs: wgpu::Buffer,
     /// CSR row starts and entries (`SIDE_J` marks the contact's `j`).
@@ -235,8 +233,6 @@ impl ModelBuffers {
                     [b[0] - a[0], b[1] - a[1], b[2] - a[2], 0.0]
                 }),
             ),
-            // One real a particle: the contact pass reads nothing else of it.
-            radius: storage(gpu, "radius", &pack(&model.radius, p)),
             particle_springs: storage(
                 gpu,
                 "particle_springs",
@@ -260,7 +256,8 @@ impl ModelBuffers {
 /// What the passes write: the state on the GPU. Buffers a scene does not
 /// need (no rotation, no shear, no Kelvin units) are 16-byte stubs.
 struct StateBuffers {
-    /// Per particle the displacement from the reference centre.
+    /// Per particle the displacement from the reference centre, and the
+    /// radius in `.w` (fixed; the contact pass reads it with the displacement).
     displacement: wgpu::Buffer,
     /// f32: per particle the Kahan compensation of the displacement, kept
     /// across steps (the true displacement is `u − c`); a stub at f64.
@@ -318,7 +315,8 @@ impl StateBuffers {
                 "displacement",
                 &vec4s(n, p, |i| {
                     let (x, x0) = (state.x[i], model.reference[i]);
-                    [x[0] - x0[0], x[1] - x0[1], x[2] - x0[2], 0.0]
+                    // .w: the radius, for the contact pass.
+                    [x[0] - x0[0], x[1] - x0[1], x[2] - x0[2], model.radius[i]]
                 }),
             ),
             displacement_c: if p == Precision::F32 {
@@ -420,7 +418,7 @@ fn access(pass: &str, name: &str) -> Option<Access> {
     Some(match (pass, name) {
         (_, "params" | "laws" | "clock") => Cached,
         ("contact", "contact_pair" | "contact_geometry" | "reference_separation") => Read,
-        ("contact", "radius" | "displacement" | "velocity" | "angular_velocity") => PerContactEnd,
+        ("contact", "displacement" | "velocity" | "angular_velocity") => PerContactEnd,
         (
             "contact",
             "kelvin_normal" | "shear_history" | "contact_normal" | "shear_displacement",
@@ -493,7 +491,6 @@ impl StepPasses {
                     ("contact_pair", &mb.contact_pair),
                     ("contact_geometry", &mb.contact_geometry),
                     ("reference_separation", &mb.reference_separation),
-                    ("radius", &mb.radius),
                     ("displacement", &sb.displacement),
                     ("velocity", &sb.velocity),
                     ("angular_velocity", &sb.angular_velocity),
@@ -590,7 +587,7 @@ impl<'g> GpuStepper<'g> {
             )));
         }
         // The contact pass binds the most storage buffers.
-        const CONTACT_STORAGE_BUFFERS: u32 = 19;
+        const CONTACT_STORAGE_BUFFERS: u32 = 18;
         let have = gpu.device.limits().max_storage_buffers_per_shader_stage;
         if have < CONTACT_STORAGE_BUFFERS {
             return Err(Error::Usage(format!(

@@ -465,23 +465,18 @@ fn particle_kernel<const ROT: bool>(
         for &e in &m.csr[a..b] {
             let c = (e & !SIDE_J) as usize;
             let o = &out[c];
-            if e & SIDE_J != 0 {
+            // Branch-free (the side is a coin flip to the predictor): a
+            // sign of ±1 and a selected arm give the same bits as the two
+            // branches (x·(−1) is exact and a + (−b) is a − b).
+            let side_j = e & SIDE_J != 0;
+            let sign = if side_j { -1.0 } else { 1.0 };
+            for q in 0..3 {
+                f[q] += sign * o.force[q];
+            }
+            if ROT {
+                let arm = if side_j { o.arm_j } else { o.arm_i };
                 for q in 0..3 {
-                    f[q] -= o.force[q];
-                }
-                if ROT {
-                    for q in 0..3 {
-                        t[q] += o.n_cross_f[q] * o.arm_j;
-                    }
-                }
-            } else {
-                for q in 0..3 {
-                    f[q] += o.force[q];
-                }
-                if ROT {
-                    for q in 0..3 {
-                        t[q] += o.n_cross_f[q] * o.arm_i;
-                    }
+                    t[q] += o.n_cross_f[q] * arm;
                 }
             }
         }

@@ -824,8 +824,11 @@ fn rotate_vector(a: &mut [V; 3], n: &[V; 3], bad: &mut [bool; LANES]) {
     let d = lanes!(|l| a[0][l] * n[0][l] + a[1][l] * n[1][l] + a[2][l] * n[2][l]);
     let eps = lanes!(|l| d[l] * d[l] / len2[l]);
     for l in 0..LANES {
-        // NaN counts as bad too: `>=` would let it through.
-        bad[l] |= len2[l] != 0.0 && eps[l].partial_cmp(&1e-6) != Some(std::cmp::Ordering::Less);
+        // NaN counts as bad too (`>=` would let it through); a plain `<`
+        // compiles to one packed compare, `partial_cmp` did not.
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
+        let not_small = !(eps[l] < 1e-6);
+        bad[l] |= len2[l] != 0.0 && not_small;
     }
     let s = lanes!(|l| 1.0 + eps[l] * (0.5 + 0.375 * eps[l]));
     for q in 0..3 {

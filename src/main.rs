@@ -62,7 +62,8 @@ enum Command {
 /// Arguments of `gkdem reproduce`.
 #[derive(clap::Args)]
 struct ReproduceArgs {
-    /// Cases or groups to run (default: all, cheapest first); see --list.
+    /// Cases or groups to run, in the order given (default: all, cheapest
+    /// first); see --list.
     pub cases: Vec<String>,
     /// List every case with where it stands and its estimated steps and
     /// contact updates to the end (divide by `gkdem bench`'s rate for a

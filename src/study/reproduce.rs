@@ -1064,22 +1064,21 @@ pub const CASES: &[Case] = &[
     },
 ];
 
-/// Look up cases by id or group name (`all` for every case), in registry
-/// order, each once; an unknown name is a usage error listing the names.
+/// Look up cases by id or group name (`all` for every case): in the order
+/// given, a group's cases in registry order, each case once; none given is
+/// every case in registry order. An unknown name is a usage error listing
+/// the names.
 pub fn select(names: &[String]) -> Result<Vec<&'static Case>> {
     if names.is_empty() {
         return Ok(CASES.iter().collect());
     }
-    let mut chosen = vec![false; CASES.len()];
+    let mut chosen: Vec<&'static Case> = Vec::new();
     for n in names {
-        let mut any = false;
-        for (i, c) in CASES.iter().enumerate() {
-            if n == "all" || c.id == n || c.group == n {
-                chosen[i] = true;
-                any = true;
-            }
-        }
-        if !any {
+        let matching: Vec<&'static Case> = CASES
+            .iter()
+            .filter(|c| n == "all" || c.id == n || c.group == n)
+            .collect();
+        if matching.is_empty() {
             let mut groups: Vec<&str> = CASES.iter().map(|c| c.group).collect();
             groups.dedup();
             return Err(Error::Usage(format!(
@@ -1088,12 +1087,13 @@ pub fn select(names: &[String]) -> Result<Vec<&'static Case>> {
                 groups.join(", ")
             )));
         }
+        for c in matching {
+            if !chosen.iter().any(|x| x.id == c.id) {
+                chosen.push(c);
+            }
+        }
     }
-    Ok(CASES
-        .iter()
-        .zip(chosen)
-        .filter_map(|(c, on)| on.then_some(c))
-        .collect())
+    Ok(chosen)
 }
 
 /// Where a case's run folder stands.
@@ -2298,9 +2298,17 @@ mod tests {
         assert_eq!(ids(select(&["fig07".into()]).unwrap()), ["fig07"]);
         let tp = ids(select(&["two_particle".into()]).unwrap());
         assert_eq!(tp.len(), 7);
-        // Each once, registry order.
+        // In the order given, each once.
         let both = ids(select(&["fig07".into(), "two_particle".into()]).unwrap());
-        assert_eq!(both, tp);
+        assert_eq!(both[0], "fig07");
+        assert_eq!(both.len(), 7);
+        let mut sorted = both.clone();
+        sorted.sort();
+        let mut tp_sorted = tp.clone();
+        tp_sorted.sort();
+        assert_eq!(sorted, tp_sorted);
+        let two = ids(select(&["case1".into(), "fig06".into()]).unwrap());
+        assert_eq!(two, ["case1", "fig06"]);
         assert_eq!(select(&["all".into()]).unwrap().len(), CASES.len());
         let e = select(&["fig99".into()]).unwrap_err();
         assert_eq!(e.exit_code(), 2);

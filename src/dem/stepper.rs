@@ -43,9 +43,10 @@ pub fn cpu_adapter() -> String {
 
 /// [`cpu_adapter`] for a stepper whose contact loop is `level`.
 pub fn cpu_adapter_with(level: super::lanes::SimdLevel) -> String {
+    let n = rayon::current_num_threads();
     format!(
-        "CPU reference ({} threads, {}, {} contact lanes)",
-        rayon::current_num_threads(),
+        "CPU reference ({n} thread{}, {}, {} contact lanes)",
+        if n == 1 { "" } else { "s" },
         std::env::consts::ARCH,
         level.name()
     )

@@ -1856,7 +1856,8 @@ pub fn write_report(root: &Path, report: &Path) -> Result<()> {
          `gkdem reproduce`** from the case folders in `{}`; a case's `notes.md` there (the \
          measured explanation of a difference) is set under its table. Run a case with \
          `gkdem reproduce CASE` (resumable; `--list` shows where each stands). Differences \
-         beyond 10 % are in bold.\n",
+         beyond 10 % are in bold. Wall times and throughputs are as the runs went, with \
+         whatever else the machine was doing; `gkdem bench` gives an idle machine's rate.\n",
         rel(base, root)
     );
     let _ = writeln!(

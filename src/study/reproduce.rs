@@ -1980,7 +1980,11 @@ pub fn write_report(root: &Path, report: &Path) -> Result<()> {
                 );
                 for cmp in compares {
                     let v = metric_value(cmp.metric, &dir, root);
-                    let (p, g, d) = compare_cells(cmp, v);
+                    let (p, g, mut d) = compare_cells(cmp, v);
+                    // A run not at its end has no "end" and maybe no peak yet.
+                    if !matches!(st, CaseState::Finished { .. }) {
+                        d = "run not finished: not compared".into();
+                    }
                     let _ = writeln!(
                         md,
                         "| {} | {g} | {p} | {d} | {} |",

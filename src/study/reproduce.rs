@@ -450,6 +450,27 @@ const PEAK_ONLY: &[Compare] = &[
 const BRITTLE_STRENGTHS: &[f64] = &[1.0 * MPA, 1.5 * MPA, 2.0 * MPA];
 const COMBINED_STRENGTHS: &[f64] = &[2.0 * MPA, 3.0 * MPA, 4.0 * MPA];
 
+/// A packing-scatter case: `set` gives its seed and the faster setting
+/// (4Δt, 16× mass, to the peak); compared with nothing but its group.
+const fn scatter(
+    id: &'static str,
+    group: &'static str,
+    title: &'static str,
+    file: &'static str,
+    set: &'static [&'static str],
+) -> Case {
+    Case {
+        id,
+        group,
+        title,
+        figures: "scatter (beyond the paper)",
+        file,
+        set,
+        paper_run_time: None,
+        kind: Kind::Specimen(PEAK_ONLY),
+    }
+}
+
 /// Every case, in the order `gkdem reproduce` runs them: the cheap ones
 /// first, each scatter group after its case, the full mastic (the longest) last.
 pub const CASES: &[Case] = &[
@@ -697,81 +718,41 @@ pub const CASES: &[Case] = &[
         paper_run_time: None,
         kind: Kind::Specimen(PEAK_ONLY),
     },
-    Case {
-        id: "scatter_brittle_seed1",
-        group: "scatter_brittle",
-        title: "reduced mastic GK-Brittle, packing seed 1, to the peak (4Δt, mass × 16)",
-        figures: "scatter (beyond the paper)",
-        file: "paper/mastic/reduced_gk_brittle.toml",
-        set: &[
-            "specimen.seed=1",
-            "time.dt=\"1.508e-6 s\"",
-            "time.mass_scaling=16",
-            TO_THE_PEAK,
-        ],
-        paper_run_time: None,
-        kind: Kind::Specimen(PEAK_ONLY),
-    },
-    Case {
-        id: "scatter_brittle_seed2",
-        group: "scatter_brittle",
-        title: "reduced mastic GK-Brittle, packing seed 2, to the peak (4Δt, mass × 16)",
-        figures: "scatter (beyond the paper)",
-        file: "paper/mastic/reduced_gk_brittle.toml",
-        set: &[
-            "specimen.seed=2",
-            "time.dt=\"1.508e-6 s\"",
-            "time.mass_scaling=16",
-            TO_THE_PEAK,
-        ],
-        paper_run_time: None,
-        kind: Kind::Specimen(PEAK_ONLY),
-    },
-    Case {
-        id: "scatter_brittle_seed3",
-        group: "scatter_brittle",
-        title: "reduced mastic GK-Brittle, packing seed 3, to the peak (4Δt, mass × 16)",
-        figures: "scatter (beyond the paper)",
-        file: "paper/mastic/reduced_gk_brittle.toml",
-        set: &[
-            "specimen.seed=3",
-            "time.dt=\"1.508e-6 s\"",
-            "time.mass_scaling=16",
-            TO_THE_PEAK,
-        ],
-        paper_run_time: None,
-        kind: Kind::Specimen(PEAK_ONLY),
-    },
-    Case {
-        id: "scatter_brittle_seed4",
-        group: "scatter_brittle",
-        title: "reduced mastic GK-Brittle, packing seed 4, to the peak (4Δt, mass × 16)",
-        figures: "scatter (beyond the paper)",
-        file: "paper/mastic/reduced_gk_brittle.toml",
-        set: &[
-            "specimen.seed=4",
-            "time.dt=\"1.508e-6 s\"",
-            "time.mass_scaling=16",
-            TO_THE_PEAK,
-        ],
-        paper_run_time: None,
-        kind: Kind::Specimen(PEAK_ONLY),
-    },
-    Case {
-        id: "scatter_brittle_seed5",
-        group: "scatter_brittle",
-        title: "reduced mastic GK-Brittle, packing seed 5, to the peak (4Δt, mass × 16)",
-        figures: "scatter (beyond the paper)",
-        file: "paper/mastic/reduced_gk_brittle.toml",
-        set: &[
-            "specimen.seed=5",
-            "time.dt=\"1.508e-6 s\"",
-            "time.mass_scaling=16",
-            TO_THE_PEAK,
-        ],
-        paper_run_time: None,
-        kind: Kind::Specimen(PEAK_ONLY),
-    },
+    scatter(
+        "scatter_brittle_seed1",
+        "scatter_brittle",
+        "reduced mastic GK-Brittle, packing seed 1, to the peak (4Δt, mass × 16)",
+        "paper/mastic/reduced_gk_brittle.toml",
+        &["specimen.seed=1", "time.dt=\"1.508e-6 s\"", "time.mass_scaling=16", TO_THE_PEAK],
+    ),
+    scatter(
+        "scatter_brittle_seed2",
+        "scatter_brittle",
+        "reduced mastic GK-Brittle, packing seed 2, to the peak (4Δt, mass × 16)",
+        "paper/mastic/reduced_gk_brittle.toml",
+        &["specimen.seed=2", "time.dt=\"1.508e-6 s\"", "time.mass_scaling=16", TO_THE_PEAK],
+    ),
+    scatter(
+        "scatter_brittle_seed3",
+        "scatter_brittle",
+        "reduced mastic GK-Brittle, packing seed 3, to the peak (4Δt, mass × 16)",
+        "paper/mastic/reduced_gk_brittle.toml",
+        &["specimen.seed=3", "time.dt=\"1.508e-6 s\"", "time.mass_scaling=16", TO_THE_PEAK],
+    ),
+    scatter(
+        "scatter_brittle_seed4",
+        "scatter_brittle",
+        "reduced mastic GK-Brittle, packing seed 4, to the peak (4Δt, mass × 16)",
+        "paper/mastic/reduced_gk_brittle.toml",
+        &["specimen.seed=4", "time.dt=\"1.508e-6 s\"", "time.mass_scaling=16", TO_THE_PEAK],
+    ),
+    scatter(
+        "scatter_brittle_seed5",
+        "scatter_brittle",
+        "reduced mastic GK-Brittle, packing seed 5, to the peak (4Δt, mass × 16)",
+        "paper/mastic/reduced_gk_brittle.toml",
+        &["specimen.seed=5", "time.dt=\"1.508e-6 s\"", "time.mass_scaling=16", TO_THE_PEAK],
+    ),
     Case {
         id: "reduced_gk_bilinear",
         group: "mastic",
@@ -792,81 +773,41 @@ pub const CASES: &[Case] = &[
         paper_run_time: Some("≈ 8 days"),
         kind: Kind::Specimen(MASTIC_BILINEAR),
     },
-    Case {
-        id: "scatter_bilinear_seed1",
-        group: "scatter_bilinear",
-        title: "reduced mastic GK-Bilinear, packing seed 1, to the peak (4Δt, mass × 16)",
-        figures: "scatter (beyond the paper)",
-        file: "paper/mastic/reduced_gk_bilinear.toml",
-        set: &[
-            "specimen.seed=1",
-            "time.dt=\"1.508e-6 s\"",
-            "time.mass_scaling=16",
-            TO_THE_PEAK,
-        ],
-        paper_run_time: None,
-        kind: Kind::Specimen(PEAK_ONLY),
-    },
-    Case {
-        id: "scatter_bilinear_seed2",
-        group: "scatter_bilinear",
-        title: "reduced mastic GK-Bilinear, packing seed 2, to the peak (4Δt, mass × 16)",
-        figures: "scatter (beyond the paper)",
-        file: "paper/mastic/reduced_gk_bilinear.toml",
-        set: &[
-            "specimen.seed=2",
-            "time.dt=\"1.508e-6 s\"",
-            "time.mass_scaling=16",
-            TO_THE_PEAK,
-        ],
-        paper_run_time: None,
-        kind: Kind::Specimen(PEAK_ONLY),
-    },
-    Case {
-        id: "scatter_bilinear_seed3",
-        group: "scatter_bilinear",
-        title: "reduced mastic GK-Bilinear, packing seed 3, to the peak (4Δt, mass × 16)",
-        figures: "scatter (beyond the paper)",
-        file: "paper/mastic/reduced_gk_bilinear.toml",
-        set: &[
-            "specimen.seed=3",
-            "time.dt=\"1.508e-6 s\"",
-            "time.mass_scaling=16",
-            TO_THE_PEAK,
-        ],
-        paper_run_time: None,
-        kind: Kind::Specimen(PEAK_ONLY),
-    },
-    Case {
-        id: "scatter_bilinear_seed4",
-        group: "scatter_bilinear",
-        title: "reduced mastic GK-Bilinear, packing seed 4, to the peak (4Δt, mass × 16)",
-        figures: "scatter (beyond the paper)",
-        file: "paper/mastic/reduced_gk_bilinear.toml",
-        set: &[
-            "specimen.seed=4",
-            "time.dt=\"1.508e-6 s\"",
-            "time.mass_scaling=16",
-            TO_THE_PEAK,
-        ],
-        paper_run_time: None,
-        kind: Kind::Specimen(PEAK_ONLY),
-    },
-    Case {
-        id: "scatter_bilinear_seed5",
-        group: "scatter_bilinear",
-        title: "reduced mastic GK-Bilinear, packing seed 5, to the peak (4Δt, mass × 16)",
-        figures: "scatter (beyond the paper)",
-        file: "paper/mastic/reduced_gk_bilinear.toml",
-        set: &[
-            "specimen.seed=5",
-            "time.dt=\"1.508e-6 s\"",
-            "time.mass_scaling=16",
-            TO_THE_PEAK,
-        ],
-        paper_run_time: None,
-        kind: Kind::Specimen(PEAK_ONLY),
-    },
+    scatter(
+        "scatter_bilinear_seed1",
+        "scatter_bilinear",
+        "reduced mastic GK-Bilinear, packing seed 1, to the peak (4Δt, mass × 16)",
+        "paper/mastic/reduced_gk_bilinear.toml",
+        &["specimen.seed=1", "time.dt=\"1.508e-6 s\"", "time.mass_scaling=16", TO_THE_PEAK],
+    ),
+    scatter(
+        "scatter_bilinear_seed2",
+        "scatter_bilinear",
+        "reduced mastic GK-Bilinear, packing seed 2, to the peak (4Δt, mass × 16)",
+        "paper/mastic/reduced_gk_bilinear.toml",
+        &["specimen.seed=2", "time.dt=\"1.508e-6 s\"", "time.mass_scaling=16", TO_THE_PEAK],
+    ),
+    scatter(
+        "scatter_bilinear_seed3",
+        "scatter_bilinear",
+        "reduced mastic GK-Bilinear, packing seed 3, to the peak (4Δt, mass × 16)",
+        "paper/mastic/reduced_gk_bilinear.toml",
+        &["specimen.seed=3", "time.dt=\"1.508e-6 s\"", "time.mass_scaling=16", TO_THE_PEAK],
+    ),
+    scatter(
+        "scatter_bilinear_seed4",
+        "scatter_bilinear",
+        "reduced mastic GK-Bilinear, packing seed 4, to the peak (4Δt, mass × 16)",
+        "paper/mastic/reduced_gk_bilinear.toml",
+        &["specimen.seed=4", "time.dt=\"1.508e-6 s\"", "time.mass_scaling=16", TO_THE_PEAK],
+    ),
+    scatter(
+        "scatter_bilinear_seed5",
+        "scatter_bilinear",
+        "reduced mastic GK-Bilinear, packing seed 5, to the peak (4Δt, mass × 16)",
+        "paper/mastic/reduced_gk_bilinear.toml",
+        &["specimen.seed=5", "time.dt=\"1.508e-6 s\"", "time.mass_scaling=16", TO_THE_PEAK],
+    ),
     Case {
         id: "case1",
         group: "mixture",
@@ -937,81 +878,41 @@ pub const CASES: &[Case] = &[
         paper_run_time: None,
         kind: Kind::Specimen(CASE4),
     },
-    Case {
-        id: "scatter_case4_seed1",
-        group: "scatter_case4",
-        title: "mixture Case 4, packing seed 1, to the peak (4Δt, mass × 16)",
-        figures: "scatter (beyond the paper)",
-        file: "paper/mixture/case4_gk_bilinear_bsm.toml",
-        set: &[
-            "specimen.seed=1",
-            "time.dt=\"7.92e-7 s\"",
-            "time.mass_scaling=16",
-            TO_THE_PEAK,
-        ],
-        paper_run_time: None,
-        kind: Kind::Specimen(PEAK_ONLY),
-    },
-    Case {
-        id: "scatter_case4_seed2",
-        group: "scatter_case4",
-        title: "mixture Case 4, packing seed 2, to the peak (4Δt, mass × 16)",
-        figures: "scatter (beyond the paper)",
-        file: "paper/mixture/case4_gk_bilinear_bsm.toml",
-        set: &[
-            "specimen.seed=2",
-            "time.dt=\"7.92e-7 s\"",
-            "time.mass_scaling=16",
-            TO_THE_PEAK,
-        ],
-        paper_run_time: None,
-        kind: Kind::Specimen(PEAK_ONLY),
-    },
-    Case {
-        id: "scatter_case4_seed3",
-        group: "scatter_case4",
-        title: "mixture Case 4, packing seed 3, to the peak (4Δt, mass × 16)",
-        figures: "scatter (beyond the paper)",
-        file: "paper/mixture/case4_gk_bilinear_bsm.toml",
-        set: &[
-            "specimen.seed=3",
-            "time.dt=\"7.92e-7 s\"",
-            "time.mass_scaling=16",
-            TO_THE_PEAK,
-        ],
-        paper_run_time: None,
-        kind: Kind::Specimen(PEAK_ONLY),
-    },
-    Case {
-        id: "scatter_case4_seed4",
-        group: "scatter_case4",
-        title: "mixture Case 4, packing seed 4, to the peak (4Δt, mass × 16)",
-        figures: "scatter (beyond the paper)",
-        file: "paper/mixture/case4_gk_bilinear_bsm.toml",
-        set: &[
-            "specimen.seed=4",
-            "time.dt=\"7.92e-7 s\"",
-            "time.mass_scaling=16",
-            TO_THE_PEAK,
-        ],
-        paper_run_time: None,
-        kind: Kind::Specimen(PEAK_ONLY),
-    },
-    Case {
-        id: "scatter_case4_seed5",
-        group: "scatter_case4",
-        title: "mixture Case 4, packing seed 5, to the peak (4Δt, mass × 16)",
-        figures: "scatter (beyond the paper)",
-        file: "paper/mixture/case4_gk_bilinear_bsm.toml",
-        set: &[
-            "specimen.seed=5",
-            "time.dt=\"7.92e-7 s\"",
-            "time.mass_scaling=16",
-            TO_THE_PEAK,
-        ],
-        paper_run_time: None,
-        kind: Kind::Specimen(PEAK_ONLY),
-    },
+    scatter(
+        "scatter_case4_seed1",
+        "scatter_case4",
+        "mixture Case 4, packing seed 1, to the peak (4Δt, mass × 16)",
+        "paper/mixture/case4_gk_bilinear_bsm.toml",
+        &["specimen.seed=1", "time.dt=\"7.92e-7 s\"", "time.mass_scaling=16", TO_THE_PEAK],
+    ),
+    scatter(
+        "scatter_case4_seed2",
+        "scatter_case4",
+        "mixture Case 4, packing seed 2, to the peak (4Δt, mass × 16)",
+        "paper/mixture/case4_gk_bilinear_bsm.toml",
+        &["specimen.seed=2", "time.dt=\"7.92e-7 s\"", "time.mass_scaling=16", TO_THE_PEAK],
+    ),
+    scatter(
+        "scatter_case4_seed3",
+        "scatter_case4",
+        "mixture Case 4, packing seed 3, to the peak (4Δt, mass × 16)",
+        "paper/mixture/case4_gk_bilinear_bsm.toml",
+        &["specimen.seed=3", "time.dt=\"7.92e-7 s\"", "time.mass_scaling=16", TO_THE_PEAK],
+    ),
+    scatter(
+        "scatter_case4_seed4",
+        "scatter_case4",
+        "mixture Case 4, packing seed 4, to the peak (4Δt, mass × 16)",
+        "paper/mixture/case4_gk_bilinear_bsm.toml",
+        &["specimen.seed=4", "time.dt=\"7.92e-7 s\"", "time.mass_scaling=16", TO_THE_PEAK],
+    ),
+    scatter(
+        "scatter_case4_seed5",
+        "scatter_case4",
+        "mixture Case 4, packing seed 5, to the peak (4Δt, mass × 16)",
+        "paper/mixture/case4_gk_bilinear_bsm.toml",
+        &["specimen.seed=5", "time.dt=\"7.92e-7 s\"", "time.mass_scaling=16", TO_THE_PEAK],
+    ),
     Case {
         id: "case1a",
         group: "fine_tuned",
@@ -2095,8 +1996,13 @@ fn scatter_section(md: &mut String, root: &Path) {
         let dirs: Vec<PathBuf> = CASES
             .iter()
             .filter(|c| c.group == *group)
+            .filter(|c| {
+                matches!(
+                    published_state(c, &root.join(c.id)),
+                    CaseState::Finished { .. }
+                )
+            })
             .map(|c| root.join(c.id))
-            .filter(|d| matches!(summary_of(d), Some(ref s) if s["end_reason"].as_str().is_some_and(|r| !r.starts_with("interrupted") && !r.starts_with("unstable"))))
             .collect();
         if dirs.is_empty() {
             continue;

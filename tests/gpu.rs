@@ -682,3 +682,136 @@ fn gpu_matches_the_cpu_at_the_papers_loading_rate() {
         );
     }
 }
+
+/// Relative difference, against a scale (absolute below it).
+fn rel(a: f64, b: f64, scale: f64) -> f64 {
+    (a - b).abs() / b.abs().max(scale)
+}
+
+/// The measures a run reads at samples and watchdog checks, reduced on the
+/// GPU (issue 11, item 2), against the CPU's `Measures::of` on the same
+/// state read back: the tallies exactly, the sums to rounding; a NaN and a
+/// force beyond its strength injected into the state are caught.
+#[test]
+fn gpu_measures_match_the_cpu_on_the_same_state() {
+    let model = small_model_of("gk_bilinear", &["loading.velocity=\"0.1 m/s\""]);
+    let mut cpu = gkdem::dem::CpuStepper::new(model.clone());
+    for _ in 0..3500 {
+        cpu.step();
+    }
+    let start = cpu.state().clone();
+    let want = gkdem::dem::Measures::of(&model, &start);
+    let all = gkdem::dem::DAMAGE_ALL;
+    // The state must exercise every tally: damage in and out of the notch
+    // zone, contacts past D = 0.75.
+    assert!(
+        want.damage.whole[all].damaged_over_075 > 0,
+        "{:?}",
+        want.damage.whole[all]
+    );
+    assert!(want.damage.notch_zone[all].damage_sum > 0.0);
+    assert!(want.damage.whole[all].capable > want.damage.notch_zone[all].capable);
+    for precision in [Precision::F64, Precision::F32] {
+        let Some(g) = open(precision) else { return };
+        if precision == Precision::F64 && !g.has_f64 {
+            eprintln!("skipped f64: no SHADER_F64");
+            continue;
+        }
+        let tol = if precision == Precision::F64 {
+            1e-12
+        } else {
+            2e-5
+        };
+        let mut gpu =
+            gkdem::gpu::GpuStepper::new(&g, model.clone(), &start, precision).expect("upload");
+        use gkdem::dem::Stepper as _;
+        let got = gpu.measures().expect("measures");
+        let state = gpu.read_state().expect("read");
+        let want = gkdem::dem::Measures::of(&model, &state);
+        assert_eq!(got.step, want.step);
+        for (gt, wt) in got
+            .damage
+            .whole
+            .iter()
+            .chain(&got.damage.notch_zone)
+            .zip(want.damage.whole.iter().chain(&want.damage.notch_zone))
+        {
+            assert_eq!(
+                (gt.capable, gt.damaged_over_075, gt.broken),
+                (wt.capable, wt.damaged_over_075, wt.broken),
+                "{}",
+                precision.name()
+            );
+            assert!(
+                rel(gt.damage_sum, wt.damage_sum, 1e-30) <= tol,
+                "{gt:?} {wt:?}"
+            );
+        }
+        let ke_scale = want.kinetic_energy;
+        for (what, a, b, scale, t) in [
+            (
+                "kinetic",
+                got.kinetic_energy,
+                want.kinetic_energy,
+                ke_scale,
+                tol,
+            ),
+            ("stored", got.stored_energy, want.stored_energy, 0.0, tol),
+            (
+                "ratio",
+                got.max_strength_ratio,
+                want.max_strength_ratio,
+                0.0,
+                tol,
+            ),
+            ("magnitude", got.magnitude_sum, want.magnitude_sum, 0.0, tol),
+            // The pull is a difference of near displacements: at f32 it
+            // keeps fewer digits (it only sizes one step of wall work).
+            ("top", got.top_force, want.top_force, 0.0, tol * 5.0),
+        ] {
+            let r = rel(a, b, scale);
+            eprintln!(
+                "{} {what}: GPU {a:.9e}, CPU {b:.9e}, rel {r:.1e}",
+                precision.name()
+            );
+            assert!(r <= t, "{} {what}: {a:e} vs {b:e}", precision.name());
+        }
+        assert_eq!(got.wall_work, want.wall_work);
+        assert!(gkdem::dem::stability::judge(&model, &got, 0.0).is_ok());
+        let map = gpu.damage_map().expect("damage map");
+        assert!(map
+            .iter()
+            .zip(&state.contacts)
+            .all(|(d, c)| *d == c.damage as f32));
+        // A NaN velocity, a NaN force, a force 1,000× a contact's strength.
+        let strong = (0..model.contacts())
+            .find(|&c| model.law(c).strength().is_some())
+            .expect("a law with a strength");
+        for poison in 0..3 {
+            let mut bad = start.clone();
+            match poison {
+                0 => bad.w[5][0] = f64::NAN,
+                1 => bad.contacts[9].shear.force[1] = f64::NAN,
+                _ => {
+                    let s = model.law(strong).strength().expect("strength");
+                    bad.contacts[strong].normal.force[0] =
+                        1e3 * s.tensile.max(s.cohesion) * model.geom[strong].area;
+                }
+            }
+            let mut gpu =
+                gkdem::gpu::GpuStepper::new(&g, model.clone(), &bad, precision).expect("upload");
+            let ms = gpu.measures().expect("measures");
+            let verdict = gkdem::dem::stability::judge(&model, &ms, 0.0);
+            eprintln!("{} poison {poison}: {verdict:?}", precision.name());
+            let msg = verdict.expect_err("the watchdog must fail");
+            assert!(
+                msg.contains(if poison < 2 {
+                    "not finite"
+                } else {
+                    "strength force"
+                }),
+                "{msg}"
+            );
+        }
+    }
+}

@@ -4,6 +4,7 @@
 pub mod checkpoint;
 pub mod cpu;
 pub mod lanes;
+pub mod measures;
 pub mod model;
 pub mod stability;
 pub mod state;
@@ -12,6 +13,7 @@ pub mod stepper;
 use serde::{Deserialize, Serialize};
 
 pub use cpu::{ContactOut, CpuStepper};
+pub use measures::Measures;
 pub use model::{build, Model};
 pub use state::{kinetic_energy, State, WallForces};
 pub use stepper::{cpu_adapter, Stepper};

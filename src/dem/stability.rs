@@ -27,7 +27,7 @@
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 
 use super::model::Model;
-use super::state::{kinetic_energy, State};
+use super::state::State;
 
 fn lambda_max(m: &Matrix3<f64>) -> f64 {
     SymmetricEigen::new(*m).eigenvalues.max()
@@ -190,27 +190,58 @@ pub fn check(m: &Model, s: &State, ke0: f64) -> Result<(), String> {
             }
         }
     }
-    if !s.wall_work.is_finite() {
+    let ms = super::measures::Measures::of(m, s);
+    judge(m, &ms, ke0).map_err(|msg| {
+        if msg.contains("energy put in") {
+            // Name the fastest particle: where a blow-up shows first.
+            let (p, e) = (0..m.particles())
+                .map(|p| {
+                    (
+                        p,
+                        0.5 * m.mass[p] * s.v[p].iter().map(|c| c * c).sum::<f64>(),
+                    )
+                })
+                .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+            format!("{msg} (fastest particle {p}, {e:.3e} J)")
+        } else {
+            msg
+        }
+    })?;
+    Ok(())
+}
+
+/// The watchdog on a state's [`Measures`](super::measures::Measures)
+/// alone (what the GPU reduces on the device): a non-finite value, a
+/// contact force beyond [`FORCE_FACTOR`]× its strength force, or kinetic
+/// plus stored energy beyond [`ENERGY_FACTOR`]× the energy put in. The
+/// messages do not name the particle or contact; [`check`] on the state
+/// does, and a run calls it when this fails.
+pub fn judge(m: &Model, ms: &super::measures::Measures, ke0: f64) -> Result<(), String> {
+    let step = ms.step;
+    if !ms.magnitude_sum.is_finite() {
+        return Err(format!(
+            "step {step}: a particle's motion or a contact force is not finite"
+        ));
+    }
+    if ms.max_strength_ratio > FORCE_FACTOR {
+        return Err(format!(
+            "step {step}: a contact carries {:.4e}× its strength force, more than {FORCE_FACTOR}×",
+            ms.max_strength_ratio
+        ));
+    }
+    if !ms.wall_work.is_finite() {
         return Err(format!("step {step}: the wall work is not finite"));
     }
-    let ke = kinetic_energy(m, s);
-    let stored = stored_energy_lower_bound(m, s);
+    let (ke, stored) = (ms.kinetic_energy, ms.stored_energy);
     // The wall work is summed with the force at each step's start, one step
     // behind the wall's position: add the current force's step of work.
-    let top = super::state::wall_forces(m, s).top;
-    let budget = s.wall_work.max(0.0) + top.abs() * m.velocity * m.dt + ke0;
-    if ke + stored > ENERGY_FACTOR * budget + 1e-15 {
-        let (p, e) = (0..m.particles())
-            .map(|p| {
-                (
-                    p,
-                    0.5 * m.mass[p] * s.v[p].iter().map(|c| c * c).sum::<f64>(),
-                )
-            })
-            .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+    let budget = ms.wall_work.max(0.0) + ms.top_force.abs() * m.velocity * m.dt + ke0;
+    // NaN energies fail too.
+    let within = ke + stored <= ENERGY_FACTOR * budget + 1e-15;
+    if !within {
         return Err(format!(
             "step {step}: kinetic {ke:.4e} J + stored {stored:.4e} J exceed {ENERGY_FACTOR}× the energy put in ({budget:.4e} J): \
-             the integration is unstable (fastest particle {p}, {e:.3e} J); lower time.dt or raise time.mass_scaling"
+             the integration is unstable; lower time.dt or raise time.mass_scaling"
         ));
     }
     Ok(())

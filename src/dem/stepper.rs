@@ -2,6 +2,7 @@
 //! `&mut dyn Stepper`, whether the CPU reference (`super::CpuStepper`) or
 //! the GPU path (`crate::gpu::GpuStepper`) steps the model.
 
+use super::measures::Measures;
 use super::model::Model;
 use super::state::{State, WallForces};
 use crate::error::Result;
@@ -18,6 +19,18 @@ pub trait Stepper {
     /// The model and the current state (a GPU stepper reads its state back
     /// once after each advance, when asked).
     fn parts(&mut self) -> Result<(&Model, &State)>;
+    /// The run's measures of the current state (a GPU stepper reduces
+    /// them on the device and reads back a few hundred bytes).
+    fn measures(&mut self) -> Result<Measures> {
+        let (m, s) = self.parts()?;
+        Ok(Measures::of(m, s))
+    }
+    /// Every contact's damage D now (the damage map; a GPU stepper reads
+    /// only the damage word of each contact).
+    fn damage_map(&mut self) -> Result<Vec<f32>> {
+        let (_, s) = self.parts()?;
+        Ok(s.contacts.iter().map(|c| c.damage as f32).collect())
+    }
     /// `"cpu"` or `"gpu"`.
     fn backend(&self) -> &'static str;
     /// State precision: `"f64"` or `"f32"`.

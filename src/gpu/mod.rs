@@ -10,6 +10,7 @@
 
 pub mod kernel;
 pub mod layout;
+pub mod measures;
 pub mod stepper;
 pub mod two_particle;
 
@@ -204,6 +205,12 @@ pub fn shader_source(precision: Precision, entry: &str) -> String {
     if matches!(entry, "contact" | "wall") {
         s.push_str(include_str!("../../shaders/common/wall_sum.wgsl"));
     }
+    if matches!(entry, "measures" | "measures_sum") {
+        s.push_str(include_str!("../../shaders/common/measures.wgsl"));
+    }
+    if entry == "measures" {
+        s.push_str(include_str!("../../shaders/law/table.wgsl"));
+    }
     if matches!(entry, "contact" | "law_test" | "two_particle") {
         // The laws in the order of src/law/: table, GK, contact, brittle, bilinear.
         for part in [
@@ -220,6 +227,8 @@ pub fn shader_source(precision: Precision, entry: &str) -> String {
         "contact" => include_str!("../../shaders/contact.wgsl"),
         "particle" => include_str!("../../shaders/particle.wgsl"),
         "wall" => include_str!("../../shaders/wall.wgsl"),
+        "measures" => include_str!("../../shaders/measures.wgsl"),
+        "measures_sum" => include_str!("../../shaders/measures_sum.wgsl"),
         "law_test" => include_str!("../../shaders/law_test.wgsl"),
         "two_particle" => include_str!("../../shaders/two_particle.wgsl"),
         other => unreachable!("no shader {other}"),

@@ -8,6 +8,7 @@
 use wgpu::util::DeviceExt as _;
 
 use super::layout::{law_table, PackedContact, Params};
+use super::measures::MeasurePasses;
 use super::{pack, shader_source, unpack, Gpu, Precision};
 use crate::dem::{Model, State, WallForces};
 use crate::error::{Error, Result};
@@ -166,7 +167,7 @@ struct ModelBuffers {
     params: wgpu::Buffer,
     /// The law table (`LawRow` per law).
     laws: wgpu::Buffer,
-    /// Per contact `(i, j, law, 0)`.
+    /// Per contact `(i, j, law, flags)` (flags: `PAIR_NOTCH_ZONE`).
     contact_pair: wgpu::Buffer,
     /// Per contact `(s, A_c, 1/s, 0)`.
     contact_geometry: wgpu::Buffer,
@@ -192,7 +193,11 @@ impl ModelBuffers {
                     model.pair[c][0],
                     model.pair[c][1],
                     u32::from(model.law_of[c]),
-                    0,
+                    if model.notch_zone[c] {
+                        super::measures::PAIR_NOTCH_ZONE
+                    } else {
+                        0
+                    },
                 ]
             })
             .collect();
@@ -381,8 +386,8 @@ impl StateBuffers {
     }
 }
 
-/// One compute pass of a step: its pipeline, bind group and dispatch size.
-struct Pass {
+/// One compute pass: its pipeline, bind group and dispatch size.
+pub(super) struct Pass {
     pipeline: wgpu::ComputePipeline,
     bind_group: wgpu::BindGroup,
     workgroups: u32,
@@ -438,7 +443,24 @@ fn access(pass: &str, name: &str) -> Option<Access> {
 }
 
 impl Pass {
-    fn encode(&self, pass: &mut wgpu::ComputePass<'_>) {
+    pub(super) fn new(
+        pipeline: wgpu::ComputePipeline,
+        bind_group: wgpu::BindGroup,
+        workgroups: u32,
+        buffers: &[(&str, &wgpu::Buffer)],
+    ) -> Self {
+        Pass {
+            pipeline,
+            bind_group,
+            workgroups,
+            bound: buffers
+                .iter()
+                .map(|(name, b)| (name.to_string(), b.size()))
+                .collect(),
+        }
+    }
+
+    pub(super) fn encode(&self, pass: &mut wgpu::ComputePass<'_>) {
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &self.bind_group, &[]);
         pass.dispatch_workgroups(self.workgroups, 1, 1);
@@ -470,15 +492,7 @@ impl StepPasses {
             |entry: &str, workgroups: u32, buffers: &[(&str, &wgpu::Buffer)]| -> Result<Pass> {
                 let pipeline = pipeline(gpu, p, entry, constants)?;
                 let bind_group = bind_named(gpu, &pipeline, p, entry, buffers)?;
-                Ok(Pass {
-                    pipeline,
-                    bind_group,
-                    workgroups,
-                    bound: buffers
-                        .iter()
-                        .map(|(name, b)| (name.to_string(), b.size()))
-                        .collect(),
-                })
+                Ok(Pass::new(pipeline, bind_group, workgroups, buffers))
             };
         let (mb, sb) = (model, state);
         Ok(Self {
@@ -572,6 +586,8 @@ pub struct GpuStepper<'g> {
     _model_buffers: ModelBuffers,
     state_buffers: StateBuffers,
     staging: wgpu::Buffer,
+    /// The run's measures, reduced on the device.
+    measure_passes: MeasurePasses,
     /// The state as last read back, while no step has run since.
     cache: Option<State>,
 }
@@ -615,6 +631,27 @@ impl<'g> GpuStepper<'g> {
             ("WG", f64::from(WORKGROUP)),
         ];
         let passes = StepPasses::new(gpu, p, &constants, &model_buffers, &state_buffers, (n, m))?;
+        let (mb, sb) = (&model_buffers, &state_buffers);
+        let measure_passes = MeasurePasses::new(
+            gpu,
+            p,
+            &constants,
+            &mb.params,
+            &[
+                ("laws", &mb.laws),
+                ("contact_pair", &mb.contact_pair),
+                ("contact_geometry", &mb.contact_geometry),
+                ("contact_normal", &sb.contact_normal),
+                ("shear_history", &sb.shear_history),
+                ("displacement", &sb.displacement),
+                ("displacement_c", &sb.displacement_c),
+                ("velocity", &sb.velocity),
+                ("angular_velocity", &sb.angular_velocity),
+                ("particle_springs", &mb.particle_springs),
+                ("clock", &sb.clock),
+            ],
+            (n, m),
+        )?;
         // One staging buffer for every read-back: the largest buffer.
         let largest = [
             m * (k + 1) * 4 * p.size(),
@@ -642,6 +679,7 @@ impl<'g> GpuStepper<'g> {
             _model_buffers: model_buffers,
             state_buffers,
             staging,
+            measure_passes,
             model,
             cache: None,
         })
@@ -852,6 +890,23 @@ impl crate::dem::Stepper for GpuStepper<'_> {
             Some(c) => Ok((&self.model, c)),
             None => unreachable!("filled above"),
         }
+    }
+    fn measures(&mut self) -> Result<crate::dem::Measures> {
+        let (reals, counts) = self.measure_passes.read(self.gpu)?;
+        Ok(super::measures::decode(
+            &reals,
+            &counts,
+            self.model.damage,
+            self.step,
+            self.wall_work,
+        ))
+    }
+    fn damage_map(&mut self) -> Result<Vec<f32>> {
+        if let Some(s) = &self.cache {
+            return Ok(s.contacts.iter().map(|c| c.damage as f32).collect());
+        }
+        let normal = self.read_vec4(&self.state_buffers.contact_normal, self.model.contacts())?;
+        Ok(normal.iter().map(|w| w[3] as f32).collect())
     }
     fn backend(&self) -> &'static str {
         "gpu"

@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::dem::{self, DamageMeasures, Model, State, WallForces};
+use crate::dem::{self, Measures, Model, WallForces};
 use crate::record::{Sample, SpecimenSample};
 
 /// The post-peak stop needs the strain past this multiple of the strain at
@@ -89,17 +89,17 @@ impl Book {
         Ok(post_peak)
     }
 
-    /// Write a sample of `state` (after the step whose start had wall
-    /// forces `f`), keeping the damage map of the highest sample.
-    pub fn sample(&mut self, m: &Model, state: &State, f: WallForces) {
-        let s = take_sample(m, state, f);
-        if s.stress_gross_pa > self.peak_sample_gross {
+    /// Write a sample of the state whose measures are `ms` (after the step
+    /// whose start had wall forces `f`). `true` when it is the highest
+    /// sample so far: the caller keeps its damage map in `damage_at_peak`.
+    pub fn sample(&mut self, m: &Model, ms: &Measures, f: WallForces) -> bool {
+        let s = take_sample(m, ms, f);
+        let highest = s.stress_gross_pa > self.peak_sample_gross;
+        if highest {
             self.peak_sample_gross = s.stress_gross_pa;
-            self.damage_at_peak.clear();
-            self.damage_at_peak
-                .extend(state.contacts.iter().map(|c| c.damage as f32));
         }
         self.samples.push(s);
+        highest
     }
 
     /// Whether the post-peak stop holds at the last sample: the stress is
@@ -130,9 +130,9 @@ impl Book {
     }
 }
 
-fn take_sample(m: &Model, state: &State, f: WallForces) -> SpecimenSample {
-    let n = state.step - 1;
-    let d = DamageMeasures::of(m, &state.contacts);
+fn take_sample(m: &Model, ms: &Measures, f: WallForces) -> SpecimenSample {
+    let n = ms.step - 1;
+    let d = &ms.damage;
     let all = dem::DAMAGE_ALL;
     SpecimenSample {
         step: n,
@@ -145,8 +145,8 @@ fn take_sample(m: &Model, state: &State, f: WallForces) -> SpecimenSample {
         damage_notch_zone: d.notch_zone[all].measure(),
         damaged_over_075: d.whole[all].damaged_over_075,
         broken: d.whole[all].broken,
-        kinetic_energy_j: dem::kinetic_energy(m, state),
-        wall_work_j: state.wall_work,
+        kinetic_energy_j: ms.kinetic_energy,
+        wall_work_j: ms.wall_work,
     }
 }
 

@@ -354,9 +354,15 @@ impl Loop<'_> {
             .opts
             .stop_after
             .is_some_and(|k| n + 1 - self.start_step >= k);
+        // The measures of the state after step n, reduced once (on the GPU
+        // a few hundred bytes; the whole state is read back only for
+        // snapshots, checkpoints, the end and a failed check).
+        let mut measures: Option<dem::Measures> = None;
         if Self::event(n, self.plan.sample_every) || at_end || post_peak_candidate || stop_here {
-            let (m, state) = st.parts()?;
-            book.sample(m, state, f);
+            let ms = *measures.insert(st.measures()?);
+            if book.sample(st.model(), &ms, f) {
+                book.damage_at_peak = st.damage_map()?;
+            }
             if let Some(s) = book.samples.last() {
                 self.progress
                     .status(s.strain, s.stress_gross_pa, s.damage[dem::DAMAGE_ALL]);
@@ -369,9 +375,15 @@ impl Loop<'_> {
             book.snapshots.push(n);
         }
         if Self::event(n, watch_every) || at_end || post_peak || stop_here {
-            let (m, state) = st.parts()?;
-            if let Err(msg) = stability::check(m, state, self.ke0) {
-                return Ok(Some(End::Unstable(msg)));
+            let ms = match measures {
+                Some(ms) => ms,
+                None => st.measures()?,
+            };
+            if let Err(msg) = stability::judge(st.model(), &ms, self.ke0) {
+                // Read the state to name the particle or contact.
+                let (m, state) = st.parts()?;
+                let named = stability::check(m, state, self.ke0).err();
+                return Ok(Some(End::Unstable(named.unwrap_or(msg))));
             }
         }
         if self

@@ -56,8 +56,47 @@ fn bits(s: &State) -> Vec<u64> {
     v
 }
 
+/// Softening contacts (0 < D < 1) whose normal force sits at its cap
+/// `(1 − D)·σ_t·A_c` and whose shear force sits at eq. 15's limit, within
+/// rounding: the capped branches of the lanes' bilinear step.
+fn at_caps(model: &Model, s: &State) -> (usize, usize) {
+    let near = |a: f64, b: f64| b > 0.0 && (a - b).abs() <= 1e-9 * b;
+    let (mut normal, mut shear) = (0, 0);
+    for (c, st) in s.contacts.iter().enumerate() {
+        let Some(strength) = model.law(c).strength() else {
+            continue;
+        };
+        if st.broken || st.damage <= 0.0 {
+            continue;
+        }
+        let area = model.geom[c].area;
+        let intact = 1.0 - st.damage;
+        let f_n = st.normal.force[0];
+        normal += usize::from(near(f_n, intact * strength.tensile * area));
+        let f_s = st.shear.force;
+        let len = (f_s[0] * f_s[0] + f_s[1] * f_s[1] + f_s[2] * f_s[2]).sqrt();
+        shear += usize::from(near(len, strength.shear_strength(area, intact, f_n)));
+    }
+    (normal, shear)
+}
+
 fn same_on_every_level(what: &str, model: &Model, steps: u64, must_break: bool) {
     let reference = run(model, SimdLevel::Scalar, steps);
+    if model
+        .laws
+        .iter()
+        .flatten()
+        .any(|l| matches!(l.damage, gkdem::law::Damage::Bilinear(..)))
+    {
+        let (normal, shear) = at_caps(model, &reference);
+        eprintln!(
+            "{what}: {normal} softening contacts at the normal cap, {shear} at the shear cap"
+        );
+        assert!(
+            normal > 0 && shear > 0,
+            "{what}: the capped branches were not reached"
+        );
+    }
     let damaged = reference.contacts.iter().filter(|c| c.damage > 0.0).count();
     let broken = reference.contacts.iter().filter(|c| c.broken).count();
     let max_d = reference

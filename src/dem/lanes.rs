@@ -31,7 +31,7 @@
 //! AVX-512), so a release build still runs on any x86-64. `GKDEM_SIMD=avx512|avx2|baseline|scalar` forces a level
 //! (`scalar`: the reference loop, one contact at a time).
 
-use crate::law::{ContactLaw, ContactState, Damage, MAX_KELVIN};
+use crate::law::{ContactLaw, ContactState, Damage, SofteningBranch, MAX_KELVIN};
 
 use super::cpu::ContactOut;
 use super::model::Model;
@@ -656,7 +656,7 @@ fn block<const SHEAR: bool, const ROT: bool, const K: usize>(
     }
     // Trial increments (GkCoefficients::trial_increment_k).
     let gk = &law.gk;
-    let df_n = {
+    let mut df_n = {
         let mut relax = [0.0; LANES];
         for i in 0..K {
             relax = lanes!(|l| relax[l] + gk.a_minus_1[i] * st.kn[i][l]);
@@ -679,8 +679,8 @@ fn block<const SHEAR: bool, const ROT: bool, const K: usize>(
             );
         }
     }
-    let fnt = lanes!(|l| st.f_n[l] + df_n[l]);
-    let trial_s = comps!(|q, l| st.fs[q][l] + df_s[q][l]);
+    let mut fnt = lanes!(|l| st.f_n[l] + df_n[l]);
+    let mut trial_s = comps!(|q, l| st.fs[q][l] + df_s[q][l]);
     let trial_len2 = lanes!(|l| trial_s[0][l] * trial_s[0][l]
         + trial_s[1][l] * trial_s[1][l]
         + trial_s[2][l] * trial_s[2][l]);
@@ -696,16 +696,13 @@ fn block<const SHEAR: bool, const ROT: bool, const K: usize>(
                 }
             }
         }
-        Damage::Bilinear(strength, _) => {
+        Damage::Bilinear(strength, energy) => {
+            // bilinear::bilinear_step lane by lane, the same expressions in
+            // the same order: damage from the largest displacements, the
+            // force-consistent cap on F_n and eq. 15's cap on F_s. Only a
+            // break (D reaching 1) goes to the scalar path: a softening
+            // specimen past its peak has thousands of damaged contacts.
             st.max_opening = lanes!(|l| st.max_opening[l].max(st.opening[l]));
-            for l in 0..LANES {
-                let f_n_max = strength.tensile * area[l];
-                let k_n = gk.maxwell_stiffness(scale[l]);
-                bad[l] |= st.max_opening[l] * k_n >= f_n_max;
-                bad[l] |= st.damage[l] != 0.0;
-                // D = 0: the cap is the full strength force.
-                bad[l] |= fnt[l] > (1.0 - 0.0) * f_n_max;
-            }
             if SHEAR {
                 let len2 = lanes!(|l| st.sd[0][l] * st.sd[0][l]
                     + st.sd[1][l] * st.sd[1][l]
@@ -714,13 +711,46 @@ fn block<const SHEAR: bool, const ROT: bool, const K: usize>(
                     if len2[l] > st.max_shear[l] * st.max_shear[l] {
                         st.max_shear[l] = len2[l].sqrt();
                     }
+                }
+            }
+            for l in 0..LANES {
+                let f_n_max = strength.tensile * area[l];
+                let k_n = gk.maxwell_stiffness(scale[l]);
+                let mut d: f64 = 0.0;
+                if st.max_opening[l] * k_n >= f_n_max {
+                    d = SofteningBranch::new(f_n_max, k_n, energy.mode_i, area[l])
+                        .damage(st.max_opening[l]);
+                }
+                if SHEAR {
                     let c_max = strength.cohesion * area[l];
                     if c_max > 0.0 {
                         let k_s = gk.maxwell_stiffness(s_s[l]);
-                        bad[l] |= st.max_shear[l] * k_s >= c_max;
+                        if st.max_shear[l] * k_s >= c_max {
+                            d += SofteningBranch::new(c_max, k_s, energy.mode_ii, area[l])
+                                .damage(st.max_shear[l]);
+                        }
                     }
-                    let f_s_max = strength.shear_strength(area[l], 1.0, fnt[l]);
-                    bad[l] |= trial_len2[l] > f_s_max * f_s_max;
+                }
+                let damage = st.damage[l].max(d.min(1.0));
+                bad[l] |= damage >= 1.0;
+                st.damage[l] = damage;
+                let intact = 1.0 - damage;
+                let f_n_cap = intact * f_n_max;
+                if fnt[l] > f_n_cap {
+                    df_n[l] = f_n_cap - st.f_n[l];
+                    fnt[l] = st.f_n[l] + df_n[l];
+                }
+                if SHEAR {
+                    // contact::capped_shear_increment.
+                    let limit = strength.shear_strength(area[l], intact, fnt[l]);
+                    if trial_len2[l] > limit * limit {
+                        let len = trial_len2[l].sqrt();
+                        let k = if len > 0.0 { limit / len } else { 0.0 };
+                        for q in 0..3 {
+                            df_s[q][l] = trial_s[q][l] * k - st.fs[q][l];
+                            trial_s[q][l] = st.fs[q][l] + df_s[q][l];
+                        }
+                    }
                 }
             }
         }

@@ -20,8 +20,9 @@
 # (libvulkan.so.1) is missing, Debian packages under shared/debs/ are
 # unpacked locally and put on LD_LIBRARY_PATH.
 #
-# Not measurable yet (issue 11, items 2–4, not done): `--precision mixed`
-# and per-pass GPU timestamps; the result file says so.
+# Not measurable yet (issue 11, item 3, not done): `--precision mixed`; the
+# result file says so. Per-pass GPU timestamps come from the GPU benches
+# (GKDEM_GPU_TIMESTAMPS=1; "not measured" where the adapter lacks them).
 set -uo pipefail
 cd "$(dirname "$0")/.."
 if [ "${1:-}" = "--prepare" ]; then
@@ -103,7 +104,7 @@ adapter=$(grep -E "$HW" "$OUT/info.txt" | head -1)
     echo "- adapter: $adapter"
     echo "- gpu: $(head -12 "$OUT/nvidia-smi.txt" 2>/dev/null | grep -E 'NVIDIA|MiB' | tr -s ' ' | head -2 | tr '\n' ' ')"
     echo "- cpu: $(grep -m1 'CPU reference' "$OUT/info.txt")"
-    echo "- not measured (not implemented): --precision mixed; per-pass GPU timestamps"
+    echo "- not measured (not implemented): --precision mixed"
     echo
 } > "$RES"
 
@@ -130,14 +131,21 @@ for t in 6.25 12.5 25 50; do
     nc=""
     for cfg in "gpu f32 2000" "gpu f64 600" "cpu f32 60"; do
         set -- $cfg
-        r=$(step 60 "$BIN" bench "$REDUCED" --backend "$1" --precision "$2" --steps "$3" \
+        r=$(GKDEM_GPU_TIMESTAMPS=1 step 60 "$BIN" bench "$REDUCED" --backend "$1" --precision "$2" --steps "$3" \
             --set "specimen.thickness=\"$t mm\"" 2>/dev/null)
         [ -z "$nc" ] && nc=$(echo "$r" | awk '/^contacts:/ {print $2}')
+        pt=$(echo "$r" | sed -n 's/^pass_times_per_step: //p')
+        [ "$1" = gpu ] && echo "- $t mm, gpu $2: ${pt:-pass times not measured}" >> "$OUT/pass_times.txt"
         cu=$(echo "$r" | awk '/^contact_updates_per_s:/ {print $2}')
         row="$row ${cu:-not measured} |"
     done
     echo "| $t mm | ${nc:-?} |${row#| $t mm |}" >> "$RES"
 done
+
+if [ -f "$OUT/pass_times.txt" ]; then
+    printf '\nPer-pass device time per step (GPU timestamps, each dispatch in its own pass):\n\n' >> "$RES"
+    cat "$OUT/pass_times.txt" >> "$RES"
+fi
 
 # 3. A real run (samples, watchdog, outputs) of the full mastic: wall time
 # per 1e5 steps, from 2e4 steps at the paper's rate (strain 3.77e-9 a step).

@@ -486,6 +486,28 @@ fn cmd_bench(args: BenchArgs) -> anyhow::Result<()> {
             "projected_h100_contact_updates_per_s: {projected:.3e} (3 TB/s at 70 % of peak, this traffic)"
         );
     }
+    match &b.pass_times_s {
+        Some(times) => {
+            let total: f64 = times.iter().map(|(_, t)| t).sum();
+            let each: Vec<String> = times
+                .iter()
+                .map(|(name, t)| format!("{name} {:.2} µs", t * 1e6))
+                .collect();
+            println!(
+                "pass_times_per_step: {} (GPU timestamps over {} steps; sum {:.2} µs, wall {:.2} µs a step)",
+                each.join(", "),
+                gkdem::run::bench::TIMED_STEPS,
+                total * 1e6,
+                b.wall_s / b.steps as f64 * 1e6
+            );
+        }
+        None if b.backend == "gpu"
+            && std::env::var("GKDEM_GPU_TIMESTAMPS").as_deref() == Ok("1") =>
+        {
+            println!("pass_times_per_step: not measured (the adapter has no TIMESTAMP_QUERY)");
+        }
+        None => {}
+    }
     println!("contact_updates_per_s: {:.4e}", b.contact_updates_per_s);
     Ok(())
 }

@@ -815,3 +815,42 @@ fn gpu_measures_match_the_cpu_on_the_same_state() {
         }
     }
 }
+
+/// The timed steps of the bench (`GKDEM_GPU_TIMESTAMPS=1`, each dispatch
+/// in its own pass between timestamps) step exactly as the untimed ones:
+/// the same bits after the same steps, and a positive time for each pass.
+#[test]
+fn timed_passes_step_as_the_untimed_ones() {
+    let Some(g) = open(Precision::F32) else {
+        return;
+    };
+    if !g.has_timestamps {
+        eprintln!("skipped: no TIMESTAMP_QUERY");
+        return;
+    }
+    let model = small_model(&[]);
+    let start = gkdem::dem::CpuStepper::new(model.clone()).into_state();
+    let mut plain =
+        gkdem::gpu::GpuStepper::new(&g, model.clone(), &start, Precision::F32).expect("upload");
+    let mut timed = gkdem::gpu::GpuStepper::new(&g, model, &start, Precision::F32).expect("upload");
+    plain.advance(700).expect("steps");
+    // 700 = one full timed submit and a partial one.
+    let times = timed.time_passes(700).expect("timed steps");
+    let names: Vec<&str> = times.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(names, ["contact", "particle"]);
+    assert!(
+        times.iter().all(|(_, t)| *t > 0.0 && t.is_finite()),
+        "{times:?}"
+    );
+    assert_eq!(timed.step_count(), 700);
+    let (a, b) = (
+        plain.read_state().expect("read"),
+        timed.read_state().expect("read"),
+    );
+    assert!(a == b, "timed steps differ from untimed ones");
+    // And both go on alike.
+    assert_eq!(
+        plain.advance(3).expect("steps"),
+        timed.advance(3).expect("steps")
+    );
+}

@@ -46,6 +46,13 @@ pub trait Stepper {
     fn dispatches_per_step(&self) -> Option<usize> {
         None
     }
+    /// The GPU path on a device with timestamp queries: advance `steps`
+    /// steps with every dispatch in its own timed pass and return each
+    /// pass's mean device time per step, s, by entry name (`None` where
+    /// the stepper cannot time its passes).
+    fn pass_times(&mut self, _steps: u64) -> Result<Option<Vec<(String, f64)>>> {
+        Ok(None)
+    }
 }
 
 /// The CPU reference as described in summaries: threads, architecture

@@ -70,6 +70,8 @@ pub struct Gpu {
     pub info: wgpu::AdapterInfo,
     /// The device has SHADER_F64.
     pub has_f64: bool,
+    /// The device has TIMESTAMP_QUERY (per-pass GPU times in the bench).
+    pub has_timestamps: bool,
 }
 
 impl Gpu {
@@ -117,6 +119,10 @@ pub fn open(precision: Precision) -> Result<Gpu> {
     if has_f64 {
         features |= wgpu::Features::SHADER_F64;
     }
+    let has_timestamps = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
+    if has_timestamps {
+        features |= wgpu::Features::TIMESTAMP_QUERY;
+    }
     let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
         label: Some("gkdem"),
         required_features: features,
@@ -130,6 +136,7 @@ pub fn open(precision: Precision) -> Result<Gpu> {
         queue,
         info,
         has_f64,
+        has_timestamps,
     })
 }
 

@@ -21,6 +21,10 @@ const _: () = assert!(WORKGROUP.is_power_of_two() && WORKGROUP <= 256);
 /// Steps per submit at most (the wall-force ring's length).
 pub const MAX_STEPS_PER_SUBMIT: u32 = 2048;
 
+/// Steps per submit when the passes are timed (two timestamps a pass;
+/// query sets hold at most 4,096).
+pub const MAX_TIMED_STEPS: u64 = 512;
+
 /// Build a compute pipeline of `entry` specialised by `constants`.
 pub fn pipeline(
     gpu: &Gpu,
@@ -859,6 +863,116 @@ impl GpuStepper<'_> {
         bytes / m.max(1) as f64
     }
 
+    /// Advance `steps` steps (at most [`MAX_TIMED_STEPS`] a submit) with
+    /// each dispatch in its own compute pass between two timestamps; the
+    /// mean device time per step of each pass, s. The wall forces are
+    /// dropped (the bench's use); the wall work is kept.
+    pub fn time_passes(&mut self, steps: u64) -> Result<Vec<(String, f64)>> {
+        self.cache = None;
+        let names = self.passes.named().map(|(n, _)| n);
+        let per_step = names.len() as u32;
+        let mut totals = vec![0.0; names.len()];
+        let period_ns = f64::from(self.gpu.queue.get_timestamp_period());
+        let mut left = steps;
+        while left > 0 {
+            let k = left.min(MAX_TIMED_STEPS);
+            let queries = 2 * per_step * k as u32;
+            let set = self.gpu.device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("pass_times"),
+                ty: wgpu::QueryType::Timestamp,
+                count: queries,
+            });
+            let bytes = u64::from(queries) * 8;
+            let resolve = self.gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("pass_times_resolve"),
+                size: bytes,
+                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            });
+            let read = self.gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("pass_times_read"),
+                size: bytes,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            let mut enc = self
+                .gpu
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some("timed steps"),
+                });
+            let mut q = 0u32;
+            for _ in 0..k {
+                for (_, pass) in self.passes.named() {
+                    let mut cp = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                        label: Some("timed"),
+                        timestamp_writes: Some(wgpu::ComputePassTimestampWrites {
+                            query_set: &set,
+                            beginning_of_pass_write_index: Some(q),
+                            end_of_pass_write_index: Some(q + 1),
+                        }),
+                    });
+                    pass.encode(&mut cp);
+                    q += 2;
+                }
+            }
+            {
+                let mut cp = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("wall sum"),
+                    timestamp_writes: None,
+                });
+                self.passes.encode_submit_end(&mut cp);
+            }
+            enc.resolve_query_set(&set, 0..queries, &resolve, 0);
+            enc.copy_buffer_to_buffer(&resolve, 0, &read, 0, bytes);
+            self.gpu.queue.submit([enc.finish()]);
+            let slice = read.slice(..);
+            let (tx, rx) = std::sync::mpsc::channel();
+            slice.map_async(wgpu::MapMode::Read, move |r| {
+                let _ = tx.send(r);
+            });
+            self.gpu
+                .device
+                .poll(wgpu::PollType::wait_indefinitely())
+                .map_err(|e| Error::Run(format!("GPU poll: {e}")))?;
+            rx.recv()
+                .map_err(|e| Error::Run(format!("GPU timestamps: {e}")))?
+                .map_err(|e| Error::Run(format!("GPU timestamps: {e}")))?;
+            let ticks: Vec<u64> = bytemuck::pod_collect_to_vec(
+                &slice
+                    .get_mapped_range()
+                    .map_err(|e| Error::Run(format!("GPU timestamps: {e}")))?,
+            );
+            read.unmap();
+            for (e, pair) in ticks.chunks_exact(2).enumerate() {
+                let dt = pair[1].saturating_sub(pair[0]) as f64 * period_ns * 1e-9;
+                totals[e % names.len()] += dt;
+            }
+            // Keep the host's step count and wall work with the device.
+            let ring = unpack(
+                &read_buffer(
+                    self.gpu,
+                    &self.state_buffers.wall_force_ring,
+                    &self.staging,
+                    (MAX_STEPS_PER_SUBMIT as usize * 2 * self.precision.size()) as u64,
+                )?,
+                self.precision,
+            );
+            let len = u64::from(MAX_STEPS_PER_SUBMIT);
+            for s in self.step..self.step + k {
+                let at = (s % len) as usize;
+                self.wall_work += ring[2 * at] * self.model.velocity * self.model.dt;
+            }
+            self.step += k;
+            left -= k;
+        }
+        Ok(names
+            .iter()
+            .zip(totals)
+            .map(|(n, t)| (n.to_string(), t / steps.max(1) as f64))
+            .collect())
+    }
+
     /// Dispatches per step (the wall sum of a submit's last step, one per
     /// up to [`MAX_STEPS_PER_SUBMIT`] steps, not counted).
     pub fn dispatches_per_step(&self) -> usize {
@@ -922,5 +1036,11 @@ impl crate::dem::Stepper for GpuStepper<'_> {
     }
     fn dispatches_per_step(&self) -> Option<usize> {
         Some(GpuStepper::dispatches_per_step(self))
+    }
+    fn pass_times(&mut self, steps: u64) -> Result<Option<Vec<(String, f64)>>> {
+        if !self.gpu.has_timestamps {
+            return Ok(None);
+        }
+        self.time_passes(steps).map(Some)
     }
 }

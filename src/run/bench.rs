@@ -48,6 +48,18 @@ pub struct BenchResult {
     /// GPU: the rate an H100 (3 TB/s) at 70 % of its bandwidth would reach
     /// at this traffic, contact updates/s.
     pub projected_h100_contact_updates_per_s: Option<f64>,
+    /// GPU with `GKDEM_GPU_TIMESTAMPS=1` on a device with timestamp
+    /// queries: each pass's mean device time per step, s (measured over
+    /// [`TIMED_STEPS`] more steps, each dispatch in its own timed pass).
+    pub pass_times_s: Option<Vec<(String, f64)>>,
+}
+
+/// Steps whose passes are timed with GPU timestamps.
+pub const TIMED_STEPS: u64 = 200;
+
+/// Whether the bench reads per-pass GPU timestamps (`GKDEM_GPU_TIMESTAMPS=1`).
+fn timestamps_asked() -> bool {
+    std::env::var("GKDEM_GPU_TIMESTAMPS").as_deref() == Ok("1")
 }
 
 /// Benchmark `steps` steps of a specimen scene on `backend`.
@@ -77,6 +89,11 @@ pub fn run(
     let t0 = Instant::now();
     st.advance(steps, &mut forces)?;
     let wall_s = t0.elapsed().as_secs_f64();
+    let pass_times_s = if timestamps_asked() {
+        st.pass_times(TIMED_STEPS)?
+    } else {
+        None
+    };
     let m = st.model();
     Ok(BenchResult {
         scene: scene.name.clone(),
@@ -95,5 +112,6 @@ pub fn run(
         projected_h100_contact_updates_per_s: st.bytes_per_contact_step().map(|b| {
             crate::gpu::stepper::H100_BANDWIDTH * crate::gpu::stepper::ACHIEVED_BANDWIDTH / b
         }),
+        pass_times_s,
     })
 }

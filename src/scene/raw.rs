@@ -150,6 +150,9 @@ pub struct RawSpecimen {
     pub notch_height: Option<Quantity<Length>>,
     /// Overlap relaxation sweeps.
     pub relax_sweeps: Option<i64>,
+    /// Mixtures: the largest overlap of two aggregates at placement, as a
+    /// fraction of the sum of their radii (default 0.2).
+    pub aggregate_overlap_max: Option<f64>,
     /// Aggregate classes, largest first (Table 5).
     #[serde(default)]
     pub aggregate: Vec<RawAggregate>,

@@ -85,6 +85,9 @@ pub fn resolved_toml(scene: &Scene, sample_every: u64, snapshot_every: Option<u6
         fill(s, "notch_depth", sp.notch_depth);
         fill(s, "notch_height", sp.notch_height);
         fill(s, "relax_sweeps", sp.relax_sweeps as i64);
+        if !sp.aggregates.is_empty() {
+            fill(s, "aggregate_overlap_max", sp.aggregate_overlap_max);
+        }
         fill(s, "walls", sp.walls);
     }
     let c = &scene.contacts;

@@ -23,8 +23,11 @@ pub const DEFAULT_FRICTION: f64 = 0.5;
 pub const DEFAULT_SHEAR_RATIO: f64 = 0.10;
 
 /// Aggregate overlap allowed at placement, relative to the sum of radii
-/// (see [`SpecimenSpec::aggregate_overlap_max`]).
-pub const DEFAULT_AGGREGATE_OVERLAP: f64 = 0.2;
+/// (see [`SpecimenSpec::aggregate_overlap_max`]): 0.05, measured on the
+/// mixture (seed 1) against Table 6 — 0.2 left aggregate–mastic −13.9 % and
+/// mastic–mastic +16.8 %, 0.05 gives −0.6 % and +2.7 % and still places
+/// every aggregate for seeds 1–5; 0 jams (docs/DECISIONS.md).
+pub const DEFAULT_AGGREGATE_OVERLAP: f64 = 0.05;
 
 /// About this many samples are written to the end strain when a scene does
 /// not set `output.sample_every`: enough for smooth curves, a small CSV.
@@ -676,6 +679,16 @@ fn specimen_spec(cx: &Ctx, sp: RawSpecimen) -> Result<SpecimenSpec> {
         }
         None => super::DEFAULT_RELAX_SWEEPS,
     };
+    let aggregate_overlap_max = match sp.aggregate_overlap_max {
+        None => DEFAULT_AGGREGATE_OVERLAP,
+        Some(v) if (0.0..0.5).contains(&v) => v,
+        Some(v) => {
+            return Err(cx.err(
+                "specimen.aggregate_overlap_max",
+                format!("must be in [0, 0.5) (a fraction of the sum of the two radii), got {v}"),
+            ))
+        }
+    };
     let spec = SpecimenSpec {
         kind: match sp.kind {
             SpecimenKind::Mastic => "mastic".into(),
@@ -693,7 +706,7 @@ fn specimen_spec(cx: &Ctx, sp: RawSpecimen) -> Result<SpecimenSpec> {
         notch_depth,
         notch_height,
         relax_sweeps,
-        aggregate_overlap_max: DEFAULT_AGGREGATE_OVERLAP,
+        aggregate_overlap_max,
     };
     spec.check(cx.file, "specimen")?;
     Ok(spec)

@@ -385,6 +385,39 @@ fn a_specimen_case_runs_publishes_and_reports_its_counts() {
     let report = std::fs::read_to_string(publish.join("RESULTS.md")).unwrap();
     assert!(report.contains("Measured: a note."));
     assert!(case.join("notes.md").is_file());
+    // The counts table reads the published summary.
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(case.join("summary.json")).unwrap()).unwrap();
+    let particles = summary["particles"].as_u64().unwrap();
+    let counts = format!("(from `reduced_gk_brittle`) | particles | {particles} | 8189 |");
+    assert!(
+        report.contains(&counts),
+        "no `{counts}` in the counts table"
+    );
+    // The scene changes: the published run is of another scene now. It is
+    // kept, marked stale, and the report reads none of its figures.
+    doc["specimen"]["seed"] = toml::Value::Integer(2);
+    std::fs::write(&scene, toml::to_string(&doc).unwrap()).unwrap();
+    let o = reproduce(&scen, &out, Some(&publish), &["--report-only"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let report = std::fs::read_to_string(publish.join("RESULTS.md")).unwrap();
+    let status = report
+        .lines()
+        .find(|l| l.starts_with("| [reduced_gk_brittle](#reduced_gk_brittle)"))
+        .expect("status row");
+    assert!(
+        status.contains("stale") && status.contains("--fresh"),
+        "{status}"
+    );
+    assert!(
+        !report.contains("| broken contacts at the end |"),
+        "a stale case is compared"
+    );
+    assert!(
+        !report.contains(&counts),
+        "the counts table read a stale run"
+    );
+    assert!(case.join("summary.json").is_file() && case.join("stale.txt").is_file());
 }
 
 #[test]

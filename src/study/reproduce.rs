@@ -1154,6 +1154,9 @@ fn last_strain(dir: &Path) -> f64 {
 }
 
 fn summary_of(dir: &Path) -> Option<serde_json::Value> {
+    if marked_stale(dir).is_some() {
+        return None;
+    }
     let t = std::fs::read_to_string(dir.join("summary.json")).ok()?;
     serde_json::from_str(&t).ok()
 }
@@ -1340,11 +1343,19 @@ const PUBLISHED: [&str; 9] = [
 /// folders (results.csv carries every measure the report uses).
 fn copy_published(from: &Path, to: &Path) -> Result<()> {
     crate::io::create_dir(to)?;
+    let marker = to.join(STALE_MARKER);
+    if marker.is_file() {
+        std::fs::remove_file(&marker).map_err(|e| Error::io(&marker, e))?;
+    }
     for f in PUBLISHED {
-        let src = from.join(f);
+        let (src, dst) = (from.join(f), to.join(f));
         if src.is_file() {
             let bytes = std::fs::read(&src).map_err(|e| Error::io(&src, e))?;
-            crate::io::write_atomic(&to.join(f), &bytes)?;
+            crate::io::write_atomic(&dst, &bytes)?;
+        } else if dst.is_file() {
+            // An output of an earlier run that this one has not written
+            // (a rerun in progress has no summary yet): never mix the two.
+            std::fs::remove_file(&dst).map_err(|e| Error::io(&dst, e))?;
         }
     }
     Ok(())
@@ -1354,6 +1365,10 @@ fn copy_published(from: &Path, to: &Path) -> Result<()> {
 pub fn publish_case(case: &Case, opts: &ReproduceOptions, publish: &Path) -> Result<bool> {
     let from = opts.out.join(case.id);
     if !from.join("scene.resolved.toml").is_file() && !from.join("sweep.json").is_file() {
+        return Ok(false);
+    }
+    // A run of another scene is never published as this case.
+    if matches!(state(case, opts)?, CaseState::Stale(_)) {
         return Ok(false);
     }
     copy_published(&from, &publish.join("results").join(case.id))?;
@@ -1383,6 +1398,9 @@ struct Row {
 }
 
 fn read_rows(dir: &Path) -> Vec<Row> {
+    if marked_stale(dir).is_some() {
+        return Vec::new();
+    }
     let Ok(mut r) = csv::Reader::from_path(dir.join("stress_strain.csv")) else {
         return Vec::new();
     };
@@ -1627,6 +1645,9 @@ fn published_state(case: &Case, dir: &Path) -> CaseState {
                 }
             }
         }
+        Kind::Specimen(_) if marked_stale(dir).is_some() => {
+            CaseState::Stale(marked_stale(dir).unwrap_or_default())
+        }
         Kind::Specimen(_) => match summary_of(dir) {
             None if dir.join("stress_strain.csv").is_file() => CaseState::InProgress {
                 strain: last_strain(dir),
@@ -1791,6 +1812,7 @@ pub fn write_report(root: &Path, report: &Path) -> Result<()> {
             let _ = writeln!(md, "![{title}]({})\n", rel(base, p));
         }
     }
+    counts_section(&mut md, root);
     area_section(&mut md, root);
     scatter_section(&mut md, root);
     for c in CASES {
@@ -1846,6 +1868,8 @@ pub fn write_report(root: &Path, report: &Path) -> Result<()> {
                     let _ = writeln!(md, "\n![{}]({})", c.id, rel(base, &dir.join("overlay.png")));
                 }
             }
+            // A stale case's figures belong to another scene: not compared.
+            Kind::Specimen(_) if matches!(st, CaseState::Stale(_)) => {}
             Kind::Specimen(compares) => {
                 if let Some(s) = summary_of(&dir) {
                     let by_type = s["contacts_by_type"]
@@ -1914,6 +1938,108 @@ pub fn write_report(root: &Path, report: &Path) -> Result<()> {
         }
     }
     crate::io::write_atomic(report, md.as_bytes())
+}
+
+/// The specimens whose counts the paper gives: (specimen, cases run on it
+/// with the shipped packing (the first published one is read), particles,
+/// inter-particle contacts, Table 6's rows by `contacts_by_type` key).
+const SPECIMEN_COUNTS: &[(&str, &[&str], f64, f64, &[(&str, f64)])] = &[
+    (
+        "reduced mastic (§5.2.1)",
+        &[
+            "reduced_gk_brittle",
+            "reduced_gk_bilinear",
+            "reduced_gk_bilinear_fast",
+        ],
+        8189.0,
+        48081.0,
+        &[],
+    ),
+    (
+        "full mastic (§5.2.1)",
+        &["full_gk_brittle", "full_gk_bilinear"],
+        70596.0,
+        447670.0,
+        &[],
+    ),
+    (
+        "mixture (§5.2.2, Tables 5–6)",
+        &[
+            "case1",
+            "case2",
+            "case3",
+            "case4",
+            "case1a",
+            "case4a",
+            "case4b",
+            "case1_face_peak",
+        ],
+        26203.0,
+        149950.0,
+        &[
+            ("aggregate_aggregate", 5414.0),
+            ("aggregate_mastic", 57723.0),
+            ("mastic_mastic", 86813.0),
+            ("aggregate_wall", 97.0),
+            ("mastic_wall", 1794.0),
+        ],
+    ),
+];
+
+/// Issue 13's targets: particles within 3 %, contacts within 5 %, each
+/// Table 6 row within 10 %.
+fn counts_section(md: &mut String, root: &Path) {
+    let mut rows = Vec::new();
+    for (what, cases, particles, contacts, table6) in SPECIMEN_COUNTS {
+        let found = cases
+            .iter()
+            .find_map(|c| summary_of(&root.join(c)).map(|s| (*c, s)));
+        let Some((case, s)) = found else {
+            rows.push(format!(
+                "| {what} | particles | — (no case run yet) | {particles:.0} | | |"
+            ));
+            continue;
+        };
+        let by = &s["contacts_by_type"];
+        let n = |k: &str| by[k].as_f64().unwrap_or(0.0);
+        let inter = n("aggregate_aggregate") + n("aggregate_mastic") + n("mastic_mastic");
+        let mut line = |label: String, got: f64, paper: f64, target: f64| {
+            let d = (got - paper) / paper;
+            let diff = format!("{:+.1} %", 100.0 * d);
+            let diff = if d.abs() > target {
+                format!("**{diff}**")
+            } else {
+                diff
+            };
+            rows.push(format!(
+                "| {what} (from `{case}`) | {label} | {got:.0} | {paper:.0} | {diff} | {:.0} % |",
+                100.0 * target
+            ));
+        };
+        if let Some(p) = s["particles"].as_f64() {
+            line("particles".into(), p, *particles, 0.03);
+        }
+        line("inter-particle contacts".into(), inter, *contacts, 0.05);
+        for (key, paper) in table6.iter() {
+            line(
+                format!("Table 6: {}", key.replace('_', "–")),
+                n(key),
+                *paper,
+                0.10,
+            );
+        }
+    }
+    let _ = writeln!(
+        md,
+        "\n## The specimens against the paper's counts\n\n\
+         Particles and contacts of the packings the cases ran on (seed 1), against §5.2 and \
+         Table 6; beyond the target in bold. Why the particle counts and the aggregate rows \
+         differ, measured: docs/DECISIONS.md, \"Specimen counts against the paper\".\n\n\
+         | specimen | count | gkdem | paper | difference | target |\n|---|---|---:|---:|---:|---:|"
+    );
+    for r in rows {
+        let _ = writeln!(md, "{r}");
+    }
 }
 
 /// The two readings of A_c side by side: (specimen, face case, sphere
@@ -2083,12 +2209,49 @@ pub fn report_paths(opts: &ReproduceOptions) -> (PathBuf, PathBuf) {
     }
 }
 
+/// The marker of a published case folder that holds a run of another
+/// scene than the case's today (its text says why); the report shows such
+/// a case as stale and reads none of its figures. A new publish removes it.
+const STALE_MARKER: &str = "stale.txt";
+
+/// Whether a published case folder is marked stale.
+fn marked_stale(dir: &Path) -> Option<String> {
+    std::fs::read_to_string(dir.join(STALE_MARKER)).ok()
+}
+
+/// Mark (or unmark) every published specimen case whose folder ran another
+/// scene than the case's current file and overrides.
+fn mark_stale_published(opts: &ReproduceOptions, publish: &Path) -> Result<()> {
+    for c in CASES {
+        let dir = publish.join("results").join(c.id);
+        if !dir.join("scene.resolved.toml").is_file() {
+            continue;
+        }
+        let Ok(Loaded::Specimen(sc)) = load(c, &opts.scenarios) else {
+            continue;
+        };
+        let marker = dir.join(STALE_MARKER);
+        match same_scene(&dir, &sc) {
+            Err(why) => crate::io::write_atomic(
+                &marker,
+                format!("{why}; rerun the case with --fresh and publish it").as_bytes(),
+            )?,
+            Ok(()) if marker.is_file() => {
+                std::fs::remove_file(&marker).map_err(|e| Error::io(&marker, e))?
+            }
+            Ok(()) => {}
+        }
+    }
+    Ok(())
+}
+
 /// Publish (when asked) and rewrite the report.
 pub fn refresh_report(cases: &[&Case], opts: &ReproduceOptions) -> Result<PathBuf> {
     if let Some(p) = &opts.publish {
         for c in cases {
             publish_case(c, opts, p)?;
         }
+        mark_stale_published(opts, p)?;
     }
     let (root, report) = report_paths(opts);
     crate::io::create_dir(&root)?;

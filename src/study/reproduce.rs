@@ -1943,7 +1943,14 @@ pub fn write_report(root: &Path, report: &Path) -> Result<()> {
 /// The specimens whose counts the paper gives: (specimen, cases run on it
 /// with the shipped packing (the first published one is read), particles,
 /// inter-particle contacts, Table 6's rows by `contacts_by_type` key).
-const SPECIMEN_COUNTS: &[(&str, &[&str], f64, f64, &[(&str, f64)])] = &[
+type SpecimenCounts = (
+    &'static str,
+    &'static [&'static str],
+    f64,
+    f64,
+    &'static [(&'static str, f64)],
+);
+const SPECIMEN_COUNTS: &[SpecimenCounts] = &[
     (
         "reduced mastic (§5.2.1)",
         &[

@@ -854,3 +854,89 @@ fn timed_passes_step_as_the_untimed_ones() {
         timed.advance(3).expect("steps")
     );
 }
+
+/// A `gkdem run` on the GPU samples the measures of its own state: the
+/// last CSV row (the run's end) against the CPU's `Measures::of` on the
+/// state the run checkpointed at that step, for a specimen damaged by then.
+#[test]
+fn a_gpu_run_samples_the_measures_of_its_state() {
+    let Some(_g) = open(Precision::F32) else {
+        return;
+    };
+    let extra = ["loading.velocity=\"0.1 m/s\""];
+    let scene = root().join("scenarios/paper/mastic/reduced_gk_bilinear.toml");
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut sets: Vec<String> = [
+        "specimen.width=\"20 mm\"",
+        "specimen.height=\"30 mm\"",
+        "specimen.notch_depth=\"3 mm\"",
+        "specimen.notch_height=\"3 mm\"",
+    ]
+    .iter()
+    .chain(&extra)
+    .map(|s| s.to_string())
+    .collect();
+    sets.push("time.steps=3500".into());
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_gkdem"))
+        .args([
+            "run",
+            "--quiet",
+            "--backend",
+            "gpu",
+            "--checkpoint-every",
+            "3500",
+            "--out",
+        ])
+        .arg(dir.path())
+        .arg(&scene)
+        .args(common::sets(
+            &sets.iter().map(|s| s.as_str()).collect::<Vec<_>>(),
+        ))
+        .output()
+        .expect("spawn gkdem");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (_, state) =
+        gkdem::dem::checkpoint::read(&dir.path().join("checkpoint.bin")).expect("checkpoint");
+    assert_eq!(state.step, 3500);
+    let model = small_model_of("gk_bilinear", &extra);
+    let want = gkdem::dem::Measures::of(&model, &state);
+    let mut r = csv::Reader::from_path(dir.path().join("stress_strain.csv")).expect("csv");
+    let h = r.headers().expect("header").clone();
+    let last = r.records().last().expect("a row").expect("row");
+    let col = |name: &str| -> f64 {
+        let k = h
+            .iter()
+            .position(|x| x == name)
+            .unwrap_or_else(|| panic!("no column {name}"));
+        last[k].parse().expect("number")
+    };
+    assert_eq!(
+        col("step") as u64,
+        3499,
+        "the last sample is the last step's"
+    );
+    let all = gkdem::dem::DAMAGE_ALL;
+    let d = &want.damage;
+    assert!(
+        d.whole[all].damaged_over_075 > 0,
+        "the run should damage contacts: {:?}",
+        d.whole[all]
+    );
+    for (name, v) in [
+        ("damage_mastic_mastic", d.whole[2].measure()),
+        ("damage_all", d.whole[all].measure()),
+        ("damage_notch_zone", d.notch_zone[all].measure()),
+        ("kinetic_energy_j", want.kinetic_energy),
+    ] {
+        let got = col(name);
+        assert!(
+            rel(got, v, 1e-30) <= 2e-6,
+            "{name}: CSV {got:e}, CPU on the state {v:e}"
+        );
+    }
+    assert_eq!(
+        col("damaged_over_075") as u64,
+        d.whole[all].damaged_over_075
+    );
+    assert_eq!(col("broken") as u64, d.whole[all].broken);
+}

@@ -5,10 +5,10 @@
 //! The layout is `shaders/common/measures.wgsl`; `tests/gpu.rs` checks the
 //! result against [`crate::dem::Measures::of`] on the read-back state.
 
-use super::stepper::{bind_named, pipeline, storage, Pass, WORKGROUP};
+use super::stepper::{bind_named, map_read, pipeline, storage, Pass, WORKGROUP};
 use super::{unpack, Gpu, Precision};
 use crate::dem::{DamageMeasures, DamageTally, Measures};
-use crate::error::{Error, Result};
+use crate::error::Result;
 
 /// Contacts (and particles) per chunk record.
 pub const MEASURE_CHUNK: usize = 256;
@@ -118,22 +118,7 @@ impl MeasurePasses {
             (MEASURE_COUNTS * 4) as u64,
         );
         gpu.queue.submit([enc.finish()]);
-        let slice = self.staging.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        gpu.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| Error::Run(format!("GPU poll: {e}")))?;
-        rx.recv()
-            .map_err(|e| Error::Run(format!("GPU measures: {e}")))?
-            .map_err(|e| Error::Run(format!("GPU measures: {e}")))?;
-        let data = slice
-            .get_mapped_range()
-            .map_err(|e| Error::Run(format!("GPU measures: {e}")))?
-            .to_vec();
-        self.staging.unmap();
+        let data = map_read(gpu, &self.staging, self.staging.size(), "measures")?;
         let reals = unpack(&data[..real_bytes as usize], p);
         let off = counts_offset(p) as usize;
         let counts = bytemuck::pod_collect_to_vec::<u8, u32>(&data[off..off + MEASURE_COUNTS * 4]);

@@ -94,6 +94,17 @@ pub fn read_buffer(
         });
     enc.copy_buffer_to_buffer(src, 0, staging, 0, size);
     gpu.queue.submit([enc.finish()]);
+    map_read(gpu, staging, size, "readback")
+}
+
+/// The first `size` bytes of a `MAP_READ` buffer once the submitted work
+/// that writes it is done (blocking); `what` names the read in errors.
+pub(super) fn map_read(
+    gpu: &Gpu,
+    staging: &wgpu::Buffer,
+    size: u64,
+    what: &str,
+) -> Result<Vec<u8>> {
     let slice = staging.slice(0..size);
     let (tx, rx) = std::sync::mpsc::channel();
     slice.map_async(wgpu::MapMode::Read, move |r| {
@@ -103,11 +114,11 @@ pub fn read_buffer(
         .poll(wgpu::PollType::wait_indefinitely())
         .map_err(|e| Error::Run(format!("GPU poll: {e}")))?;
     rx.recv()
-        .map_err(|e| Error::Run(format!("GPU readback: {e}")))?
-        .map_err(|e| Error::Run(format!("GPU readback: {e}")))?;
+        .map_err(|e| Error::Run(format!("GPU {what}: {e}")))?
+        .map_err(|e| Error::Run(format!("GPU {what}: {e}")))?;
     let data = slice
         .get_mapped_range()
-        .map_err(|e| Error::Run(format!("GPU readback: {e}")))?
+        .map_err(|e| Error::Run(format!("GPU {what}: {e}")))?
         .to_vec();
     staging.unmap();
     Ok(data)
@@ -926,24 +937,8 @@ impl GpuStepper<'_> {
             enc.resolve_query_set(&set, 0..queries, &resolve, 0);
             enc.copy_buffer_to_buffer(&resolve, 0, &read, 0, bytes);
             self.gpu.queue.submit([enc.finish()]);
-            let slice = read.slice(..);
-            let (tx, rx) = std::sync::mpsc::channel();
-            slice.map_async(wgpu::MapMode::Read, move |r| {
-                let _ = tx.send(r);
-            });
-            self.gpu
-                .device
-                .poll(wgpu::PollType::wait_indefinitely())
-                .map_err(|e| Error::Run(format!("GPU poll: {e}")))?;
-            rx.recv()
-                .map_err(|e| Error::Run(format!("GPU timestamps: {e}")))?
-                .map_err(|e| Error::Run(format!("GPU timestamps: {e}")))?;
-            let ticks: Vec<u64> = bytemuck::pod_collect_to_vec(
-                &slice
-                    .get_mapped_range()
-                    .map_err(|e| Error::Run(format!("GPU timestamps: {e}")))?,
-            );
-            read.unmap();
+            let ticks: Vec<u64> =
+                bytemuck::pod_collect_to_vec(&map_read(self.gpu, &read, bytes, "timestamps")?);
             for (e, pair) in ticks.chunks_exact(2).enumerate() {
                 let dt = pair[1].saturating_sub(pair[0]) as f64 * period_ns * 1e-9;
                 totals[e % names.len()] += dt;

@@ -225,6 +225,13 @@ const MPA: f64 = 1e6;
 /// fallen to 80 % of the peak): enough for the peak and the strain at it.
 const TO_THE_PEAK: &str = "time.stop_below_peak_fraction=0.8";
 
+/// The mixture cases' faster setting: 4Δt with 16× mass (Δt/Δt_c as at the
+/// paper's Δt). Cases 1 and 4 also run at the paper's settings, so this
+/// setting's error on the mixture is measured case by case (`case1_fast`
+/// against `case1`, `case4_fast` against `case4`); on the reduced mastic it
+/// cost 0.33 % of the peak (the scatter table).
+const FAST_MIXTURE: &[&str] = &["time.dt=\"7.92e-7 s\"", "time.mass_scaling=16"];
+
 /// The scatter groups: (group, the case at the paper's settings that seed 1
 /// is checked against). Their runs use 4Δt with 16× mass (Δt/Δt_c as at the
 /// paper's Δt) so five seeds fit in a session; seed 1 against the paper
@@ -819,6 +826,16 @@ pub const CASES: &[Case] = &[
         kind: Kind::Specimen(CASE1),
     },
     Case {
+        id: "case1_fast",
+        group: "mixture",
+        title: "mixture Case 1: GK-Brittle, BRM, at 4Δt with 16× mass",
+        figures: "Figs. 20a, 21a, 23a–c, Table 10",
+        file: "paper/mixture/case1_gk_brittle_brm.toml",
+        set: FAST_MIXTURE,
+        paper_run_time: None,
+        kind: Kind::Specimen(CASE1),
+    },
+    Case {
         id: "case1_face_peak",
         group: "area",
         title: "mixture Case 1, A_c = Laguerre face, to the peak (4Δt, mass × 16)",
@@ -851,20 +868,20 @@ pub const CASES: &[Case] = &[
     Case {
         id: "case2",
         group: "mixture",
-        title: "mixture Case 2: GK-Brittle, BRM-NT",
+        title: "mixture Case 2: GK-Brittle, BRM-NT, at 4Δt with 16× mass",
         figures: "Figs. 20a, 21b, 23d–f, Table 10",
         file: "paper/mixture/case2_gk_brittle_brmnt.toml",
-        set: &[],
+        set: FAST_MIXTURE,
         paper_run_time: None,
         kind: Kind::Specimen(CASE2),
     },
     Case {
         id: "case3",
         group: "mixture",
-        title: "mixture Case 3: GK-Bilinear, BRM-NT",
+        title: "mixture Case 3: GK-Bilinear, BRM-NT, at 4Δt with 16× mass",
         figures: "Figs. 20b, 22a, 24a–c, Table 10",
         file: "paper/mixture/case3_gk_bilinear_brmnt.toml",
-        set: &[],
+        set: FAST_MIXTURE,
         paper_run_time: None,
         kind: Kind::Specimen(CASE3),
     },
@@ -875,6 +892,16 @@ pub const CASES: &[Case] = &[
         figures: "Figs. 20b, 22b, 24d–f, Table 10",
         file: "paper/mixture/case4_gk_bilinear_bsm.toml",
         set: &[],
+        paper_run_time: None,
+        kind: Kind::Specimen(CASE4),
+    },
+    Case {
+        id: "case4_fast",
+        group: "mixture",
+        title: "mixture Case 4: GK-Bilinear, BSM, at 4Δt with 16× mass",
+        figures: "Figs. 20b, 22b, 24d–f, Table 10",
+        file: "paper/mixture/case4_gk_bilinear_bsm.toml",
+        set: FAST_MIXTURE,
         paper_run_time: None,
         kind: Kind::Specimen(CASE4),
     },
@@ -916,30 +943,30 @@ pub const CASES: &[Case] = &[
     Case {
         id: "case1a",
         group: "fine_tuned",
-        title: "mixture Case 1a (fine-tuned Case 1)",
+        title: "mixture Case 1a (fine-tuned Case 1), at 4Δt with 16× mass",
         figures: "Fig. 25a",
         file: "paper/mixture/case1a_gk_brittle_brm.toml",
-        set: &[],
+        set: FAST_MIXTURE,
         paper_run_time: None,
         kind: Kind::Specimen(EXPERIMENT),
     },
     Case {
         id: "case4a",
         group: "fine_tuned",
-        title: "mixture Case 4a (fine-tuned Case 4)",
+        title: "mixture Case 4a (fine-tuned Case 4), at 4Δt with 16× mass",
         figures: "Fig. 25b",
         file: "paper/mixture/case4a_gk_bilinear_bsm.toml",
-        set: &[],
+        set: FAST_MIXTURE,
         paper_run_time: None,
         kind: Kind::Specimen(EXPERIMENT),
     },
     Case {
         id: "case4b",
         group: "fine_tuned",
-        title: "mixture Case 4b (Case 4a, G_I −25 % in the mastic too)",
+        title: "mixture Case 4b (Case 4a, G_I −25 % in the mastic too), at 4Δt with 16× mass",
         figures: "Fig. 25b",
         file: "paper/mixture/case4b_gk_bilinear_bsm.toml",
-        set: &[],
+        set: FAST_MIXTURE,
         paper_run_time: None,
         kind: Kind::Specimen(EXPERIMENT),
     },
@@ -1709,16 +1736,19 @@ const LAYOUTS: &[Layout] = &[
         "fig20",
         "Figure 20: asphalt mixture",
         &[
-            ("(a) GK-Brittle", &["case1", "case2"]),
-            ("(b) GK-Bilinear", &["case3", "case4"]),
+            ("(a) GK-Brittle", &["case1", "case1_fast", "case2"]),
+            ("(b) GK-Bilinear", &["case3", "case4", "case4_fast"]),
         ],
     ),
     (
         "fig25",
         "Figure 25: fine-tuned mixture",
         &[
-            ("(a) GK-Brittle", &["case1", "case1a"]),
-            ("(b) GK-Bilinear", &["case4", "case4a", "case4b"]),
+            ("(a) GK-Brittle", &["case1", "case1_fast", "case1a"]),
+            (
+                "(b) GK-Bilinear",
+                &["case4", "case4_fast", "case4a", "case4b"],
+            ),
         ],
     ),
 ];
@@ -1813,6 +1843,7 @@ pub fn write_report(root: &Path, report: &Path) -> Result<()> {
         }
     }
     counts_section(&mut md, root);
+    fast_section(&mut md, root);
     area_section(&mut md, root);
     scatter_section(&mut md, root);
     for c in CASES {
@@ -1940,6 +1971,95 @@ pub fn write_report(root: &Path, report: &Path) -> Result<()> {
     crate::io::write_atomic(report, md.as_bytes())
 }
 
+/// The faster settings against the paper's, case by case: (faster case,
+/// the paper-settings case).
+const FAST_PAIRS: &[(&str, &str)] = &[
+    ("scatter_brittle_seed1", "reduced_gk_brittle"),
+    ("reduced_gk_bilinear_fast", "reduced_gk_bilinear"),
+    ("case1_fast", "case1"),
+    ("case4_fast", "case4"),
+];
+
+/// Stress at `strain` on a curve sampled at rising strains (linear between
+/// samples; `None` outside it).
+fn stress_at(rows: &[Row], strain: f64) -> Option<f64> {
+    let k = rows.iter().position(|r| r.strain >= strain)?;
+    if k == 0 {
+        return (rows[0].strain == strain).then_some(rows[0].stress_gross_pa);
+    }
+    let (a, b) = (&rows[k - 1], &rows[k]);
+    let t = (strain - a.strain) / (b.strain - a.strain);
+    Some(a.stress_gross_pa + t * (b.stress_gross_pa - a.stress_gross_pa))
+}
+
+/// What a faster setting costs, measured where both runs have curves: the
+/// largest stress difference over the common strain range (of the
+/// paper-settings run's peak there), and both peaks in that range.
+fn fast_section(md: &mut String, root: &Path) {
+    let mut lines = Vec::new();
+    for (fast, paper) in FAST_PAIRS {
+        let (f, p) = (read_rows(&root.join(fast)), read_rows(&root.join(paper)));
+        if f.is_empty() {
+            continue;
+        }
+        let (Some(f_end), Some(p_end)) = (f.last().map(|r| r.strain), p.last().map(|r| r.strain))
+        else {
+            lines.push(format!("| `{fast}` | `{paper}` not run yet | | | | |"));
+            continue;
+        };
+        let upto = f_end.min(p_end);
+        let common: Vec<&Row> = p.iter().filter(|r| r.strain <= upto).collect();
+        let peak = |rows: &[&Row]| {
+            rows.iter()
+                .map(|r| r.stress_gross_pa)
+                .fold(f64::NEG_INFINITY, f64::max)
+        };
+        let p_peak = peak(&common);
+        let f_common: Vec<&Row> = f.iter().filter(|r| r.strain <= upto).collect();
+        let f_peak = peak(&f_common);
+        // Up to the paper-settings run's highest stress (the rising curve),
+        // and over the whole common range (a crack a step earlier or later
+        // makes the difference there as large as the drop).
+        let p_peak_strain = common
+            .iter()
+            .find(|r| r.stress_gross_pa == p_peak)
+            .map_or(upto, |r| r.strain);
+        let err = |to: f64| {
+            common
+                .iter()
+                .filter(|r| r.strain <= to)
+                .filter_map(|r| stress_at(&f, r.strain).map(|s| (s - r.stress_gross_pa).abs()))
+                .fold(0.0, f64::max)
+                / p_peak
+        };
+        lines.push(format!(
+            "| `{fast}` | `{paper}` | 0–{:.3} % | {:.2e} | {:.2e} | {:.4} / {:.4} MPa ({:+.2} %) |",
+            100.0 * upto,
+            err(p_peak_strain),
+            err(upto),
+            f_peak / MPA,
+            p_peak / MPA,
+            100.0 * (f_peak - p_peak) / p_peak
+        ));
+    }
+    if lines.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        md,
+        "\n## What the faster settings cost\n\n\
+         Cases run at 4Δt with 16× mass (the same Δt/Δt_c) next to the same case at the paper's \
+         Δt, compared on their sampled curves over the strain both have reached: the largest stress difference (of the \
+         paper-settings run's highest stress there) and the highest stress of each in that range \
+         (the peaks once both have passed theirs).\n\n\
+         | faster | paper settings | strains compared | max \\|Δσ\\| / σ_max to the peak | over the range | highest stress, faster / paper settings |\n\
+         |---|---|---|---:|---:|---|"
+    );
+    for l in lines {
+        let _ = writeln!(md, "{l}");
+    }
+}
+
 /// The specimens whose counts the paper gives: (specimen, cases run on it
 /// with the shipped packing (the first published one is read), particles,
 /// inter-particle contacts, Table 6's rows by `contacts_by_type` key).
@@ -1973,9 +2093,11 @@ const SPECIMEN_COUNTS: &[SpecimenCounts] = &[
         "mixture (§5.2.2, Tables 5–6)",
         &[
             "case1",
+            "case1_fast",
             "case2",
             "case3",
             "case4",
+            "case4_fast",
             "case1a",
             "case4a",
             "case4b",
@@ -2331,6 +2453,25 @@ pub fn run(
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn stress_at_interpolates_on_the_curve_and_not_beyond_it() {
+        let rows: Vec<Row> = [(0.0, 0.0), (1.0, 10.0), (2.0, 5.0)]
+            .iter()
+            .map(|&(strain, stress_gross_pa)| Row {
+                strain,
+                stress_gross_pa,
+                ..Row::default()
+            })
+            .collect();
+        assert_eq!(stress_at(&rows, 0.0), Some(0.0));
+        assert_eq!(stress_at(&rows, 0.5), Some(5.0));
+        assert_eq!(stress_at(&rows, 1.5), Some(7.5));
+        assert_eq!(stress_at(&rows, 2.0), Some(5.0));
+        assert_eq!(stress_at(&rows, 2.5), None);
+        assert_eq!(stress_at(&rows, -1.0), None);
+    }
+
     use super::*;
 
     fn curve(points: &[(f64, f64)]) -> Vec<Sample> {

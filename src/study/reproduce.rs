@@ -296,6 +296,21 @@ const FULL_BRITTLE: &[Compare] = &[
     },
 ];
 
+/// The full mastic to its peak at the scatter runs' setting, against the
+/// reduced one at the same setting (seed 1 of the scatter).
+const FULL_BRITTLE_FAST_PEAK: &[Compare] = &[
+    Compare {
+        metric: Metric::PeakGross,
+        paper: PaperValue::Figure("Fig. 18a"),
+        source: "§6.2, Fig. 18a",
+    },
+    Compare {
+        metric: Metric::PeakAgainst("scatter_brittle_seed1"),
+        paper: PaperValue::Range(-2.0, 0.0),
+        source: "§6.2: the full specimen's peak less than 2 % below the reduced one's (here both at 4Δt with 16× mass)",
+    },
+];
+
 const FULL_BILINEAR: &[Compare] = &[
     Compare {
         metric: Metric::PeakGross,
@@ -979,6 +994,16 @@ pub const CASES: &[Case] = &[
         set: &[],
         paper_run_time: None,
         kind: Kind::Specimen(FULL_BRITTLE),
+    },
+    Case {
+        id: "full_gk_brittle_fast_peak",
+        group: "mastic_full",
+        title: "full mastic, GK-Brittle, to the peak (4Δt, mass × 16)",
+        figures: "Fig. 18a; §6.2 full against reduced",
+        file: "paper/mastic/full_gk_brittle.toml",
+        set: &["time.dt=\"1.508e-6 s\"", "time.mass_scaling=16", TO_THE_PEAK],
+        paper_run_time: None,
+        kind: Kind::Specimen(FULL_BRITTLE_FAST_PEAK),
     },
     Case {
         id: "full_gk_bilinear",
@@ -2084,7 +2109,11 @@ const SPECIMEN_COUNTS: &[SpecimenCounts] = &[
     ),
     (
         "full mastic (§5.2.1)",
-        &["full_gk_brittle", "full_gk_bilinear"],
+        &[
+            "full_gk_brittle",
+            "full_gk_bilinear",
+            "full_gk_brittle_fast_peak",
+        ],
         70596.0,
         447670.0,
         &[],

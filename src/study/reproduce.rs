@@ -148,6 +148,8 @@ pub enum Metric {
     /// Contacts with D > 0.75 at the sample nearest the peak, % of the
     /// damage-capable contacts.
     Over075AtPeakPct,
+    /// Contacts with D > 0.75 at the end, % of the damage-capable ones.
+    Over075AtEndPct,
     /// Damage measure of a contact type (index into `dem::TALLY_NAMES`) at the end, %.
     DamageAtEndPct(usize),
     /// Damage measure of the notch zone at the end, %.
@@ -275,6 +277,11 @@ const MASTIC_BILINEAR: &[Compare] = &[
         metric: Metric::Over075AtPeakPct,
         paper: PaperValue::Number(6.0),
         source: "§6.1: \"nearly 6.0 % of contacts\" with D > 0.75 before the peak",
+    },
+    Compare {
+        metric: Metric::Over075AtEndPct,
+        paper: PaperValue::Number(6.0),
+        source: "§6.1's \"nearly 6.0 %\" read as the end-of-test share: 2,655 of the paper's 48,081 contacts is 5.5 %",
     },
     Compare {
         metric: Metric::Over075AtEnd,
@@ -1545,6 +1552,10 @@ fn metric_value(m: Metric, dir: &Path, root: &Path) -> Option<f64> {
         Metric::StrainAtPeak => s["strain_at_peak"].as_f64()? * 100.0,
         Metric::BrokenAtEnd => last?.broken as f64,
         Metric::Over075AtEnd => last?.damaged_over_075 as f64,
+        Metric::Over075AtEndPct => {
+            let capable = s["table10_whole"]["all"]["contacts"].as_f64()?;
+            100.0 * last?.damaged_over_075 as f64 / capable
+        }
         Metric::Over075AtPeakPct => {
             let peak_step = s["peak_step"].as_u64()?;
             let near = rows.iter().min_by_key(|r| r.step.abs_diff(peak_step))?;
@@ -1589,6 +1600,7 @@ fn metric_name(m: Metric) -> String {
         Metric::BrokenAtEnd => "broken contacts at the end".into(),
         Metric::Over075AtEnd => "contacts with D > 0.75 at the end".into(),
         Metric::Over075AtPeakPct => "contacts with D > 0.75 at the peak (%)".into(),
+        Metric::Over075AtEndPct => "contacts with D > 0.75 at the end (%)".into(),
         Metric::DamageAtEndPct(t) => format!("{} damage at the end (%)", ty(t)),
         Metric::NotchZoneDamageAtEndPct => "notch-zone damage at the end (%)".into(),
         Metric::Table10 {

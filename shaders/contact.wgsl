@@ -10,13 +10,16 @@
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> laws: array<LawRow>;
 @group(0) @binding(2) var<storage, read> contact_pair: array<vec4<u32>>;
-@group(0) @binding(3) var<storage, read> contact_geometry: array<vec4<real>>;
+// Per contact (s, A_c); 1/s rides in reference_separation.w.
+@group(0) @binding(3) var<storage, read> contact_geometry: array<vec2<real>>;
 @group(0) @binding(4) var<storage, read> reference_separation: array<vec4<real>>;
 @group(0) @binding(5) var<storage, read> displacement: array<vec4<real>>;
 @group(0) @binding(6) var<storage, read> velocity: array<vec4<real>>;
 @group(0) @binding(7) var<storage, read> angular_velocity: array<vec4<real>>;
-@group(0) @binding(8) var<storage, read_write> kelvin_normal: array<vec4<real>>;
-@group(0) @binding(9) var<storage, read_write> shear_history: array<vec4<real>>;
+// K normal Kelvin displacements per contact, then 3·(K + 1) shear words
+// per contact (F_s, then each shear Kelvin vector): no unused lanes.
+@group(0) @binding(8) var<storage, read_write> kelvin_normal: array<real>;
+@group(0) @binding(9) var<storage, read_write> shear_history: array<real>;
 @group(0) @binding(10) var<storage, read_write> contact_normal: array<vec4<real>>;
 @group(0) @binding(11) var<storage, read_write> shear_displacement: array<vec4<real>>;
 @group(0) @binding(12) var<storage, read_write> contact_force: array<vec4<real>>;
@@ -26,6 +29,16 @@
 @group(0) @binding(16) var<storage, read> bottom: array<u32>;
 @group(0) @binding(17) var<storage, read> wall_part: array<vec2<real>>;
 @group(0) @binding(18) var<storage, read_write> wall_force_ring: array<vec2<real>>;
+
+fn load3(at: u32) -> vec3<real> {
+    return vec3<real>(shear_history[at], shear_history[at + 1u], shear_history[at + 2u]);
+}
+
+fn store3(at: u32, v: vec3<real>) {
+    shear_history[at] = v.x;
+    shear_history[at + 1u] = v.y;
+    shear_history[at + 2u] = v.z;
+}
 
 @compute @workgroup_size(WG)
 fn main(
@@ -45,12 +58,13 @@ fn main(
     let j = pl.y;
     let law = load_law(pl.z);
     let g = contact_geometry[c];
+    let rs = reference_separation[c];
     // Separation from the reference one plus the displacements: no large
     // absolute coordinates in f32.
     // The displacements carry the radii in .w (a lane that would be unused).
     let ui = displacement[i];
     let uj = displacement[j];
-    let d = reference_separation[c].xyz + (uj.xyz - ui.xyz);
+    let d = rs.xyz + (uj.xyz - ui.xyz);
     let dist2 = dot(d, d);
     let dist = sqrt(dist2);
     let inv = 1.0 / dist;
@@ -71,17 +85,27 @@ fn main(
     let dt = params.dt;
     // Load the state (kelvin_normal is a stub without Kelvin units).
     var kelvin_n = vec4<real>(0.0);
+    let kb = c * K;
     if (K > 0u) {
-        kelvin_n = kelvin_normal[c];
+        kelvin_n.x = kelvin_normal[kb];
+    }
+    if (K > 1u) {
+        kelvin_n.y = kelvin_normal[kb + 1u];
+    }
+    if (K > 2u) {
+        kelvin_n.z = kelvin_normal[kb + 2u];
+    }
+    if (K > 3u) {
+        kelvin_n.w = kelvin_normal[kb + 3u];
     }
     var st = unpack_contact_state(contact_normal[c], kelvin_n);
     let shear = SHEAR && law.alpha > 0.0;
     var du_s = vec3<real>(0.0);
     if (SHEAR) {
-        let base = c * (K + 1u);
-        st.f_s = shear_history[base].xyz;
+        let base = c * 3u * (K + 1u);
+        st.f_s = load3(base);
         for (var k = 0u; k < K; k++) {
-            st.k_s[k] = shear_history[base + 1u + k].xyz;
+            st.k_s[k] = load3(base + 3u + 3u * k);
         }
         let s = shear_displacement[c];
         st.sd = s.xyz;
@@ -91,18 +115,28 @@ fn main(
             rotate_shear(&st, n);
         }
     }
-    step_contact(law, &st, g.x, g.y, g.z, vn * dt, du_s);
+    step_contact(law, &st, g.x, g.y, rs.w, vn * dt, du_s);
     // Store the state.
     contact_normal[c] = packed_aux(st);
+    let kv = packed_kelvin_n(st);
     if (K > 0u) {
-        kelvin_normal[c] = packed_kelvin_n(st);
+        kelvin_normal[kb] = kv.x;
+    }
+    if (K > 1u) {
+        kelvin_normal[kb + 1u] = kv.y;
+    }
+    if (K > 2u) {
+        kelvin_normal[kb + 2u] = kv.z;
+    }
+    if (K > 3u) {
+        kelvin_normal[kb + 3u] = kv.w;
     }
     var f = n * st.f_n;
     if (SHEAR) {
-        let base = c * (K + 1u);
-        shear_history[base] = vec4<real>(st.f_s, 0.0);
+        let base = c * 3u * (K + 1u);
+        store3(base, st.f_s);
         for (var k = 0u; k < K; k++) {
-            shear_history[base + 1u + k] = vec4<real>(st.k_s[k], 0.0);
+            store3(base + 3u + 3u * k, st.k_s[k]);
         }
         shear_displacement[c] = vec4<real>(st.sd, st.max_shear);
         f += st.f_s;

@@ -7,17 +7,18 @@
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> laws: array<LawRow>;
 @group(0) @binding(2) var<storage, read> contact_pair: array<vec4<u32>>;
-@group(0) @binding(3) var<storage, read> contact_geometry: array<vec4<real>>;
-@group(0) @binding(4) var<storage, read> contact_normal: array<vec4<real>>;
-@group(0) @binding(5) var<storage, read> shear_history: array<vec4<real>>;
-@group(0) @binding(6) var<storage, read> displacement: array<vec4<real>>;
-@group(0) @binding(7) var<storage, read> displacement_c: array<vec4<real>>;
-@group(0) @binding(8) var<storage, read> velocity: array<vec4<real>>;
-@group(0) @binding(9) var<storage, read> angular_velocity: array<vec4<real>>;
-@group(0) @binding(10) var<storage, read> particle_springs: array<vec4<real>>;
-@group(0) @binding(11) var<storage, read> clock: array<u32>;
-@group(0) @binding(12) var<storage, read_write> measure_reals: array<real>;
-@group(0) @binding(13) var<storage, read_write> measure_counts: array<u32>;
+@group(0) @binding(3) var<storage, read> contact_geometry: array<vec2<real>>;
+@group(0) @binding(4) var<storage, read> reference_separation: array<vec4<real>>;
+@group(0) @binding(5) var<storage, read> contact_normal: array<vec4<real>>;
+@group(0) @binding(6) var<storage, read> shear_history: array<real>;
+@group(0) @binding(7) var<storage, read> displacement: array<vec4<real>>;
+@group(0) @binding(8) var<storage, read> displacement_c: array<vec4<real>>;
+@group(0) @binding(9) var<storage, read> velocity: array<vec4<real>>;
+@group(0) @binding(10) var<storage, read> angular_velocity: array<vec4<real>>;
+@group(0) @binding(11) var<storage, read> particle_springs: array<vec4<real>>;
+@group(0) @binding(12) var<storage, read> clock: array<u32>;
+@group(0) @binding(13) var<storage, read_write> measure_reals: array<real>;
+@group(0) @binding(14) var<storage, read_write> measure_counts: array<u32>;
 
 var<private> sums: array<real, MEASURE_REALS>;
 var<private> counts: array<u32, MEASURE_COUNTS>;
@@ -55,14 +56,16 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         let f_n = a.x;
         var f_s = vec3<real>(0.0);
         if (SHEAR) {
-            f_s = shear_history[c * (K + 1u)].xyz;
+            let b = c * 3u * (K + 1u);
+            f_s = vec3<real>(shear_history[b], shear_history[b + 1u], shear_history[b + 2u]);
         }
         magnitude += abs(f_n) + abs(f_s.x) + abs(f_s.y) + abs(f_s.z);
         let geo = contact_geometry[c];
+        let inv_scale = reference_separation[c].w;
         // ½F²/κ with κ = s/(1/E_m) (and α·κ in shear): a lower bound.
-        sums[M_STORED] += 0.5 * f_n * f_n * law.inv_em * geo.z;
+        sums[M_STORED] += 0.5 * f_n * f_n * law.inv_em * inv_scale;
         if (law.alpha > 0.0) {
-            sums[M_STORED] += 0.5 * dot(f_s, f_s) * law.inv_em * geo.z * law.inv_alpha;
+            sums[M_STORED] += 0.5 * dot(f_s, f_s) * law.inv_em * inv_scale * law.inv_alpha;
         }
         if (law.damage == DAMAGE_BRITTLE || law.damage == DAMAGE_BILINEAR) {
             let f = sqrt(f_n * f_n + dot(f_s, f_s));

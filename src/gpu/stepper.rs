@@ -184,10 +184,10 @@ struct ModelBuffers {
     laws: wgpu::Buffer,
     /// Per contact `(i, j, law, flags)` (flags: `PAIR_NOTCH_ZONE`).
     contact_pair: wgpu::Buffer,
-    /// Per contact `(s, A_c, 1/s, 0)`.
+    /// Per contact `(s, A_c)`.
     contact_geometry: wgpu::Buffer,
     /// Per contact the reference separation `x_j − x_i` (no large
-    /// absolute coordinates in f32).
+    /// absolute coordinates in f32) and `1/s` in `.w`.
     reference_separation: wgpu::Buffer,
     /// Per particle `(1/m, 1/I, k_bottom, k_top)`.
     particle_springs: wgpu::Buffer,
@@ -239,10 +239,14 @@ impl ModelBuffers {
             contact_geometry: storage(
                 gpu,
                 "contact_geometry",
-                &vec4s(m, p, |c| {
-                    let g = &model.geom[c];
-                    [g.scale, g.area, g.inv_scale, 0.0]
-                }),
+                &pack(
+                    &model
+                        .geom
+                        .iter()
+                        .flat_map(|g| [g.scale, g.area])
+                        .collect::<Vec<f64>>(),
+                    p,
+                ),
             ),
             reference_separation: storage(
                 gpu,
@@ -250,7 +254,12 @@ impl ModelBuffers {
                 &vec4s(m, p, |c| {
                     let [i, j] = model.pair[c];
                     let (a, b) = (model.reference[i as usize], model.reference[j as usize]);
-                    [b[0] - a[0], b[1] - a[1], b[2] - a[2], 0.0]
+                    [
+                        b[0] - a[0],
+                        b[1] - a[1],
+                        b[2] - a[2],
+                        model.geom[c].inv_scale,
+                    ]
                 }),
             ),
             particle_springs: storage(
@@ -288,9 +297,10 @@ struct StateBuffers {
     angular_velocity: wgpu::Buffer,
     /// Per contact `(F_n, u_n, max u_n, D)`.
     contact_normal: wgpu::Buffer,
-    /// Per contact the normal Kelvin displacements.
+    /// Per contact the K normal Kelvin displacements (K reals).
     kelvin_normal: wgpu::Buffer,
-    /// Per contact `F_s` then the K shear Kelvin displacements.
+    /// Per contact `F_s` then the K shear Kelvin displacements, 3·(K + 1)
+    /// reals (no unused lanes).
     shear_history: wgpu::Buffer,
     /// Per contact the shear displacement and its largest magnitude.
     shear_displacement: wgpu::Buffer,
@@ -315,10 +325,10 @@ impl StateBuffers {
         let words: Vec<PackedContact> = state.contacts.iter().map(PackedContact::of).collect();
         let stub = |label: &str| storage(gpu, label, &[]);
         let shear_history = if shear {
-            let mut hs = Vec::with_capacity(m * (k + 1) * 4);
+            let mut hs = Vec::with_capacity(m * (k + 1) * 3);
             for w in &words {
                 for h in &w.shear[..=k] {
-                    hs.extend_from_slice(h);
+                    hs.extend_from_slice(&h[..3]);
                 }
             }
             storage(gpu, "shear_history", &pack(&hs, p))
@@ -369,7 +379,13 @@ impl StateBuffers {
                 storage(
                     gpu,
                     "kelvin_normal",
-                    &vec4s(m, p, |c| words[c].kelvin_normal),
+                    &pack(
+                        &words
+                            .iter()
+                            .flat_map(|w| w.kelvin_normal[..k].to_vec())
+                            .collect::<Vec<f64>>(),
+                        p,
+                    ),
                 )
             } else {
                 stub("kelvin_normal")
@@ -656,6 +672,7 @@ impl<'g> GpuStepper<'g> {
                 ("laws", &mb.laws),
                 ("contact_pair", &mb.contact_pair),
                 ("contact_geometry", &mb.contact_geometry),
+                ("reference_separation", &mb.reference_separation),
                 ("contact_normal", &sb.contact_normal),
                 ("shear_history", &sb.shear_history),
                 ("displacement", &sb.displacement),
@@ -761,6 +778,16 @@ impl<'g> GpuStepper<'g> {
         Ok(())
     }
 
+    fn read_reals(&self, b: &wgpu::Buffer, count: usize) -> Result<Vec<f64>> {
+        let size = (count * self.precision.size()).max(16) as u64;
+        let mut v = unpack(
+            &read_buffer(self.gpu, b, &self.staging, size)?,
+            self.precision,
+        );
+        v.truncate(count);
+        Ok(v)
+    }
+
     fn read_vec4(&self, b: &wgpu::Buffer, count: usize) -> Result<Vec<[f64; 4]>> {
         let size = (count * 4 * self.precision.size()).max(16) as u64;
         let v = unpack(
@@ -796,14 +823,24 @@ impl<'g> GpuStepper<'g> {
             vec![[0.0; 4]; n]
         };
         let normal = self.read_vec4(&sb.contact_normal, m)?;
-        let kelvin_normal = if k > 0 {
-            self.read_vec4(&sb.kelvin_normal, m)?
+        let kelvin_normal: Vec<[f64; 4]> = if k > 0 {
+            let flat = self.read_reals(&sb.kelvin_normal, m * k)?;
+            flat.chunks_exact(k)
+                .map(|u| {
+                    let mut w = [0.0; 4];
+                    w[..k].copy_from_slice(u);
+                    w
+                })
+                .collect()
         } else {
             vec![[0.0; 4]; m]
         };
         let (shear_history, shear_displacement) = if shear {
             (
-                self.read_vec4(&sb.shear_history, m * (k + 1))?,
+                self.read_reals(&sb.shear_history, m * 3 * (k + 1))?
+                    .chunks_exact(3)
+                    .map(|v| [v[0], v[1], v[2], 0.0])
+                    .collect::<Vec<[f64; 4]>>(),
                 self.read_vec4(&sb.shear_displacement, m)?,
             )
         } else {

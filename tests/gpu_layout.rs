@@ -163,3 +163,24 @@ fn every_shader_validates() {
         }
     }
 }
+
+/// The host's copy of the measures layout (src/gpu/measures.rs) is the
+/// shader's: each mirrored constant has the value `shaders/common/
+/// measures.wgsl` declares.
+#[test]
+fn the_measures_layout_matches_the_wgsl_constants() {
+    let src = include_str!("../shaders/common/measures.wgsl");
+    for (name, want) in gkdem::gpu::measures::WGSL_MIRROR {
+        let decl = format!("const {name}: u32 = ");
+        let line = src
+            .lines()
+            .find(|l| l.starts_with(&decl))
+            .unwrap_or_else(|| panic!("no `{decl}` in measures.wgsl"));
+        let got: usize = line[decl.len()..]
+            .trim_end_matches(';')
+            .trim_end_matches('u')
+            .parse()
+            .unwrap_or_else(|e| panic!("{line}: {e}"));
+        assert_eq!(got, want, "{name}: WGSL {got}, host {want}");
+    }
+}

@@ -144,12 +144,6 @@ pub fn single_particle_estimate(m: &Model) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-/// A lower bound of the energy stored in the contacts and wall springs of
-/// state `s`, J ([`super::state::elastic_energy`] at its positions).
-pub fn stored_energy_lower_bound(m: &Model, s: &State) -> f64 {
-    super::state::elastic_energy(m, &s.contacts, &s.x, m.wall_displacement(s.step))
-}
-
 /// Kinetic plus stored energy may exceed the energy put in (wall work and
 /// the initial kinetic energy) by this factor before a run counts as
 /// unstable: leapfrog's half-step kinetic energy oscillates about the
@@ -190,24 +184,22 @@ pub fn check(m: &Model, s: &State, ke0: f64) -> Result<(), String> {
             }
         }
     }
+    // Non-finite values and forces are ruled out above: what is left of the
+    // judgement on the measures is the wall work and the energy.
     let ms = super::measures::Measures::of(m, s);
-    judge(m, &ms, ke0).map_err(|msg| {
-        if msg.contains("energy put in") {
-            // Name the fastest particle: where a blow-up shows first.
-            let (p, e) = (0..m.particles())
-                .map(|p| {
-                    (
-                        p,
-                        0.5 * m.mass[p] * s.v[p].iter().map(|c| c * c).sum::<f64>(),
-                    )
-                })
-                .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
-            format!("{msg} (fastest particle {p}, {e:.3e} J)")
-        } else {
-            msg
-        }
-    })?;
-    Ok(())
+    wall_work_check(&ms)?;
+    energy_check(m, &ms, ke0).map_err(|msg| {
+        // Name the fastest particle: where a blow-up shows first.
+        let (p, e) = (0..m.particles())
+            .map(|p| {
+                (
+                    p,
+                    0.5 * m.mass[p] * s.v[p].iter().map(|c| c * c).sum::<f64>(),
+                )
+            })
+            .fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+        format!("{msg} (fastest particle {p}, {e:.3e} J)")
+    })
 }
 
 /// The watchdog on a state's [`Measures`](super::measures::Measures)
@@ -229,9 +221,21 @@ pub fn judge(m: &Model, ms: &super::measures::Measures, ke0: f64) -> Result<(), 
             ms.max_strength_ratio
         ));
     }
-    if !ms.wall_work.is_finite() {
-        return Err(format!("step {step}: the wall work is not finite"));
+    wall_work_check(ms)?;
+    energy_check(m, ms, ke0)
+}
+
+fn wall_work_check(ms: &super::measures::Measures) -> Result<(), String> {
+    if ms.wall_work.is_finite() {
+        Ok(())
+    } else {
+        Err(format!("step {}: the wall work is not finite", ms.step))
     }
+}
+
+/// Kinetic plus stored energy within [`ENERGY_FACTOR`]× the energy put in.
+fn energy_check(m: &Model, ms: &super::measures::Measures, ke0: f64) -> Result<(), String> {
+    let step = ms.step;
     let (ke, stored) = (ms.kinetic_energy, ms.stored_energy);
     // The wall work is summed with the force at each step's start, one step
     // behind the wall's position: add the current force's step of work.

@@ -5,7 +5,7 @@
 //! The layout is `shaders/common/measures.wgsl`; `tests/gpu.rs` checks the
 //! result against [`crate::dem::Measures::of`] on the read-back state.
 
-use super::stepper::{bind_named, map_read, pipeline, storage, Pass, WORKGROUP};
+use super::stepper::{map_read, storage, Pass, WORKGROUP};
 use super::{unpack, Gpu, Precision};
 use crate::dem::{DamageMeasures, DamageTally, Measures};
 use crate::error::Result;
@@ -18,6 +18,30 @@ pub const MEASURE_REALS: usize = 13;
 pub const MEASURE_COUNTS: usize = 24;
 /// `contact_pair.w` bit: the contact lies in the notch zone.
 pub const PAIR_NOTCH_ZONE: u32 = 1;
+/// Indices of the reals after the eight damage sums.
+pub const M_KINETIC: usize = 8;
+/// The stored-energy lower bound.
+pub const M_STORED: usize = 9;
+/// The top plate's pull.
+pub const M_TOP: usize = 10;
+/// The largest force-to-strength ratio.
+pub const M_RATIO: usize = 11;
+/// The magnitude sum.
+pub const M_MAGNITUDE: usize = 12;
+
+/// Every constant the host mirrors of `shaders/common/measures.wgsl`, by
+/// its WGSL name (`tests/gpu_layout.rs` checks them against the shader).
+pub const WGSL_MIRROR: [(&str, usize); 9] = [
+    ("MEASURE_CHUNK", MEASURE_CHUNK),
+    ("MEASURE_REALS", MEASURE_REALS),
+    ("MEASURE_COUNTS", MEASURE_COUNTS),
+    ("M_KINETIC", M_KINETIC),
+    ("M_STORED", M_STORED),
+    ("M_TOP", M_TOP),
+    ("M_RATIO", M_RATIO),
+    ("M_MAGNITUDE", M_MAGNITUDE),
+    ("PAIR_NOTCH_ZONE", PAIR_NOTCH_ZONE as usize),
+];
 
 /// The two reduction passes, their record buffers and a small staging buffer.
 pub(super) struct MeasurePasses {
@@ -60,12 +84,9 @@ impl MeasurePasses {
         bound.extend_from_slice(inputs);
         bound.push(("measure_reals", &reals));
         bound.push(("measure_counts", &counts_buf));
-        let make =
-            |entry: &str, workgroups: u32, buffers: &[(&str, &wgpu::Buffer)]| -> Result<Pass> {
-                let pipeline = pipeline(gpu, p, entry, constants)?;
-                let bind_group = bind_named(gpu, &pipeline, p, entry, buffers)?;
-                Ok(Pass::new(pipeline, bind_group, workgroups, buffers))
-            };
+        let make = |entry: &str, workgroups: u32, buffers: &[(&str, &wgpu::Buffer)]| {
+            Pass::build(gpu, p, constants, entry, workgroups, buffers)
+        };
         let chunk_pass = make("measures", (chunks as u32).div_ceil(WORKGROUP), &bound)?;
         let sum = make(
             "measures_sum",
@@ -154,11 +175,11 @@ pub(super) fn decode(
     Measures {
         step,
         damage: d,
-        kinetic_energy: reals[8],
-        stored_energy: reals[9],
-        top_force: reals[10],
-        max_strength_ratio: reals[11],
-        magnitude_sum: reals[12],
+        kinetic_energy: reals[M_KINETIC],
+        stored_energy: reals[M_STORED],
+        top_force: reals[M_TOP],
+        max_strength_ratio: reals[M_RATIO],
+        magnitude_sum: reals[M_MAGNITUDE],
         wall_work,
     }
 }

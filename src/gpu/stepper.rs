@@ -474,13 +474,19 @@ fn access(pass: &str, name: &str) -> Option<Access> {
 }
 
 impl Pass {
-    pub(super) fn new(
-        pipeline: wgpu::ComputePipeline,
-        bind_group: wgpu::BindGroup,
+    /// The pass of `entry` with `buffers` bound by name, dispatched as
+    /// `workgroups` workgroups.
+    pub(super) fn build(
+        gpu: &Gpu,
+        p: Precision,
+        constants: &[(&str, f64)],
+        entry: &str,
         workgroups: u32,
         buffers: &[(&str, &wgpu::Buffer)],
-    ) -> Self {
-        Pass {
+    ) -> Result<Self> {
+        let pipeline = pipeline(gpu, p, entry, constants)?;
+        let bind_group = bind_named(gpu, &pipeline, p, entry, buffers)?;
+        Ok(Pass {
             pipeline,
             bind_group,
             workgroups,
@@ -488,7 +494,7 @@ impl Pass {
                 .iter()
                 .map(|(name, b)| (name.to_string(), b.size()))
                 .collect(),
-        }
+        })
     }
 
     pub(super) fn encode(&self, pass: &mut wgpu::ComputePass<'_>) {
@@ -519,12 +525,9 @@ impl StepPasses {
     ) -> Result<Self> {
         let groups = |count: usize| (count as u32).div_ceil(WORKGROUP).max(1);
         let (n, m) = counts;
-        let make =
-            |entry: &str, workgroups: u32, buffers: &[(&str, &wgpu::Buffer)]| -> Result<Pass> {
-                let pipeline = pipeline(gpu, p, entry, constants)?;
-                let bind_group = bind_named(gpu, &pipeline, p, entry, buffers)?;
-                Ok(Pass::new(pipeline, bind_group, workgroups, buffers))
-            };
+        let make = |entry: &str, workgroups: u32, buffers: &[(&str, &wgpu::Buffer)]| {
+            Pass::build(gpu, p, constants, entry, workgroups, buffers)
+        };
         let (mb, sb) = (model, state);
         Ok(Self {
             contact: make(
@@ -686,7 +689,7 @@ impl<'g> GpuStepper<'g> {
         )?;
         // One staging buffer for every read-back: the largest buffer.
         let largest = [
-            m * (k + 1) * 4 * p.size(),
+            m * 3 * (k + 1) * p.size(),
             n * 4 * p.size(),
             m * 4 * p.size(),
             MAX_STEPS_PER_SUBMIT as usize * 2 * p.size(),
@@ -752,29 +755,36 @@ impl<'g> GpuStepper<'g> {
                 self.passes.encode_submit_end(&mut pass);
             }
             self.gpu.queue.submit([enc.finish()]);
-            let size = (MAX_STEPS_PER_SUBMIT as usize * 2 * self.precision.size()) as u64;
-            let ring = unpack(
-                &read_buffer(
-                    self.gpu,
-                    &self.state_buffers.wall_force_ring,
-                    &self.staging,
-                    size,
-                )?,
-                self.precision,
-            );
-            let len = u64::from(MAX_STEPS_PER_SUBMIT);
-            for s in self.step..self.step + k {
-                let at = (s % len) as usize;
-                let f = WallForces {
-                    top: ring[2 * at],
-                    bottom: ring[2 * at + 1],
-                };
-                self.wall_work += f.top * self.model.velocity * self.model.dt;
-                forces.push(f);
-            }
-            self.step += k;
+            self.collect_submit(k, forces)?;
             left -= k;
         }
+        Ok(())
+    }
+
+    /// After a submit of `k` steps: read their wall forces from the ring
+    /// (appended to `forces`), add their wall work, count the steps.
+    fn collect_submit(&mut self, k: u64, forces: &mut Vec<WallForces>) -> Result<()> {
+        let size = (MAX_STEPS_PER_SUBMIT as usize * 2 * self.precision.size()) as u64;
+        let ring = unpack(
+            &read_buffer(
+                self.gpu,
+                &self.state_buffers.wall_force_ring,
+                &self.staging,
+                size,
+            )?,
+            self.precision,
+        );
+        let len = u64::from(MAX_STEPS_PER_SUBMIT);
+        for s in self.step..self.step + k {
+            let at = (s % len) as usize;
+            let f = WallForces {
+                top: ring[2 * at],
+                bottom: ring[2 * at + 1],
+            };
+            self.wall_work += f.top * self.model.velocity * self.model.dt;
+            forces.push(f);
+        }
+        self.step += k;
         Ok(())
     }
 
@@ -920,6 +930,7 @@ impl GpuStepper<'_> {
         let names = self.passes.named().map(|(n, _)| n);
         let per_step = names.len() as u32;
         let mut totals = vec![0.0; names.len()];
+        let mut forces = Vec::new();
         let period_ns = f64::from(self.gpu.queue.get_timestamp_period());
         let mut left = steps;
         while left > 0 {
@@ -981,21 +992,8 @@ impl GpuStepper<'_> {
                 totals[e % names.len()] += dt;
             }
             // Keep the host's step count and wall work with the device.
-            let ring = unpack(
-                &read_buffer(
-                    self.gpu,
-                    &self.state_buffers.wall_force_ring,
-                    &self.staging,
-                    (MAX_STEPS_PER_SUBMIT as usize * 2 * self.precision.size()) as u64,
-                )?,
-                self.precision,
-            );
-            let len = u64::from(MAX_STEPS_PER_SUBMIT);
-            for s in self.step..self.step + k {
-                let at = (s % len) as usize;
-                self.wall_work += ring[2 * at] * self.model.velocity * self.model.dt;
-            }
-            self.step += k;
+            forces.clear();
+            self.collect_submit(k, &mut forces)?;
             left -= k;
         }
         Ok(names

@@ -151,7 +151,7 @@ pub struct RawSpecimen {
     /// Overlap relaxation sweeps.
     pub relax_sweeps: Option<i64>,
     /// Mixtures: the largest overlap of two aggregates at placement, as a
-    /// fraction of the sum of their radii (default 0.2).
+    /// fraction of the sum of their radii (default 0.05).
     pub aggregate_overlap_max: Option<f64>,
     /// Aggregate classes, largest first (Table 5).
     #[serde(default)]

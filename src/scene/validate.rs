@@ -681,6 +681,13 @@ fn specimen_spec(cx: &Ctx, sp: RawSpecimen) -> Result<SpecimenSpec> {
     };
     let aggregate_overlap_max = match sp.aggregate_overlap_max {
         None => DEFAULT_AGGREGATE_OVERLAP,
+        // It places aggregates: on any other specimen it would do nothing.
+        Some(_) if sp.kind != SpecimenKind::Mixture => {
+            return Err(cx.err(
+                "specimen.aggregate_overlap_max",
+                "only a mixture (kind = \"mixture\") places aggregates",
+            ))
+        }
         Some(v) if (0.0..0.5).contains(&v) => v,
         Some(v) => {
             return Err(cx.err(

@@ -1709,10 +1709,9 @@ fn published_state(case: &Case, dir: &Path) -> CaseState {
                 }
             }
         }
-        Kind::Specimen(_) if marked_stale(dir).is_some() => {
-            CaseState::Stale(marked_stale(dir).unwrap_or_default())
-        }
         Kind::Specimen(_) => match summary_of(dir) {
+            // summary_of reads nothing of a stale folder.
+            _ if let Some(why) = marked_stale(dir) => CaseState::Stale(why),
             None if dir.join("stress_strain.csv").is_file() => CaseState::InProgress {
                 strain: last_strain(dir),
                 variants: None,

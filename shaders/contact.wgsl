@@ -13,15 +13,16 @@
 // Per contact (s, A_c); 1/s rides in reference_separation.w.
 @group(0) @binding(3) var<storage, read> contact_geometry: array<vec2<real>>;
 @group(0) @binding(4) var<storage, read> reference_separation: array<vec4<real>>;
-@group(0) @binding(5) var<storage, read> displacement: array<vec4<real>>;
+@group(0) @binding(5) var<storage, read> displacement: array<vec4<acc>>;
 @group(0) @binding(6) var<storage, read> velocity: array<vec4<real>>;
 @group(0) @binding(7) var<storage, read> angular_velocity: array<vec4<real>>;
 // K normal Kelvin displacements per contact, then 3·(K + 1) shear words
 // per contact (F_s, then each shear Kelvin vector): no unused lanes.
-@group(0) @binding(8) var<storage, read_write> kelvin_normal: array<real>;
-@group(0) @binding(9) var<storage, read_write> shear_history: array<real>;
-@group(0) @binding(10) var<storage, read_write> contact_normal: array<vec4<real>>;
-@group(0) @binding(11) var<storage, read_write> shear_displacement: array<vec4<real>>;
+// The contact state is `acc` (f64 at mixed precision).
+@group(0) @binding(8) var<storage, read_write> kelvin_normal: array<acc>;
+@group(0) @binding(9) var<storage, read_write> shear_history: array<acc>;
+@group(0) @binding(10) var<storage, read_write> contact_normal: array<vec4<acc>>;
+@group(0) @binding(11) var<storage, read_write> shear_displacement: array<vec4<acc>>;
 @group(0) @binding(12) var<storage, read_write> contact_force: array<vec4<real>>;
 @group(0) @binding(13) var<storage, read_write> contact_moment: array<vec4<real>>;
 @group(0) @binding(14) var<storage, read_write> clock: array<u32>;
@@ -30,11 +31,11 @@
 @group(0) @binding(17) var<storage, read> wall_part: array<vec2<real>>;
 @group(0) @binding(18) var<storage, read_write> wall_force_ring: array<vec2<real>>;
 
-fn load3(at: u32) -> vec3<real> {
-    return vec3<real>(shear_history[at], shear_history[at + 1u], shear_history[at + 2u]);
+fn load3(at: u32) -> vec3<acc> {
+    return vec3<acc>(shear_history[at], shear_history[at + 1u], shear_history[at + 2u]);
 }
 
-fn store3(at: u32, v: vec3<real>) {
+fn store3(at: u32, v: vec3<acc>) {
     shear_history[at] = v.x;
     shear_history[at + 1u] = v.y;
     shear_history[at + 2u] = v.z;
@@ -60,11 +61,12 @@ fn main(
     let g = contact_geometry[c];
     let rs = reference_separation[c];
     // Separation from the reference one plus the displacements: no large
-    // absolute coordinates in f32.
+    // absolute coordinates in f32 (at mixed precision the displacements'
+    // difference is taken in f64, then rounded).
     // The displacements carry the radii in .w (a lane that would be unused).
     let ui = displacement[i];
     let uj = displacement[j];
-    let d = rs.xyz + (uj.xyz - ui.xyz);
+    let d = rs.xyz + vec3<real>(uj.xyz - ui.xyz);
     let dist2 = dot(d, d);
     let dist = sqrt(dist2);
     let inv = 1.0 / dist;
@@ -73,8 +75,8 @@ fn main(
     var a_i: real = 0.0;
     var a_j: real = 0.0;
     if (ROTATION) {
-        let ri = ui.w;
-        let rj = uj.w;
+        let ri = real(ui.w);
+        let rj = real(uj.w);
         a_i = (dist2 + ri * ri - rj * rj) * 0.5 * inv;
         a_j = dist - a_i;
         let wi = cross(angular_velocity[i].xyz, n);
@@ -82,9 +84,9 @@ fn main(
         vrel += -a_j * wj - a_i * wi;
     }
     let vn = dot(vrel, n);
-    let dt = params.dt;
+    let dt = real(params.dt);
     // Load the state (kelvin_normal is a stub without Kelvin units).
-    var kelvin_n = vec4<real>(0.0);
+    var kelvin_n = vec4<acc>(0.0);
     let kb = c * K;
     if (K > 0u) {
         kelvin_n.x = kelvin_normal[kb];
@@ -131,15 +133,15 @@ fn main(
     if (K > 3u) {
         kelvin_normal[kb + 3u] = kv.w;
     }
-    var f = n * st.f_n;
+    var f = n * real(st.f_n);
     if (SHEAR) {
         let base = c * 3u * (K + 1u);
         store3(base, st.f_s);
         for (var k = 0u; k < K; k++) {
             store3(base + 3u + 3u * k, st.k_s[k]);
         }
-        shear_displacement[c] = vec4<real>(st.sd, st.max_shear);
-        f += st.f_s;
+        shear_displacement[c] = vec4<acc>(st.sd, st.max_shear);
+        f += vec3<real>(st.f_s);
     }
     contact_force[c] = vec4<real>(f, a_i);
     if (ROTATION) {

@@ -1,7 +1,8 @@
 // Kernel test: one law step on given states and increments (no geometry),
 // for the GPU-vs-CPU comparison on random contacts (tests/gpu.rs).
 // Per case: the state in `cases` as a PackedContact, and the inputs
-// (scale, area, inv_scale, law) and increments (du_n, du_s) in `input`.
+// (scale, area, inv_scale, law) and increments (du_n, du_s) in `input`
+// (`real`; the states are `acc`).
 
 @group(0) @binding(0) var<storage, read> laws: array<LawRow>;
 @group(0) @binding(1) var<storage, read> input: array<vec4<real>>;
@@ -28,10 +29,10 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var out: PackedContact;
     out.normal = packed_aux(st);
     out.kelvin_normal = packed_kelvin_n(st);
-    out.shear_displacement = vec4<real>(st.sd, st.max_shear);
-    out.shear[0] = vec4<real>(st.f_s, 0.0);
+    out.shear_displacement = vec4<acc>(st.sd, st.max_shear);
+    out.shear[0] = vec4<acc>(st.f_s, 0.0);
     for (var k = 0u; k < 4u; k++) {
-        out.shear[1u + k] = vec4<real>(st.k_s[k], 0.0);
+        out.shear[1u + k] = vec4<acc>(st.k_s[k], 0.0);
     }
     cases[c] = out;
 }

@@ -2,29 +2,30 @@
 // 11, item 2): invocation g sums chunk g of the contacts and of the
 // particles, in index order, into record g + 1 (common/measures.wgsl);
 // measures_sum.wgsl adds the records in order into record 0. Deterministic,
-// no atomics. CPU mirror: dem::measures::Measures::of.
+// no atomics. CPU mirror: dem::measures::Measures::of. The sums are `acc`
+// (f64 at mixed precision, where the state they read is f64).
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> laws: array<LawRow>;
 @group(0) @binding(2) var<storage, read> contact_pair: array<vec4<u32>>;
 @group(0) @binding(3) var<storage, read> contact_geometry: array<vec2<real>>;
 @group(0) @binding(4) var<storage, read> reference_separation: array<vec4<real>>;
-@group(0) @binding(5) var<storage, read> contact_normal: array<vec4<real>>;
-@group(0) @binding(6) var<storage, read> shear_history: array<real>;
-@group(0) @binding(7) var<storage, read> displacement: array<vec4<real>>;
+@group(0) @binding(5) var<storage, read> contact_normal: array<vec4<acc>>;
+@group(0) @binding(6) var<storage, read> shear_history: array<acc>;
+@group(0) @binding(7) var<storage, read> displacement: array<vec4<acc>>;
 @group(0) @binding(8) var<storage, read> displacement_c: array<vec4<real>>;
 @group(0) @binding(9) var<storage, read> velocity: array<vec4<real>>;
 @group(0) @binding(10) var<storage, read> angular_velocity: array<vec4<real>>;
 @group(0) @binding(11) var<storage, read> particle_springs: array<vec4<real>>;
 @group(0) @binding(12) var<storage, read> clock: array<u32>;
-@group(0) @binding(13) var<storage, read_write> measure_reals: array<real>;
+@group(0) @binding(13) var<storage, read_write> measure_reals: array<acc>;
 @group(0) @binding(14) var<storage, read_write> measure_counts: array<u32>;
 
-var<private> sums: array<real, MEASURE_REALS>;
+var<private> sums: array<acc, MEASURE_REALS>;
 var<private> counts: array<u32, MEASURE_COUNTS>;
 
 fn tally(k: u32, d: real) {
-    sums[k] += d;
+    sums[k] += acc(d);
     counts[3u * k] += 1u;
     if (d > 0.75) {
         counts[3u * k + 1u] += 1u;
@@ -46,31 +47,33 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     for (var k = 0u; k < MEASURE_COUNTS; k++) {
         counts[k] = 0u;
     }
-    var magnitude: real = 0.0;
+    var magnitude: acc = 0.0;
     var ratio: real = 0.0;
     let c_end = min((g + 1u) * MEASURE_CHUNK, params.n_contacts);
     for (var c = g * MEASURE_CHUNK; c < c_end; c++) {
         let pl = contact_pair[c];
         let law = load_law(pl.z);
         let a = contact_normal[c];
-        let f_n = a.x;
-        var f_s = vec3<real>(0.0);
+        let f_n_acc = a.x;
+        var f_s_acc = vec3<acc>(0.0);
         if (SHEAR) {
             let b = c * 3u * (K + 1u);
-            f_s = vec3<real>(shear_history[b], shear_history[b + 1u], shear_history[b + 2u]);
+            f_s_acc = vec3<acc>(shear_history[b], shear_history[b + 1u], shear_history[b + 2u]);
         }
-        magnitude += abs(f_n) + abs(f_s.x) + abs(f_s.y) + abs(f_s.z);
+        magnitude += abs(f_n_acc) + abs(f_s_acc.x) + abs(f_s_acc.y) + abs(f_s_acc.z);
+        let f_n = real(f_n_acc);
+        let f_s = vec3<real>(f_s_acc);
         let geo = contact_geometry[c];
         let inv_scale = reference_separation[c].w;
         // ½F²/κ with κ = s/(1/E_m) (and α·κ in shear): a lower bound.
-        sums[M_STORED] += 0.5 * f_n * f_n * law.inv_em * inv_scale;
+        sums[M_STORED] += acc(0.5 * f_n * f_n * law.inv_em * inv_scale);
         if (law.alpha > 0.0) {
-            sums[M_STORED] += 0.5 * dot(f_s, f_s) * law.inv_em * inv_scale * law.inv_alpha;
+            sums[M_STORED] += acc(0.5 * dot(f_s, f_s) * law.inv_em * inv_scale * law.inv_alpha);
         }
         if (law.damage == DAMAGE_BRITTLE || law.damage == DAMAGE_BILINEAR) {
             let f = sqrt(f_n * f_n + dot(f_s, f_s));
             ratio = max(ratio, f / (max(law.tensile, law.cohesion) * geo.y));
-            let d = a.w;
+            let d = real(a.w);
             tally(pl.z, d);
             tally(3u, d);
             if ((pl.w & PAIR_NOTCH_ZONE) != 0u) {
@@ -81,30 +84,30 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     // The top wall's displacement at the state's step (the clock is one
     // behind it).
-    let wall = params.velocity * real(clock[0] + 1u) * params.dt;
+    let wall = params.velocity * acc(clock[0] + 1u) * params.dt;
     let p_end = min((g + 1u) * MEASURE_CHUNK, params.n_particles);
     for (var p = g * MEASURE_CHUNK; p < p_end; p++) {
         var u = displacement[p].xyz;
         if (SINGLE) {
-            u -= displacement_c[p].xyz;
+            u -= vec3<acc>(displacement_c[p].xyz);
         }
         let v = velocity[p].xyz;
         var w = vec3<real>(0.0);
         if (ROTATION) {
             w = angular_velocity[p].xyz;
         }
-        let b = particle_springs[p];
-        sums[M_KINETIC] += 0.5 * dot(v, v) / b.x;
+        let b = vec4<acc>(particle_springs[p]);
+        sums[M_KINETIC] += acc(0.5 * dot(v, v)) / b.x;
         if (ROTATION) {
-            sums[M_KINETIC] += 0.5 * dot(w, w) / b.y;
+            sums[M_KINETIC] += acc(0.5 * dot(w, w)) / b.y;
         }
         let pull = wall - u.z;
         sums[M_STORED] += 0.5 * b.z * u.z * u.z + 0.5 * b.w * pull * pull;
         sums[M_TOP] += b.w * pull;
-        let s = abs(u) + abs(v) + abs(w);
+        let s = abs(u) + vec3<acc>(abs(v)) + vec3<acc>(abs(w));
         magnitude += s.x + s.y + s.z;
     }
-    sums[M_RATIO] = ratio;
+    sums[M_RATIO] = acc(ratio);
     sums[M_MAGNITUDE] = magnitude;
     let r = (g + 1u) * MEASURE_REALS;
     for (var k = 0u; k < MEASURE_REALS; k++) {

@@ -3,14 +3,14 @@
 // maximum), so the result does not depend on scheduling.
 
 @group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read_write> measure_reals: array<real>;
+@group(0) @binding(1) var<storage, read_write> measure_reals: array<acc>;
 @group(0) @binding(2) var<storage, read_write> measure_counts: array<u32>;
 
 @compute @workgroup_size(1)
 fn main() {
     let chunks = measure_chunks();
     for (var k = 0u; k < MEASURE_REALS; k++) {
-        var s: real = 0.0;
+        var s: acc = 0.0;
         for (var g = 1u; g <= chunks; g++) {
             let x = measure_reals[g * MEASURE_REALS + k];
             if (k == M_RATIO) {

@@ -12,7 +12,8 @@
 @group(0) @binding(4) var<storage, read> contact_force: array<vec4<real>>;
 @group(0) @binding(5) var<storage, read> contact_moment: array<vec4<real>>;
 @group(0) @binding(6) var<storage, read> particle_springs: array<vec4<real>>;
-@group(0) @binding(7) var<storage, read_write> displacement: array<vec4<real>>;
+// `acc` (f64 at mixed precision).
+@group(0) @binding(7) var<storage, read_write> displacement: array<vec4<acc>>;
 @group(0) @binding(8) var<storage, read_write> velocity: array<vec4<real>>;
 @group(0) @binding(9) var<storage, read_write> angular_velocity: array<vec4<real>>;
 @group(0) @binding(10) var<storage, read_write> wall_part: array<vec2<real>>;
@@ -23,7 +24,7 @@
 
 const SIDE_J: u32 = 0x80000000u;
 
-fn damp(f: real, v: real, alpha: real) -> real {
+fn damp(f: acc, v: real, alpha: acc) -> acc {
     if (v > 0.0) {
         return f - alpha * abs(f);
     } else if (v < 0.0) {
@@ -38,61 +39,66 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (p >= params.n_particles) {
         return;
     }
-    var f = vec3<real>(0.0);
-    var t = vec3<real>(0.0);
+    // The gather sums in `acc` (f64 at mixed precision: the contact forces
+    // nearly cancel on a particle at rest, and f32 sums would leave their
+    // rounding in the resultant).
+    var f = vec3<acc>(0.0);
+    var t = vec3<acc>(0.0);
     for (var e = csr_start[p]; e < csr_start[p + 1u]; e++) {
         let entry = csr[e];
         let c = entry & ~SIDE_J;
         let o = contact_force[c];
         if ((entry & SIDE_J) != 0u) {
-            f -= o.xyz;
+            f -= vec3<acc>(o.xyz);
             if (ROTATION) {
                 let m = contact_moment[c];
-                t += m.xyz * m.w;
+                t += vec3<acc>(m.xyz * m.w);
             }
         } else {
-            f += o.xyz;
+            f += vec3<acc>(o.xyz);
             if (ROTATION) {
-                t += contact_moment[c].xyz * o.w;
+                t += vec3<acc>(contact_moment[c].xyz * o.w);
             }
         }
     }
     let b = particle_springs[p];
-    let dt = params.dt;
-    let wall = params.velocity * real(clock[0]) * dt;
+    let dt = real(params.dt);
+    let wall = params.velocity * acc(clock[0]) * params.dt;
     // .w is the radius (read by the contact pass), kept as it is.
     let u0 = displacement[p];
     var u = u0.xyz;
-    // The plates' pull at the step's start: the load cell's terms.
-    let wall_top = b.w * (wall - u.z);
-    let wall_bottom = b.z * u.z;
+    // The plates' pull at the step's start: the load cell's terms (the
+    // stretch wall − u_z in `acc`: it is a small difference of two
+    // displacements).
+    let wall_top = acc(b.w) * (wall - u.z);
+    let wall_bottom = acc(b.z) * u.z;
     f.z += -wall_bottom + wall_top;
     if (b.z != 0.0 || b.w != 0.0) {
-        wall_part[p] = vec2<real>(wall_top, wall_bottom);
+        wall_part[p] = vec2<real>(real(wall_top), real(wall_bottom));
     }
     var v = velocity[p].xyz;
     let alpha = params.damping;
     if (DAMPING) {
-        f = vec3<real>(damp(f.x, v.x, alpha), damp(f.y, v.y, alpha), damp(f.z, v.z, alpha));
+        f = vec3<acc>(damp(f.x, v.x, alpha), damp(f.y, v.y, alpha), damp(f.z, v.z, alpha));
     }
-    v += f * b.x * dt;
+    v += vec3<real>(f) * b.x * dt;
     if (SINGLE) {
-        let c = displacement_c[p].xyz;
-        let y = v * dt - c;
+        let c = vec3<acc>(displacement_c[p].xyz);
+        let y = vec3<acc>(v * dt) - c;
         let t = u + y;
-        displacement_c[p] = vec4<real>((t - u) - y, 0.0);
+        displacement_c[p] = vec4<real>(vec3<real>((t - u) - y), 0.0);
         u = t;
     } else {
-        u += v * dt;
+        u += vec3<acc>(v * dt);
     }
     velocity[p] = vec4<real>(v, 0.0);
-    displacement[p] = vec4<real>(u, u0.w);
+    displacement[p] = vec4<acc>(u, u0.w);
     if (ROTATION) {
         var w = angular_velocity[p].xyz;
         if (DAMPING) {
-            t = vec3<real>(damp(t.x, w.x, alpha), damp(t.y, w.y, alpha), damp(t.z, w.z, alpha));
+            t = vec3<acc>(damp(t.x, w.x, alpha), damp(t.y, w.y, alpha), damp(t.z, w.z, alpha));
         }
-        w += t * b.y * dt;
+        w += vec3<real>(t) * b.y * dt;
         angular_velocity[p] = vec4<real>(w, 0.0);
     }
 }

@@ -5,7 +5,7 @@
 
 @group(0) @binding(0) var<storage, read> laws: array<LawRow>;
 @group(0) @binding(1) var<storage, read> contact_setup: array<vec4<real>>;
-@group(0) @binding(2) var<storage, read_write> state: array<vec4<real>>;
+@group(0) @binding(2) var<storage, read_write> state: array<vec4<acc>>;
 @group(0) @binding(3) var<storage, read_write> control: array<u32>;
 @group(0) @binding(4) var<storage, read_write> peak: array<real>;
 @group(0) @binding(5) var<storage, read_write> samples: array<vec2<real>>;
@@ -25,7 +25,7 @@ fn main() {
     let comp = state[2];
     st.f_n_c = comp.x;
     let kc = state[3];
-    st.k_n_c = array<real, 4>(kc.x, kc.y, kc.z, kc.w);
+    st.k_n_c = array<acc, 4>(kc.x, kc.y, kc.z, kc.w);
     var best = peak[0];
     // In f32 the opening (up to 1e-4 m) cannot absorb increments of 1e-11 m
     // one by one (its ulp is ~1e-12 m, so each addition rounds by several
@@ -37,11 +37,11 @@ fn main() {
             break;
         }
         if (SINGLE && !st.broken) {
-            st.opening = real(step - 1u) * du;
+            st.opening = acc(step - 1u) * acc(du);
         }
         step_contact(law, &st, g.x, g.y, g.z, du, vec3<real>(0.0));
         control[2] = step;
-        let stress = st.f_n / g.y;
+        let stress = real(st.f_n) / g.y;
         if (stress > best) {
             best = stress;
             control[4] = step;
@@ -56,6 +56,6 @@ fn main() {
     peak[0] = best;
     state[0] = packed_aux(st);
     state[1] = packed_kelvin_n(st);
-    state[2] = vec4<real>(st.f_n_c, 0.0, 0.0, 0.0);
-    state[3] = vec4<real>(st.k_n_c[0], st.k_n_c[1], st.k_n_c[2], st.k_n_c[3]);
+    state[2] = vec4<acc>(st.f_n_c, 0.0, 0.0, 0.0);
+    state[3] = vec4<acc>(st.k_n_c[0], st.k_n_c[1], st.k_n_c[2], st.k_n_c[3]);
 }

@@ -253,8 +253,15 @@ struct BenchArgs {
 /// Arguments of `gkdem error-vs-time`.
 #[derive(clap::Args)]
 struct ErrorVsTimeArgs {
-    /// The scene file (TOML).
+    /// The scene file (TOML) — or a run folder with a checkpoint: then the
+    /// GPU precisions step `--steps` steps from its state against the CPU
+    /// f64 reference (the run's own Δt and loading rate, late in the run).
     pub scene: PathBuf,
+    /// Steps from the checkpoint of a run folder (default 20,000: at the
+    /// paper's Δt and rate 0.0075 % of strain, long enough for f32's drift
+    /// to show, short enough for lavapipe).
+    #[arg(long, value_name = "N")]
+    pub steps: Option<u64>,
     /// Output folder (default out/<scene name>_error_vs_time/).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -515,10 +522,39 @@ fn cmd_bench(args: BenchArgs) -> anyhow::Result<()> {
 fn cmd_error_vs_time(args: ErrorVsTimeArgs) -> anyhow::Result<()> {
     let ErrorVsTimeArgs {
         scene,
+        steps,
         out,
         set,
         quiet,
     } = args;
+    if scene.is_dir() {
+        if !set.is_empty() {
+            return Err(gkdem::Error::Usage(format!(
+                "--set with a run folder ({}): the shared state belongs to the run's scene, which cannot change",
+                scene.display()
+            ))
+            .into());
+        }
+        let (dir, _) = gkdem::study::shared_state::run(
+            &scene,
+            steps.unwrap_or(20_000),
+            out.as_deref(),
+            quiet,
+        )?;
+        if !quiet {
+            let md = std::fs::read_to_string(dir.join("shared_state.md")).unwrap_or_default();
+            println!("{md}");
+            println!("outputs in {}", dir.display());
+        }
+        return Ok(());
+    }
+    if let Some(n) = steps {
+        return Err(gkdem::Error::Usage(format!(
+            "--steps {n}: only with a run folder (a checkpoint to start from); {} is a scene file",
+            scene.display()
+        ))
+        .into());
+    }
     let (dir, _) = gkdem::study::error_vs_time::run(&scene, &set, out.as_deref(), quiet)?;
     if !quiet {
         let md = std::fs::read_to_string(dir.join("errors.md")).unwrap_or_default();
@@ -593,9 +629,10 @@ fn cmd_check(args: CheckArgs) -> anyhow::Result<()> {
     if backend == Backend::Gpu {
         // The same adapter and precision checks as `run --backend gpu`.
         let g = gkdem::gpu::open(precision)?;
-        if precision == Precision::F64 && !g.has_f64 {
+        if precision.needs_f64() && !g.has_f64 {
             return Err(gkdem::Error::Usage(format!(
-                "--precision f64: {} has no SHADER_F64",
+                "--precision {}: {} has no SHADER_F64",
+                precision.name(),
                 g.info.name
             ))
             .into());

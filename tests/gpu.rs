@@ -317,8 +317,10 @@ fn max_force_diff(a: &gkdem::dem::State, b: &gkdem::dem::State) -> (f64, f64) {
 /// GPU against CPU on a small notched specimen: forces after one step and
 /// after 100 steps from the same loaded state, and the peak stress of a run.
 fn specimen_cross_check(precision: Precision, tol_1: f64, tol_100: f64, tol_peak: f64) {
-    let Some(g) = open(precision) else { return };
-    if precision == Precision::F64 && !g.has_f64 {
+    let Some(g) = open(Precision::F32) else {
+        return;
+    };
+    if precision.needs_f64() && !g.has_f64 {
         eprintln!("skipped: no SHADER_F64");
         return;
     }
@@ -408,6 +410,13 @@ fn small_specimen_gpu_f64_matches_the_cpu() {
 }
 
 #[test]
+fn small_specimen_gpu_mixed_matches_the_cpu() {
+    // Measured on lavapipe: 1.1e-8 after one step, 2.0e-7 after 100, the
+    // damped peak 2.7e-5.
+    specimen_cross_check(Precision::Mixed, 1e-6, 1e-5, 1e-2);
+}
+
+#[test]
 fn two_gpu_runs_give_identical_results() {
     let Some(g) = open(Precision::F32) else {
         return;
@@ -489,6 +498,48 @@ fn two_particle_scenes_on_the_gpu_match_the_cpu() {
         assert!(
             rel_strain < 1e-2,
             "{scene}: f32 strain at peak off by {rel_strain:e}"
+        );
+    }
+}
+
+/// Mixed precision resolves what f32 cannot: the GK-Brittle scene at the
+/// paper's 2e-5 m/s, whose stress creeps to 1 % above the strength (f32
+/// stays 1.5 % below and never breaks), and the GK-Bilinear scene, both
+/// against the CPU f64 reference on the peak, its strain and the step the
+/// contact breaks.
+#[test]
+fn two_particle_scenes_at_mixed_precision_match_the_cpu() {
+    let Some(g) = open(Precision::F32) else {
+        return;
+    };
+    if !g.has_f64 {
+        eprintln!("skipped: no SHADER_F64");
+        return;
+    }
+    use gkdem::run::Backend::{Cpu, Gpu};
+    for scene in ["gk_bilinear.toml", "gk_brittle.toml"] {
+        let cpu = two_particle(scene, Cpu, Precision::F64, &[]);
+        let gpu = two_particle(scene, Gpu, Precision::Mixed, &[]);
+        let rel = (gpu.peak_stress_pa - cpu.peak_stress_pa).abs() / cpu.peak_stress_pa;
+        let rel_strain = (gpu.strain_at_peak - cpu.strain_at_peak).abs() / cpu.strain_at_peak;
+        let rel_steps = (gpu.steps as f64 - cpu.steps as f64).abs() / cpu.steps as f64;
+        eprintln!(
+            "{scene} mixed: peak {:.7} vs {:.7} MPa (rel {rel:.1e}), strain at peak rel {rel_strain:.1e}, steps {} vs {}",
+            gpu.peak_stress_pa / 1e6,
+            cpu.peak_stress_pa / 1e6,
+            gpu.steps,
+            cpu.steps
+        );
+        assert!(rel < 1e-5, "{scene}: mixed peak off by {rel:e}");
+        assert!(
+            rel_strain < 1e-4,
+            "{scene}: mixed strain at peak off by {rel_strain:e}"
+        );
+        assert!(
+            rel_steps < 1e-4,
+            "{scene}: mixed ran {} steps, the CPU {}",
+            gpu.steps,
+            cpu.steps
         );
     }
 }
@@ -639,8 +690,8 @@ fn wall_forces_do_not_depend_on_where_the_submits_end() {
 /// to O(F)): the relative error of the load cell and of the contact forces
 /// after `steps`.
 fn paper_rate_errors(precision: Precision, steps: u64) -> Option<(f64, f64)> {
-    let g = open(precision)?;
-    if precision == Precision::F64 && !g.has_f64 {
+    let g = open(Precision::F32)?;
+    if precision.needs_f64() && !g.has_f64 {
         return None;
     }
     let model = small_model_of(
@@ -666,7 +717,13 @@ fn paper_rate_errors(precision: Precision, steps: u64) -> Option<(f64, f64)> {
 /// f64 on the load cell, docs/error_vs_time.md).
 #[test]
 fn gpu_matches_the_cpu_at_the_papers_loading_rate() {
-    for (p, tol) in [(Precision::F32, 1e-4), (Precision::F64, 1e-8)] {
+    for (p, tol) in [
+        (Precision::F32, 1e-4),
+        // Measured on lavapipe at 5,000 steps: f32 1.4e-5 / 2.0e-5, mixed
+        // 4.5e-7 / 7.9e-7: mixed's bound is one f32 would not meet.
+        (Precision::Mixed, 1e-5),
+        (Precision::F64, 1e-8),
+    ] {
         let Some((wall, forces)) = paper_rate_errors(p, 5_000) else {
             eprintln!("skipped: no {} adapter", p.name());
             continue;

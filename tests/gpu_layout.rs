@@ -33,10 +33,11 @@ macro_rules! offsets {
 
 #[test]
 fn params_match_the_wgsl_layout_at_both_precisions() {
-    for precision in [Precision::F32, Precision::F64] {
+    // The uniform's reals are `acc`: f64 at mixed precision.
+    for precision in [Precision::F32, Precision::F64, Precision::Mixed] {
         let src = shader_source(precision, "particle");
         let (size, members) = wgsl_layout(&src, "Params");
-        let (host_size, host) = match precision {
+        let (host_size, host) = match precision.acc() {
             Precision::F32 => (
                 size_of::<ParamsF32>(),
                 offsets!(
@@ -55,7 +56,7 @@ fn params_match_the_wgsl_layout_at_both_precisions() {
                     spare3
                 ),
             ),
-            Precision::F64 => (
+            Precision::F64 | Precision::Mixed => (
                 size_of::<ParamsF64>(),
                 offsets!(
                     ParamsF64,
@@ -106,25 +107,27 @@ fn the_law_row_matches_the_wgsl_layout_at_both_precisions() {
             )
         };
     }
-    for precision in [Precision::F32, Precision::F64] {
+    // The law table is `real`: f32 at mixed precision.
+    for precision in [Precision::F32, Precision::F64, Precision::Mixed] {
         let src = shader_source(precision, "contact");
         let (size, members) = wgsl_layout(&src, "LawRow");
-        let (host_size, host) = match precision {
+        let (host_size, host) = match precision.real() {
             Precision::F32 => (size_of::<LawRow<f32>>(), law_offsets!(f32)),
-            Precision::F64 => (size_of::<LawRow<f64>>(), law_offsets!(f64)),
+            Precision::F64 | Precision::Mixed => (size_of::<LawRow<f64>>(), law_offsets!(f64)),
         };
         assert_eq!(size as usize, host_size, "{precision:?}: size");
         assert_eq!(members, host, "{precision:?}: member offsets");
         assert_eq!(
             host_size,
-            LAW_STRIDE * precision.size(),
+            LAW_STRIDE * precision.real().size(),
             "{precision:?}: stride"
         );
     }
 }
 
 /// The packed contact state: the Rust `PackedContact` (f64) at naga's
-/// offsets of the WGSL one at f64, and at half of them at f32.
+/// offsets of the WGSL one at f64 and mixed (the state is `acc`), and at
+/// half of them at f32.
 #[test]
 fn the_packed_contact_state_matches_the_wgsl_layout() {
     let host = offsets!(
@@ -134,7 +137,11 @@ fn the_packed_contact_state_matches_the_wgsl_layout() {
         shear_displacement,
         shear
     );
-    for (precision, per_f64) in [(Precision::F64, 1), (Precision::F32, 2)] {
+    for (precision, per_f64) in [
+        (Precision::F64, 1),
+        (Precision::Mixed, 1),
+        (Precision::F32, 2),
+    ] {
         let src = shader_source(precision, "law_test");
         let (size, members) = wgsl_layout(&src, "PackedContact");
         let want: Vec<(String, u32)> = host.iter().map(|(n, o)| (n.clone(), o / per_f64)).collect();
@@ -147,12 +154,20 @@ fn the_packed_contact_state_matches_the_wgsl_layout() {
     }
 }
 
-/// Every pass parses and validates at both precisions (f64 with the
-/// FLOAT64 capability), so a shader error shows up without a GPU.
+/// Every pass parses and validates at every precision (f64 and mixed with
+/// the FLOAT64 capability), so a shader error shows up without a GPU.
 #[test]
 fn every_shader_validates() {
-    for precision in [Precision::F32, Precision::F64] {
-        for entry in ["contact", "particle", "wall", "law_test", "two_particle"] {
+    for precision in [Precision::F32, Precision::F64, Precision::Mixed] {
+        for entry in [
+            "contact",
+            "particle",
+            "wall",
+            "measures",
+            "measures_sum",
+            "law_test",
+            "two_particle",
+        ] {
             let src = shader_source(precision, entry);
             let module = naga::front::wgsl::parse_str(&src)
                 .unwrap_or_else(|e| panic!("{entry} ({precision:?}): {}", e.emit_to_string(&src)));

@@ -29,19 +29,19 @@ fn bilinear_step(law: ContactLaw, shear: bool, st: ptr<function, ContactState>, 
     let f_n_max = law.tensile * area;
     let k_n = scale / law.inv_em;
     var d: real = 0.0;
-    if ((*st).max_opening * k_n >= f_n_max) {
-        d = branch_damage(f_n_max, k_n, law.g1, area, (*st).max_opening);
+    if (real((*st).max_opening) * k_n >= f_n_max) {
+        d = branch_damage(f_n_max, k_n, law.g1, area, real((*st).max_opening));
     }
     if (shear) {
-        let l2 = len2((*st).sd);
+        let l2 = len2_acc((*st).sd);
         if (l2 > (*st).max_shear * (*st).max_shear) {
             (*st).max_shear = sqrt(l2);
         }
         let c_max = law.cohesion * area;
         if (c_max > 0.0) {
             let k_s = s_s / law.inv_em;
-            if ((*st).max_shear * k_s >= c_max) {
-                d += branch_damage(c_max, k_s, law.g2, area, (*st).max_shear);
+            if (real((*st).max_shear) * k_s >= c_max) {
+                d += branch_damage(c_max, k_s, law.g2, area, real((*st).max_shear));
             }
         }
     }
@@ -54,11 +54,11 @@ fn bilinear_step(law: ContactLaw, shear: bool, st: ptr<function, ContactState>, 
     }
     let intact = 1.0 - (*st).damage;
     let f_n_cap = intact * f_n_max;
-    if ((*st).f_n + df_n > f_n_cap) {
-        df_n = f_n_cap - (*st).f_n;
+    if ((*st).f_n + acc(df_n) > acc(f_n_cap)) {
+        df_n = real(acc(f_n_cap) - (*st).f_n);
     }
     if (shear) {
-        let f_s_max = shear_strength(law, area, intact, (*st).f_n + df_n);
+        let f_s_max = shear_strength(law, area, intact, real((*st).f_n + acc(df_n)));
         df_s = capped_shear_increment((*st).f_s, df_s, f_s_max);
     }
     commit(law, shear, st, inv_scale, df_n, df_s);

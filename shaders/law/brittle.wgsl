@@ -14,8 +14,9 @@ fn breaks(law: ContactLaw, area: real, f_n: real, f_s: vec3<real>, shear: bool) 
 // The trial forces either break the contact (it lets go, or turns
 // frictional if closed in compression) or are committed.
 fn brittle_step(law: ContactLaw, shear: bool, st: ptr<function, ContactState>, area: real, inv_scale: real, df_n: real, df_s: vec3<real>) {
-    let f_n = (*st).f_n + df_n;
-    let f_s = (*st).f_s + df_s;
+    // The trial forces in `acc`, compared in `real`.
+    let f_n = real((*st).f_n + acc(df_n));
+    let f_s = vec3<real>((*st).f_s + vec3<acc>(df_s));
     if (breaks(law, area, f_n, f_s, shear)) {
         (*st).broken = true;
         (*st).damage = 1.0;

@@ -5,21 +5,23 @@
 
 // One contact's state (CPU: ContactState). `broken` is stored as D = 1:
 // every path that breaks a contact sets D = 1 and D = 1 breaks it.
+// What accumulates step by step is `acc` (f64 at mixed precision); the
+// damage is `real`.
 struct ContactState {
-    f_n: real,
+    f_n: acc,
     // Kahan compensations of f_n and the normal Kelvin displacements, used
     // at f32 only (SINGLE): there ΔF and Δu_i fall far below the ulp of F
     // and u_i at small Δt/τ (Δt/τ_1 = 1e-8 for Table 8), and plain addition
     // stalls the slow units. Callers that persist them keep full creep.
-    f_n_c: real,
-    k_n_c: array<real, 4>,
-    k_n: array<real, 4>,
-    f_s: vec3<real>,
-    k_s: array<vec3<real>, 4>,
-    opening: real,
-    sd: vec3<real>,
-    max_opening: real,
-    max_shear: real,
+    f_n_c: acc,
+    k_n_c: array<acc, 4>,
+    k_n: array<acc, 4>,
+    f_s: vec3<acc>,
+    k_s: array<vec3<acc>, 4>,
+    opening: acc,
+    sd: vec3<acc>,
+    max_opening: acc,
+    max_shear: acc,
     damage: real,
     broken: bool,
 }
@@ -28,30 +30,36 @@ fn len2(v: vec3<real>) -> real {
     return dot(v, v);
 }
 
+fn len2_acc(v: vec3<acc>) -> acc {
+    return dot(v, v);
+}
+
 // Rotate a shear vector into the plane with unit normal n, keeping its
-// magnitude (SPEC §2); the same series as the CPU for the tiny turn.
-fn rotate_into_plane(v: vec3<real>, n: vec3<real>) -> vec3<real> {
-    let l2 = len2(v);
+// magnitude (SPEC §2); the same series as the CPU for the tiny turn. In
+// `acc`: the turn changes an accumulated vector by far less than f32's ulp.
+fn rotate_into_plane(v: vec3<acc>, n: vec3<acc>) -> vec3<acc> {
+    let l2 = len2_acc(v);
     if (l2 == 0.0) {
         return v;
     }
     let d = dot(v, n);
     let p = v - d * n;
     let eps = d * d / l2;
-    var s: real;
+    var s: acc;
     if (eps < 1e-6) {
         s = 1.0 + eps * (0.5 + 0.375 * eps);
     } else {
-        let p2 = len2(p);
+        let p2 = len2_acc(p);
         if (p2 == 0.0) {
-            return vec3<real>(0.0);
+            return vec3<acc>(0.0);
         }
         s = sqrt(l2 / p2);
     }
     return p * s;
 }
 
-fn rotate_shear(st: ptr<function, ContactState>, n: vec3<real>) {
+fn rotate_shear(st: ptr<function, ContactState>, n_real: vec3<real>) {
+    let n = vec3<acc>(n_real);
     (*st).f_s = rotate_into_plane((*st).f_s, n);
     for (var i = 0u; i < K; i++) {
         (*st).k_s[i] = rotate_into_plane((*st).k_s[i], n);
@@ -62,11 +70,11 @@ fn rotate_shear(st: ptr<function, ContactState>, n: vec3<real>) {
 fn clear_history(st: ptr<function, ContactState>) {
     (*st).f_n = 0.0;
     (*st).f_n_c = 0.0;
-    (*st).k_n_c = array<real, 4>(0.0, 0.0, 0.0, 0.0);
-    (*st).f_s = vec3<real>(0.0);
+    (*st).k_n_c = array<acc, 4>(0.0, 0.0, 0.0, 0.0);
+    (*st).f_s = vec3<acc>(0.0);
     for (var i = 0u; i < 4u; i++) {
         (*st).k_n[i] = 0.0;
-        (*st).k_s[i] = vec3<real>(0.0);
+        (*st).k_s[i] = vec3<acc>(0.0);
     }
 }
 
@@ -77,17 +85,20 @@ fn commit(law: ContactLaw, shear: bool, st: ptr<function, ContactState>, inv_sca
     }
 }
 
-// The shear increment keeping |F_s + ΔF_s| ≤ limit (eq. 17).
-fn capped_shear_increment(f_s: vec3<real>, df_s: vec3<real>, limit: real) -> vec3<real> {
-    let trial = f_s + df_s;
-    let l2 = len2(trial);
+// The shear increment keeping |F_s + ΔF_s| ≤ limit (eq. 17); the trial
+// force and the difference in `acc`, so the increment is exact to f32's
+// relative precision however small it is against F_s.
+fn capped_shear_increment(f_s: vec3<acc>, df_s: vec3<real>, limit_real: real) -> vec3<real> {
+    let limit = acc(limit_real);
+    let trial = f_s + vec3<acc>(df_s);
+    let l2 = len2_acc(trial);
     if (l2 > limit * limit) {
         let l = sqrt(l2);
-        var k: real = 0.0;
+        var k: acc = 0.0;
         if (l > 0.0) {
             k = limit / l;
         }
-        return trial * k - f_s;
+        return vec3<real>(trial * k - f_s);
     }
     return df_s;
 }
@@ -97,11 +108,11 @@ fn shear_strength(law: ContactLaw, area: real, intact: real, f_n: real) -> real 
 }
 
 fn on_break(law: ContactLaw, shear: bool, st: ptr<function, ContactState>, inv_scale: real, df_n: real, df_s: vec3<real>) {
-    let f_n = (*st).f_n + df_n;
+    let f_n = (*st).f_n + acc(df_n);
     if ((*st).opening < 0.0 && f_n < 0.0) {
         commit_normal(law, st, inv_scale, df_n);
         if (shear) {
-            let df = capped_shear_increment((*st).f_s, df_s, law.mu * abs(f_n));
+            let df = capped_shear_increment((*st).f_s, df_s, law.mu * abs(real(f_n)));
             commit_shear(law, st, inv_scale * law.inv_alpha, df);
         }
     } else {
@@ -109,14 +120,14 @@ fn on_break(law: ContactLaw, shear: bool, st: ptr<function, ContactState>, inv_s
     }
 }
 
-fn frictional_step(law: ContactLaw, shear: bool, st: ptr<function, ContactState>, scale: real, inv_scale: real, old_opening: real, du_s: vec3<real>) {
+fn frictional_step(law: ContactLaw, shear: bool, st: ptr<function, ContactState>, scale: real, inv_scale: real, old_opening: acc, du_s: vec3<real>) {
     if ((*st).opening >= 0.0) {
         clear_history(st);
         return;
     }
-    let du_n = (*st).opening - min(old_opening, 0.0);
+    let du_n = real((*st).opening - min(old_opening, 0.0));
     let df_n = trial_increment_normal(law, *st, scale, du_n);
-    let f_n = (*st).f_n + df_n;
+    let f_n = (*st).f_n + acc(df_n);
     if (f_n >= 0.0) {
         clear_history(st);
         return;
@@ -125,7 +136,7 @@ fn frictional_step(law: ContactLaw, shear: bool, st: ptr<function, ContactState>
     if (shear) {
         let s_s = scale * law.alpha;
         let trial = trial_increment_shear(law, *st, s_s, du_s);
-        let df_s = capped_shear_increment((*st).f_s, trial, law.mu * abs(f_n));
+        let df_s = capped_shear_increment((*st).f_s, trial, law.mu * abs(real(f_n)));
         commit_shear(law, st, inv_scale * law.inv_alpha, df_s);
     }
 }
@@ -134,9 +145,9 @@ fn frictional_step(law: ContactLaw, shear: bool, st: ptr<function, ContactState>
 fn step_contact(law: ContactLaw, st: ptr<function, ContactState>, scale: real, area: real, inv_scale: real, du_n: real, du_s: vec3<real>) {
     let shear = SHEAR && law.alpha > 0.0;
     let old_opening = (*st).opening;
-    (*st).opening += du_n;
+    (*st).opening += acc(du_n);
     if (shear) {
-        (*st).sd += du_s;
+        (*st).sd += vec3<acc>(du_s);
     }
     if ((*st).broken || law.damage == DAMAGE_NO_COHESION) {
         frictional_step(law, shear, st, scale, inv_scale, old_opening, du_s);
@@ -162,30 +173,31 @@ fn step_contact(law: ContactLaw, st: ptr<function, ContactState>, scale: real, a
 // A contact's state as vec4 words (Rust twin: gpu::layout::PackedContact,
 // offsets checked by tests/gpu_layout.rs).
 struct PackedContact {
-    normal: vec4<real>,                  // F_n, u_n, max u_n, D
-    kelvin_normal: vec4<real>,           // normal Kelvin displacements
-    shear_displacement: vec4<real>,      // shear displacement, its largest magnitude
-    shear: array<vec4<real>, 5>,         // F_s, then the shear Kelvin displacements
+    normal: vec4<acc>,                   // F_n, u_n, max u_n, D
+    kelvin_normal: vec4<acc>,            // normal Kelvin displacements
+    shear_displacement: vec4<acc>,       // shear displacement, its largest magnitude
+    shear: array<vec4<acc>, 5>,          // F_s, then the shear Kelvin displacements
 }
 
 // The packed words of a contact's state, as the buffers hold them:
 // aux = (F_n, u_n, max u_n, D) and the normal Kelvin displacements. Rust
 // twin: src/gpu/layout.rs (`packed_contact_state`).
-fn unpack_contact_state(aux: vec4<real>, kelvin_n: vec4<real>) -> ContactState {
+// (D is computed in `real`, so its `acc` word holds it exactly.)
+fn unpack_contact_state(aux: vec4<acc>, kelvin_n: vec4<acc>) -> ContactState {
     var st: ContactState;
     st.f_n = aux.x;
     st.opening = aux.y;
     st.max_opening = aux.z;
-    st.damage = aux.w;
+    st.damage = real(aux.w);
     st.broken = aux.w >= 1.0;
-    st.k_n = array<real, 4>(kelvin_n.x, kelvin_n.y, kelvin_n.z, kelvin_n.w);
+    st.k_n = array<acc, 4>(kelvin_n.x, kelvin_n.y, kelvin_n.z, kelvin_n.w);
     return st;
 }
 
-fn packed_aux(st: ContactState) -> vec4<real> {
-    return vec4<real>(st.f_n, st.opening, st.max_opening, st.damage);
+fn packed_aux(st: ContactState) -> vec4<acc> {
+    return vec4<acc>(st.f_n, st.opening, st.max_opening, acc(st.damage));
 }
 
-fn packed_kelvin_n(st: ContactState) -> vec4<real> {
-    return vec4<real>(st.k_n[0], st.k_n[1], st.k_n[2], st.k_n[3]);
+fn packed_kelvin_n(st: ContactState) -> vec4<acc> {
+    return vec4<acc>(st.k_n[0], st.k_n[1], st.k_n[2], st.k_n[3]);
 }

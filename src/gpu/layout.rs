@@ -89,9 +89,10 @@ pub struct Params {
 }
 
 impl Params {
-    /// The uniform's bytes at `precision`.
+    /// The uniform's bytes at `precision` (its reals are `acc`: f64 at
+    /// mixed, so the wall's displacement `v·n·Δt` keeps f64's Δt).
     pub fn bytes(&self, precision: Precision) -> Vec<u8> {
-        match precision {
+        match precision.acc() {
             Precision::F32 => bytemuck::bytes_of(&ParamsF32 {
                 dt: self.dt as f32,
                 damping: self.damping as f32,
@@ -107,7 +108,7 @@ impl Params {
                 spare3: 0,
             })
             .to_vec(),
-            Precision::F64 => bytemuck::bytes_of(&ParamsF64 {
+            Precision::F64 | Precision::Mixed => bytemuck::bytes_of(&ParamsF64 {
                 dt: self.dt,
                 damping: self.damping,
                 velocity: self.velocity,

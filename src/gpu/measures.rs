@@ -50,6 +50,7 @@ pub(super) struct MeasurePasses {
     reals: wgpu::Buffer,
     counts: wgpu::Buffer,
     staging: wgpu::Buffer,
+    /// The records' storage precision (`acc`: f64 at mixed precision).
     precision: Precision,
 }
 
@@ -73,7 +74,7 @@ impl MeasurePasses {
         let reals = storage(
             gpu,
             "measure_reals",
-            &vec![0u8; (chunks + 1) * MEASURE_REALS * p.size()],
+            &vec![0u8; (chunks + 1) * MEASURE_REALS * p.acc().size()],
         );
         let counts_buf = storage(
             gpu,
@@ -99,7 +100,7 @@ impl MeasurePasses {
         )?;
         let staging = gpu.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("measure_staging"),
-            size: counts_offset(p) + (MEASURE_COUNTS * 4) as u64,
+            size: counts_offset(p.acc()) + (MEASURE_COUNTS * 4) as u64,
             usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
@@ -109,7 +110,7 @@ impl MeasurePasses {
             reals,
             counts: counts_buf,
             staging,
-            precision: p,
+            precision: p.acc(),
         })
     }
 

@@ -2,8 +2,12 @@
 //! specialised per scene with `override` constants, and the stepper that
 //! runs many steps per submit and reads back only at sample steps.
 //!
-//! Precision: f32 state by default, f64 where the adapter has SHADER_F64.
-//! Law coefficients are made on the host in f64 (SPEC §4) and rounded once.
+//! Precision: f32 state by default, f64 where the adapter has SHADER_F64,
+//! and `mixed` (SHADER_F64): the accumulating state in f64, the rest in f32.
+//! In the WGSL `real` is the type of geometry, law table, increments,
+//! velocities and forces, `acc` the type of the accumulating state (both
+//! the same type at f32 and f64). Law coefficients are made on the host in
+//! f64 (SPEC §4) and rounded once.
 //! Positions are displacements from the reference configuration, and each
 //! contact keeps its reference separation, so f32 never subtracts large
 //! absolute coordinates.
@@ -29,6 +33,12 @@ pub enum Precision {
     F32,
     /// 64-bit floats (adapters with SHADER_F64).
     F64,
+    /// The accumulating state in f64 — displacements, opening and shear
+    /// displacement (and their largest values), F_n and F_s, the Kelvin
+    /// displacements — everything else in f32: geometry, law table,
+    /// increments, velocities, contact forces (their gather sums in f64)
+    /// and damage (adapters with SHADER_F64).
+    Mixed,
 }
 
 impl Precision {
@@ -37,14 +47,34 @@ impl Precision {
         match self {
             Precision::F32 => "f32",
             Precision::F64 => "f64",
+            Precision::Mixed => "mixed",
         }
     }
-    /// Bytes per real.
+    /// Bytes per real (the storage precision of a buffer: pass
+    /// [`Self::real`] or [`Self::acc`] of a run's precision).
     pub fn size(self) -> usize {
         match self {
             Precision::F32 => 4,
-            Precision::F64 => 8,
+            Precision::F64 | Precision::Mixed => 8,
         }
+    }
+    /// The precision of everything but the accumulating state (`real`).
+    pub fn real(self) -> Precision {
+        match self {
+            Precision::F64 => Precision::F64,
+            Precision::F32 | Precision::Mixed => Precision::F32,
+        }
+    }
+    /// The precision of the accumulating state (`acc`).
+    pub fn acc(self) -> Precision {
+        match self {
+            Precision::F32 => Precision::F32,
+            Precision::F64 | Precision::Mixed => Precision::F64,
+        }
+    }
+    /// The adapter must have SHADER_F64.
+    pub fn needs_f64(self) -> bool {
+        self.acc() == Precision::F64
     }
 }
 
@@ -109,9 +139,10 @@ pub fn open(precision: Precision) -> Result<Gpu> {
     })?;
     let info = adapter.get_info();
     let has_f64 = adapter.features().contains(wgpu::Features::SHADER_F64);
-    if precision == Precision::F64 && !has_f64 {
+    if precision.needs_f64() && !has_f64 {
         return Err(Error::Usage(format!(
-            "--precision f64: the adapter {} has no SHADER_F64; use --precision f32",
+            "--precision {}: the adapter {} has no SHADER_F64; use --precision f32",
+            precision.name(),
             info.name
         )));
     }
@@ -199,9 +230,10 @@ pub fn adapters() -> Vec<AdapterReport> {
 /// The WGSL source of a pass: the prelude (`real`, override constants),
 /// the shared files, then the entry file.
 pub fn shader_source(precision: Precision, entry: &str) -> String {
-    let real = precision.name();
+    let real = precision.real().name();
+    let acc = precision.acc().name();
     let mut s = format!(
-        "// gkdem: generated prelude\nalias real = {real};\n\
+        "// gkdem: generated prelude\nalias real = {real};\nalias acc = {acc};\n\
          override K: u32 = 3u;\noverride SHEAR: bool = true;\noverride ROTATION: bool = true;\n\
          override DAMPING: bool = true;\noverride WG: u32 = 64u;\n\n\
          // f32 state: compensated sums where they matter (law/gk.wgsl).\n\
@@ -243,14 +275,15 @@ pub fn shader_source(precision: Precision, entry: &str) -> String {
     s
 }
 
-/// Round f64 values to the GPU precision, as bytes.
+/// Round f64 values to a storage precision (F32 or F64; Mixed stores as
+/// F64), as bytes.
 pub fn pack(values: &[f64], precision: Precision) -> Vec<u8> {
     match precision {
         Precision::F32 => values
             .iter()
             .flat_map(|v| (*v as f32).to_le_bytes())
             .collect(),
-        Precision::F64 => values.iter().flat_map(|v| v.to_le_bytes()).collect(),
+        Precision::F64 | Precision::Mixed => values.iter().flat_map(|v| v.to_le_bytes()).collect(),
     }
 }
 
@@ -261,7 +294,7 @@ pub fn unpack(bytes: &[u8], precision: Precision) -> Vec<f64> {
             .chunks_exact(4)
             .map(|c| f64::from(f32::from_le_bytes([c[0], c[1], c[2], c[3]])))
             .collect(),
-        Precision::F64 => bytes
+        Precision::F64 | Precision::Mixed => bytes
             .chunks_exact(8)
             .map(|c| f64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]))
             .collect(),

@@ -167,7 +167,8 @@ pub(super) fn bind_named(
     }))
 }
 
-/// vec4 words, one per item, packed at the GPU precision.
+/// vec4 words, one per item, packed at a storage precision (`p.real()` or
+/// `p.acc()` of the run's precision `p`).
 fn vec4s(count: usize, precision: Precision, f: impl Fn(usize) -> [f64; 4]) -> Vec<u8> {
     let mut v = Vec::with_capacity(count * 4);
     for i in 0..count {
@@ -200,8 +201,10 @@ struct ModelBuffers {
 }
 
 impl ModelBuffers {
-    fn upload(gpu: &Gpu, model: &Model, p: Precision, hist_len: u32) -> Self {
+    fn upload(gpu: &Gpu, model: &Model, precision: Precision, hist_len: u32) -> Self {
         let (n, m) = (model.particles(), model.contacts());
+        // The model is `real` throughout; the uniform's reals are `acc`.
+        let p = precision.real();
         let pair: Vec<u32> = (0..m)
             .flat_map(|c| {
                 [
@@ -231,7 +234,7 @@ impl ModelBuffers {
                 .device
                 .create_buffer_init(&wgpu::util::BufferInitDescriptor {
                     label: Some("params"),
-                    contents: &params.bytes(p),
+                    contents: &params.bytes(precision),
                     usage: wgpu::BufferUsages::UNIFORM,
                 }),
             laws: storage(gpu, "laws", &pack(&law_table(&model.laws), p)),
@@ -319,8 +322,16 @@ struct StateBuffers {
 }
 
 impl StateBuffers {
-    fn upload(gpu: &Gpu, model: &Model, state: &State, p: Precision, k: usize) -> Result<Self> {
+    fn upload(
+        gpu: &Gpu,
+        model: &Model,
+        state: &State,
+        precision: Precision,
+        k: usize,
+    ) -> Result<Self> {
         let (n, m) = (model.particles(), model.contacts());
+        // The accumulating state (`acc`) and the rest (`real`).
+        let (a, p) = (precision.acc(), precision.real());
         let (shear, rotation) = (model.shear, model.dynamics.rotation);
         let words: Vec<PackedContact> = state.contacts.iter().map(PackedContact::of).collect();
         let stub = |label: &str| storage(gpu, label, &[]);
@@ -331,7 +342,7 @@ impl StateBuffers {
                     hs.extend_from_slice(&h[..3]);
                 }
             }
-            storage(gpu, "shear_history", &pack(&hs, p))
+            storage(gpu, "shear_history", &pack(&hs, a))
         } else {
             stub("shear_history")
         };
@@ -343,13 +354,13 @@ impl StateBuffers {
             displacement: storage(
                 gpu,
                 "displacement",
-                &vec4s(n, p, |i| {
+                &vec4s(n, a, |i| {
                     let (x, x0) = (state.x[i], model.reference[i]);
                     // .w: the radius, for the contact pass.
                     [x[0] - x0[0], x[1] - x0[1], x[2] - x0[2], model.radius[i]]
                 }),
             ),
-            displacement_c: if p == Precision::F32 {
+            displacement_c: if precision == Precision::F32 {
                 storage(gpu, "displacement_c", &vec![0u8; n * 4 * p.size()])
             } else {
                 stub("displacement_c")
@@ -374,7 +385,7 @@ impl StateBuffers {
             } else {
                 stub("angular_velocity")
             },
-            contact_normal: storage(gpu, "contact_normal", &vec4s(m, p, |c| words[c].normal)),
+            contact_normal: storage(gpu, "contact_normal", &vec4s(m, a, |c| words[c].normal)),
             kelvin_normal: if k > 0 {
                 storage(
                     gpu,
@@ -384,7 +395,7 @@ impl StateBuffers {
                             .iter()
                             .flat_map(|w| w.kelvin_normal[..k].to_vec())
                             .collect::<Vec<f64>>(),
-                        p,
+                        a,
                     ),
                 )
             } else {
@@ -395,7 +406,7 @@ impl StateBuffers {
                 storage(
                     gpu,
                     "shear_displacement",
-                    &vec4s(m, p, |c| words[c].shear_displacement),
+                    &vec4s(m, a, |c| words[c].shear_displacement),
                 )
             } else {
                 stub("shear_displacement")
@@ -630,9 +641,10 @@ impl<'g> GpuStepper<'g> {
     /// Upload `model` with its starting `state` (from the CPU reference's
     /// constructor, so both start from the same bits).
     pub fn new(gpu: &'g Gpu, model: Model, state: &State, precision: Precision) -> Result<Self> {
-        if precision == Precision::F64 && !gpu.has_f64 {
+        if precision.needs_f64() && !gpu.has_f64 {
             return Err(Error::Usage(format!(
-                "--precision f64: {} has no SHADER_F64",
+                "--precision {}: {} has no SHADER_F64",
+                precision.name(),
                 gpu.info.name
             )));
         }
@@ -689,10 +701,10 @@ impl<'g> GpuStepper<'g> {
         )?;
         // One staging buffer for every read-back: the largest buffer.
         let largest = [
-            m * 3 * (k + 1) * p.size(),
-            n * 4 * p.size(),
-            m * 4 * p.size(),
-            MAX_STEPS_PER_SUBMIT as usize * 2 * p.size(),
+            m * 3 * (k + 1) * p.acc().size(),
+            n * 4 * p.acc().size(),
+            m * 4 * p.acc().size(),
+            MAX_STEPS_PER_SUBMIT as usize * 2 * p.real().size(),
         ]
         .into_iter()
         .max()
@@ -764,7 +776,8 @@ impl<'g> GpuStepper<'g> {
     /// After a submit of `k` steps: read their wall forces from the ring
     /// (appended to `forces`), add their wall work, count the steps.
     fn collect_submit(&mut self, k: u64, forces: &mut Vec<WallForces>) -> Result<()> {
-        let size = (MAX_STEPS_PER_SUBMIT as usize * 2 * self.precision.size()) as u64;
+        let real = self.precision.real();
+        let size = (MAX_STEPS_PER_SUBMIT as usize * 2 * real.size()) as u64;
         let ring = unpack(
             &read_buffer(
                 self.gpu,
@@ -772,7 +785,7 @@ impl<'g> GpuStepper<'g> {
                 &self.staging,
                 size,
             )?,
-            self.precision,
+            real,
         );
         let len = u64::from(MAX_STEPS_PER_SUBMIT);
         for s in self.step..self.step + k {
@@ -788,22 +801,23 @@ impl<'g> GpuStepper<'g> {
         Ok(())
     }
 
-    fn read_reals(&self, b: &wgpu::Buffer, count: usize) -> Result<Vec<f64>> {
-        let size = (count * self.precision.size()).max(16) as u64;
-        let mut v = unpack(
-            &read_buffer(self.gpu, b, &self.staging, size)?,
-            self.precision,
-        );
+    /// `count` reals of `b`, stored at `storage` (`real()` or `acc()`).
+    fn read_reals(&self, b: &wgpu::Buffer, count: usize, storage: Precision) -> Result<Vec<f64>> {
+        let size = (count * storage.size()).max(16) as u64;
+        let mut v = unpack(&read_buffer(self.gpu, b, &self.staging, size)?, storage);
         v.truncate(count);
         Ok(v)
     }
 
-    fn read_vec4(&self, b: &wgpu::Buffer, count: usize) -> Result<Vec<[f64; 4]>> {
-        let size = (count * 4 * self.precision.size()).max(16) as u64;
-        let v = unpack(
-            &read_buffer(self.gpu, b, &self.staging, size)?,
-            self.precision,
-        );
+    /// `count` vec4 words of `b`, stored at `storage`.
+    fn read_vec4(
+        &self,
+        b: &wgpu::Buffer,
+        count: usize,
+        storage: Precision,
+    ) -> Result<Vec<[f64; 4]>> {
+        let size = (count * 4 * storage.size()).max(16) as u64;
+        let v = unpack(&read_buffer(self.gpu, b, &self.staging, size)?, storage);
         Ok(v.chunks_exact(4)
             .take(count)
             .map(|c| [c[0], c[1], c[2], c[3]])
@@ -816,25 +830,26 @@ impl<'g> GpuStepper<'g> {
         let m = self.model.contacts();
         let (shear, rotation, k) = (self.model.shear, self.model.dynamics.rotation, self.k);
         let sb = &self.state_buffers;
-        let mut displacement = self.read_vec4(&sb.displacement, n)?;
+        let (a, r) = (self.precision.acc(), self.precision.real());
+        let mut displacement = self.read_vec4(&sb.displacement, n, a)?;
         if self.precision == Precision::F32 {
             // The compensated sum is u − c.
-            let c = self.read_vec4(&sb.displacement_c, n)?;
+            let c = self.read_vec4(&sb.displacement_c, n, r)?;
             for (u, c) in displacement.iter_mut().zip(&c) {
                 for q in 0..3 {
                     u[q] -= c[q];
                 }
             }
         }
-        let velocity = self.read_vec4(&sb.velocity, n)?;
+        let velocity = self.read_vec4(&sb.velocity, n, r)?;
         let angular_velocity = if rotation {
-            self.read_vec4(&sb.angular_velocity, n)?
+            self.read_vec4(&sb.angular_velocity, n, r)?
         } else {
             vec![[0.0; 4]; n]
         };
-        let normal = self.read_vec4(&sb.contact_normal, m)?;
+        let normal = self.read_vec4(&sb.contact_normal, m, a)?;
         let kelvin_normal: Vec<[f64; 4]> = if k > 0 {
-            let flat = self.read_reals(&sb.kelvin_normal, m * k)?;
+            let flat = self.read_reals(&sb.kelvin_normal, m * k, a)?;
             flat.chunks_exact(k)
                 .map(|u| {
                     let mut w = [0.0; 4];
@@ -847,11 +862,11 @@ impl<'g> GpuStepper<'g> {
         };
         let (shear_history, shear_displacement) = if shear {
             (
-                self.read_reals(&sb.shear_history, m * 3 * (k + 1))?
+                self.read_reals(&sb.shear_history, m * 3 * (k + 1), a)?
                     .chunks_exact(3)
                     .map(|v| [v[0], v[1], v[2], 0.0])
                     .collect::<Vec<[f64; 4]>>(),
-                self.read_vec4(&sb.shear_displacement, m)?,
+                self.read_vec4(&sb.shear_displacement, m, a)?,
             )
         } else {
             (Vec::new(), vec![[0.0; 4]; m])
@@ -1049,7 +1064,11 @@ impl crate::dem::Stepper for GpuStepper<'_> {
         if let Some(s) = &self.cache {
             return Ok(s.contacts.iter().map(|c| c.damage as f32).collect());
         }
-        let normal = self.read_vec4(&self.state_buffers.contact_normal, self.model.contacts())?;
+        let normal = self.read_vec4(
+            &self.state_buffers.contact_normal,
+            self.model.contacts(),
+            self.precision.acc(),
+        )?;
         Ok(normal.iter().map(|w| w[3] as f32).collect())
     }
     fn backend(&self) -> &'static str {

@@ -51,7 +51,7 @@ impl Buffers {
         n_samples: usize,
     ) -> Self {
         Buffers {
-            laws: storage(gpu, "laws", &pack(&law_table(&[Some(*law)]), p)),
+            laws: storage(gpu, "laws", &pack(&law_table(&[Some(*law)]), p.real())),
             contact_setup: storage(
                 gpu,
                 "contact_setup",
@@ -66,17 +66,18 @@ impl Buffers {
                         0.0,
                         0.0,
                     ],
-                    p,
+                    p.real(),
                 ),
             ),
-            state: storage(gpu, "state", &pack(&[0.0; 16], p)),
+            // The accumulating state: `acc`.
+            state: storage(gpu, "state", &pack(&[0.0; 16], p.acc())),
             control: storage(
                 gpu,
                 "control",
                 bytemuck::cast_slice(&[total32, every, 0, u32::MAX, 0, 0, 0, 0]),
             ),
-            peak: storage(gpu, "peak", &pack(&[0.0; 4], p)),
-            samples: storage(gpu, "samples", &pack(&vec![0.0; 2 * n_samples], p)),
+            peak: storage(gpu, "peak", &pack(&[0.0; 4], p.real())),
+            samples: storage(gpu, "samples", &pack(&vec![0.0; 2 * n_samples], p.real())),
         }
     }
 }
@@ -122,7 +123,7 @@ pub fn run(
     )?;
     let staging = gpu.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("two_particle staging"),
-        size: (2 * n_samples * p.size()).max(64) as u64,
+        size: (2 * n_samples * p.real().size()).max(64 * 2) as u64,
         usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
         mapped_at_creation: false,
     });
@@ -144,15 +145,16 @@ pub fn run(
         }
     }
     let c = read_control()?;
-    let read = |buf: &wgpu::Buffer, reals: usize| -> Result<Vec<f64>> {
+    // `storage`: the buffer's precision (`p.real()` or `p.acc()`).
+    let read = |buf: &wgpu::Buffer, reals: usize, storage: Precision| -> Result<Vec<f64>> {
         Ok(unpack(
-            &read_buffer(gpu, buf, &staging, (reals * p.size()) as u64)?,
-            p,
+            &read_buffer(gpu, buf, &staging, (reals * storage.size()) as u64)?,
+            storage,
         ))
     };
-    let pk = read(&b.peak, 4)?;
-    let st = read(&b.state, 8)?;
-    let sm = read(&b.samples, 2 * n_samples)?;
+    let pk = read(&b.peak, 4, p.real())?;
+    let st = read(&b.state, 8, p.acc())?;
+    let sm = read(&b.samples, 2 * n_samples, p.real())?;
     let steps = u64::from(c[2]);
     let samples = (1..=steps / sample_every.max(1))
         .map(|k| {

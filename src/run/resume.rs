@@ -72,27 +72,7 @@ pub fn resume_with(
         scene,
         scene_toml,
     } = open_checkpoint(dir, overrides, opts)?;
-    let crate::scene::SceneKind::Specimen(spec) = &scene.kind else {
-        unreachable!("open_checkpoint returns specimen scenes")
-    };
-    let cache = crate::specimen::cache_dir_beside(Some(dir));
-    let (specimen, model) = prepare_in(&scene, spec, opts.quiet, &cache)?;
-    let path = dir.join("checkpoint.bin");
-    if model.particles() != state.x.len()
-        || model.contacts() != state.contacts.len()
-        || model.dt != meta.dt_s
-        || meta.particles != state.x.len()
-        || meta.contacts != state.contacts.len()
-    {
-        return Err(Error::Usage(format!(
-            "{}: checkpoint has {} particles and {} contacts, the specimen {} and {}",
-            path.display(),
-            state.x.len(),
-            state.contacts.len(),
-            model.particles(),
-            model.contacts()
-        )));
-    }
+    let (specimen, model) = checkpoint_model(dir, &meta, &state, &scene, opts.quiet)?;
     if let Some(done) = nothing_to_do(dir, &meta, &state, &scene, &model, overrides, opts)? {
         return Ok(done);
     }
@@ -119,6 +99,57 @@ pub fn resume_with(
     );
     drop(lock);
     report
+}
+
+/// The specimen and model of a checkpoint's scene, checked against the
+/// checkpoint's state (counts and Δt).
+fn checkpoint_model(
+    dir: &Path,
+    meta: &Meta,
+    state: &State,
+    scene: &Scene,
+    quiet: bool,
+) -> Result<(crate::specimen::Specimen, Model)> {
+    let crate::scene::SceneKind::Specimen(spec) = &scene.kind else {
+        unreachable!("open_checkpoint returns specimen scenes")
+    };
+    let cache = crate::specimen::cache_dir_beside(Some(dir));
+    let (specimen, model) = prepare_in(scene, spec, quiet, &cache)?;
+    let path = dir.join("checkpoint.bin");
+    if model.particles() != state.x.len()
+        || model.contacts() != state.contacts.len()
+        || model.dt != meta.dt_s
+        || meta.particles != state.x.len()
+        || meta.contacts != state.contacts.len()
+    {
+        return Err(Error::Usage(format!(
+            "{}: checkpoint has {} particles and {} contacts, the specimen {} and {}",
+            path.display(),
+            state.x.len(),
+            state.contacts.len(),
+            model.particles(),
+            model.contacts()
+        )));
+    }
+    Ok((specimen, model))
+}
+
+/// The scene, model and state of the run checkpointed in `dir`, checked as
+/// `gkdem resume` checks them (a damaged checkpoint or one of another
+/// scene is refused, exit 2); the run itself is left as it is. For studies
+/// that start several steppers from one state (`gkdem error-vs-time RUN_DIR`).
+pub fn load_checkpoint(dir: &Path) -> Result<(Scene, Model, State)> {
+    if !dir.is_dir() {
+        return Err(Error::Usage(format!(
+            "{}: no such run folder",
+            dir.display()
+        )));
+    }
+    let Resumed {
+        meta, state, scene, ..
+    } = open_checkpoint(dir, &[], &RunOptions::default())?;
+    let (_, model) = checkpoint_model(dir, &meta, &state, &scene, true)?;
+    Ok((scene, model, state))
 }
 
 /// `--set` on resume: only the [`RESUME_KEYS`].

@@ -22,7 +22,7 @@ pub use crate::record::{SpecimenSample, SpecimenSummary, Table10Row};
 use crate::scene::Scene;
 use crate::specimen::{ContactType, Specimen, SpecimenSpec};
 
-pub use super::resume::{resume, resume_with, RESUME_KEYS};
+pub use super::resume::{load_checkpoint, resume, resume_with, RESUME_KEYS};
 
 /// About this many VTK/MCAP snapshots over a run when the scene sets no
 /// `output.snapshot_every`: enough to follow the crack, few enough to keep

@@ -5,6 +5,7 @@
 
 pub mod error_vs_time;
 pub mod reproduce;
+pub mod shared_state;
 pub mod slurm;
 pub mod sweep;
 

@@ -242,3 +242,34 @@ fn the_contact_area_reading_is_a_scene_key() {
     eprintln!("sphere cross-section / face area: {r:.2}");
     assert!(r > 2.0 && r < 3.5, "the ~2.7× of the issue: {r}");
 }
+
+/// A mixture-only setting does not rename a mastic specimen: its key (the
+/// specimen cache's and its runs' checkpoints') ignores the aggregate
+/// overlap, and the key of the sessions that had it in at 0.05 still names
+/// it; a mixture's key follows the overlap, which changes its packing.
+#[test]
+fn the_aggregate_overlap_names_only_mixtures() {
+    let mastic = small_mastic(3);
+    let mut other = mastic.clone();
+    other.aggregate_overlap_max = 0.31;
+    assert_eq!(mastic.cache_key(), other.cache_key());
+    let mut era = mastic.clone();
+    era.aggregate_overlap_max = 0.05;
+    let era_key = {
+        use sha2::Digest;
+        let text = serde_json::to_string(&(specimen::FORMAT_VERSION, &era)).expect("json");
+        let h = sha2::Sha256::digest(text.as_bytes());
+        h.iter()
+            .take(10)
+            .map(|b| format!("{b:02x}"))
+            .collect::<String>()
+    };
+    assert_ne!(era_key, mastic.cache_key());
+    assert!(mastic.has_key(&era_key) && mastic.has_key(&mastic.cache_key()));
+    assert!(!mastic.has_key("0123456789abcdef0123"));
+    let mixture = small_mixture();
+    let mut looser = mixture.clone();
+    looser.aggregate_overlap_max += 0.05;
+    assert_ne!(mixture.cache_key(), looser.cache_key());
+    assert!(!mixture.has_key(&looser.cache_key()));
+}

@@ -208,7 +208,7 @@ fn open_checkpoint(dir: &Path, overrides: &[String], opts: &RunOptions) -> Resul
             "the checkpoint's scene is not a specimen scene".into(),
         ));
     };
-    if spec.cache_key() != meta.specimen_key {
+    if !spec.has_key(&meta.specimen_key) {
         return Err(refuse(format!(
             "the checkpoint's specimen ({}) differs from its scene's ({})",
             meta.specimen_key,

@@ -23,11 +23,37 @@ use crate::error::{Error, Result};
 
 impl SpecimenSpec {
     /// Cache key: a hash of the generation parameters and the format version.
+    /// A specimen without aggregates never uses `aggregate_overlap_max`, so
+    /// its key is taken with the value the key always had for it (0.2, the
+    /// default before mixtures moved to 0.05): its cached specimens and the
+    /// checkpoints of its runs stay valid whatever the mixture default is.
     pub fn cache_key(&self) -> String {
+        const OVERLAP_IN_KEY_WITHOUT_AGGREGATES: f64 = 0.2;
+        let mut keyed = self.clone();
+        if keyed.aggregates.is_empty() {
+            keyed.aggregate_overlap_max = OVERLAP_IN_KEY_WITHOUT_AGGREGATES;
+        }
+        keyed.raw_key()
+    }
+
+    fn raw_key(&self) -> String {
         use sha2::Digest;
         let text = serde_json::to_string(&(FORMAT_VERSION, self)).unwrap_or_default();
         let h = sha2::Sha256::digest(text.as_bytes());
         h.iter().take(10).map(|b| format!("{b:02x}")).collect()
+    }
+
+    /// Whether `key` names this specimen: its [`Self::cache_key`] or, for a
+    /// specimen without aggregates, the key it had while the overlap it does
+    /// not use was in its key at the mixture default 0.05 (runs checkpointed
+    /// in that time).
+    pub fn has_key(&self, key: &str) -> bool {
+        if key == self.cache_key() {
+            return true;
+        }
+        let mut keyed = self.clone();
+        keyed.aggregate_overlap_max = 0.05;
+        keyed.aggregates.is_empty() && key == keyed.raw_key()
     }
 
     /// The notch-zone band: z within the notch height, x between the tips.

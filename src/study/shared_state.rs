@@ -138,7 +138,11 @@ pub fn run(
     if let Some(g) = &gpu {
         for p in [Precision::F32, Precision::Mixed, Precision::F64] {
             if p.needs_f64() && !g.has_f64 {
-                rows.push(skipped(p, steps, format!("{} has no SHADER_F64", g.info.name)));
+                rows.push(skipped(
+                    p,
+                    steps,
+                    format!("{} has no SHADER_F64", g.info.name),
+                ));
                 continue;
             }
             let t0 = Instant::now();
@@ -268,7 +272,11 @@ fn write_tables(dir: &Path, title: &str, rows: &[SharedRow]) -> Result<()> {
         );
         match &r.skipped {
             Some(why) => {
-                let _ = writeln!(md, "| {} | — | — | — | — | — | — (not run: {why}) |", r.label);
+                let _ = writeln!(
+                    md,
+                    "| {} | — | — | — | — | — | — (not run: {why}) |",
+                    r.label
+                );
             }
             None => {
                 let _ = writeln!(
@@ -332,12 +340,7 @@ fn plot(
             let points: Vec<(u64, f64)> = e
                 .chunks(stride)
                 .enumerate()
-                .map(|(i, w)| {
-                    (
-                        (i * stride) as u64,
-                        w.iter().copied().fold(floor, f64::max),
-                    )
-                })
+                .map(|(i, w)| ((i * stride) as u64, w.iter().copied().fold(floor, f64::max)))
                 .collect();
             chart
                 .draw_series(LineSeries::new(points, c.stroke_width(2)))?

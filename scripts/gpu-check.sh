@@ -20,9 +20,9 @@
 # (libvulkan.so.1) is missing, Debian packages under shared/debs/ are
 # unpacked locally and put on LD_LIBRARY_PATH.
 #
-# Not measurable yet (issue 11, item 3, not done): `--precision mixed`; the
-# result file says so. Per-pass GPU timestamps come from the GPU benches
-# (GKDEM_GPU_TIMESTAMPS=1; "not measured" where the adapter lacks them).
+# Every GPU figure at f32, mixed and f64. Per-pass GPU timestamps come from
+# the GPU benches (GKDEM_GPU_TIMESTAMPS=1; "not measured" where the adapter
+# lacks them).
 set -uo pipefail
 cd "$(dirname "$0")/.."
 if [ "${1:-}" = "--prepare" ]; then
@@ -104,7 +104,6 @@ adapter=$(grep -E "$HW" "$OUT/info.txt" | head -1)
     echo "- adapter: $adapter"
     echo "- gpu: $(head -12 "$OUT/nvidia-smi.txt" 2>/dev/null | grep -E 'NVIDIA|MiB' | tr -s ' ' | head -2 | tr '\n' ' ')"
     echo "- cpu: $(grep -m1 'CPU reference' "$OUT/info.txt")"
-    echo "- not measured (not implemented): --precision mixed"
     echo
 } > "$RES"
 
@@ -125,11 +124,11 @@ fi
 # 2. Throughput against contact count: the reduced mastic at four
 # thicknesses (6.25 mm is the paper's reduced specimen, 50 mm the full one).
 REDUCED=scenarios/paper/mastic/reduced_gk_bilinear.toml
-printf '\n| thickness | contacts | gpu f32 | gpu f64 | cpu f64 |\n|---:|---:|---:|---:|---:|\n' >> "$RES"
+printf '\n| thickness | contacts | gpu f32 | gpu mixed | gpu f64 | cpu f64 |\n|---:|---:|---:|---:|---:|---:|\n' >> "$RES"
 for t in 6.25 12.5 25 50; do
     row="| $t mm |"
     nc=""
-    for cfg in "gpu f32 2000" "gpu f64 600" "cpu f32 60"; do
+    for cfg in "gpu f32 2000" "gpu mixed 1500" "gpu f64 600" "cpu f32 60"; do
         set -- $cfg
         r=$(GKDEM_GPU_TIMESTAMPS=1 step 60 "$BIN" bench "$REDUCED" --backend "$1" --precision "$2" --steps "$3" \
             --set "specimen.thickness=\"$t mm\"" 2>/dev/null)
@@ -151,17 +150,17 @@ fi
 # per 1e5 steps, from 2e4 steps at the paper's rate (strain 3.77e-9 a step).
 FULL=scenarios/paper/mastic/full_gk_bilinear.toml
 t0=$(date +%s.%N)
-if step 150 "$BIN" run "$FULL" --backend gpu --precision f32 --quiet --out "$OUT/full_run" \
+if step 150 "$BIN" run "$FULL" --backend gpu --precision mixed --quiet --out "$OUT/full_run" \
     --set time.end_strain=7.54e-5 > "$OUT/full_run.txt" 2>&1; then
     t1=$(date +%s.%N)
-    echo "- full mastic real run, gpu f32: $(python3 -c "print('%.1f s per 1e5 steps' % (($t1 - $t0) * 5))") (2e4 steps, including the specimen load)" >> "$RES"
+    echo "- full mastic real run, gpu mixed: $(python3 -c "print('%.1f s per 1e5 steps' % (($t1 - $t0) * 5))") (2e4 steps, including the specimen load)" >> "$RES"
 else
     echo "- full mastic real run: not measured (failed or out of budget; $OUT/full_run.txt)" >> "$RES"
 fi
 
 # 4. CPU against GPU at the paper's rate: the reduced mastic, 2e4 steps
 # from rest, the stress curves compared sample by sample.
-for b in "cpu f32" "gpu f64" "gpu f32"; do
+for b in "cpu f32" "gpu f64" "gpu mixed" "gpu f32"; do
     set -- $b
     step 120 "$BIN" run "$REDUCED" --backend "$1" --precision "$2" --quiet \
         --out "$OUT/rate_$1_$2" --set time.end_strain=7.54e-5 > /dev/null 2>&1
@@ -176,7 +175,7 @@ def curve(d):
     r = csv.DictReader(open(p))
     return [float(x["stress_gross_pa"]) for x in r]
 ref = curve("rate_cpu_f32")
-for d in ("rate_gpu_f64", "rate_gpu_f32"):
+for d in ("rate_gpu_f64", "rate_gpu_mixed", "rate_gpu_f32"):
     c = curve(d)
     if ref is None or c is None or len(c) != len(ref):
         print(f"- cross-check at 8e-4 m/s, {d[5:]}: not measured")

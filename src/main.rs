@@ -92,7 +92,7 @@ struct ReproduceArgs {
     #[arg(long, value_enum, default_value_t = Backend::Auto)]
     pub backend: Backend,
     /// GPU state precision.
-    #[arg(long, value_enum, default_value_t = Precision::F32)]
+    #[arg(long, value_enum, default_value_t = Precision::Auto)]
     pub precision: Precision,
     /// Checkpoint every N steps in specimen cases.
     #[arg(long, value_name = "N", default_value_t = gkdem::study::reproduce::DEFAULT_CHECKPOINT_EVERY,
@@ -118,7 +118,7 @@ struct SweepArgs {
     #[arg(long, value_enum, default_value_t = Backend::Auto)]
     pub backend: Backend,
     /// GPU state precision for every variant.
-    #[arg(long, value_enum, default_value_t = Precision::F32)]
+    #[arg(long, value_enum, default_value_t = Precision::Auto)]
     pub precision: Precision,
     /// Override a scene key of every variant: --set key.path=VALUE, repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -190,7 +190,7 @@ struct RunArgs {
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
     /// GPU state precision (f64 needs an adapter with SHADER_F64).
-    #[arg(long, value_enum, default_value_t = Precision::F32)]
+    #[arg(long, value_enum, default_value_t = Precision::Auto)]
     pub precision: Precision,
     /// Specimen scenes: write a checkpoint every N steps (SIGINT, SIGTERM
     /// and SIGHUP always write one).
@@ -211,7 +211,7 @@ struct ResumeArgs {
     #[arg(long, value_enum, default_value_t = Backend::Auto)]
     pub backend: Backend,
     /// GPU state precision.
-    #[arg(long, value_enum, default_value_t = Precision::F32)]
+    #[arg(long, value_enum, default_value_t = Precision::Auto)]
     pub precision: Precision,
     /// No progress bar and no log lines.
     #[arg(long)]
@@ -234,7 +234,7 @@ struct BenchArgs {
     #[arg(long, value_enum, default_value_t = Backend::Auto)]
     pub backend: Backend,
     /// GPU state precision.
-    #[arg(long, value_enum, default_value_t = Precision::F32)]
+    #[arg(long, value_enum, default_value_t = Precision::Auto)]
     pub precision: Precision,
     /// Steps to time (after a short warm-up).
     #[arg(long, default_value_t = 2000, value_parser = clap::value_parser!(u64).range(1..))]
@@ -289,7 +289,7 @@ struct CheckArgs {
     #[arg(long, value_enum, default_value_t = Backend::Auto)]
     pub backend: Backend,
     /// GPU state precision to check for.
-    #[arg(long, value_enum, default_value_t = Precision::F32)]
+    #[arg(long, value_enum, default_value_t = Precision::Auto)]
     pub precision: Precision,
     /// No output but errors (the exit code says ok).
     #[arg(long)]
@@ -580,8 +580,11 @@ fn cmd_info() -> anyhow::Result<()> {
             a.name, a.backend, a.device_type, a.driver
         );
         println!(
-            "  f64: {}  float atomics: {}  timestamp queries: {}",
-            a.f64, a.float_atomics, a.timestamp_queries
+            "  f64: {}  float atomics: {}  timestamp queries: {}  default precision: {}",
+            a.f64,
+            a.float_atomics,
+            a.timestamp_queries,
+            Precision::Auto.resolve(a.f64).name()
         );
         println!(
             "  max storage binding {} MiB, {} storage buffers per stage, max buffer {} MiB, {} workgroups per dimension, {} invocations per workgroup",
@@ -592,6 +595,10 @@ fn cmd_info() -> anyhow::Result<()> {
             a.max_compute_invocations_per_workgroup
         );
     }
+    println!(
+        "precision mixed on a GPU: {}",
+        gkdem::gpu::MIXED_SPECIMEN_LIMITS
+    );
     println!(
         "precision f32 on a GPU: {}",
         gkdem::gpu::F32_SPECIMEN_LIMITS
@@ -637,7 +644,7 @@ fn cmd_check(args: CheckArgs) -> anyhow::Result<()> {
             ))
             .into());
         }
-        extra.push_str(&format!("; GPU {} ({})", g.describe(), precision.name()));
+        extra.push_str(&format!("; GPU {} ({})", g.describe(), precision.on(&g).name()));
     }
     if quiet {
         return Ok(());

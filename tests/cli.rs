@@ -667,3 +667,69 @@ fn vtk_snapshots_are_consistent_vtu_files() {
     }
     assert!(seen >= 4, "particle and contact snapshots: {seen}");
 }
+
+/// `gkdem error-vs-time RUN_DIR --steps N` starts every precision from the
+/// run's checkpoint: a table with the CPU reference and the three GPU
+/// precisions (run where there is an adapter, else marked not run); the
+/// GPU f64 row at the reference's rounding. Misuse is exit 2.
+#[test]
+fn error_vs_time_from_a_checkpoint_compares_every_precision() {
+    let run = tempfile::tempdir().expect("tempdir");
+    let o = gkdem()
+        .args(["run", "--quiet", "--backend", "cpu", "--out"])
+        .arg(run.path())
+        .arg(root().join("scenarios/paper/mastic/reduced_gk_bilinear.toml"))
+        .args(small_specimen_args())
+        .args(["--set", "time.end_strain=2e-4", "--checkpoint-every", "1000000"])
+        .output()
+        .expect("spawn");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // A run with --checkpoint-every leaves one at its end.
+    assert!(run.path().join("checkpoint.bin").is_file());
+    let out = tempfile::tempdir().expect("tempdir");
+    let o = gkdem()
+        .args(["error-vs-time", "--quiet", "--steps", "40", "--out"])
+        .arg(out.path())
+        .arg(run.path())
+        .output()
+        .expect("spawn");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.path().join("shared_state.csv")).expect("csv");
+    let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    let labels: Vec<&str> = rows.iter().map(|r| r[0]).collect();
+    assert_eq!(labels, ["cpu_f64", "gpu_f32", "gpu_mixed", "gpu_f64"]);
+    assert!(rows.iter().all(|r| r[2] == "40"));
+    let f64_row = &rows[3];
+    if f64_row[9].is_empty() {
+        let load: f64 = f64_row[4].parse().expect("number");
+        assert!(load <= 1e-9, "GPU f64 load cell {load:e}");
+    }
+    assert!(out.path().join("shared_state.png").is_file());
+    for (args, what) in [
+        (vec!["--steps", "0"], "--steps 0"),
+        (vec!["--set", "dynamics.damping=0"], "--set with a run folder"),
+    ] {
+        let o = gkdem()
+            .arg("error-vs-time")
+            .args(&args)
+            .arg(run.path())
+            .output()
+            .expect("spawn");
+        assert_eq!(o.status.code(), Some(2), "{what}");
+    }
+    let scene = root().join("scenarios/paper/two_particle/gk_bilinear.toml");
+    let o = gkdem()
+        .args(["error-vs-time", "--steps", "10"])
+        .arg(&scene)
+        .output()
+        .expect("spawn");
+    assert_eq!(o.status.code(), Some(2), "--steps with a scene file");
+    let empty = tempfile::tempdir().expect("tempdir");
+    let o = gkdem()
+        .arg("error-vs-time")
+        .arg(empty.path())
+        .output()
+        .expect("spawn");
+    assert_eq!(o.status.code(), Some(2), "a folder without a checkpoint");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("checkpoint.bin"));
+}

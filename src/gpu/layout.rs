@@ -108,7 +108,7 @@ impl Params {
                 spare3: 0,
             })
             .to_vec(),
-            Precision::F64 | Precision::Mixed => bytemuck::bytes_of(&ParamsF64 {
+            _ => bytemuck::bytes_of(&ParamsF64 {
                 dt: self.dt,
                 damping: self.damping,
                 velocity: self.velocity,

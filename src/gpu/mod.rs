@@ -28,8 +28,13 @@ pub use stepper::GpuStepper;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum, Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Precision {
-    /// 32-bit floats (every adapter).
+    /// The default: `mixed` where the adapter has SHADER_F64, else `f32`
+    /// (mixed is the precision measured valid at the paper's loading rate,
+    /// docs/error_vs_time.md). Resolved against the adapter
+    /// ([`Precision::on`]) before anything is built.
     #[default]
+    Auto,
+    /// 32-bit floats (every adapter).
     F32,
     /// 64-bit floats (adapters with SHADER_F64).
     F64,
@@ -45,6 +50,7 @@ impl Precision {
     /// `"f32"` or `"f64"`.
     pub fn name(self) -> &'static str {
         match self {
+            Precision::Auto => "auto",
             Precision::F32 => "f32",
             Precision::F64 => "f64",
             Precision::Mixed => "mixed",
@@ -52,29 +58,47 @@ impl Precision {
     }
     /// Bytes per real (the storage precision of a buffer: pass
     /// [`Self::real`] or [`Self::acc`] of a run's precision).
+    /// (`Auto` unresolved counts as `Mixed` here and in [`Self::real`] and
+    /// [`Self::acc`]: built on an adapter without SHADER_F64 it fails to
+    /// compile its shaders, with a message, rather than run another
+    /// precision than it says.)
     pub fn size(self) -> usize {
         match self {
             Precision::F32 => 4,
-            Precision::F64 | Precision::Mixed => 8,
+            Precision::F64 | Precision::Mixed | Precision::Auto => 8,
         }
     }
     /// The precision of everything but the accumulating state (`real`).
     pub fn real(self) -> Precision {
         match self {
             Precision::F64 => Precision::F64,
-            Precision::F32 | Precision::Mixed => Precision::F32,
+            Precision::F32 | Precision::Mixed | Precision::Auto => Precision::F32,
         }
     }
     /// The precision of the accumulating state (`acc`).
     pub fn acc(self) -> Precision {
         match self {
             Precision::F32 => Precision::F32,
-            Precision::F64 | Precision::Mixed => Precision::F64,
+            Precision::F64 | Precision::Mixed | Precision::Auto => Precision::F64,
         }
     }
-    /// The adapter must have SHADER_F64.
+    /// The adapter must have SHADER_F64 (`Auto` does not: it resolves to
+    /// f32 without).
     pub fn needs_f64(self) -> bool {
-        self.acc() == Precision::F64
+        self != Precision::Auto && self.acc() == Precision::F64
+    }
+    /// The precision a run on an adapter with (`has_f64`) or without
+    /// SHADER_F64 gets: `Auto` resolved, any other as it is.
+    pub fn resolve(self, has_f64: bool) -> Precision {
+        match self {
+            Precision::Auto if has_f64 => Precision::Mixed,
+            Precision::Auto => Precision::F32,
+            p => p,
+        }
+    }
+    /// [`Self::resolve`] on `gpu`.
+    pub fn on(self, gpu: &Gpu) -> Precision {
+        self.resolve(gpu.has_f64)
     }
 }
 
@@ -85,8 +109,21 @@ pub const F32_SPECIMEN_LIMITS: &str = "GPU f32 state: the displacements are comp
      across steps, but the compensated sums of F_n and the normal Kelvin displacements last one step, and \
      the openings and the shear history are plain f32 sums, so their increments far below a value's ulp \
      are lost; at the paper's loading rate this was measured within 2.3e-5 of the CPU f64 load cell over \
-     20,000 steps from rest (docs/error_vs_time.md), and the error grows as the values do: quote results \
-     from --precision f64 (or the CPU reference)";
+     20,000 steps from rest, but 20,000 steps from the reduced mastic's state at 0.6 % strain put the \
+     window's peak 2.3e-3 and the contact forces 30 % off, with a contact broken that the reference \
+     keeps (docs/error_vs_time.md); quote results from --precision mixed (the default where the adapter \
+     has SHADER_F64), f64 or the CPU reference";
+
+/// What a mixed-precision run resolves (a line of `gkdem info`; measured in
+/// tests/gpu.rs and docs/error_vs_time.md).
+
+pub const MIXED_SPECIMEN_LIMITS: &str = "GPU mixed state: the displacements, openings, shear \
+     displacements, F_n, F_s and Kelvin displacements accumulate in f64; each step's increments, the \
+     geometry, the law table, velocities, contact forces and damage are f32 (relative error ~6e-8 a \
+     step, unbiased). At the paper's loading rate it was measured within 4.5e-7 of the CPU f64 load \
+     cell over 5,000 steps from rest (f32: 1.4e-5) and breaks the slow two-particle GK-Brittle \
+     contact within 19 of its 4.16e6 steps (f32 never breaks it); from the reduced mastic's state at \
+     0.6 % strain, 20,000 steps put the window's peak 1.3e-6 off (f64: 1.4e-6); needs SHADER_F64";
 
 /// An open device.
 pub struct Gpu {
@@ -283,7 +320,7 @@ pub fn pack(values: &[f64], precision: Precision) -> Vec<u8> {
             .iter()
             .flat_map(|v| (*v as f32).to_le_bytes())
             .collect(),
-        Precision::F64 | Precision::Mixed => values.iter().flat_map(|v| v.to_le_bytes()).collect(),
+        _ => values.iter().flat_map(|v| v.to_le_bytes()).collect(),
     }
 }
 
@@ -294,7 +331,7 @@ pub fn unpack(bytes: &[u8], precision: Precision) -> Vec<f64> {
             .chunks_exact(4)
             .map(|c| f64::from(f32::from_le_bytes([c[0], c[1], c[2], c[3]])))
             .collect(),
-        Precision::F64 | Precision::Mixed => bytes
+        _ => bytes
             .chunks_exact(8)
             .map(|c| f64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]))
             .collect(),

@@ -641,6 +641,7 @@ impl<'g> GpuStepper<'g> {
     /// Upload `model` with its starting `state` (from the CPU reference's
     /// constructor, so both start from the same bits).
     pub fn new(gpu: &'g Gpu, model: Model, state: &State, precision: Precision) -> Result<Self> {
+        let precision = precision.on(gpu);
         if precision.needs_f64() && !gpu.has_f64 {
             return Err(Error::Usage(format!(
                 "--precision {}: {} has no SHADER_F64",

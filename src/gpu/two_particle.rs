@@ -98,7 +98,7 @@ pub fn run(
     let total32 = u32::try_from(total)
         .map_err(|_| Error::Run("two-particle GPU run: more than 2^32 steps".into()))?;
     let every = u32::try_from(sample_every.max(1)).unwrap_or(u32::MAX);
-    let p = precision;
+    let p = precision.on(gpu);
     let constants = [
         ("K", law.gk.n_kelvin as f64),
         ("SHEAR", 0.0),

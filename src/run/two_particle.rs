@@ -74,7 +74,10 @@ pub fn run_scene(
         adapter: gpu
             .as_ref()
             .map_or_else(crate::dem::cpu_adapter, |g| g.describe()),
-        precision: gpu.as_ref().map_or("f64", |_| opts.precision.name()).into(),
+        precision: gpu
+            .as_ref()
+            .map_or("f64", |g| opts.precision.on(g).name())
+            .into(),
         note,
     };
     let warnings = scene_warnings(scene);

@@ -1,7 +1,8 @@
 //! `gkdem error-vs-time SCENE`: what a faster setting costs in accuracy.
 //! The scene runs as the reference (CPU f64 at the scene's Δt, cached), then
 //! CPU f64 at 2Δt and 4Δt (mass scaling 4× and 16× keep them stable), GPU
-//! f32, GPU f64 where the adapter has it, and GPU f32 at 2Δt and 4Δt; each
+//! f32, GPU mixed and f64 where the adapter has SHADER_F64, and GPU f32 at
+//! 2Δt and 4Δt; each
 //! is compared with the reference on the peak stress, the strain at the
 //! peak, the largest stress difference over the curve (relative to the
 //! peak) and the final damage. Writes `errors.csv`, `errors.md` and
@@ -73,13 +74,14 @@ pub fn settings(specimen: bool) -> Vec<Setting> {
         mass_scaling: if specimen { mass } else { 1.0 },
     };
     use Backend::{Cpu, Gpu};
-    use Precision::{F32, F64};
+    use Precision::{Mixed, F32, F64};
     if specimen {
         vec![
             s("cpu_f64_dt", Cpu, F64, 1.0, 1.0),
             s("cpu_f64_2dt_mass4", Cpu, F64, 2.0, 4.0),
             s("cpu_f64_4dt_mass16", Cpu, F64, 4.0, 16.0),
             s("gpu_f32_dt", Gpu, F32, 1.0, 1.0),
+            s("gpu_mixed_dt", Gpu, Mixed, 1.0, 1.0),
             s("gpu_f64_dt", Gpu, F64, 1.0, 1.0),
             s("gpu_f32_2dt_mass4", Gpu, F32, 2.0, 4.0),
             s("gpu_f32_4dt_mass16", Gpu, F32, 4.0, 16.0),
@@ -91,6 +93,7 @@ pub fn settings(specimen: bool) -> Vec<Setting> {
             s("cpu_f64_2dt", Cpu, F64, 2.0, 1.0),
             s("cpu_f64_4dt", Cpu, F64, 4.0, 1.0),
             s("gpu_f32_dt", Gpu, F32, 1.0, 1.0),
+            s("gpu_mixed_dt", Gpu, Mixed, 1.0, 1.0),
             s("gpu_f64_dt", Gpu, F64, 1.0, 1.0),
             s("gpu_f32_2dt", Gpu, F32, 2.0, 1.0),
             s("gpu_f32_4dt", Gpu, F32, 4.0, 1.0),

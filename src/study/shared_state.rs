@@ -10,7 +10,8 @@
 //! GPU f64 row is the floor that amplification sets). Compared: the load
 //! cell (top plate force) at every step, the largest top force of the
 //! window, every contact's force at the end and the damage at the end.
-//! Writes `shared_state.csv`, `shared_state.md` and `shared_state.png`.
+//! Writes `shared_state.csv`, `shared_state.md`, `shared_state.png` and
+//! the per-step differences it plots, `shared_state_trace.csv`.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -223,6 +224,7 @@ pub fn run(
         model.velocity
     );
     write_tables(&dir, &title, &rows)?;
+    write_traces(&dir, &reference, &traces)?;
     let png = dir.join("shared_state.png");
     plot(&png, &title, &traces).map_err(|e| Error::Output {
         path: png.clone(),
@@ -297,6 +299,25 @@ fn write_tables(dir: &Path, title: &str, rows: &[SharedRow]) -> Result<()> {
     write_atomic(&dir.join("shared_state.md"), md.as_bytes())
 }
 
+/// `shared_state_trace.csv`: per step, the reference's top force and each
+/// precision's load-cell difference relative to the largest reference
+/// force (the plot's data).
+fn write_traces(dir: &Path, reference: &[f64], traces: &[(String, Vec<f64>)]) -> Result<()> {
+    let mut csv = String::from("step,reference_top_force_n");
+    for (label, _) in traces {
+        let _ = write!(csv, ",{label}");
+    }
+    csv.push('\n');
+    for (k, r) in reference.iter().enumerate() {
+        let _ = write!(csv, "{},{r:.9e}", k + 1);
+        for (_, e) in traces {
+            let _ = write!(csv, ",{:.3e}", e.get(k).copied().unwrap_or(f64::NAN));
+        }
+        csv.push('\n');
+    }
+    write_atomic(&dir.join("shared_state_trace.csv"), csv.as_bytes())
+}
+
 /// The load-cell difference against the step, one line per precision.
 fn plot(
     path: &Path,
@@ -309,8 +330,9 @@ fn plot(
         .iter()
         .flat_map(|t| t.1.iter().copied())
         .fold(floor * 10.0, f64::max);
-    crate::output::plot::render!(path, (900, 560), |root| {
-        let mut chart = ChartBuilder::on(&root)
+    crate::output::plot::render!(path, (900, 580), |root| {
+        let (area, footer) = root.split_vertically(555);
+        let mut chart = ChartBuilder::on(&area)
             .caption(
                 "load cell against the CPU f64 reference, from one shared state",
                 ("sans-serif", 20),
@@ -353,9 +375,9 @@ fn plot(
             .border_style(BLACK)
             .label_font(("sans-serif", 14))
             .draw()?;
-        root.draw(&Text::new(
+        footer.draw(&Text::new(
             title.to_string(),
-            (14, 530),
+            (14, 4),
             ("sans-serif", 12).into_font(),
         ))?;
     })

@@ -644,7 +644,11 @@ fn cmd_check(args: CheckArgs) -> anyhow::Result<()> {
             ))
             .into());
         }
-        extra.push_str(&format!("; GPU {} ({})", g.describe(), precision.on(&g).name()));
+        extra.push_str(&format!(
+            "; GPU {} ({})",
+            g.describe(),
+            precision.on(&g).name()
+        ));
     }
     if quiet {
         return Ok(());

@@ -680,7 +680,12 @@ fn error_vs_time_from_a_checkpoint_compares_every_precision() {
         .arg(run.path())
         .arg(root().join("scenarios/paper/mastic/reduced_gk_bilinear.toml"))
         .args(small_specimen_args())
-        .args(["--set", "time.end_strain=2e-4", "--checkpoint-every", "1000000"])
+        .args([
+            "--set",
+            "time.end_strain=2e-4",
+            "--checkpoint-every",
+            "1000000",
+        ])
         .output()
         .expect("spawn");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -695,7 +700,11 @@ fn error_vs_time_from_a_checkpoint_compares_every_precision() {
         .expect("spawn");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let csv = std::fs::read_to_string(out.path().join("shared_state.csv")).expect("csv");
-    let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
     let labels: Vec<&str> = rows.iter().map(|r| r[0]).collect();
     assert_eq!(labels, ["cpu_f64", "gpu_f32", "gpu_mixed", "gpu_f64"]);
     assert!(rows.iter().all(|r| r[2] == "40"));
@@ -707,7 +716,10 @@ fn error_vs_time_from_a_checkpoint_compares_every_precision() {
     assert!(out.path().join("shared_state.png").is_file());
     for (args, what) in [
         (vec!["--steps", "0"], "--steps 0"),
-        (vec!["--set", "dynamics.damping=0"], "--set with a run folder"),
+        (
+            vec!["--set", "dynamics.damping=0"],
+            "--set with a run folder",
+        ),
     ] {
         let o = gkdem()
             .arg("error-vs-time")

@@ -769,7 +769,9 @@ fn gpu_measures_match_the_cpu_on_the_same_state() {
     assert!(want.damage.notch_zone[all].damage_sum > 0.0);
     assert!(want.damage.whole[all].capable > want.damage.notch_zone[all].capable);
     for precision in [Precision::F64, Precision::Mixed, Precision::F32] {
-        let Some(g) = open(Precision::F32) else { return };
+        let Some(g) = open(Precision::F32) else {
+            return;
+        };
         if precision.needs_f64() && !g.has_f64 {
             eprintln!("skipped {}: no SHADER_F64", precision.name());
             continue;

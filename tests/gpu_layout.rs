@@ -56,7 +56,7 @@ fn params_match_the_wgsl_layout_at_both_precisions() {
                     spare3
                 ),
             ),
-            Precision::F64 | Precision::Mixed => (
+            _ => (
                 size_of::<ParamsF64>(),
                 offsets!(
                     ParamsF64,
@@ -113,7 +113,7 @@ fn the_law_row_matches_the_wgsl_layout_at_both_precisions() {
         let (size, members) = wgsl_layout(&src, "LawRow");
         let (host_size, host) = match precision.real() {
             Precision::F32 => (size_of::<LawRow<f32>>(), law_offsets!(f32)),
-            Precision::F64 | Precision::Mixed => (size_of::<LawRow<f64>>(), law_offsets!(f64)),
+            _ => (size_of::<LawRow<f64>>(), law_offsets!(f64)),
         };
         assert_eq!(size as usize, host_size, "{precision:?}: size");
         assert_eq!(members, host, "{precision:?}: member offsets");

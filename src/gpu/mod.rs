@@ -116,7 +116,6 @@ pub const F32_SPECIMEN_LIMITS: &str = "GPU f32 state: the displacements are comp
 
 /// What a mixed-precision run resolves (a line of `gkdem info`; measured in
 /// tests/gpu.rs and docs/error_vs_time.md).
-
 pub const MIXED_SPECIMEN_LIMITS: &str = "GPU mixed state: the displacements, openings, shear \
      displacements, F_n, F_s and Kelvin displacements accumulate in f64; each step's increments, the \
      geometry, the law table, velocities, contact forces and damage are f32 (relative error ~6e-8 a \

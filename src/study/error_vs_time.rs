@@ -139,6 +139,9 @@ pub fn run(
         .map(Path::to_path_buf)
         .unwrap_or_else(|| Path::new("out").join(format!("{}_error_vs_time", base.name)));
     output::create_dir(&dir)?;
+    // One study per output folder at a time (a second is refused, exit 2);
+    // each setting's run locks its own subfolder as well.
+    let _lock = crate::io::DirLock::acquire(&dir)?;
     let mut rows = Vec::new();
     let mut reference: Option<(Vec<Sample>, f64, f64, f64)> = None;
     for s in settings(specimen) {

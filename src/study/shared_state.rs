@@ -88,6 +88,8 @@ pub fn run(
         .map(Path::to_path_buf)
         .unwrap_or_else(|| Path::new("out").join(format!("{}_shared_state", scene.name)));
     output::create_dir(&dir)?;
+    // One study per output folder at a time (a second is refused, exit 2).
+    let _lock = crate::io::DirLock::acquire(&dir)?;
     let start_step = state.step;
     let strain = model.strain_at(start_step.saturating_sub(1));
     if !quiet {

@@ -199,3 +199,32 @@ fn the_measures_layout_matches_the_wgsl_constants() {
         assert_eq!(got, want, "{name}: WGSL {got}, host {want}");
     }
 }
+
+/// The default precision is mixed where the adapter has SHADER_F64 and f32
+/// where it has not; an explicit precision is kept, and only explicit
+/// mixed and f64 demand SHADER_F64. Each precision's storage types are
+/// what its shaders declare (`real`, `acc`).
+#[test]
+fn auto_precision_resolves_by_the_adapter() {
+    use Precision::*;
+    assert_eq!(Precision::default(), Auto);
+    assert_eq!(Auto.resolve(true), Mixed);
+    assert_eq!(Auto.resolve(false), F32);
+    for p in [F32, Mixed, F64] {
+        assert_eq!(p.resolve(false), p);
+        assert_eq!(p.resolve(true), p);
+    }
+    assert!(!Auto.needs_f64() && !F32.needs_f64());
+    assert!(Mixed.needs_f64() && F64.needs_f64());
+    for (p, real, acc) in [
+        (F32, "f32", "f32"),
+        (Mixed, "f32", "f64"),
+        (F64, "f64", "f64"),
+    ] {
+        let src = shader_source(p, "contact");
+        assert!(src.contains(&format!("alias real = {real};")), "{p:?}");
+        assert!(src.contains(&format!("alias acc = {acc};")), "{p:?}");
+        assert_eq!(p.real().name(), real);
+        assert_eq!(p.acc().name(), acc);
+    }
+}

@@ -2,8 +2,9 @@
 //! specialised per scene with `override` constants, and the stepper that
 //! runs many steps per submit and reads back only at sample steps.
 //!
-//! Precision: f32 state by default, f64 where the adapter has SHADER_F64,
-//! and `mixed` (SHADER_F64): the accumulating state in f64, the rest in f32.
+//! Precision: `mixed` by default where the adapter has SHADER_F64 (the
+//! accumulating state in f64, the rest in f32), else f32; `f64` throughout
+//! on request.
 //! In the WGSL `real` is the type of geometry, law table, increments,
 //! velocities and forces, `acc` the type of the accumulating state (both
 //! the same type at f32 and f64). Law coefficients are made on the host in

@@ -291,27 +291,7 @@ fn small_model(extra: &[&str]) -> gkdem::dem::Model {
 }
 
 fn max_force_diff(a: &gkdem::dem::State, b: &gkdem::dem::State) -> (f64, f64) {
-    let mut fmax: f64 = 0.0;
-    let mut diff: f64 = 0.0;
-    for (x, y) in a.contacts.iter().zip(&b.contacts) {
-        let fx = [
-            x.normal.force[0],
-            x.shear.force[0],
-            x.shear.force[1],
-            x.shear.force[2],
-        ];
-        let fy = [
-            y.normal.force[0],
-            y.shear.force[0],
-            y.shear.force[1],
-            y.shear.force[2],
-        ];
-        for k in 0..4 {
-            fmax = fmax.max(fx[k].abs());
-            diff = diff.max((fx[k] - fy[k]).abs());
-        }
-    }
-    (diff, fmax)
+    gkdem::study::shared_state::force_difference(a, b)
 }
 
 /// GPU against CPU on a small notched specimen: forces after one step and

@@ -54,8 +54,9 @@ pub struct SharedRow {
     pub skipped: Option<String>,
 }
 
-/// The largest contact-force difference of two states and the largest force.
-fn force_difference(a: &State, b: &State) -> (f64, f64) {
+/// The largest contact-force difference of two states (normal and shear
+/// components) and the largest force of `a`, N.
+pub fn force_difference(a: &State, b: &State) -> (f64, f64) {
     let (mut diff, mut fmax) = (0.0f64, 0.0f64);
     for (x, y) in a.contacts.iter().zip(&b.contacts) {
         let (fx, fy) = (x.shear_force(), y.shear_force());

@@ -31,7 +31,7 @@
 //! AVX-512), so a release build still runs on any x86-64. `GKDEM_SIMD=avx512|avx2|baseline|scalar` forces a level
 //! (`scalar`: the reference loop, one contact at a time).
 
-use crate::law::{ContactLaw, ContactState, Damage, SofteningBranch, MAX_KELVIN};
+use crate::law::{ContactLaw, ContactState, Damage, MAX_KELVIN};
 
 use super::cpu::ContactOut;
 use super::model::Model;
@@ -452,13 +452,15 @@ fn store(blk: &mut [f64], field: usize, v: &V) {
     blk[field * LANES..field * LANES + LANES].copy_from_slice(v);
 }
 
-/// The state of a block's eight contacts, field by field.
+/// The state of a block's eight contacts, field by field, sized to the
+/// law's `K` Kelvin units (a `MAX_KELVIN`-sized copy zeroed and moved
+/// 768 bytes a block that the law never reads).
 #[derive(Clone, Copy)]
-struct LaneState {
+struct LaneState<const K: usize> {
     f_n: V,
-    kn: [V; MAX_KELVIN],
+    kn: [V; K],
     fs: [V; 3],
-    ks: [[V; 3]; MAX_KELVIN],
+    ks: [[V; 3]; K],
     opening: V,
     sd: [V; 3],
     max_opening: V,
@@ -467,15 +469,15 @@ struct LaneState {
     broken: V,
 }
 
-impl LaneState {
+impl<const K: usize> LaneState<K> {
     #[inline(always)]
-    fn load<const SHEAR: bool, const K: usize>(blk: &[f64], f: Fields) -> Self {
+    fn load<const SHEAR: bool>(blk: &[f64], f: Fields) -> Self {
         let z = [0.0; LANES];
         let mut s = LaneState {
             f_n: load(blk, Fields::F_N),
-            kn: [z; MAX_KELVIN],
+            kn: [z; K],
             fs: [z; 3],
-            ks: [[z; 3]; MAX_KELVIN],
+            ks: [[z; 3]; K],
             opening: load(blk, f.opening()),
             sd: [z; 3],
             max_opening: load(blk, f.max_opening()),
@@ -499,7 +501,7 @@ impl LaneState {
     }
 
     #[inline(always)]
-    fn store<const SHEAR: bool, const K: usize>(&self, blk: &mut [f64], f: Fields) {
+    fn store<const SHEAR: bool>(&self, blk: &mut [f64], f: Fields) {
         store(blk, Fields::F_N, &self.f_n);
         for i in 0..K {
             store(blk, f.kn(i), &self.kn[i]);
@@ -522,7 +524,7 @@ impl LaneState {
 
     /// Lane `l` set to `s` (a lane the scalar reference computed).
     #[inline(always)]
-    fn patch<const K: usize>(&mut self, l: usize, s: &ContactState) {
+    fn patch(&mut self, l: usize, s: &ContactState) {
         self.f_n[l] = s.normal.force[0];
         for i in 0..K {
             self.kn[i][l] = s.normal.kelvin[i][0];
@@ -640,7 +642,7 @@ fn block<const SHEAR: bool, const ROT: bool, const K: usize>(
         }
     }
     // The state, the shear history rotated into the new plane.
-    let mut st = LaneState::load::<SHEAR, K>(blk, f);
+    let mut st = LaneState::<K>::load::<SHEAR>(blk, f);
     let mut bad = [false; LANES];
     for l in 0..LANES {
         bad[l] |= st.broken[l] != 0.0;
@@ -702,55 +704,80 @@ fn block<const SHEAR: bool, const ROT: bool, const K: usize>(
             // force-consistent cap on F_n and eq. 15's cap on F_s. Only a
             // break (D reaching 1) goes to the scalar path: a softening
             // specimen past its peak has thousands of damaged contacts.
+            // Every branch of the scalar step is a per-lane select here
+            // (both sides computed, one kept: the same bits, no branches
+            // for the predictor, packed instructions throughout).
             st.max_opening = lanes!(|l| st.max_opening[l].max(st.opening[l]));
             if SHEAR {
                 let len2 = lanes!(|l| st.sd[0][l] * st.sd[0][l]
                     + st.sd[1][l] * st.sd[1][l]
                     + st.sd[2][l] * st.sd[2][l]);
-                for l in 0..LANES {
-                    if len2[l] > st.max_shear[l] * st.max_shear[l] {
-                        st.max_shear[l] = len2[l].sqrt();
-                    }
-                }
+                let len = lanes!(|l| len2[l].sqrt());
+                st.max_shear = lanes!(|l| if len2[l] > st.max_shear[l] * st.max_shear[l] {
+                    len[l]
+                } else {
+                    st.max_shear[l]
+                });
             }
+            let f_n_max = lanes!(|l| strength.tensile * area[l]);
+            let k_n = lanes!(|l| gk.maxwell_stiffness(scale[l]));
+            let d_n = branch_damage(&f_n_max, &k_n, energy.mode_i, &area, &st.max_opening);
+            let mut d = lanes!(|l| if st.max_opening[l] * k_n[l] >= f_n_max[l] {
+                d_n[l]
+            } else {
+                0.0
+            });
+            if SHEAR {
+                let c_max = lanes!(|l| strength.cohesion * area[l]);
+                let k_s = lanes!(|l| gk.maxwell_stiffness(s_s[l]));
+                let d_s = branch_damage(&c_max, &k_s, energy.mode_ii, &area, &st.max_shear);
+                // `d + 0.0` is `d` (d ≥ +0): the scalar step's skipped `+=`.
+                d = lanes!(|l| d[l]
+                    + if c_max[l] > 0.0 && st.max_shear[l] * k_s[l] >= c_max[l] {
+                        d_s[l]
+                    } else {
+                        0.0
+                    });
+            }
+            st.damage = lanes!(|l| st.damage[l].max(d[l].min(1.0)));
             for l in 0..LANES {
-                let f_n_max = strength.tensile * area[l];
-                let k_n = gk.maxwell_stiffness(scale[l]);
-                let mut d: f64 = 0.0;
-                if st.max_opening[l] * k_n >= f_n_max {
-                    d = SofteningBranch::new(f_n_max, k_n, energy.mode_i, area[l])
-                        .damage(st.max_opening[l]);
-                }
-                if SHEAR {
-                    let c_max = strength.cohesion * area[l];
-                    if c_max > 0.0 {
-                        let k_s = gk.maxwell_stiffness(s_s[l]);
-                        if st.max_shear[l] * k_s >= c_max {
-                            d += SofteningBranch::new(c_max, k_s, energy.mode_ii, area[l])
-                                .damage(st.max_shear[l]);
-                        }
-                    }
-                }
-                let damage = st.damage[l].max(d.min(1.0));
-                bad[l] |= damage >= 1.0;
-                st.damage[l] = damage;
-                let intact = 1.0 - damage;
-                let f_n_cap = intact * f_n_max;
-                if fnt[l] > f_n_cap {
-                    df_n[l] = f_n_cap - st.f_n[l];
-                    fnt[l] = st.f_n[l] + df_n[l];
-                }
-                if SHEAR {
-                    // contact::capped_shear_increment.
-                    let limit = strength.shear_strength(area[l], intact, fnt[l]);
-                    if trial_len2[l] > limit * limit {
-                        let len = trial_len2[l].sqrt();
-                        let k = if len > 0.0 { limit / len } else { 0.0 };
-                        for q in 0..3 {
-                            df_s[q][l] = trial_s[q][l] * k - st.fs[q][l];
-                            trial_s[q][l] = st.fs[q][l] + df_s[q][l];
-                        }
-                    }
+                bad[l] |= st.damage[l] >= 1.0;
+            }
+            let intact = lanes!(|l| 1.0 - st.damage[l]);
+            let f_n_cap = lanes!(|l| intact[l] * f_n_max[l]);
+            let capped = lanes!(|l| f_n_cap[l] - st.f_n[l]);
+            df_n = lanes!(|l| if fnt[l] > f_n_cap[l] {
+                capped[l]
+            } else {
+                df_n[l]
+            });
+            fnt = lanes!(|l| if fnt[l] > f_n_cap[l] {
+                st.f_n[l] + df_n[l]
+            } else {
+                fnt[l]
+            });
+            if SHEAR {
+                // contact::capped_shear_increment.
+                let limit = lanes!(|l| strength.shear_strength(area[l], intact[l], fnt[l]));
+                let over = lanes!(|l| if trial_len2[l] > limit[l] * limit[l] {
+                    1.0
+                } else {
+                    0.0
+                });
+                let len = lanes!(|l| trial_len2[l].sqrt());
+                let k = lanes!(|l| if len[l] > 0.0 { limit[l] / len[l] } else { 0.0 });
+                for q in 0..3 {
+                    let capped = lanes!(|l| trial_s[q][l] * k[l] - st.fs[q][l]);
+                    df_s[q] = lanes!(|l| if over[l] != 0.0 {
+                        capped[l]
+                    } else {
+                        df_s[q][l]
+                    });
+                    trial_s[q] = lanes!(|l| if over[l] != 0.0 {
+                        st.fs[q][l] + df_s[q][l]
+                    } else {
+                        trial_s[q][l]
+                    });
                 }
             }
         }
@@ -796,7 +823,7 @@ fn block<const SHEAR: bool, const ROT: bool, const K: usize>(
     if bad.iter().any(|&b| b) {
         redo_bad_lanes::<SHEAR, ROT, K>(p, f, blk, out, c0, &bad, &mut st);
     }
-    st.store::<SHEAR, K>(blk, f);
+    st.store::<SHEAR>(blk, f);
 }
 
 /// The rare lanes of a block: the scalar reference from the unchanged
@@ -811,7 +838,7 @@ fn redo_bad_lanes<const SHEAR: bool, const ROT: bool, const K: usize>(
     out: &mut [ContactOut],
     c0: usize,
     bad: &[bool; LANES],
-    st: &mut LaneState,
+    st: &mut LaneState<K>,
 ) {
     for l in 0..LANES {
         if !bad[l] {
@@ -819,8 +846,29 @@ fn redo_bad_lanes<const SHEAR: bool, const ROT: bool, const K: usize>(
         }
         let mut s = lane_get(blk, f, l);
         super::cpu::scalar_contact::<SHEAR, ROT>(p.m, p.x, p.v, p.w, &mut s, &mut out[l], c0 + l);
-        st.patch::<K>(l, &s);
+        st.patch(l, &s);
     }
+}
+
+/// `SofteningBranch::new(f_max, k, g, area).damage(u)` on every lane, the
+/// branches of eq. 11 as selects.
+#[inline(always)]
+fn branch_damage(f_max: &V, k: &V, g: f64, area: &V, u: &V) -> V {
+    let u_max = lanes!(|l| f_max[l] / k[l]);
+    let w = lanes!(|l| g * area[l] / f_max[l]);
+    let u_0 = lanes!(|l| 0.75 * w[l] + u_max[l]);
+    let u_d = lanes!(|l| 5.0 * w[l] + u_max[l]);
+    let rising = lanes!(|l| 0.75 * (u[l] - u_max[l]) / (u_0[l] - u_max[l]));
+    let falling = lanes!(|l| 0.75 + 0.25 * (u[l] - u_0[l]) / (u_d[l] - u_0[l]));
+    lanes!(|l| if u[l] < u_max[l] {
+        0.0
+    } else if u[l] < u_0[l] {
+        rising[l]
+    } else if u[l] < u_d[l] {
+        falling[l]
+    } else {
+        1.0
+    })
 }
 
 #[inline(always)]
@@ -838,7 +886,7 @@ fn cross_lanes(a: &[V; 3], b: &[V; 3]) -> [V; 3] {
 /// exact rotation (ε ≥ 1e-6: the plane turned by more than ~1e-3 rad in a
 /// step) is marked bad.
 #[inline(always)]
-fn rotate_lanes<const K: usize>(st: &mut LaneState, n: &[V; 3], bad: &mut [bool; LANES]) {
+fn rotate_lanes<const K: usize>(st: &mut LaneState<K>, n: &[V; 3], bad: &mut [bool; LANES]) {
     rotate_vector(&mut st.fs, n, bad);
     for i in 0..K {
         rotate_vector(&mut st.ks[i], n, bad);

@@ -227,6 +227,15 @@ const MPA: f64 = 1e6;
 /// fallen to 80 % of the peak): enough for the peak and the strain at it.
 const TO_THE_PEAK: &str = "time.stop_below_peak_fraction=0.8";
 
+/// The same for a softening (GK-Bilinear) case: stop once the stress has
+/// fallen 1 % below the peak. Its peak is broad — on the reduced mastic at
+/// 4Δt with 16× mass the stress took 1.21e6 steps after the peak at 3.2e5
+/// to fall to 80 % of it, 1.2e5 to fall to 99 % — and its rising curve is
+/// smooth (measured on `reduced_gk_bilinear_fast`: no dip of more than
+/// 1.6e-5 of the running maximum above half the peak), so a 1 % drop past
+/// 1.2× the peak's strain is the peak, at a third of the steps.
+const TO_THE_SOFTENING_PEAK: &str = "time.stop_below_peak_fraction=0.99";
+
 /// The mixture cases' faster setting: 4Δt with 16× mass (Δt/Δt_c as at the
 /// paper's Δt). Cases 1 and 4 also run at the paper's settings, so this
 /// setting's error on the mixture is measured case by case (`case1_fast`
@@ -807,35 +816,35 @@ pub const CASES: &[Case] = &[
         "scatter_bilinear",
         "reduced mastic GK-Bilinear, packing seed 1, to the peak (4Δt, mass × 16)",
         "paper/mastic/reduced_gk_bilinear.toml",
-        &["specimen.seed=1", "time.dt=\"1.508e-6 s\"", "time.mass_scaling=16", TO_THE_PEAK],
+        &["specimen.seed=1", "time.dt=\"1.508e-6 s\"", "time.mass_scaling=16", TO_THE_SOFTENING_PEAK],
     ),
     scatter(
         "scatter_bilinear_seed2",
         "scatter_bilinear",
         "reduced mastic GK-Bilinear, packing seed 2, to the peak (4Δt, mass × 16)",
         "paper/mastic/reduced_gk_bilinear.toml",
-        &["specimen.seed=2", "time.dt=\"1.508e-6 s\"", "time.mass_scaling=16", TO_THE_PEAK],
+        &["specimen.seed=2", "time.dt=\"1.508e-6 s\"", "time.mass_scaling=16", TO_THE_SOFTENING_PEAK],
     ),
     scatter(
         "scatter_bilinear_seed3",
         "scatter_bilinear",
         "reduced mastic GK-Bilinear, packing seed 3, to the peak (4Δt, mass × 16)",
         "paper/mastic/reduced_gk_bilinear.toml",
-        &["specimen.seed=3", "time.dt=\"1.508e-6 s\"", "time.mass_scaling=16", TO_THE_PEAK],
+        &["specimen.seed=3", "time.dt=\"1.508e-6 s\"", "time.mass_scaling=16", TO_THE_SOFTENING_PEAK],
     ),
     scatter(
         "scatter_bilinear_seed4",
         "scatter_bilinear",
         "reduced mastic GK-Bilinear, packing seed 4, to the peak (4Δt, mass × 16)",
         "paper/mastic/reduced_gk_bilinear.toml",
-        &["specimen.seed=4", "time.dt=\"1.508e-6 s\"", "time.mass_scaling=16", TO_THE_PEAK],
+        &["specimen.seed=4", "time.dt=\"1.508e-6 s\"", "time.mass_scaling=16", TO_THE_SOFTENING_PEAK],
     ),
     scatter(
         "scatter_bilinear_seed5",
         "scatter_bilinear",
         "reduced mastic GK-Bilinear, packing seed 5, to the peak (4Δt, mass × 16)",
         "paper/mastic/reduced_gk_bilinear.toml",
-        &["specimen.seed=5", "time.dt=\"1.508e-6 s\"", "time.mass_scaling=16", TO_THE_PEAK],
+        &["specimen.seed=5", "time.dt=\"1.508e-6 s\"", "time.mass_scaling=16", TO_THE_SOFTENING_PEAK],
     ),
     Case {
         id: "case1",
@@ -932,35 +941,35 @@ pub const CASES: &[Case] = &[
         "scatter_case4",
         "mixture Case 4, packing seed 1, to the peak (4Δt, mass × 16)",
         "paper/mixture/case4_gk_bilinear_bsm.toml",
-        &["specimen.seed=1", "time.dt=\"7.92e-7 s\"", "time.mass_scaling=16", TO_THE_PEAK],
+        &["specimen.seed=1", "time.dt=\"7.92e-7 s\"", "time.mass_scaling=16", TO_THE_SOFTENING_PEAK],
     ),
     scatter(
         "scatter_case4_seed2",
         "scatter_case4",
         "mixture Case 4, packing seed 2, to the peak (4Δt, mass × 16)",
         "paper/mixture/case4_gk_bilinear_bsm.toml",
-        &["specimen.seed=2", "time.dt=\"7.92e-7 s\"", "time.mass_scaling=16", TO_THE_PEAK],
+        &["specimen.seed=2", "time.dt=\"7.92e-7 s\"", "time.mass_scaling=16", TO_THE_SOFTENING_PEAK],
     ),
     scatter(
         "scatter_case4_seed3",
         "scatter_case4",
         "mixture Case 4, packing seed 3, to the peak (4Δt, mass × 16)",
         "paper/mixture/case4_gk_bilinear_bsm.toml",
-        &["specimen.seed=3", "time.dt=\"7.92e-7 s\"", "time.mass_scaling=16", TO_THE_PEAK],
+        &["specimen.seed=3", "time.dt=\"7.92e-7 s\"", "time.mass_scaling=16", TO_THE_SOFTENING_PEAK],
     ),
     scatter(
         "scatter_case4_seed4",
         "scatter_case4",
         "mixture Case 4, packing seed 4, to the peak (4Δt, mass × 16)",
         "paper/mixture/case4_gk_bilinear_bsm.toml",
-        &["specimen.seed=4", "time.dt=\"7.92e-7 s\"", "time.mass_scaling=16", TO_THE_PEAK],
+        &["specimen.seed=4", "time.dt=\"7.92e-7 s\"", "time.mass_scaling=16", TO_THE_SOFTENING_PEAK],
     ),
     scatter(
         "scatter_case4_seed5",
         "scatter_case4",
         "mixture Case 4, packing seed 5, to the peak (4Δt, mass × 16)",
         "paper/mixture/case4_gk_bilinear_bsm.toml",
-        &["specimen.seed=5", "time.dt=\"7.92e-7 s\"", "time.mass_scaling=16", TO_THE_PEAK],
+        &["specimen.seed=5", "time.dt=\"7.92e-7 s\"", "time.mass_scaling=16", TO_THE_SOFTENING_PEAK],
     ),
     Case {
         id: "case1a",

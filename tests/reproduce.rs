@@ -430,3 +430,96 @@ fn bad_cases_and_folders_are_refused_with_exit_2() {
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
     assert!(text(&o).contains("--scenarios"), "{}", text(&o));
 }
+
+#[test]
+fn a_case_whose_end_strain_was_raised_is_unfinished_and_resumes_to_the_new_end() {
+    // The shrunken reduced GK-Brittle case, first to an early end strain
+    // (well before its peak), then the case's end raised: the run is the
+    // case's (not stale), shown unfinished, and a rerun continues it from
+    // its checkpoint to the new end instead of starting over.
+    let tmp = tempfile::tempdir().unwrap();
+    let scen = scenarios_copy(tmp.path());
+    let scene = scen.join("paper/mastic/reduced_gk_brittle.toml");
+    let mut doc: toml::Value = toml::from_str(&std::fs::read_to_string(&scene).unwrap()).unwrap();
+    for s in common::SMALL_SPECIMEN {
+        gkdem::scene::apply_override("test", &mut doc, s).unwrap();
+    }
+    doc["time"]["end_strain"] = toml::Value::Float(0.0004);
+    std::fs::write(&scene, toml::to_string(&doc).unwrap()).unwrap();
+    let (out, publish) = (tmp.path().join("runs"), tmp.path().join("pub"));
+    let args = ["reduced_gk_brittle", "--checkpoint-every", "100"];
+    let o = reproduce(&scen, &out, Some(&publish), &args);
+    assert!(o.status.success(), "{}", text(&o));
+    let summary = |dir: &Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+    };
+    let run = out.join("reduced_gk_brittle");
+    let first = summary(&run);
+    assert!(first["end_reason"]
+        .as_str()
+        .unwrap()
+        .starts_with("reached time.end_strain"));
+    let first_steps = first["steps"].as_u64().unwrap();
+
+    doc["time"]["end_strain"] = toml::Value::Float(0.0008);
+    std::fs::write(&scene, toml::to_string(&doc).unwrap()).unwrap();
+    let o = reproduce(&scen, &out, None, &["--list", "reduced_gk_brittle"]);
+    let list = text(&o);
+    assert!(
+        list.contains("in progress") && list.contains("resumable") && !list.contains("stale"),
+        "{list}"
+    );
+    // Published before the raise: marked short, shown unfinished, its
+    // end-of-test figures not compared.
+    let o = reproduce(&scen, &out, Some(&publish), &["--report-only"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let case = publish.join("results/reduced_gk_brittle");
+    assert!(case.join("short.txt").is_file() && !case.join("stale.txt").exists());
+    let report = std::fs::read_to_string(publish.join("RESULTS.md")).unwrap();
+    let status = report
+        .lines()
+        .find(|l| l.starts_with("| [reduced_gk_brittle](#reduced_gk_brittle)"))
+        .expect("status row");
+    assert!(status.contains("in progress"), "{status}");
+
+    // Not quiet: the case's line says what was done.
+    let o = gkdem()
+        .args(["reproduce", "--backend", "cpu", "--scenarios"])
+        .arg(&scen)
+        .arg("--out")
+        .arg(&out)
+        .arg("--publish")
+        .arg(&publish)
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(
+        text(&o).contains("resumed to the case's new end strain"),
+        "{}",
+        text(&o)
+    );
+    let second = summary(&run);
+    let reason = second["end_reason"].as_str().unwrap();
+    assert!(
+        reason.starts_with("reached time.end_strain = 0.0008"),
+        "{reason}"
+    );
+    let strain = second["final_strain"].as_f64().unwrap();
+    assert!(strain > 0.00075, "ended at {strain}");
+    // Continued, not restarted: one curve, its first rows the first run's.
+    let steps: Vec<u64> = csv::Reader::from_path(run.join("stress_strain.csv"))
+        .unwrap()
+        .records()
+        .map(|r| r.unwrap()[0].parse().unwrap())
+        .collect();
+    assert!(
+        steps.windows(2).all(|w| w[0] < w[1]),
+        "steps not increasing"
+    );
+    assert!(second["steps"].as_u64().unwrap() > first_steps);
+    // The new publish is of a finished run: no marker left.
+    assert!(!case.join("short.txt").exists());
+    let o = reproduce(&scen, &out, None, &["--list", "reduced_gk_brittle"]);
+    assert!(text(&o).contains("finished"), "{}", text(&o));
+}

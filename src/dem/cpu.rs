@@ -77,6 +77,25 @@ fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     ]
 }
 
+impl ContactOut {
+    /// `force` and `arm_i` as four lanes (one vector load).
+    #[inline(always)]
+    fn force_and_arm_i(&self) -> [f64; 4] {
+        [self.force[0], self.force[1], self.force[2], self.arm_i]
+    }
+
+    /// `n_cross_f` and `arm_j` as four lanes.
+    #[inline(always)]
+    fn n_cross_f_and_arm_j(&self) -> [f64; 4] {
+        [
+            self.n_cross_f[0],
+            self.n_cross_f[1],
+            self.n_cross_f[2],
+            self.arm_j,
+        ]
+    }
+}
+
 impl CpuStepper {
     /// A stepper at rest in the reference configuration (or with the
     /// scene's random initial velocities, zero net momentum).
@@ -325,12 +344,13 @@ impl CpuStepper {
         let wall = self.wall_displacement();
         let s = &mut self.state;
         let out = &self.out;
+        let level = self.level;
         s.x.par_chunks_mut(PARTICLE_CHUNK)
             .zip(s.v.par_chunks_mut(PARTICLE_CHUNK))
             .zip(s.w.par_chunks_mut(PARTICLE_CHUNK))
             .enumerate()
             .for_each(|(k, ((x, v), w))| {
-                particle_kernel::<ROT>(m, out, wall, x, v, w, k * PARTICLE_CHUNK)
+                particle_chunk::<ROT>(level, m, out, wall, x, v, w, k * PARTICLE_CHUNK)
             });
         s.wall_work += forces.top * m.velocity * m.dt;
         s.step += 1;
@@ -443,6 +463,46 @@ fn damp(f: f64, v: f64, alpha: f64) -> f64 {
     }
 }
 
+/// [`particle_kernel`] compiled for the contact pass's SIMD level (AVX2
+/// sums the three components in one instruction; the same bits). Never
+/// inlined, so a profile names the particle pass on every level.
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+fn particle_chunk<const ROT: bool>(
+    level: SimdLevel,
+    m: &Model,
+    out: &[ContactOut],
+    wall: f64,
+    x: &mut [[f64; 3]],
+    v: &mut [[f64; 3]],
+    w: &mut [[f64; 3]],
+    base: usize,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if matches!(level, SimdLevel::Avx2 | SimdLevel::Avx512) {
+        // SAFETY: the level was checked against the CPU's features.
+        unsafe { particle_kernel_avx2::<ROT>(m, out, wall, x, v, w, base) };
+        return;
+    }
+    let _ = level;
+    particle_kernel::<ROT>(m, out, wall, x, v, w, base)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn particle_kernel_avx2<const ROT: bool>(
+    m: &Model,
+    out: &[ContactOut],
+    wall: f64,
+    x: &mut [[f64; 3]],
+    v: &mut [[f64; 3]],
+    w: &mut [[f64; 3]],
+    base: usize,
+) {
+    particle_kernel::<ROT>(m, out, wall, x, v, w, base)
+}
+
 /// Gather, walls, damping and integration of particles `base..base + x.len()`.
 #[inline(always)]
 #[allow(clippy::needless_range_loop, clippy::too_many_arguments)] // mirrors the WGSL
@@ -459,9 +519,12 @@ fn particle_kernel<const ROT: bool>(
     let alpha = m.dynamics.damping;
     for k in 0..x.len() {
         let p = base + k;
-        let mut f = [0.0; 3];
-        let mut t = [0.0; 3];
         let (a, b) = (m.csr_start[p] as usize, m.csr_start[p + 1] as usize);
+        // Four lanes a sum (the fourth adds the arms, unread): each
+        // component is the same sequence of scalar adds, one packed
+        // instruction for the three.
+        let mut f4 = [0.0; 4];
+        let mut t4 = [0.0; 4];
         for &e in &m.csr[a..b] {
             let c = (e & !SIDE_J) as usize;
             let o = &out[c];
@@ -470,16 +533,20 @@ fn particle_kernel<const ROT: bool>(
             // branches (x·(−1) is exact and a + (−b) is a − b).
             let side_j = e & SIDE_J != 0;
             let sign = if side_j { -1.0 } else { 1.0 };
-            for q in 0..3 {
-                f[q] += sign * o.force[q];
+            let force = o.force_and_arm_i();
+            for q in 0..4 {
+                f4[q] += sign * force[q];
             }
             if ROT {
                 let arm = if side_j { o.arm_j } else { o.arm_i };
-                for q in 0..3 {
-                    t[q] += o.n_cross_f[q] * arm;
+                let nxf = o.n_cross_f_and_arm_j();
+                for q in 0..4 {
+                    t4[q] += nxf[q] * arm;
                 }
             }
         }
+        let mut f = [f4[0], f4[1], f4[2]];
+        let mut t = [t4[0], t4[1], t4[2]];
         // Glued wall springs act along the loading axis only (zero shear).
         let uz = x[k][2] - m.reference[p][2];
         f[2] += -m.k_bottom[p] * uz + m.k_top[p] * (wall - uz);

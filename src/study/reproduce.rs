@@ -1205,7 +1205,7 @@ fn same_scene(dir: &Path, sc: &scene::Scene) -> std::result::Result<(), String> 
     };
     let have: toml::Value =
         toml::from_str(&text).map_err(|e| format!("{} is not TOML ({e})", path.display()))?;
-    if contained(&sc.document, &have) {
+    if contained(&sc.document, &have) || shorter_end(dir, sc).is_some() {
         Ok(())
     } else {
         Err(format!(
@@ -1215,6 +1215,46 @@ fn same_scene(dir: &Path, sc: &scene::Scene) -> std::result::Result<(), String> 
         ))
     }
 }
+
+/// `time.end_strain` of a scene document.
+fn end_strain_of(doc: &toml::Value) -> Option<f64> {
+    let v = doc.get("time")?.get("end_strain")?;
+    v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
+}
+
+/// The end strain the run in `dir` had when it is the case's scene `sc`
+/// with a smaller `time.end_strain` (the case's end was raised since): such
+/// a run is the case's, not yet at its end, and resumes to the new end.
+fn shorter_end(dir: &Path, sc: &scene::Scene) -> Option<f64> {
+    let text = std::fs::read_to_string(dir.join("scene.resolved.toml")).ok()?;
+    let have: toml::Value = toml::from_str(&text).ok()?;
+    let (ran_to, case_end) = (end_strain_of(&have)?, end_strain_of(&sc.document)?);
+    if ran_to.partial_cmp(&case_end) != Some(std::cmp::Ordering::Less) {
+        return None;
+    }
+    // A run that ended otherwise (the post-peak drop, a step count) is at
+    // its end whatever the end strain says.
+    if let Ok(t) = std::fs::read_to_string(dir.join("summary.json")) {
+        let summary: serde_json::Value = serde_json::from_str(&t).ok()?;
+        if !summary["end_reason"]
+            .as_str()
+            .is_some_and(|r| r.starts_with("reached time.end_strain"))
+        {
+            return None;
+        }
+    }
+    let mut want = sc.document.clone();
+    let have_end = have.get("time")?.get("end_strain")?.clone();
+    want.get_mut("time")?
+        .as_table_mut()?
+        .insert("end_strain".into(), have_end);
+    contained(&want, &have).then_some(ran_to)
+}
+
+/// The marker of a published case folder whose run ended at an earlier,
+/// smaller end strain than the case's today (its text says both): shown as
+/// not finished, its end-of-test figures not compared.
+const SHORT_MARKER: &str = "short.txt";
 
 /// The last sample's strain in a run folder's stress_strain.csv.
 fn last_strain(dir: &Path) -> f64 {
@@ -1248,6 +1288,11 @@ fn specimen_state(dir: &Path, sc: &scene::Scene) -> CaseState {
         .and_then(|s| s["end_reason"].as_str().map(str::to_string))
         .unwrap_or_default();
     match sweep::status(dir) {
+        Status::Finished if shorter_end(dir, sc).is_some() => CaseState::InProgress {
+            strain: last_strain(dir),
+            variants: None,
+            resumable: dir.join("checkpoint.bin").is_file(),
+        },
         Status::Finished => CaseState::Finished {
             strain: summary
                 .as_ref()
@@ -1382,7 +1427,13 @@ pub fn run_case(case: &Case, opts: &ReproduceOptions) -> Result<&'static str> {
                 overrides: case.set.iter().map(|s| s.to_string()).collect(),
                 ..Default::default()
             };
-            if sweep::status(&dir) == Status::Resumable {
+            if let Some(ran_to) = shorter_end(&dir, &sc) {
+                // Finished at an earlier end strain: on to the case's end.
+                let case_end = end_strain_of(&sc.document).unwrap_or(ran_to);
+                let set = [format!("time.end_strain={case_end}")];
+                run::specimen::resume_with(&dir, &ropts, None, &set)?;
+                Ok("resumed to the case's new end strain")
+            } else if sweep::status(&dir) == Status::Resumable {
                 run::specimen::resume(&dir, &ropts, None)?;
                 Ok("resumed")
             } else {
@@ -1730,7 +1781,10 @@ fn published_state(case: &Case, dir: &Path) -> CaseState {
             Some(s) => {
                 let reason = s["end_reason"].as_str().unwrap_or_default().to_string();
                 let strain = s["final_strain"].as_f64().unwrap_or(f64::NAN);
-                if reason.starts_with("interrupted") || reason.starts_with("stopped after") {
+                if reason.starts_with("interrupted")
+                    || reason.starts_with("stopped after")
+                    || dir.join(SHORT_MARKER).is_file()
+                {
                     CaseState::InProgress {
                         strain,
                         variants: None,
@@ -2408,6 +2462,21 @@ fn mark_stale_published(opts: &ReproduceOptions, publish: &Path) -> Result<()> {
         let Ok(Loaded::Specimen(sc)) = load(c, &opts.scenarios) else {
             continue;
         };
+        let short = dir.join(SHORT_MARKER);
+        match shorter_end(&dir, &sc) {
+            Some(ran_to) => crate::io::write_atomic(
+                &short,
+                format!(
+                    "ran to time.end_strain = {ran_to}; the case now ends at {}",
+                    end_strain_of(&sc.document).unwrap_or(f64::NAN)
+                )
+                .as_bytes(),
+            )?,
+            None if short.is_file() => {
+                std::fs::remove_file(&short).map_err(|e| Error::io(&short, e))?
+            }
+            None => {}
+        }
         let marker = dir.join(STALE_MARKER);
         match same_scene(&dir, &sc) {
             Err(why) => crate::io::write_atomic(

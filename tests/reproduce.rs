@@ -322,18 +322,26 @@ fn a_case_whose_scene_changed_is_stale_until_run_fresh() {
     assert!(resolved.contains("2.2 MPa"), "{resolved}");
 }
 
-#[test]
-fn a_specimen_case_runs_publishes_and_reports_its_counts() {
-    // The reduced GK-Brittle case on a shrunken copy of its scene (the
-    // same overrides the other end-to-end tests use), so it ends in seconds.
-    let tmp = tempfile::tempdir().unwrap();
-    let scen = scenarios_copy(tmp.path());
+/// A copy of the scenarios under `to` with the reduced GK-Brittle scene
+/// shrunken by the end-to-end tests' overrides (it ends in seconds): the
+/// scenarios folder, the scene file and its document (written).
+fn small_reduced_brittle(to: &Path) -> (PathBuf, PathBuf, toml::Value) {
+    let scen = scenarios_copy(to);
     let scene = scen.join("paper/mastic/reduced_gk_brittle.toml");
     let mut doc: toml::Value = toml::from_str(&std::fs::read_to_string(&scene).unwrap()).unwrap();
     for s in common::SMALL_SPECIMEN {
         gkdem::scene::apply_override("test", &mut doc, s).unwrap();
     }
     std::fs::write(&scene, toml::to_string(&doc).unwrap()).unwrap();
+    (scen, scene, doc)
+}
+
+#[test]
+fn a_specimen_case_runs_publishes_and_reports_its_counts() {
+    // The reduced GK-Brittle case on a shrunken copy of its scene (the
+    // same overrides the other end-to-end tests use), so it ends in seconds.
+    let tmp = tempfile::tempdir().unwrap();
+    let (scen, scene, mut doc) = small_reduced_brittle(tmp.path());
     let (out, publish) = (tmp.path().join("runs"), tmp.path().join("pub"));
     let o = reproduce(
         &scen,
@@ -438,12 +446,7 @@ fn a_case_whose_end_strain_was_raised_is_unfinished_and_resumes_to_the_new_end()
     // case's (not stale), shown unfinished, and a rerun continues it from
     // its checkpoint to the new end instead of starting over.
     let tmp = tempfile::tempdir().unwrap();
-    let scen = scenarios_copy(tmp.path());
-    let scene = scen.join("paper/mastic/reduced_gk_brittle.toml");
-    let mut doc: toml::Value = toml::from_str(&std::fs::read_to_string(&scene).unwrap()).unwrap();
-    for s in common::SMALL_SPECIMEN {
-        gkdem::scene::apply_override("test", &mut doc, s).unwrap();
-    }
+    let (scen, scene, mut doc) = small_reduced_brittle(tmp.path());
     doc["time"]["end_strain"] = toml::Value::Float(0.0004);
     std::fs::write(&scene, toml::to_string(&doc).unwrap()).unwrap();
     let (out, publish) = (tmp.path().join("runs"), tmp.path().join("pub"));

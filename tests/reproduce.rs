@@ -484,6 +484,12 @@ fn a_case_whose_end_strain_was_raised_is_unfinished_and_resumes_to_the_new_end()
         .find(|l| l.starts_with("| [reduced_gk_brittle](#reduced_gk_brittle)"))
         .expect("status row");
     assert!(status.contains("in progress"), "{status}");
+    // Stopped before its peak: not even the peak is compared.
+    let peak = report
+        .lines()
+        .find(|l| l.starts_with("| peak stress, gross section (MPa) |"))
+        .expect("peak row");
+    assert!(peak.contains("run not finished: not compared"), "{peak}");
 
     // Not quiet: the case's line says what was done.
     let o = gkdem()

@@ -1232,14 +1232,17 @@ fn shorter_end(dir: &Path, sc: &scene::Scene) -> Option<f64> {
     if ran_to.partial_cmp(&case_end) != Some(std::cmp::Ordering::Less) {
         return None;
     }
-    // A run that ended otherwise (the post-peak drop, a step count) is at
-    // its end whatever the end strain says.
+    // A run that ended otherwise (the post-peak drop, instability) is at
+    // its end whatever the end strain says; one that reached its end strain
+    // or was interrupted before it goes on to the new end.
     if let Ok(t) = std::fs::read_to_string(dir.join("summary.json")) {
         let summary: serde_json::Value = serde_json::from_str(&t).ok()?;
-        if !summary["end_reason"]
-            .as_str()
-            .is_some_and(|r| r.starts_with("reached time.end_strain"))
-        {
+        let goes_on = |r: &str| {
+            ["reached time.end_strain", "interrupted", "stopped after"]
+                .iter()
+                .any(|p| r.starts_with(p))
+        };
+        if !summary["end_reason"].as_str().is_some_and(goes_on) {
             return None;
         }
     }
@@ -1255,6 +1258,15 @@ fn shorter_end(dir: &Path, sc: &scene::Scene) -> Option<f64> {
 /// smaller end strain than the case's today (its text says both): shown as
 /// not finished, its end-of-test figures not compared.
 const SHORT_MARKER: &str = "short.txt";
+
+/// Whether a run folder's curve has fallen below 80 % of its highest
+/// stress since it (the peak is behind it, though the run may go on).
+fn past_its_peak(dir: &Path) -> bool {
+    let rows = read_rows(dir);
+    let peak = rows.iter().map(|r| r.stress_gross_pa).fold(0.0, f64::max);
+    rows.last()
+        .is_some_and(|r| peak > 0.0 && r.stress_gross_pa < 0.8 * peak)
+}
 
 /// The last sample's strain in a run folder's stress_strain.csv.
 fn last_strain(dir: &Path) -> f64 {
@@ -2036,8 +2048,16 @@ pub fn write_report(root: &Path, report: &Path) -> Result<()> {
                 for cmp in compares {
                     let v = metric_value(cmp.metric, &dir, root);
                     let (p, g, mut d) = compare_cells(cmp, v);
-                    // A run not at its end has no "end" and maybe no peak yet.
-                    if !matches!(st, CaseState::Finished { .. }) {
+                    // A run not at its end has no "end" and maybe no peak
+                    // yet; its peak counts once the stress has fallen below
+                    // 80 % of it (the "to the peak" stop).
+                    let peak_metric = matches!(
+                        cmp.metric,
+                        Metric::PeakGross | Metric::PeakNet | Metric::StrainAtPeak
+                    );
+                    let comparable = matches!(st, CaseState::Finished { .. })
+                        || (peak_metric && past_its_peak(&dir));
+                    if !comparable {
                         d = "run not finished: not compared".into();
                     }
                     let _ = writeln!(

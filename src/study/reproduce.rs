@@ -1222,27 +1222,36 @@ fn end_strain_of(doc: &toml::Value) -> Option<f64> {
     v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
 }
 
-/// The end strain the run in `dir` had when it is the case's scene `sc`
-/// with a smaller `time.end_strain` (the case's end was raised since): such
-/// a run is the case's, not yet at its end, and resumes to the new end.
-fn shorter_end(dir: &Path, sc: &scene::Scene) -> Option<f64> {
+/// Whether a run that ended for `reason` stopped before its end strain
+/// (interrupted, or a step budget) or at it: such a run goes on when the
+/// end is moved; one that ended by the post-peak drop or instability is at
+/// its end.
+fn ended_at_or_before_its_end_strain(reason: &str) -> bool {
+    stopped_early(reason) || reason.starts_with("reached time.end_strain")
+}
+
+/// Whether a run that ended for `reason` was stopped before its end.
+fn stopped_early(reason: &str) -> bool {
+    reason.starts_with("interrupted") || reason.starts_with("stopped after")
+}
+
+/// `(ran_to, case_end)`: the end strain the run in `dir` had and the
+/// case's, when the run is the case's scene `sc` with a smaller
+/// `time.end_strain` (the case's end was raised since): such a run is the
+/// case's, not yet at its end, and resumes to the new end.
+fn shorter_end(dir: &Path, sc: &scene::Scene) -> Option<(f64, f64)> {
     let text = std::fs::read_to_string(dir.join("scene.resolved.toml")).ok()?;
     let have: toml::Value = toml::from_str(&text).ok()?;
     let (ran_to, case_end) = (end_strain_of(&have)?, end_strain_of(&sc.document)?);
     if ran_to.partial_cmp(&case_end) != Some(std::cmp::Ordering::Less) {
         return None;
     }
-    // A run that ended otherwise (the post-peak drop, instability) is at
-    // its end whatever the end strain says; one that reached its end strain
-    // or was interrupted before it goes on to the new end.
     if let Ok(t) = std::fs::read_to_string(dir.join("summary.json")) {
         let summary: serde_json::Value = serde_json::from_str(&t).ok()?;
-        let goes_on = |r: &str| {
-            ["reached time.end_strain", "interrupted", "stopped after"]
-                .iter()
-                .any(|p| r.starts_with(p))
-        };
-        if !summary["end_reason"].as_str().is_some_and(goes_on) {
+        if !summary["end_reason"]
+            .as_str()
+            .is_some_and(ended_at_or_before_its_end_strain)
+        {
             return None;
         }
     }
@@ -1251,7 +1260,7 @@ fn shorter_end(dir: &Path, sc: &scene::Scene) -> Option<f64> {
     want.get_mut("time")?
         .as_table_mut()?
         .insert("end_strain".into(), have_end);
-    contained(&want, &have).then_some(ran_to)
+    contained(&want, &have).then_some((ran_to, case_end))
 }
 
 /// The marker of a published case folder whose run ended at an earlier,
@@ -1259,13 +1268,17 @@ fn shorter_end(dir: &Path, sc: &scene::Scene) -> Option<f64> {
 /// not finished, its end-of-test figures not compared.
 const SHORT_MARKER: &str = "short.txt";
 
-/// Whether a run folder's curve has fallen below 80 % of its highest
-/// stress since it (the peak is behind it, though the run may go on).
+/// The fraction of its peak below which a curve is past its peak (the
+/// stop of [`TO_THE_PEAK`]).
+const PAST_THE_PEAK: f64 = 0.8;
+
+/// Whether a run folder's curve has fallen below [`PAST_THE_PEAK`] of its
+/// highest stress since it (the peak is behind it, though the run may go on).
 fn past_its_peak(dir: &Path) -> bool {
     let rows = read_rows(dir);
     let peak = rows.iter().map(|r| r.stress_gross_pa).fold(0.0, f64::max);
     rows.last()
-        .is_some_and(|r| peak > 0.0 && r.stress_gross_pa < 0.8 * peak)
+        .is_some_and(|r| peak > 0.0 && r.stress_gross_pa < PAST_THE_PEAK * peak)
 }
 
 /// The last sample's strain in a run folder's stress_strain.csv.
@@ -1439,9 +1452,8 @@ pub fn run_case(case: &Case, opts: &ReproduceOptions) -> Result<&'static str> {
                 overrides: case.set.iter().map(|s| s.to_string()).collect(),
                 ..Default::default()
             };
-            if let Some(ran_to) = shorter_end(&dir, &sc) {
+            if let Some((_, case_end)) = shorter_end(&dir, &sc) {
                 // Finished at an earlier end strain: on to the case's end.
-                let case_end = end_strain_of(&sc.document).unwrap_or(ran_to);
                 let set = [format!("time.end_strain={case_end}")];
                 run::specimen::resume_with(&dir, &ropts, None, &set)?;
                 Ok("resumed to the case's new end strain")
@@ -1793,10 +1805,7 @@ fn published_state(case: &Case, dir: &Path) -> CaseState {
             Some(s) => {
                 let reason = s["end_reason"].as_str().unwrap_or_default().to_string();
                 let strain = s["final_strain"].as_f64().unwrap_or(f64::NAN);
-                if reason.starts_with("interrupted")
-                    || reason.starts_with("stopped after")
-                    || dir.join(SHORT_MARKER).is_file()
-                {
+                if stopped_early(&reason) || dir.join(SHORT_MARKER).is_file() {
                     CaseState::InProgress {
                         strain,
                         variants: None,
@@ -2484,13 +2493,10 @@ fn mark_stale_published(opts: &ReproduceOptions, publish: &Path) -> Result<()> {
         };
         let short = dir.join(SHORT_MARKER);
         match shorter_end(&dir, &sc) {
-            Some(ran_to) => crate::io::write_atomic(
+            Some((ran_to, case_end)) => crate::io::write_atomic(
                 &short,
-                format!(
-                    "ran to time.end_strain = {ran_to}; the case now ends at {}",
-                    end_strain_of(&sc.document).unwrap_or(f64::NAN)
-                )
-                .as_bytes(),
+                format!("ran to time.end_strain = {ran_to}; the case now ends at {case_end}")
+                    .as_bytes(),
             )?,
             None if short.is_file() => {
                 std::fs::remove_file(&short).map_err(|e| Error::io(&short, e))?

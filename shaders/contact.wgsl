@@ -13,16 +13,22 @@
 // Per contact (s, A_c); 1/s rides in reference_separation.w.
 @group(0) @binding(3) var<storage, read> contact_geometry: array<vec2<real>>;
 @group(0) @binding(4) var<storage, read> reference_separation: array<vec4<real>>;
-@group(0) @binding(5) var<storage, read> displacement: array<vec4<acc>>;
+// The displacements as the particle pass left them, rounded to `real` (at
+// mixed precision a copy: the geometry is `real`, and the f64 words would
+// double this gather's traffic).
+@group(0) @binding(5) var<storage, read> displacement: array<vec4<real>>;
 @group(0) @binding(6) var<storage, read> velocity: array<vec4<real>>;
 @group(0) @binding(7) var<storage, read> angular_velocity: array<vec4<real>>;
-// K normal Kelvin displacements per contact, then 3·(K + 1) shear words
-// per contact (F_s, then each shear Kelvin vector): no unused lanes.
-// The contact state is `acc` (f64 at mixed precision).
+// K normal Kelvin displacements per contact, then 3·(K + 2) shear words
+// per contact (F_s, the shear displacement, then each shear Kelvin
+// vector): no unused lanes. The accumulating state is `acc` (f64 at mixed
+// precision): (F_n, u_n) and those. The largest displacements reached and
+// D, which only bound or read the damage, are `real`: 3 words per contact
+// (max u_n, max |u_s|, D).
 @group(0) @binding(8) var<storage, read_write> kelvin_normal: array<acc>;
 @group(0) @binding(9) var<storage, read_write> shear_history: array<acc>;
-@group(0) @binding(10) var<storage, read_write> contact_normal: array<vec4<acc>>;
-@group(0) @binding(11) var<storage, read_write> shear_displacement: array<vec4<acc>>;
+@group(0) @binding(10) var<storage, read_write> contact_normal: array<vec2<acc>>;
+@group(0) @binding(11) var<storage, read_write> contact_damage: array<real>;
 @group(0) @binding(12) var<storage, read_write> contact_force: array<vec4<real>>;
 @group(0) @binding(13) var<storage, read_write> contact_moment: array<vec4<real>>;
 @group(0) @binding(14) var<storage, read_write> clock: array<u32>;
@@ -61,12 +67,11 @@ fn main(
     let g = contact_geometry[c];
     let rs = reference_separation[c];
     // Separation from the reference one plus the displacements: no large
-    // absolute coordinates in f32 (at mixed precision the displacements'
-    // difference is taken in f64, then rounded).
-    // The displacements carry the radii in .w (a lane that would be unused).
+    // absolute coordinates in f32. The displacements carry the radii in .w
+    // (a lane that would be unused).
     let ui = displacement[i];
     let uj = displacement[j];
-    let d = rs.xyz + vec3<real>(uj.xyz - ui.xyz);
+    let d = rs.xyz + (uj.xyz - ui.xyz);
     let dist2 = dot(d, d);
     let dist = sqrt(dist2);
     let inv = 1.0 / dist;
@@ -100,18 +105,22 @@ fn main(
     if (K > 3u) {
         kelvin_n.w = kelvin_normal[kb + 3u];
     }
-    var st = unpack_contact_state(contact_normal[c], kelvin_n);
+    let nrm = contact_normal[c];
+    let db = c * 3u;
+    var st = unpack_contact_state(
+        vec4<acc>(nrm.x, nrm.y, acc(contact_damage[db]), acc(contact_damage[db + 2u])),
+        kelvin_n,
+    );
     let shear = SHEAR && law.alpha > 0.0;
     var du_s = vec3<real>(0.0);
     if (SHEAR) {
-        let base = c * 3u * (K + 1u);
+        let base = c * 3u * (K + 2u);
         st.f_s = load3(base);
+        st.sd = load3(base + 3u);
         for (var k = 0u; k < K; k++) {
-            st.k_s[k] = load3(base + 3u + 3u * k);
+            st.k_s[k] = load3(base + 6u + 3u * k);
         }
-        let s = shear_displacement[c];
-        st.sd = s.xyz;
-        st.max_shear = s.w;
+        st.max_shear = acc(contact_damage[db + 1u]);
         if (shear) {
             du_s = (vrel - vn * n) * dt;
             rotate_shear(&st, n);
@@ -119,7 +128,10 @@ fn main(
     }
     step_contact(law, &st, g.x, g.y, rs.w, vn * dt, du_s);
     // Store the state.
-    contact_normal[c] = packed_aux(st);
+    contact_normal[c] = vec2<acc>(st.f_n, st.opening);
+    contact_damage[db] = real(st.max_opening);
+    contact_damage[db + 1u] = real(st.max_shear);
+    contact_damage[db + 2u] = st.damage;
     let kv = packed_kelvin_n(st);
     if (K > 0u) {
         kelvin_normal[kb] = kv.x;
@@ -135,12 +147,12 @@ fn main(
     }
     var f = n * real(st.f_n);
     if (SHEAR) {
-        let base = c * 3u * (K + 1u);
+        let base = c * 3u * (K + 2u);
         store3(base, st.f_s);
+        store3(base + 3u, st.sd);
         for (var k = 0u; k < K; k++) {
-            store3(base + 3u + 3u * k, st.k_s[k]);
+            store3(base + 6u + 3u * k, st.k_s[k]);
         }
-        shear_displacement[c] = vec4<acc>(st.sd, st.max_shear);
         f += vec3<real>(st.f_s);
     }
     contact_force[c] = vec4<real>(f, a_i);

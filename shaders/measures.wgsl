@@ -10,7 +10,7 @@
 @group(0) @binding(2) var<storage, read> contact_pair: array<vec4<u32>>;
 @group(0) @binding(3) var<storage, read> contact_geometry: array<vec2<real>>;
 @group(0) @binding(4) var<storage, read> reference_separation: array<vec4<real>>;
-@group(0) @binding(5) var<storage, read> contact_normal: array<vec4<acc>>;
+@group(0) @binding(5) var<storage, read> contact_normal: array<vec2<acc>>;
 @group(0) @binding(6) var<storage, read> shear_history: array<acc>;
 @group(0) @binding(7) var<storage, read> displacement: array<vec4<acc>>;
 @group(0) @binding(8) var<storage, read> displacement_c: array<vec4<real>>;
@@ -18,8 +18,10 @@
 @group(0) @binding(10) var<storage, read> angular_velocity: array<vec4<real>>;
 @group(0) @binding(11) var<storage, read> particle_springs: array<vec4<real>>;
 @group(0) @binding(12) var<storage, read> clock: array<u32>;
-@group(0) @binding(13) var<storage, read_write> measure_reals: array<acc>;
-@group(0) @binding(14) var<storage, read_write> measure_counts: array<u32>;
+// Per contact (max u_n, max |u_s|, D).
+@group(0) @binding(13) var<storage, read> contact_damage: array<real>;
+@group(0) @binding(14) var<storage, read_write> measure_reals: array<acc>;
+@group(0) @binding(15) var<storage, read_write> measure_counts: array<u32>;
 
 var<private> sums: array<acc, MEASURE_REALS>;
 var<private> counts: array<u32, MEASURE_COUNTS>;
@@ -57,7 +59,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         let f_n_acc = a.x;
         var f_s_acc = vec3<acc>(0.0);
         if (SHEAR) {
-            let b = c * 3u * (K + 1u);
+            let b = c * 3u * (K + 2u);
             f_s_acc = vec3<acc>(shear_history[b], shear_history[b + 1u], shear_history[b + 2u]);
         }
         magnitude += abs(f_n_acc) + abs(f_s_acc.x) + abs(f_s_acc.y) + abs(f_s_acc.z);
@@ -73,7 +75,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         if (law.damage == DAMAGE_BRITTLE || law.damage == DAMAGE_BILINEAR) {
             let f = sqrt(f_n * f_n + dot(f_s, f_s));
             ratio = max(ratio, f / (max(law.tensile, law.cohesion) * geo.y));
-            let d = real(a.w);
+            let d = contact_damage[c * 3u + 2u];
             tally(pl.z, d);
             tally(3u, d);
             if ((pl.w & PAIR_NOTCH_ZONE) != 0u) {

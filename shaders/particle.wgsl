@@ -21,6 +21,10 @@
 // kept across steps, so increments far below the displacement's ulp (the
 // paper's rate moves a particle ~1e-10 m a step) do not drift it.
 @group(0) @binding(11) var<storage, read_write> displacement_c: array<vec4<real>>;
+// Mixed precision only (a stub otherwise): the displacements rounded to
+// `real`, with the radius in .w, for the contact pass (its geometry is
+// `real`; reading these instead of the f64 words halves its gather).
+@group(0) @binding(12) var<storage, read_write> displacement_r: array<vec4<real>>;
 
 const SIDE_J: u32 = 0x80000000u;
 
@@ -93,6 +97,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     velocity[p] = vec4<real>(v, 0.0);
     displacement[p] = vec4<acc>(u, u0.w);
+    if (MIXED) {
+        displacement_r[p] = vec4<real>(vec4<acc>(u, u0.w));
+    }
     if (ROTATION) {
         var w = angular_velocity[p].xyz;
         if (DAMPING) {

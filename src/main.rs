@@ -489,6 +489,13 @@ fn cmd_bench(args: BenchArgs) -> anyhow::Result<()> {
             b.dispatches_per_step.unwrap_or(0)
         );
         println!("bytes_per_contact_step: {bytes:.0}");
+        if let Some(rows) = &b.traffic_by_buffer {
+            let each: Vec<String> = rows
+                .iter()
+                .map(|(pass, name, bytes)| format!("{pass}.{name} {bytes:.1}"))
+                .collect();
+            println!("traffic_by_buffer: {}", each.join(", "));
+        }
         println!(
             "projected_h100_contact_updates_per_s: {projected:.3e} (3 TB/s at 70 % of peak, this traffic)"
         );

@@ -42,6 +42,11 @@ pub trait Stepper {
     fn bytes_per_contact_step(&self) -> Option<f64> {
         None
     }
+    /// [`Self::bytes_per_contact_step`] by pass and buffer: (pass, buffer,
+    /// bytes per contact-step).
+    fn traffic_by_buffer(&self) -> Option<Vec<(String, String, f64)>> {
+        None
+    }
     /// Dispatches per step (the GPU path).
     fn dispatches_per_step(&self) -> Option<usize> {
         None

@@ -274,8 +274,12 @@ pub fn shader_source(precision: Precision, entry: &str) -> String {
          override K: u32 = 3u;\noverride SHEAR: bool = true;\noverride ROTATION: bool = true;\n\
          override DAMPING: bool = true;\noverride WG: u32 = 64u;\n\n\
          // f32 state: compensated sums where they matter (law/gk.wgsl).\n\
-         const SINGLE: bool = {single};\n\n",
-        single = precision == Precision::F32
+         const SINGLE: bool = {single};\n\
+         // f64 state, f32 rest: the particle pass keeps an f32 copy of the\n\
+         // displacements for the contact pass.\n\
+         const MIXED: bool = {mixed};\n\n",
+        single = precision == Precision::F32,
+        mixed = precision.acc() != precision.real()
     );
     s.push_str(include_str!("../../shaders/common/params.wgsl"));
     if matches!(entry, "contact" | "wall") {

@@ -294,19 +294,25 @@ struct StateBuffers {
     /// f32: per particle the Kahan compensation of the displacement, kept
     /// across steps (the true displacement is `u − c`); a stub at f64.
     displacement_c: wgpu::Buffer,
+    /// Mixed: the displacements (and radii) rounded to f32, which the
+    /// particle pass writes and the contact pass reads (its geometry is f32;
+    /// 16 instead of 32 bytes at each end of a contact); a stub otherwise,
+    /// where the contact pass reads `displacement` itself.
+    displacement_r: wgpu::Buffer,
     /// Per particle the half-step velocity.
     velocity: wgpu::Buffer,
     /// Per particle the half-step angular velocity.
     angular_velocity: wgpu::Buffer,
-    /// Per contact `(F_n, u_n, max u_n, D)`.
+    /// Per contact `(F_n, u_n)` (`acc`).
     contact_normal: wgpu::Buffer,
+    /// Per contact `(max u_n, max |u_s|, D)` (`real`: they bound and read
+    /// the damage, and accumulate nothing).
+    contact_damage: wgpu::Buffer,
     /// Per contact the K normal Kelvin displacements (K reals).
     kelvin_normal: wgpu::Buffer,
-    /// Per contact `F_s` then the K shear Kelvin displacements, 3·(K + 1)
-    /// reals (no unused lanes).
+    /// Per contact `F_s`, the shear displacement, then the K shear Kelvin
+    /// displacements: 3·(K + 2) reals (no unused lanes).
     shear_history: wgpu::Buffer,
-    /// Per contact the shear displacement and its largest magnitude.
-    shear_displacement: wgpu::Buffer,
     /// Per contact the force on i and the arm to i (the gather's input).
     contact_force: wgpu::Buffer,
     /// Per contact `n × F` and the arm to j (torques).
@@ -322,6 +328,16 @@ struct StateBuffers {
 }
 
 impl StateBuffers {
+    /// The displacements the contact pass reads at precision `p`: the f32
+    /// copy at mixed precision, else the state's own.
+    fn contact_displacement(&self, p: Precision) -> &wgpu::Buffer {
+        if p.acc() != p.real() {
+            &self.displacement_r
+        } else {
+            &self.displacement
+        }
+    }
+
     fn upload(
         gpu: &Gpu,
         model: &Model,
@@ -336,9 +352,11 @@ impl StateBuffers {
         let words: Vec<PackedContact> = state.contacts.iter().map(PackedContact::of).collect();
         let stub = |label: &str| storage(gpu, label, &[]);
         let shear_history = if shear {
-            let mut hs = Vec::with_capacity(m * (k + 1) * 3);
+            let mut hs = Vec::with_capacity(m * (k + 2) * 3);
             for w in &words {
-                for h in &w.shear[..=k] {
+                hs.extend_from_slice(&w.shear[0][..3]);
+                hs.extend_from_slice(&w.shear_displacement[..3]);
+                for h in &w.shear[1..=k] {
                     hs.extend_from_slice(&h[..3]);
                 }
             }
@@ -350,16 +368,18 @@ impl StateBuffers {
         let clock = u32::try_from(state.step)
             .map_err(|_| Error::Run("GPU clock: more than 2^32 steps".into()))?
             .wrapping_sub(1);
+        let displacement = |i: usize| {
+            let (x, x0) = (state.x[i], model.reference[i]);
+            // .w: the radius, for the contact pass.
+            [x[0] - x0[0], x[1] - x0[1], x[2] - x0[2], model.radius[i]]
+        };
         Ok(Self {
-            displacement: storage(
-                gpu,
-                "displacement",
-                &vec4s(n, a, |i| {
-                    let (x, x0) = (state.x[i], model.reference[i]);
-                    // .w: the radius, for the contact pass.
-                    [x[0] - x0[0], x[1] - x0[1], x[2] - x0[2], model.radius[i]]
-                }),
-            ),
+            displacement: storage(gpu, "displacement", &vec4s(n, a, displacement)),
+            displacement_r: if a != p {
+                storage(gpu, "displacement_r", &vec4s(n, p, displacement))
+            } else {
+                stub("displacement_r")
+            },
             displacement_c: if precision == Precision::F32 {
                 storage(gpu, "displacement_c", &vec![0u8; n * 4 * p.size()])
             } else {
@@ -385,7 +405,28 @@ impl StateBuffers {
             } else {
                 stub("angular_velocity")
             },
-            contact_normal: storage(gpu, "contact_normal", &vec4s(m, a, |c| words[c].normal)),
+            contact_normal: storage(
+                gpu,
+                "contact_normal",
+                &pack(
+                    &words
+                        .iter()
+                        .flat_map(|w| [w.normal[0], w.normal[1]])
+                        .collect::<Vec<f64>>(),
+                    a,
+                ),
+            ),
+            contact_damage: storage(
+                gpu,
+                "contact_damage",
+                &pack(
+                    &words
+                        .iter()
+                        .flat_map(|w| [w.normal[2], w.shear_displacement[3], w.normal[3]])
+                        .collect::<Vec<f64>>(),
+                    p,
+                ),
+            ),
             kelvin_normal: if k > 0 {
                 storage(
                     gpu,
@@ -402,15 +443,6 @@ impl StateBuffers {
                 stub("kelvin_normal")
             },
             shear_history,
-            shear_displacement: if shear {
-                storage(
-                    gpu,
-                    "shear_displacement",
-                    &vec4s(m, a, |c| words[c].shear_displacement),
-                )
-            } else {
-                stub("shear_displacement")
-            },
             contact_force: storage(gpu, "contact_force", &vec![0u8; out_len]),
             contact_moment: if rotation {
                 storage(gpu, "contact_moment", &vec![0u8; out_len])
@@ -468,7 +500,7 @@ fn access(pass: &str, name: &str) -> Option<Access> {
         ("contact", "displacement" | "velocity" | "angular_velocity") => PerContactEnd,
         (
             "contact",
-            "kelvin_normal" | "shear_history" | "contact_normal" | "shear_displacement",
+            "kelvin_normal" | "shear_history" | "contact_normal" | "contact_damage",
         ) => ReadWrite,
         ("contact", "contact_force" | "contact_moment") => Write,
         // The wall sum in the contact pass's workgroup 0 (and the wall pass).
@@ -480,6 +512,7 @@ fn access(pass: &str, name: &str) -> Option<Access> {
         ("particle", "displacement" | "velocity" | "angular_velocity") => ReadWrite,
         ("particle", "wall_part") => WallParticles,
         ("particle", "displacement_c") => ReadWrite,
+        ("particle", "displacement_r") => Write,
         _ => return None,
     })
 }
@@ -550,13 +583,13 @@ impl StepPasses {
                     ("contact_pair", &mb.contact_pair),
                     ("contact_geometry", &mb.contact_geometry),
                     ("reference_separation", &mb.reference_separation),
-                    ("displacement", &sb.displacement),
+                    ("displacement", sb.contact_displacement(p)),
                     ("velocity", &sb.velocity),
                     ("angular_velocity", &sb.angular_velocity),
                     ("kelvin_normal", &sb.kelvin_normal),
                     ("shear_history", &sb.shear_history),
                     ("contact_normal", &sb.contact_normal),
-                    ("shear_displacement", &sb.shear_displacement),
+                    ("contact_damage", &sb.contact_damage),
                     ("contact_force", &sb.contact_force),
                     ("contact_moment", &sb.contact_moment),
                     ("clock", &sb.clock),
@@ -582,6 +615,7 @@ impl StepPasses {
                     ("angular_velocity", &sb.angular_velocity),
                     ("wall_part", &sb.wall_part),
                     ("displacement_c", &sb.displacement_c),
+                    ("displacement_r", &sb.displacement_r),
                 ],
             )?,
             wall: make(
@@ -697,12 +731,13 @@ impl<'g> GpuStepper<'g> {
                 ("angular_velocity", &sb.angular_velocity),
                 ("particle_springs", &mb.particle_springs),
                 ("clock", &sb.clock),
+                ("contact_damage", &sb.contact_damage),
             ],
             (n, m),
         )?;
         // One staging buffer for every read-back: the largest buffer.
         let largest = [
-            m * 3 * (k + 1) * p.acc().size(),
+            m * 3 * (k + 2) * p.acc().size(),
             n * 4 * p.acc().size(),
             m * 4 * p.acc().size(),
             MAX_STEPS_PER_SUBMIT as usize * 2 * p.real().size(),
@@ -848,7 +883,8 @@ impl<'g> GpuStepper<'g> {
         } else {
             vec![[0.0; 4]; n]
         };
-        let normal = self.read_vec4(&sb.contact_normal, m, a)?;
+        let normal = self.read_reals(&sb.contact_normal, 2 * m, a)?;
+        let damage = self.read_reals(&sb.contact_damage, 3 * m, r)?;
         let kelvin_normal: Vec<[f64; 4]> = if k > 0 {
             let flat = self.read_reals(&sb.kelvin_normal, m * k, a)?;
             flat.chunks_exact(k)
@@ -861,16 +897,13 @@ impl<'g> GpuStepper<'g> {
         } else {
             vec![[0.0; 4]; m]
         };
-        let (shear_history, shear_displacement) = if shear {
-            (
-                self.read_reals(&sb.shear_history, m * 3 * (k + 1), a)?
-                    .chunks_exact(3)
-                    .map(|v| [v[0], v[1], v[2], 0.0])
-                    .collect::<Vec<[f64; 4]>>(),
-                self.read_vec4(&sb.shear_displacement, m, a)?,
-            )
+        let shear_history = if shear {
+            self.read_reals(&sb.shear_history, m * 3 * (k + 2), a)?
+                .chunks_exact(3)
+                .map(|v| [v[0], v[1], v[2], 0.0])
+                .collect::<Vec<[f64; 4]>>()
         } else {
-            (Vec::new(), vec![[0.0; 4]; m])
+            Vec::new()
         };
         let x = (0..n)
             .map(|i| {
@@ -880,15 +913,19 @@ impl<'g> GpuStepper<'g> {
             .collect();
         let contacts = (0..m)
             .map(|c| {
+                let (f, d) = (&normal[2 * c..2 * c + 2], &damage[3 * c..3 * c + 3]);
                 let mut w = PackedContact {
-                    normal: normal[c],
+                    normal: [f[0], f[1], d[0], d[2]],
                     kelvin_normal: kelvin_normal[c],
-                    shear_displacement: shear_displacement[c],
+                    shear_displacement: [0.0, 0.0, 0.0, d[1]],
                     ..Default::default()
                 };
                 if shear {
-                    let base = c * (k + 1);
-                    w.shear[..=k].copy_from_slice(&shear_history[base..=base + k]);
+                    // F_s, the shear displacement, the shear Kelvin units.
+                    let h = &shear_history[c * (k + 2)..(c + 1) * (k + 2)];
+                    w.shear[0] = h[0];
+                    w.shear[1..=k].copy_from_slice(&h[2..]);
+                    w.shear_displacement[..3].copy_from_slice(&h[1][..3]);
                 }
                 w.state(shear, k)
             })
@@ -914,14 +951,21 @@ impl GpuStepper<'_> {
     /// upper bound of the DRAM traffic, the reading the issue's "~300 B
     /// floor" and "~720 B" use), uniforms free.
     pub fn bytes_per_contact_step(&self) -> f64 {
+        self.traffic_by_buffer().iter().map(|(_, _, b)| b).sum()
+    }
+
+    /// [`Self::bytes_per_contact_step`] by pass and bound buffer: (pass,
+    /// buffer, bytes per contact-step), in dispatch order — where the
+    /// traffic goes, for the bench.
+    pub fn traffic_by_buffer(&self) -> Vec<(String, String, f64)> {
         let (n, m) = (self.model.particles(), self.model.contacts());
         let n_wall = self.model.top_particles.len() + self.model.bottom_particles.len();
-        let mut bytes = 0.0;
+        let mut rows = Vec::new();
         for (entry, pass) in self.passes.named() {
             for (name, size) in &pass.bound {
                 let size = *size as f64;
                 let per_particle = size / n.max(1) as f64;
-                bytes += match access(entry, name) {
+                let bytes = match access(entry, name) {
                     Some(Access::Cached) => 0.0,
                     Some(Access::Read | Access::Write) => size,
                     Some(Access::ReadWrite) => 2.0 * size,
@@ -932,9 +976,10 @@ impl GpuStepper<'_> {
                         unreachable!("pass {entry} binds {name}, which the traffic model lacks")
                     }
                 };
+                rows.push((entry.to_string(), name.clone(), bytes / m.max(1) as f64));
             }
         }
-        bytes / m.max(1) as f64
+        rows
     }
 
     /// Advance `steps` steps (at most [`MAX_TIMED_STEPS`] a submit) with
@@ -1065,12 +1110,12 @@ impl crate::dem::Stepper for GpuStepper<'_> {
         if let Some(s) = &self.cache {
             return Ok(s.contacts.iter().map(|c| c.damage as f32).collect());
         }
-        let normal = self.read_vec4(
-            &self.state_buffers.contact_normal,
-            self.model.contacts(),
-            self.precision.acc(),
+        let damage = self.read_reals(
+            &self.state_buffers.contact_damage,
+            3 * self.model.contacts(),
+            self.precision.real(),
         )?;
-        Ok(normal.iter().map(|w| w[3] as f32).collect())
+        Ok(damage.chunks_exact(3).map(|w| w[2] as f32).collect())
     }
     fn backend(&self) -> &'static str {
         "gpu"
@@ -1083,6 +1128,9 @@ impl crate::dem::Stepper for GpuStepper<'_> {
     }
     fn bytes_per_contact_step(&self) -> Option<f64> {
         Some(GpuStepper::bytes_per_contact_step(self))
+    }
+    fn traffic_by_buffer(&self) -> Option<Vec<(String, String, f64)>> {
+        Some(GpuStepper::traffic_by_buffer(self))
     }
     fn dispatches_per_step(&self) -> Option<usize> {
         Some(GpuStepper::dispatches_per_step(self))

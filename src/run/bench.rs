@@ -43,6 +43,9 @@ pub struct BenchResult {
     /// GPU: device-memory bytes a step moves per contact (the traffic
     /// model of the bound buffers).
     pub bytes_per_contact_step: Option<f64>,
+    /// GPU: that traffic by pass and buffer, (pass, buffer, bytes per
+    /// contact-step), largest first.
+    pub traffic_by_buffer: Option<Vec<(String, String, f64)>>,
     /// GPU: dispatches per step.
     pub dispatches_per_step: Option<usize>,
     /// GPU: the rate an H100 (3 TB/s) at 70 % of its bandwidth would reach
@@ -108,6 +111,11 @@ pub fn run(
         wall_s,
         contact_updates_per_s: m.contacts() as f64 * steps as f64 / wall_s.max(1e-12),
         bytes_per_contact_step: st.bytes_per_contact_step(),
+        traffic_by_buffer: st.traffic_by_buffer().map(|mut rows| {
+            rows.retain(|r| r.2 > 0.0);
+            rows.sort_by(|a, b| b.2.total_cmp(&a.2));
+            rows
+        }),
         dispatches_per_step: st.dispatches_per_step(),
         projected_h100_contact_updates_per_s: st.bytes_per_contact_step().map(|b| {
             crate::gpu::stepper::H100_BANDWIDTH * crate::gpu::stepper::ACHIEVED_BANDWIDTH / b

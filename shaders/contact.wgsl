@@ -9,7 +9,7 @@
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> laws: array<LawRow>;
-@group(0) @binding(2) var<storage, read> contact_pair: array<vec4<u32>>;
+@group(0) @binding(2) var<storage, read> contact_pair: array<vec2<u32>>;
 // Per contact (s, A_c); 1/s rides in reference_separation.w.
 @group(0) @binding(3) var<storage, read> contact_geometry: array<vec2<real>>;
 @group(0) @binding(4) var<storage, read> reference_separation: array<vec4<real>>;
@@ -17,8 +17,9 @@
 // mixed precision a copy: the geometry is `real`, and the f64 words would
 // double this gather's traffic).
 @group(0) @binding(5) var<storage, read> displacement: array<vec4<real>>;
+// (v, ω_x) and (ω_y, ω_z): see particle.wgsl.
 @group(0) @binding(6) var<storage, read> velocity: array<vec4<real>>;
-@group(0) @binding(7) var<storage, read> angular_velocity: array<vec4<real>>;
+@group(0) @binding(7) var<storage, read> angular_velocity: array<vec2<real>>;
 // K normal Kelvin displacements per contact, then 3·(K + 2) shear words
 // per contact (F_s, the shear displacement, then each shear Kelvin
 // vector): no unused lanes. The accumulating state is `acc` (f64 at mixed
@@ -61,9 +62,9 @@ fn main(
         return;
     }
     let pl = contact_pair[c];
-    let i = pl.x;
+    let i = pl.x & PAIR_INDEX_MASK;
     let j = pl.y;
-    let law = load_law(pl.z);
+    let law = load_law((pl.x >> PAIR_LAW_SHIFT) & PAIR_LAW_MASK);
     let g = contact_geometry[c];
     let rs = reference_separation[c];
     // Separation from the reference one plus the displacements: no large
@@ -76,7 +77,9 @@ fn main(
     let dist = sqrt(dist2);
     let inv = 1.0 / dist;
     let n = d * inv;
-    var vrel = velocity[j].xyz - velocity[i].xyz;
+    let vi = velocity[i];
+    let vj = velocity[j];
+    var vrel = vj.xyz - vi.xyz;
     var a_i: real = 0.0;
     var a_j: real = 0.0;
     if (ROTATION) {
@@ -84,8 +87,8 @@ fn main(
         let rj = real(uj.w);
         a_i = (dist2 + ri * ri - rj * rj) * 0.5 * inv;
         a_j = dist - a_i;
-        let wi = cross(angular_velocity[i].xyz, n);
-        let wj = cross(angular_velocity[j].xyz, n);
+        let wi = cross(vec3<real>(vi.w, angular_velocity[i]), n);
+        let wj = cross(vec3<real>(vj.w, angular_velocity[j]), n);
         vrel += -a_j * wj - a_i * wi;
     }
     let vn = dot(vrel, n);

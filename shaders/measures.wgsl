@@ -7,15 +7,16 @@
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> laws: array<LawRow>;
-@group(0) @binding(2) var<storage, read> contact_pair: array<vec4<u32>>;
+@group(0) @binding(2) var<storage, read> contact_pair: array<vec2<u32>>;
 @group(0) @binding(3) var<storage, read> contact_geometry: array<vec2<real>>;
 @group(0) @binding(4) var<storage, read> reference_separation: array<vec4<real>>;
 @group(0) @binding(5) var<storage, read> contact_normal: array<vec2<acc>>;
 @group(0) @binding(6) var<storage, read> shear_history: array<acc>;
 @group(0) @binding(7) var<storage, read> displacement: array<vec4<acc>>;
 @group(0) @binding(8) var<storage, read> displacement_c: array<vec4<real>>;
+// (v, ω_x) and (ω_y, ω_z): see particle.wgsl.
 @group(0) @binding(9) var<storage, read> velocity: array<vec4<real>>;
-@group(0) @binding(10) var<storage, read> angular_velocity: array<vec4<real>>;
+@group(0) @binding(10) var<storage, read> angular_velocity: array<vec2<real>>;
 @group(0) @binding(11) var<storage, read> particle_springs: array<vec4<real>>;
 @group(0) @binding(12) var<storage, read> clock: array<u32>;
 // Per contact (max u_n, max |u_s|, D).
@@ -54,7 +55,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let c_end = min((g + 1u) * MEASURE_CHUNK, params.n_contacts);
     for (var c = g * MEASURE_CHUNK; c < c_end; c++) {
         let pl = contact_pair[c];
-        let law = load_law(pl.z);
+        let law_index = (pl.x >> PAIR_LAW_SHIFT) & PAIR_LAW_MASK;
+        let law = load_law(law_index);
         let a = contact_normal[c];
         let f_n_acc = a.x;
         var f_s_acc = vec3<acc>(0.0);
@@ -76,10 +78,10 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
             let f = sqrt(f_n * f_n + dot(f_s, f_s));
             ratio = max(ratio, f / (max(law.tensile, law.cohesion) * geo.y));
             let d = contact_damage[c * 3u + 2u];
-            tally(pl.z, d);
+            tally(law_index, d);
             tally(3u, d);
-            if ((pl.w & PAIR_NOTCH_ZONE) != 0u) {
-                tally(4u + pl.z, d);
+            if ((pl.x & PAIR_NOTCH_ZONE) != 0u) {
+                tally(4u + law_index, d);
                 tally(7u, d);
             }
         }
@@ -96,7 +98,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         let v = velocity[p].xyz;
         var w = vec3<real>(0.0);
         if (ROTATION) {
-            w = angular_velocity[p].xyz;
+            w = vec3<real>(velocity[p].w, angular_velocity[p]);
         }
         let b = vec4<acc>(particle_springs[p]);
         sums[M_KINETIC] += acc(0.5 * dot(v, v)) / b.x;

@@ -14,8 +14,12 @@
 @group(0) @binding(6) var<storage, read> particle_springs: array<vec4<real>>;
 // `acc` (f64 at mixed precision).
 @group(0) @binding(7) var<storage, read_write> displacement: array<vec4<acc>>;
+// The angular velocity rides in the velocity's unused lane: velocity holds
+// (v, ω_x), angular_velocity (ω_y, ω_z) — 24 bytes a particle where two
+// vec4 took 32, at both ends of every contact. Without rotation ω_x is 0
+// and angular_velocity a stub.
 @group(0) @binding(8) var<storage, read_write> velocity: array<vec4<real>>;
-@group(0) @binding(9) var<storage, read_write> angular_velocity: array<vec4<real>>;
+@group(0) @binding(9) var<storage, read_write> angular_velocity: array<vec2<real>>;
 @group(0) @binding(10) var<storage, read_write> wall_part: array<vec2<real>>;
 // f32 only (a stub at f64): the Kahan compensation of each displacement,
 // kept across steps, so increments far below the displacement's ulp (the
@@ -80,7 +84,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (b.z != 0.0 || b.w != 0.0) {
         wall_part[p] = vec2<real>(real(wall_top), real(wall_bottom));
     }
-    var v = velocity[p].xyz;
+    let vw = velocity[p];
+    var v = vw.xyz;
     let alpha = params.damping;
     if (DAMPING) {
         f = vec3<acc>(damp(f.x, v.x, alpha), damp(f.y, v.y, alpha), damp(f.z, v.z, alpha));
@@ -95,17 +100,19 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     } else {
         u += vec3<acc>(v * dt);
     }
-    velocity[p] = vec4<real>(v, 0.0);
     displacement[p] = vec4<acc>(u, u0.w);
     if (MIXED) {
         displacement_r[p] = vec4<real>(vec4<acc>(u, u0.w));
     }
+    var w_x: real = 0.0;
     if (ROTATION) {
-        var w = angular_velocity[p].xyz;
+        var w = vec3<real>(vw.w, angular_velocity[p]);
         if (DAMPING) {
             t = vec3<acc>(damp(t.x, w.x, alpha), damp(t.y, w.y, alpha), damp(t.z, w.z, alpha));
         }
         w += vec3<real>(t) * b.y * dt;
-        angular_velocity[p] = vec4<real>(w, 0.0);
+        angular_velocity[p] = w.yz;
+        w_x = w.x;
     }
+    velocity[p] = vec4<real>(v, w_x);
 }

@@ -200,6 +200,43 @@ fn the_measures_layout_matches_the_wgsl_constants() {
     }
 }
 
+/// The pair word's constants are the WGSL's, and a word keeps i, j, the law
+/// and the notch-zone flag apart at the fields' limits; a model beyond them
+/// is refused, not truncated.
+#[test]
+fn the_pair_word_matches_the_wgsl_and_refuses_what_it_cannot_hold() {
+    use gkdem::gpu::layout::*;
+    let src = include_str!("../shaders/common/params.wgsl");
+    for (name, want) in PAIR_WGSL_MIRROR {
+        let decl = format!("const {name}: u32 = ");
+        let line = src
+            .lines()
+            .find(|l| l.starts_with(&decl))
+            .unwrap_or_else(|| panic!("no `{decl}` in params.wgsl"));
+        let got: u32 = line[decl.len()..]
+            .trim_end_matches(';')
+            .trim_end_matches('u')
+            .parse()
+            .unwrap_or_else(|e| panic!("{line}: {e}"));
+        assert_eq!(got, want, "{name}: WGSL {got}, host {want}");
+    }
+    let last = PAIR_INDEX_MASK;
+    let [x, y] = pair_word(last, u32::MAX, 15, true).expect("fits");
+    assert_eq!((x & PAIR_INDEX_MASK, y), (last, u32::MAX));
+    assert_eq!((x >> PAIR_LAW_SHIFT) & PAIR_LAW_MASK, 15);
+    assert_ne!(x & PAIR_NOTCH_ZONE, 0);
+    let [x, _] = pair_word(7, 8, 2, false).expect("fits");
+    assert_eq!(
+        (x & PAIR_INDEX_MASK, (x >> PAIR_LAW_SHIFT) & PAIR_LAW_MASK),
+        (7, 2)
+    );
+    assert_eq!(x & PAIR_NOTCH_ZONE, 0);
+    assert!(pair_word(last + 1, 0, 0, false)
+        .unwrap_err()
+        .contains("particle"));
+    assert!(pair_word(0, 0, 16, false).unwrap_err().contains("law 16"));
+}
+
 /// The default precision is mixed where the adapter has SHADER_F64 and f32
 /// where it has not; an explicit precision is kept, and only explicit
 /// mixed and f64 demand SHADER_F64. Each precision's storage types are

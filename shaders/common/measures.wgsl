@@ -15,8 +15,6 @@ const M_STORED: u32 = 9u;
 const M_TOP: u32 = 10u;
 const M_RATIO: u32 = 11u;
 const M_MAGNITUDE: u32 = 12u;
-// contact_pair.w: the contact lies in the notch zone.
-const PAIR_NOTCH_ZONE: u32 = 1u;
 
 // Chunks (records after record 0) of a specimen.
 fn measure_chunks() -> u32 {

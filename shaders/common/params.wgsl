@@ -15,3 +15,13 @@ struct Params {
     spare2: u32,
     spare3: u32,
 }
+
+// A contact's pair word (host mirror: src/gpu/layout.rs, `pair_word`):
+// `contact_pair[c] = (i | law << PAIR_LAW_SHIFT | flags, j)`, particle i in
+// the low 26 bits, the law in the next four, the flags above (8 bytes a
+// contact where (i, j, law, flags) took 16).
+const PAIR_LAW_SHIFT: u32 = 26u;
+const PAIR_LAW_MASK: u32 = 15u;
+const PAIR_INDEX_MASK: u32 = 67108863u;
+// The flag of a contact in the notch zone.
+const PAIR_NOTCH_ZONE: u32 = 1073741824u;

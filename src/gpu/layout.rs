@@ -67,6 +67,45 @@ pub struct ParamsF64 {
     pub spare3: u32,
 }
 
+/// The bit of a contact's law in its pair word's first half (WGSL twin:
+/// `PAIR_LAW_SHIFT` in shaders/common/params.wgsl): particle `i` keeps the
+/// 26 bits below it (67 million particles).
+pub const PAIR_LAW_SHIFT: u32 = 26;
+/// The law's bits (16 laws).
+pub const PAIR_LAW_MASK: u32 = 15;
+/// The particle index's bits.
+pub const PAIR_INDEX_MASK: u32 = (1 << PAIR_LAW_SHIFT) - 1;
+/// The pair-word flag of a contact in the notch zone.
+pub const PAIR_NOTCH_ZONE: u32 = 1 << 30;
+
+/// Every pair-word constant the host mirrors of shaders/common/params.wgsl
+/// (`tests/gpu_layout.rs` checks them).
+pub const PAIR_WGSL_MIRROR: [(&str, u32); 4] = [
+    ("PAIR_LAW_SHIFT", PAIR_LAW_SHIFT),
+    ("PAIR_LAW_MASK", PAIR_LAW_MASK),
+    ("PAIR_INDEX_MASK", PAIR_INDEX_MASK),
+    ("PAIR_NOTCH_ZONE", PAIR_NOTCH_ZONE),
+];
+
+/// A contact's pair word `(i | law << 26 | flags, j)`, or why the model
+/// does not fit it (a particle index beyond 26 bits, a law beyond 4).
+pub fn pair_word(i: u32, j: u32, law: u8, notch_zone: bool) -> Result<[u32; 2], String> {
+    if i > PAIR_INDEX_MASK {
+        return Err(format!(
+            "particle {i}: the GPU pair word holds particle indices below {}",
+            PAIR_INDEX_MASK + 1
+        ));
+    }
+    if u32::from(law) > PAIR_LAW_MASK {
+        return Err(format!(
+            "law {law}: the GPU pair word holds {} laws",
+            PAIR_LAW_MASK + 1
+        ));
+    }
+    let flags = if notch_zone { PAIR_NOTCH_ZONE } else { 0 };
+    Ok([i | u32::from(law) << PAIR_LAW_SHIFT | flags, j])
+}
+
 /// The run constants of every pass.
 #[derive(Clone, Copy, Debug)]
 pub struct Params {

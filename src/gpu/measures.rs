@@ -16,8 +16,6 @@ pub const MEASURE_CHUNK: usize = 256;
 pub const MEASURE_REALS: usize = 13;
 /// Counts per record.
 pub const MEASURE_COUNTS: usize = 24;
-/// `contact_pair.w` bit: the contact lies in the notch zone.
-pub const PAIR_NOTCH_ZONE: u32 = 1;
 /// Indices of the reals after the eight damage sums.
 pub const M_KINETIC: usize = 8;
 /// The stored-energy lower bound.
@@ -31,7 +29,7 @@ pub const M_MAGNITUDE: usize = 12;
 
 /// Every constant the host mirrors of `shaders/common/measures.wgsl`, by
 /// its WGSL name (`tests/gpu_layout.rs` checks them against the shader).
-pub const WGSL_MIRROR: [(&str, usize); 9] = [
+pub const WGSL_MIRROR: [(&str, usize); 8] = [
     ("MEASURE_CHUNK", MEASURE_CHUNK),
     ("MEASURE_REALS", MEASURE_REALS),
     ("MEASURE_COUNTS", MEASURE_COUNTS),
@@ -40,7 +38,6 @@ pub const WGSL_MIRROR: [(&str, usize); 9] = [
     ("M_TOP", M_TOP),
     ("M_RATIO", M_RATIO),
     ("M_MAGNITUDE", M_MAGNITUDE),
-    ("PAIR_NOTCH_ZONE", PAIR_NOTCH_ZONE as usize),
 ];
 
 /// The two reduction passes, their record buffers and a small staging buffer.

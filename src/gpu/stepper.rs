@@ -183,7 +183,8 @@ struct ModelBuffers {
     params: wgpu::Buffer,
     /// The law table (`LawRow` per law).
     laws: wgpu::Buffer,
-    /// Per contact `(i, j, law, flags)` (flags: `PAIR_NOTCH_ZONE`).
+    /// Per contact its pair word `(i | law << 26 | flags, j)`
+    /// ([`super::layout::pair_word`]).
     contact_pair: wgpu::Buffer,
     /// Per contact `(s, A_c)`.
     contact_geometry: wgpu::Buffer,
@@ -201,24 +202,17 @@ struct ModelBuffers {
 }
 
 impl ModelBuffers {
-    fn upload(gpu: &Gpu, model: &Model, precision: Precision, hist_len: u32) -> Self {
+    fn upload(gpu: &Gpu, model: &Model, precision: Precision, hist_len: u32) -> Result<Self> {
         let (n, m) = (model.particles(), model.contacts());
         // The model is `real` throughout; the uniform's reals are `acc`.
         let p = precision.real();
-        let pair: Vec<u32> = (0..m)
-            .flat_map(|c| {
-                [
-                    model.pair[c][0],
-                    model.pair[c][1],
-                    u32::from(model.law_of[c]),
-                    if model.notch_zone[c] {
-                        super::measures::PAIR_NOTCH_ZONE
-                    } else {
-                        0
-                    },
-                ]
-            })
-            .collect();
+        let mut pair: Vec<u32> = Vec::with_capacity(2 * m);
+        for c in 0..m {
+            let [a, b] = model.pair[c];
+            let word = super::layout::pair_word(a, b, model.law_of[c], model.notch_zone[c])
+                .map_err(|e| Error::Usage(format!("{e}; use --backend cpu")))?;
+            pair.extend_from_slice(&word);
+        }
         let params = Params {
             dt: model.dt,
             damping: model.dynamics.damping,
@@ -229,7 +223,7 @@ impl ModelBuffers {
             n_bottom: model.bottom_particles.len() as u32,
             hist_len,
         };
-        Self {
+        Ok(Self {
             params: gpu
                 .device
                 .create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -281,7 +275,7 @@ impl ModelBuffers {
             csr: storage(gpu, "csr", bytemuck::cast_slice(&model.csr)),
             top: storage(gpu, "top", bytemuck::cast_slice(&model.top_particles)),
             bottom: storage(gpu, "bottom", bytemuck::cast_slice(&model.bottom_particles)),
-        }
+        })
     }
 }
 
@@ -299,9 +293,11 @@ struct StateBuffers {
     /// 16 instead of 32 bytes at each end of a contact); a stub otherwise,
     /// where the contact pass reads `displacement` itself.
     displacement_r: wgpu::Buffer,
-    /// Per particle the half-step velocity.
+    /// Per particle the half-step velocity and, in `.w`, the angular
+    /// velocity's x (a lane that would be unused: 24 bytes a particle at
+    /// each end of a contact instead of 32).
     velocity: wgpu::Buffer,
-    /// Per particle the half-step angular velocity.
+    /// Per particle the half-step angular velocity's y and z.
     angular_velocity: wgpu::Buffer,
     /// Per contact `(F_n, u_n)` (`acc`).
     contact_normal: wgpu::Buffer,
@@ -389,18 +385,24 @@ impl StateBuffers {
                 gpu,
                 "velocity",
                 &vec4s(n, p, |i| {
-                    let v = state.v[i];
-                    [v[0], v[1], v[2], 0.0]
+                    // (v, ω_x): particle.wgsl.
+                    let (v, w) = (state.v[i], if rotation { state.w[i][0] } else { 0.0 });
+                    [v[0], v[1], v[2], w]
                 }),
             ),
             angular_velocity: if rotation {
                 storage(
                     gpu,
                     "angular_velocity",
-                    &vec4s(n, p, |i| {
-                        let w = state.w[i];
-                        [w[0], w[1], w[2], 0.0]
-                    }),
+                    // (ω_y, ω_z).
+                    &pack(
+                        &state
+                            .w
+                            .iter()
+                            .flat_map(|w| [w[1], w[2]])
+                            .collect::<Vec<f64>>(),
+                        p,
+                    ),
                 )
             } else {
                 stub("angular_velocity")
@@ -498,10 +500,9 @@ fn access(pass: &str, name: &str) -> Option<Access> {
         (_, "params" | "laws" | "clock") => Cached,
         ("contact", "contact_pair" | "contact_geometry" | "reference_separation") => Read,
         ("contact", "displacement" | "velocity" | "angular_velocity") => PerContactEnd,
-        (
-            "contact",
-            "kelvin_normal" | "shear_history" | "contact_normal" | "contact_damage",
-        ) => ReadWrite,
+        ("contact", "kelvin_normal" | "shear_history" | "contact_normal" | "contact_damage") => {
+            ReadWrite
+        }
         ("contact", "contact_force" | "contact_moment") => Write,
         // The wall sum in the contact pass's workgroup 0 (and the wall pass).
         ("contact" | "wall", "top" | "bottom") => Read,
@@ -701,7 +702,7 @@ impl<'g> GpuStepper<'g> {
             .max()
             .unwrap_or(0);
         let p = precision;
-        let model_buffers = ModelBuffers::upload(gpu, &model, p, MAX_STEPS_PER_SUBMIT);
+        let model_buffers = ModelBuffers::upload(gpu, &model, p, MAX_STEPS_PER_SUBMIT)?;
         let state_buffers = StateBuffers::upload(gpu, &model, state, p, k)?;
         let b = |v: bool| if v { 1.0 } else { 0.0 };
         let constants = [
@@ -878,10 +879,16 @@ impl<'g> GpuStepper<'g> {
             }
         }
         let velocity = self.read_vec4(&sb.velocity, n, r)?;
-        let angular_velocity = if rotation {
-            self.read_vec4(&sb.angular_velocity, n, r)?
+        // (v, ω_x) and (ω_y, ω_z).
+        let angular_velocity: Vec<[f64; 3]> = if rotation {
+            let yz = self.read_reals(&sb.angular_velocity, 2 * n, r)?;
+            velocity
+                .iter()
+                .zip(yz.chunks_exact(2))
+                .map(|(v, w)| [v[3], w[0], w[1]])
+                .collect()
         } else {
-            vec![[0.0; 4]; n]
+            vec![[0.0; 3]; n]
         };
         let normal = self.read_reals(&sb.contact_normal, 2 * m, a)?;
         let damage = self.read_reals(&sb.contact_damage, 3 * m, r)?;
@@ -934,10 +941,7 @@ impl<'g> GpuStepper<'g> {
             step: self.step,
             x,
             v: velocity.iter().map(|v| [v[0], v[1], v[2]]).collect(),
-            w: angular_velocity
-                .iter()
-                .map(|w| [w[0], w[1], w[2]])
-                .collect(),
+            w: angular_velocity,
             contacts,
             wall_work: self.wall_work,
         })

@@ -499,6 +499,11 @@ fn cmd_bench(args: BenchArgs) -> anyhow::Result<()> {
         println!(
             "projected_h100_contact_updates_per_s: {projected:.3e} (3 TB/s at 70 % of peak, this traffic)"
         );
+        if let Some((bytes, rate)) = b.particles_cached {
+            println!(
+                "if_particle_records_stay_in_l2: {bytes:.0} B per contact-step, {rate:.3e} contact updates/s (an estimate, not a bound)"
+            );
+        }
     }
     match &b.pass_times_s {
         Some(times) => {

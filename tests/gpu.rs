@@ -604,6 +604,32 @@ fn bytes_per_contact_step_follow_the_bound_buffers() {
     }
     let ratio = per[1] / per[0];
     assert!((1.6..=2.05).contains(&ratio), "f64/f32 = {ratio}");
+    // Mixed: f64 only where the state accumulates. The contact pass's
+    // particle reads and the damage words are f32's; the state words f64's.
+    if let Some(g) = open(Precision::Mixed).filter(|g| g.has_f64) {
+        let row = |s: &gkdem::gpu::GpuStepper, name: &str| {
+            s.traffic_by_buffer()
+                .into_iter()
+                .find(|(pass, n, _)| pass == "contact" && n == name)
+                .map(|r| r.2)
+                .expect(name)
+        };
+        let at = |p| gkdem::gpu::GpuStepper::new(&g, model.clone(), &start, p).expect("upload");
+        let (mixed, f32s, f64s) = (at(Precision::Mixed), at(Precision::F32), at(Precision::F64));
+        for name in [
+            "displacement",
+            "velocity",
+            "contact_damage",
+            "contact_force",
+        ] {
+            assert_eq!(row(&mixed, name), row(&f32s, name), "{name}");
+        }
+        for name in ["contact_normal", "kelvin_normal", "shear_history"] {
+            assert_eq!(row(&mixed, name), row(&f64s, name), "{name}");
+        }
+        let b = mixed.bytes_per_contact_step();
+        assert!(per[0] < b && b < per[1], "mixed {b} B");
+    }
     eprintln!(
         "bytes per contact-step: f32 {:.0}, f64 {:.0}",
         per[0], per[1]

@@ -47,6 +47,11 @@ pub trait Stepper {
     fn traffic_by_buffer(&self) -> Option<Vec<(String, String, f64)>> {
         None
     }
+    /// [`Self::bytes_per_contact_step`] with the gathered per-particle
+    /// records read from memory once a step (cached), a lower estimate.
+    fn bytes_per_contact_step_particles_cached(&self) -> Option<f64> {
+        None
+    }
     /// Dispatches per step (the GPU path).
     fn dispatches_per_step(&self) -> Option<usize> {
         None

@@ -962,6 +962,19 @@ impl GpuStepper<'_> {
     /// buffer, bytes per contact-step), in dispatch order — where the
     /// traffic goes, for the bench.
     pub fn traffic_by_buffer(&self) -> Vec<(String, String, f64)> {
+        self.traffic(false)
+    }
+
+    /// [`Self::bytes_per_contact_step`] if the per-particle records the
+    /// contact pass gathers at both ends of every contact came from DRAM
+    /// once a step (an L2 holding them: on the full mastic they are
+    /// 70,596 × 40 B = 2.8 MB at f32, against an H100's 50 MB L2) — a lower
+    /// estimate beside the upper bound, not a measurement.
+    pub fn bytes_per_contact_step_particles_cached(&self) -> f64 {
+        self.traffic(true).iter().map(|(_, _, b)| b).sum()
+    }
+
+    fn traffic(&self, particles_cached: bool) -> Vec<(String, String, f64)> {
         let (n, m) = (self.model.particles(), self.model.contacts());
         let n_wall = self.model.top_particles.len() + self.model.bottom_particles.len();
         let mut rows = Vec::new();
@@ -973,6 +986,7 @@ impl GpuStepper<'_> {
                     Some(Access::Cached) => 0.0,
                     Some(Access::Read | Access::Write) => size,
                     Some(Access::ReadWrite) => 2.0 * size,
+                    Some(Access::PerContactEnd) if particles_cached => size,
                     Some(Access::PerContactEnd) => 2.0 * m as f64 * per_particle,
                     Some(Access::PerCsrEntry) => 2.0 * size,
                     Some(Access::WallParticles) => n_wall as f64 * per_particle,
@@ -1135,6 +1149,9 @@ impl crate::dem::Stepper for GpuStepper<'_> {
     }
     fn traffic_by_buffer(&self) -> Option<Vec<(String, String, f64)>> {
         Some(GpuStepper::traffic_by_buffer(self))
+    }
+    fn bytes_per_contact_step_particles_cached(&self) -> Option<f64> {
+        Some(GpuStepper::bytes_per_contact_step_particles_cached(self))
     }
     fn dispatches_per_step(&self) -> Option<usize> {
         Some(GpuStepper::dispatches_per_step(self))

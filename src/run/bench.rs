@@ -51,6 +51,10 @@ pub struct BenchResult {
     /// GPU: the rate an H100 (3 TB/s) at 70 % of its bandwidth would reach
     /// at this traffic, contact updates/s.
     pub projected_h100_contact_updates_per_s: Option<f64>,
+    /// GPU: the same with the gathered per-particle records read once a
+    /// step (an L2 that holds them): bytes per contact-step and the H100
+    /// rate — a lower traffic estimate beside the bound above.
+    pub particles_cached: Option<(f64, f64)>,
     /// GPU with `GKDEM_GPU_TIMESTAMPS=1` on a device with timestamp
     /// queries: each pass's mean device time per step, s (measured over
     /// [`TIMED_STEPS`] more steps, each dispatch in its own timed pass).
@@ -119,6 +123,12 @@ pub fn run(
         dispatches_per_step: st.dispatches_per_step(),
         projected_h100_contact_updates_per_s: st.bytes_per_contact_step().map(|b| {
             crate::gpu::stepper::H100_BANDWIDTH * crate::gpu::stepper::ACHIEVED_BANDWIDTH / b
+        }),
+        particles_cached: st.bytes_per_contact_step_particles_cached().map(|b| {
+            (
+                b,
+                crate::gpu::stepper::H100_BANDWIDTH * crate::gpu::stepper::ACHIEVED_BANDWIDTH / b,
+            )
         }),
         pass_times_s,
     })

@@ -726,7 +726,7 @@ fn gpu_matches_the_cpu_at_the_papers_loading_rate() {
     for (p, tol) in [
         (Precision::F32, 1e-4),
         // Measured on lavapipe at 5,000 steps: f32 1.4e-5 / 2.0e-5, mixed
-        // 4.5e-7 / 7.9e-7: mixed's bound is one f32 would not meet.
+        // 4.0e-7 / 7.8e-7: mixed's bound is one f32 would not meet.
         (Precision::Mixed, 1e-5),
         (Precision::F64, 1e-8),
     ] {

@@ -120,7 +120,7 @@ pub const F32_SPECIMEN_LIMITS: &str = "GPU f32 state: the displacements are comp
 pub const MIXED_SPECIMEN_LIMITS: &str = "GPU mixed state: the displacements, openings, shear \
      displacements, F_n, F_s and Kelvin displacements accumulate in f64; each step's increments, the \
      geometry, the law table, velocities, contact forces and damage are f32 (relative error ~6e-8 a \
-     step, unbiased). At the paper's loading rate it was measured within 4.5e-7 of the CPU f64 load \
+     step, unbiased). At the paper's loading rate it was measured within 4.0e-7 of the CPU f64 load \
      cell over 5,000 steps from rest (f32: 1.4e-5) and breaks the slow two-particle GK-Brittle \
      contact within 19 of its 4.16e6 steps (f32 never breaks it); from the reduced mastic's state at \
      0.6 % strain, 20,000 steps put the window's peak 1.3e-6 off (f64: 1.4e-6); needs SHADER_F64";

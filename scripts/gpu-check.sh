@@ -135,11 +135,21 @@ for t in 6.25 12.5 25 50; do
         [ -z "$nc" ] && nc=$(echo "$r" | awk '/^contacts:/ {print $2}')
         pt=$(echo "$r" | sed -n 's/^pass_times_per_step: //p')
         [ "$1" = gpu ] && echo "- $t mm, gpu $2: ${pt:-pass times not measured}" >> "$OUT/pass_times.txt"
+        # The traffic model's bound and its L2 estimate, to set the
+        # measured rate against (README "GPU").
+        bt=$(echo "$r" | sed -n 's/^bytes_per_contact_step: //p')
+        l2=$(echo "$r" | sed -n 's/^if_particle_records_stay_in_l2: //p')
+        [ "$1" = gpu ] && echo "- $t mm, gpu $2: ${bt:-?} B per contact-step (bound); if the particle records stay in L2: ${l2:-not printed}" >> "$OUT/traffic.txt"
         cu=$(echo "$r" | awk '/^contact_updates_per_s:/ {print $2}')
         row="$row ${cu:-not measured} |"
     done
     echo "| $t mm | ${nc:-?} |${row#| $t mm |}" >> "$RES"
 done
+
+if [ -f "$OUT/traffic.txt" ]; then
+    printf '\nTraffic model (bytes a step moves per contact, from the bound buffers):\n\n' >> "$RES"
+    cat "$OUT/traffic.txt" >> "$RES"
+fi
 
 if [ -f "$OUT/pass_times.txt" ]; then
     printf '\nPer-pass device time per step (GPU timestamps, each dispatch in its own pass):\n\n' >> "$RES"

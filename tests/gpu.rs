@@ -1007,3 +1007,118 @@ fn a_gpu_run_samples_the_measures_of_its_state() {
     );
     assert_eq!(col("broken") as u64, d.whole[all].broken);
 }
+
+/// A state uploaded and read straight back is the state: every word at
+/// f64, at mixed the accumulating words exact and the rest (velocities,
+/// spins, the largest opening and shear displacement, D) rounded once to
+/// f32, at f32 everything rounded once. Each field gets a distinct value,
+/// so a word stored in the wrong slot of the packed layout shows.
+#[test]
+fn a_state_survives_upload_and_read_back_at_every_precision() {
+    let model = small_model_of("gk_bilinear", &[]);
+    let mut state = gkdem::dem::CpuStepper::new(model.clone()).into_state();
+    let k = model
+        .laws
+        .iter()
+        .flatten()
+        .map(|l| l.gk.n_kelvin)
+        .max()
+        .unwrap_or(0);
+    assert!(model.shear && model.dynamics.rotation && k == 3);
+    // Values of the right size for each field, distinct per particle,
+    // contact and slot (none exactly representable in f32).
+    let val =
+        |base: f64, c: usize, slot: usize| base * (1.0 + 0.1 * slot as f64 + 1e-3 * c as f64 / 7.0);
+    for (i, (v, w)) in state.v.iter_mut().zip(state.w.iter_mut()).enumerate() {
+        for q in 0..3 {
+            v[q] = val(1e-4, i, q);
+            w[q] = val(1e-2, i, 3 + q);
+        }
+    }
+    for (i, x) in state.x.iter_mut().enumerate() {
+        for q in 0..3 {
+            x[q] += val(1e-6, i, 6 + q);
+        }
+    }
+    for (c, s) in state.contacts.iter_mut().enumerate() {
+        s.normal.force[0] = val(1.0, c, 0);
+        for u in 0..k {
+            s.normal.kelvin[u][0] = val(1e-7, c, 1 + u);
+        }
+        for q in 0..3 {
+            s.shear.force[q] = val(0.5, c, 5 + q);
+            s.shear_displacement[q] = val(1e-6, c, 8 + q);
+            for u in 0..k {
+                s.shear.kelvin[u][q] = val(1e-8, c, 11 + 3 * u + q);
+            }
+        }
+        s.opening = val(2e-6, c, 20);
+        s.max_opening = val(3e-6, c, 21);
+        s.max_shear = val(4e-6, c, 22);
+        s.broken = c % 5 == 0;
+        s.damage = if s.broken {
+            1.0
+        } else {
+            0.3 + 1e-4 * (c % 1000) as f64 / 7.0
+        };
+    }
+    let f32r = |x: f64| x as f32 as f64;
+    for p in [Precision::F64, Precision::Mixed, Precision::F32] {
+        let Some(g) = open(p) else {
+            return;
+        };
+        if p != Precision::F32 && !g.has_f64 {
+            eprintln!("skipped {}: no SHADER_F64", p.name());
+            continue;
+        }
+        let got = gkdem::gpu::GpuStepper::new(&g, model.clone(), &state, p)
+            .expect("upload")
+            .read_state()
+            .expect("read");
+        // The accumulating words and the rest, as this precision stores them.
+        let acc = |x: f64| if p == Precision::F32 { f32r(x) } else { x };
+        let real = |x: f64| if p == Precision::F64 { x } else { f32r(x) };
+        for (i, (a, b)) in got.v.iter().zip(&state.v).enumerate() {
+            for q in 0..3 {
+                assert_eq!(a[q], real(b[q]), "{p:?} v[{i}][{q}]");
+                assert_eq!(got.w[i][q], real(state.w[i][q]), "{p:?} w[{i}][{q}]");
+                // x = x0 + u: the displacement is stored, so compare u (to
+                // the rounding of the f64 sum x0 + u on the way back).
+                let (x0, u) = (model.reference[i][q], state.x[i][q] - model.reference[i][q]);
+                let du = (got.x[i][q] - x0 - acc(u)).abs();
+                assert!(
+                    du <= 4.0 * f64::EPSILON * x0.abs(),
+                    "{p:?} x[{i}][{q}]: {du:e}"
+                );
+            }
+        }
+        for (c, (a, b)) in got.contacts.iter().zip(&state.contacts).enumerate() {
+            let exact = [
+                (a.normal.force[0], b.normal.force[0]),
+                (a.opening, b.opening),
+            ]
+            .into_iter()
+            .chain((0..k).map(|u| (a.normal.kelvin[u][0], b.normal.kelvin[u][0])))
+            .chain((0..3).map(|q| (a.shear.force[q], b.shear.force[q])))
+            .chain((0..3).map(|q| (a.shear_displacement[q], b.shear_displacement[q])))
+            .chain(
+                (0..3 * k).map(|e| (a.shear.kelvin[e / 3][e % 3], b.shear.kelvin[e / 3][e % 3])),
+            );
+            for (slot, (x, y)) in exact.enumerate() {
+                assert_eq!(x, acc(y), "{p:?} contact {c}, accumulating word {slot}");
+            }
+            assert_eq!(
+                a.max_opening,
+                real(b.max_opening),
+                "{p:?} contact {c} max u_n"
+            );
+            assert_eq!(
+                a.max_shear,
+                real(b.max_shear),
+                "{p:?} contact {c} max |u_s|"
+            );
+            assert_eq!(a.damage, real(b.damage), "{p:?} contact {c} D");
+            assert_eq!(a.broken, b.broken, "{p:?} contact {c} broken");
+        }
+    }
+}

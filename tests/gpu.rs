@@ -1017,13 +1017,7 @@ fn a_gpu_run_samples_the_measures_of_its_state() {
 fn a_state_survives_upload_and_read_back_at_every_precision() {
     let model = small_model_of("gk_bilinear", &[]);
     let mut state = gkdem::dem::CpuStepper::new(model.clone()).into_state();
-    let k = model
-        .laws
-        .iter()
-        .flatten()
-        .map(|l| l.gk.n_kelvin)
-        .max()
-        .unwrap_or(0);
+    let k = model.max_kelvin();
     assert!(model.shear && model.dynamics.rotation && k == 3);
     // Values of the right size for each field, distinct per particle,
     // contact and slot (none exactly representable in f32).

@@ -179,6 +179,20 @@ fn every_shader_validates() {
     }
 }
 
+/// The value of `const NAME: u32 = …u;` in the WGSL `src` (of `file`).
+fn wgsl_u32_const(src: &str, name: &str, file: &str) -> u64 {
+    let decl = format!("const {name}: u32 = ");
+    let line = src
+        .lines()
+        .find(|l| l.starts_with(&decl))
+        .unwrap_or_else(|| panic!("no `{decl}` in {file}"));
+    line[decl.len()..]
+        .trim_end_matches(';')
+        .trim_end_matches('u')
+        .parse()
+        .unwrap_or_else(|e| panic!("{line}: {e}"))
+}
+
 /// The host's copy of the measures layout (src/gpu/measures.rs) is the
 /// shader's: each mirrored constant has the value `shaders/common/
 /// measures.wgsl` declares.
@@ -186,17 +200,8 @@ fn every_shader_validates() {
 fn the_measures_layout_matches_the_wgsl_constants() {
     let src = include_str!("../shaders/common/measures.wgsl");
     for (name, want) in gkdem::gpu::measures::WGSL_MIRROR {
-        let decl = format!("const {name}: u32 = ");
-        let line = src
-            .lines()
-            .find(|l| l.starts_with(&decl))
-            .unwrap_or_else(|| panic!("no `{decl}` in measures.wgsl"));
-        let got: usize = line[decl.len()..]
-            .trim_end_matches(';')
-            .trim_end_matches('u')
-            .parse()
-            .unwrap_or_else(|e| panic!("{line}: {e}"));
-        assert_eq!(got, want, "{name}: WGSL {got}, host {want}");
+        let got = wgsl_u32_const(src, name, "measures.wgsl");
+        assert_eq!(got, want as u64, "{name}: WGSL {got}, host {want}");
     }
 }
 
@@ -208,17 +213,8 @@ fn the_pair_word_matches_the_wgsl_and_refuses_what_it_cannot_hold() {
     use gkdem::gpu::layout::*;
     let src = include_str!("../shaders/common/params.wgsl");
     for (name, want) in PAIR_WGSL_MIRROR {
-        let decl = format!("const {name}: u32 = ");
-        let line = src
-            .lines()
-            .find(|l| l.starts_with(&decl))
-            .unwrap_or_else(|| panic!("no `{decl}` in params.wgsl"));
-        let got: u32 = line[decl.len()..]
-            .trim_end_matches(';')
-            .trim_end_matches('u')
-            .parse()
-            .unwrap_or_else(|e| panic!("{line}: {e}"));
-        assert_eq!(got, want, "{name}: WGSL {got}, host {want}");
+        let got = wgsl_u32_const(src, name, "params.wgsl");
+        assert_eq!(got, u64::from(want), "{name}: WGSL {got}, host {want}");
     }
     let last = PAIR_INDEX_MASK;
     let [x, y] = pair_word(last, u32::MAX, 15, true).expect("fits");

@@ -694,13 +694,7 @@ impl<'g> GpuStepper<'g> {
             )));
         }
         let (n, m) = (model.particles(), model.contacts());
-        let k = model
-            .laws
-            .iter()
-            .flatten()
-            .map(|l| l.gk.n_kelvin)
-            .max()
-            .unwrap_or(0);
+        let k = model.max_kelvin();
         let p = precision;
         let model_buffers = ModelBuffers::upload(gpu, &model, p, MAX_STEPS_PER_SUBMIT)?;
         let state_buffers = StateBuffers::upload(gpu, &model, state, p, k)?;

@@ -58,6 +58,8 @@ pub struct CpuStepper {
     contacts_stale: bool,
     level: SimdLevel,
     out: Vec<ContactOut>,
+    /// The fixed contact words by block ([`lanes::lane_geometry`]).
+    lane_geometry: Vec<f64>,
 }
 
 #[inline(always)]
@@ -140,7 +142,9 @@ impl CpuStepper {
         let out = vec![ContactOut::default(); model.contacts()];
         let kelvin = model.max_kelvin();
         let blocks = ContactBlocks::of(&state.contacts, kelvin);
+        let lane_geometry = lanes::lane_geometry(&model);
         Self {
+            lane_geometry,
             model,
             state,
             blocks,
@@ -318,6 +322,7 @@ impl CpuStepper {
             let s = &self.state;
             let pass = lanes::Pass {
                 m,
+                geometry: &self.lane_geometry,
                 x: &s.x,
                 v: &s.v,
                 w: &s.w,

@@ -306,10 +306,41 @@ impl SimdLevel {
 /// What a chunk of the contact pass reads.
 pub(super) struct Pass<'a> {
     pub m: &'a Model,
+    /// [`lane_geometry`] of the model.
+    pub geometry: &'a [f64],
     pub x: &'a [[f64; 3]],
     pub v: &'a [[f64; 3]],
     pub w: &'a [[f64; 3]],
     pub fields_k: usize,
+}
+
+/// Fixed words per block of [`lane_geometry`]: s, A_c, 1/s and the radii
+/// of i and j, each as `LANES` lanes.
+pub(super) const GEOMETRY_WORDS: usize = 5 * LANES;
+
+/// The model's fixed per-contact words laid out block by block as lanes
+/// (s, A_c, 1/s, r_i, r_j), so the lane pass loads each with one vector
+/// load instead of gathering it contact by contact. The last, partial block
+/// is padded with zeros (it runs the scalar path).
+pub(super) fn lane_geometry(m: &Model) -> Vec<f64> {
+    let blocks = m.contacts().div_ceil(LANES);
+    let mut g = vec![0.0; blocks * GEOMETRY_WORDS];
+    for c in 0..m.contacts() {
+        let (b, l) = (c / LANES, c % LANES);
+        let [i, j] = m.pair[c];
+        let geo = &m.geom[c];
+        let words = [
+            geo.scale,
+            geo.area,
+            geo.inv_scale,
+            m.radius[i as usize],
+            m.radius[j as usize],
+        ];
+        for (k, w) in words.into_iter().enumerate() {
+            g[b * GEOMETRY_WORDS + k * LANES + l] = w;
+        }
+    }
+    g
 }
 
 /// Step the contacts of one chunk of blocks (`words`, first contact `base`)
@@ -590,9 +621,6 @@ fn block<const SHEAR: bool, const ROT: bool, const K: usize>(
     let mut wj = [[0.0; LANES]; 3];
     let mut ri = [0.0; LANES];
     let mut rj = [0.0; LANES];
-    let mut scale = [0.0; LANES];
-    let mut area = [0.0; LANES];
-    let mut inv_scale = [0.0; LANES];
     for l in 0..LANES {
         let c = c0 + l;
         let [i, j] = m.pair[c];
@@ -609,13 +637,15 @@ fn block<const SHEAR: bool, const ROT: bool, const K: usize>(
                 wi[q][l] = a[q];
                 wj[q][l] = b[q];
             }
-            ri[l] = m.radius[i];
-            rj[l] = m.radius[j];
         }
-        let g = &m.geom[c];
-        scale[l] = g.scale;
-        area[l] = g.area;
-        inv_scale[l] = g.inv_scale;
+    }
+    // The fixed per-contact words as lanes (one vector load each).
+    let g = &p.geometry[c0 / LANES * GEOMETRY_WORDS..][..GEOMETRY_WORDS];
+    let lane = |k: usize| -> V { g[k * LANES..(k + 1) * LANES].try_into().expect("lanes") };
+    let (scale, area, inv_scale) = (lane(0), lane(1), lane(2));
+    if ROT {
+        ri = lane(3);
+        rj = lane(4);
     }
     // Normal, relative velocity at the contact point, increments.
     let dist2 = lanes!(|l| d[0][l] * d[0][l] + d[1][l] * d[1][l] + d[2][l] * d[2][l]);

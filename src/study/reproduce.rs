@@ -1281,6 +1281,20 @@ fn past_its_peak(dir: &Path) -> bool {
         .is_some_and(|r| peak > 0.0 && r.stress_gross_pa < PAST_THE_PEAK * peak)
 }
 
+/// A peak metric of the sampled curve `rows` (the highest gross stress
+/// sample; `None` for any other metric or an empty curve).
+fn sampled_peak(m: Metric, rows: &[Row]) -> Option<f64> {
+    let peak = rows
+        .iter()
+        .max_by(|a, b| a.stress_gross_pa.total_cmp(&b.stress_gross_pa))?;
+    match m {
+        Metric::PeakGross => Some(peak.stress_gross_pa / MPA),
+        Metric::PeakNet => Some(peak.stress_net_pa / MPA),
+        Metric::StrainAtPeak => Some(peak.strain * 100.0),
+        _ => None,
+    }
+}
+
 /// The last sample's strain in a run folder's stress_strain.csv.
 fn last_strain(dir: &Path) -> f64 {
     read_rows(dir).last().map_or(0.0, |r| r.strain)
@@ -1525,6 +1539,8 @@ struct Row {
     strain: f64,
     stress_gross_pa: f64,
     #[serde(default)]
+    stress_net_pa: f64,
+    #[serde(default)]
     damage_aggregate_aggregate: f64,
     #[serde(default)]
     damage_aggregate_mastic: f64,
@@ -1626,8 +1642,12 @@ pub fn trend_result(t: &Trend, results: &[VariantResult]) -> (Vec<f64>, bool) {
 /// A metric of a published specimen case, in its unit; `root` holds the
 /// other cases (for [`Metric::PeakAgainst`]).
 fn metric_value(m: Metric, dir: &Path, root: &Path) -> Option<f64> {
-    let s = summary_of(dir)?;
     let rows = read_rows(dir);
+    let Some(s) = summary_of(dir) else {
+        // A run under way writes its summary at its end: until then its
+        // peak is the sampled curve's (compared once past it).
+        return sampled_peak(m, &rows);
+    };
     let last = rows.last();
     let tally = |ty: usize| crate::dem::TALLY_NAMES[ty];
     Some(match m {
@@ -2334,7 +2354,12 @@ fn area_section(md: &mut String, root: &Path) {
             (Metric::PeakNet, "peak, net (MPa)"),
             (Metric::StrainAtPeak, "strain at peak (%)"),
         ] {
-            let cell = |d: &Path| metric_value(m, d, root).map_or("—".into(), shown);
+            // Finished runs only (a run's summary is written at its end).
+            let cell = |d: &Path| {
+                summary_of(d)
+                    .and(metric_value(m, d, root))
+                    .map_or("—".into(), shown)
+            };
             let p = match (m, paper) {
                 (Metric::StrainAtPeak, _) | (_, None) => "figure only".to_string(),
                 (_, Some(x)) => shown(*x),
@@ -2614,6 +2639,25 @@ mod tests {
         assert_eq!(stress_at(&rows, 2.0), Some(5.0));
         assert_eq!(stress_at(&rows, 2.5), None);
         assert_eq!(stress_at(&rows, -1.0), None);
+    }
+
+    #[test]
+    fn a_run_without_a_summary_has_the_sampled_curves_peak_and_nothing_else() {
+        let rows: Vec<Row> = [(0.001, 1.0e6), (0.002, 3.0e6), (0.003, 2.0e6)]
+            .iter()
+            .map(|&(strain, stress_gross_pa)| Row {
+                strain,
+                stress_gross_pa,
+                stress_net_pa: 1.5 * stress_gross_pa,
+                ..Row::default()
+            })
+            .collect();
+        assert_eq!(sampled_peak(Metric::PeakGross, &rows), Some(3.0));
+        assert_eq!(sampled_peak(Metric::PeakNet, &rows), Some(4.5));
+        let at = sampled_peak(Metric::StrainAtPeak, &rows).expect("strain");
+        assert!((at - 0.2).abs() < 1e-12, "{at}");
+        assert_eq!(sampled_peak(Metric::BrokenAtEnd, &rows), None);
+        assert_eq!(sampled_peak(Metric::PeakGross, &[]), None);
     }
 
     use super::*;

@@ -470,7 +470,10 @@ fn damp(f: f64, v: f64, alpha: f64) -> f64 {
 
 /// [`particle_kernel`] compiled for the contact pass's SIMD level (AVX2
 /// sums the three components in one instruction; the same bits). Never
-/// inlined, so a profile names the particle pass on every level.
+/// inlined, so a profile names the particle pass on every level. (The three
+/// share their argument list on purpose: bundled into one struct, the
+/// slices lose their no-alias guarantee and the pass ran 73.1 → 75.5
+/// instructions a contact, `benches/instructions.sh`.)
 #[inline(never)]
 #[allow(clippy::too_many_arguments)]
 fn particle_chunk<const ROT: bool>(

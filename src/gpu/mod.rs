@@ -83,6 +83,11 @@ impl Precision {
             Precision::F64 | Precision::Mixed | Precision::Auto => Precision::F64,
         }
     }
+    /// The state and the rest at two precisions (mixed): the particle pass
+    /// then keeps an f32 copy of the displacements for the contact pass.
+    pub fn split(self) -> bool {
+        self.acc() != self.real()
+    }
     /// The adapter must have SHADER_F64 (`Auto` does not: it resolves to
     /// f32 without).
     pub fn needs_f64(self) -> bool {
@@ -279,7 +284,7 @@ pub fn shader_source(precision: Precision, entry: &str) -> String {
          // displacements for the contact pass.\n\
          const MIXED: bool = {mixed};\n\n",
         single = precision == Precision::F32,
-        mixed = precision.acc() != precision.real()
+        mixed = precision.split()
     );
     s.push_str(include_str!("../../shaders/common/params.wgsl"));
     if matches!(entry, "contact" | "wall") {

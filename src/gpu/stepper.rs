@@ -327,7 +327,7 @@ impl StateBuffers {
     /// The displacements the contact pass reads at precision `p`: the f32
     /// copy at mixed precision, else the state's own.
     fn contact_displacement(&self, p: Precision) -> &wgpu::Buffer {
-        if p.acc() != p.real() {
+        if p.split() {
             &self.displacement_r
         } else {
             &self.displacement
@@ -371,7 +371,7 @@ impl StateBuffers {
         };
         Ok(Self {
             displacement: storage(gpu, "displacement", &vec4s(n, a, displacement)),
-            displacement_r: if a != p {
+            displacement_r: if precision.split() {
                 storage(gpu, "displacement_r", &vec4s(n, p, displacement))
             } else {
                 stub("displacement_r")
@@ -1087,6 +1087,12 @@ impl GpuStepper<'_> {
 pub const H100_BANDWIDTH: f64 = 3.0e12;
 /// The share of peak bandwidth a well-formed streaming kernel reaches.
 pub const ACHIEVED_BANDWIDTH: f64 = 0.7;
+
+/// The contact updates/s an H100 at [`ACHIEVED_BANDWIDTH`] of its peak
+/// would reach moving `bytes_per_contact_step` a contact update.
+pub fn h100_projection(bytes_per_contact_step: f64) -> f64 {
+    H100_BANDWIDTH * ACHIEVED_BANDWIDTH / bytes_per_contact_step
+}
 
 impl crate::dem::Stepper for GpuStepper<'_> {
     fn model(&self) -> &Model {

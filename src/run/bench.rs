@@ -121,15 +121,12 @@ pub fn run(
             rows
         }),
         dispatches_per_step: st.dispatches_per_step(),
-        projected_h100_contact_updates_per_s: st.bytes_per_contact_step().map(|b| {
-            crate::gpu::stepper::H100_BANDWIDTH * crate::gpu::stepper::ACHIEVED_BANDWIDTH / b
-        }),
-        particles_cached: st.bytes_per_contact_step_particles_cached().map(|b| {
-            (
-                b,
-                crate::gpu::stepper::H100_BANDWIDTH * crate::gpu::stepper::ACHIEVED_BANDWIDTH / b,
-            )
-        }),
+        projected_h100_contact_updates_per_s: st
+            .bytes_per_contact_step()
+            .map(crate::gpu::stepper::h100_projection),
+        particles_cached: st
+            .bytes_per_contact_step_particles_cached()
+            .map(|b| (b, crate::gpu::stepper::h100_projection(b))),
         pass_times_s,
     })
 }

@@ -2623,16 +2623,23 @@ pub fn run(
 #[cfg(test)]
 mod tests {
 
-    #[test]
-    fn stress_at_interpolates_on_the_curve_and_not_beyond_it() {
-        let rows: Vec<Row> = [(0.0, 0.0), (1.0, 10.0), (2.0, 5.0)]
+    /// A sampled curve of (strain, gross stress) points, the net stress
+    /// 1.5× the gross.
+    fn rows(points: &[(f64, f64)]) -> Vec<Row> {
+        points
             .iter()
             .map(|&(strain, stress_gross_pa)| Row {
                 strain,
                 stress_gross_pa,
+                stress_net_pa: 1.5 * stress_gross_pa,
                 ..Row::default()
             })
-            .collect();
+            .collect()
+    }
+
+    #[test]
+    fn stress_at_interpolates_on_the_curve_and_not_beyond_it() {
+        let rows = rows(&[(0.0, 0.0), (1.0, 10.0), (2.0, 5.0)]);
         assert_eq!(stress_at(&rows, 0.0), Some(0.0));
         assert_eq!(stress_at(&rows, 0.5), Some(5.0));
         assert_eq!(stress_at(&rows, 1.5), Some(7.5));
@@ -2643,15 +2650,7 @@ mod tests {
 
     #[test]
     fn a_run_without_a_summary_has_the_sampled_curves_peak_and_nothing_else() {
-        let rows: Vec<Row> = [(0.001, 1.0e6), (0.002, 3.0e6), (0.003, 2.0e6)]
-            .iter()
-            .map(|&(strain, stress_gross_pa)| Row {
-                strain,
-                stress_gross_pa,
-                stress_net_pa: 1.5 * stress_gross_pa,
-                ..Row::default()
-            })
-            .collect();
+        let rows = rows(&[(0.001, 1.0e6), (0.002, 3.0e6), (0.003, 2.0e6)]);
         assert_eq!(sampled_peak(Metric::PeakGross, &rows), Some(3.0));
         assert_eq!(sampled_peak(Metric::PeakNet, &rows), Some(4.5));
         let at = sampled_peak(Metric::StrainAtPeak, &rows).expect("strain");

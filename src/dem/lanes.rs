@@ -751,23 +751,36 @@ fn block<const SHEAR: bool, const ROT: bool, const K: usize>(
             }
             let f_n_max = lanes!(|l| strength.tensile * area[l]);
             let k_n = lanes!(|l| gk.maxwell_stiffness(scale[l]));
-            let d_n = branch_damage(&f_n_max, &k_n, energy.mode_i, &area, &st.max_opening);
-            let mut d = lanes!(|l| if st.max_opening[l] * k_n[l] >= f_n_max[l] {
-                d_n[l]
+            // A branch's damage is computed only where some lane is past
+            // its onset: before the peak almost no block is, and the eight
+            // divisions of `branch_damage` are the costliest arithmetic of
+            // the block. A lane below the onset takes 0 either way, so the
+            // bits are the scalar step's.
+            let onset_n = lanes!(|l| if st.max_opening[l] * k_n[l] >= f_n_max[l] {
+                1.0
             } else {
                 0.0
             });
+            let mut d = [0.0; LANES];
+            if onset_n.iter().any(|&o| o != 0.0) {
+                let d_n = branch_damage(&f_n_max, &k_n, energy.mode_i, &area, &st.max_opening);
+                d = lanes!(|l| if onset_n[l] != 0.0 { d_n[l] } else { 0.0 });
+            }
             if SHEAR {
                 let c_max = lanes!(|l| strength.cohesion * area[l]);
                 let k_s = lanes!(|l| gk.maxwell_stiffness(s_s[l]));
-                let d_s = branch_damage(&c_max, &k_s, energy.mode_ii, &area, &st.max_shear);
-                // `d + 0.0` is `d` (d ≥ +0): the scalar step's skipped `+=`.
-                d = lanes!(|l| d[l]
-                    + if c_max[l] > 0.0 && st.max_shear[l] * k_s[l] >= c_max[l] {
-                        d_s[l]
+                let onset_s = lanes!(
+                    |l| if c_max[l] > 0.0 && st.max_shear[l] * k_s[l] >= c_max[l] {
+                        1.0
                     } else {
                         0.0
-                    });
+                    }
+                );
+                if onset_s.iter().any(|&o| o != 0.0) {
+                    let d_s = branch_damage(&c_max, &k_s, energy.mode_ii, &area, &st.max_shear);
+                    // `d + 0.0` is `d` (d ≥ +0): the scalar step's skipped `+=`.
+                    d = lanes!(|l| d[l] + if onset_s[l] != 0.0 { d_s[l] } else { 0.0 });
+                }
             }
             st.damage = lanes!(|l| st.damage[l].max(d[l].min(1.0)));
             for l in 0..LANES {

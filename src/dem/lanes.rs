@@ -359,7 +359,7 @@ pub(super) fn chunk<const SHEAR: bool, const ROT: bool>(
         #[cfg(target_arch = "x86_64")]
         // SAFETY: as above.
         SimdLevel::Avx2 => unsafe { chunk_avx2::<SHEAR, ROT>(p, words, out, base) },
-        _ => chunk_generic::<SHEAR, ROT>(p, words, out, base),
+        _ => chunk_generic::<SHEAR, ROT, false>(p, words, out, base),
     }
 }
 
@@ -371,7 +371,7 @@ unsafe fn chunk_avx512<const SHEAR: bool, const ROT: bool>(
     out: &mut [ContactOut],
     base: usize,
 ) {
-    chunk_generic::<SHEAR, ROT>(p, words, out, base)
+    chunk_generic::<SHEAR, ROT, true>(p, words, out, base)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -382,11 +382,13 @@ unsafe fn chunk_avx2<const SHEAR: bool, const ROT: bool>(
     out: &mut [ContactOut],
     base: usize,
 ) {
-    chunk_generic::<SHEAR, ROT>(p, words, out, base)
+    chunk_generic::<SHEAR, ROT, true>(p, words, out, base)
 }
 
+/// `WIDE`: the caller has AVX2 enabled, so the block's two transpositions
+/// may use the AVX2 shuffles of [`x86`].
 #[inline(always)]
-fn chunk_generic<const SHEAR: bool, const ROT: bool>(
+fn chunk_generic<const SHEAR: bool, const ROT: bool, const WIDE: bool>(
     p: &Pass,
     words: &mut [f64],
     out: &mut [ContactOut],
@@ -409,11 +411,11 @@ fn chunk_generic<const SHEAR: bool, const ROT: bool>(
             continue;
         }
         match law.gk.n_kelvin {
-            0 => block::<SHEAR, ROT, 0>(p, f, law, blk, out, c0),
-            1 => block::<SHEAR, ROT, 1>(p, f, law, blk, out, c0),
-            2 => block::<SHEAR, ROT, 2>(p, f, law, blk, out, c0),
-            3 => block::<SHEAR, ROT, 3>(p, f, law, blk, out, c0),
-            _ => block::<SHEAR, ROT, 4>(p, f, law, blk, out, c0),
+            0 => block::<SHEAR, ROT, WIDE, 0>(p, f, law, blk, out, c0),
+            1 => block::<SHEAR, ROT, WIDE, 1>(p, f, law, blk, out, c0),
+            2 => block::<SHEAR, ROT, WIDE, 2>(p, f, law, blk, out, c0),
+            3 => block::<SHEAR, ROT, WIDE, 3>(p, f, law, blk, out, c0),
+            _ => block::<SHEAR, ROT, WIDE, 4>(p, f, law, blk, out, c0),
         }
     }
 }
@@ -599,12 +601,49 @@ macro_rules! comps {
     }};
 }
 
+/// Whether the block may use [`x86`]'s AVX2 transpositions.
+#[inline(always)]
+const fn wide<const WIDE: bool>() -> bool {
+    cfg!(target_arch = "x86_64") && WIDE
+}
+
+/// The particles of a block's eight contacts as lanes, element by element
+/// (the baseline build; [`x86::gather`] with AVX2): `x_j − x_i`,
+/// `v_j − v_i` and, with rotation, both angular velocities.
+#[inline(always)]
+fn gather_generic<const ROT: bool>(
+    p: &Pass,
+    c0: usize,
+    d: &mut [V; 3],
+    vrel: &mut [V; 3],
+    wi: &mut [V; 3],
+    wj: &mut [V; 3],
+) {
+    for l in 0..LANES {
+        let [i, j] = p.m.pair[c0 + l];
+        let (i, j) = (i as usize, j as usize);
+        let (xi, xj) = (p.x[i], p.x[j]);
+        let (vi, vj) = (p.v[i], p.v[j]);
+        for q in 0..3 {
+            d[q][l] = xj[q] - xi[q];
+            vrel[q][l] = vj[q] - vi[q];
+        }
+        if ROT {
+            let (a, b) = (p.w[i], p.w[j]);
+            for q in 0..3 {
+                wi[q][l] = a[q];
+                wj[q][l] = b[q];
+            }
+        }
+    }
+}
+
 /// One full block of eight contacts of one law with `K` Kelvin units: the
 /// scalar reference's arithmetic on every lane, then the lanes that met a
 /// rare event recomputed by the scalar reference from their unchanged state.
 #[inline(always)]
 #[allow(clippy::needless_range_loop, clippy::too_many_arguments)]
-fn block<const SHEAR: bool, const ROT: bool, const K: usize>(
+fn block<const SHEAR: bool, const ROT: bool, const WIDE: bool, const K: usize>(
     p: &Pass,
     f: Fields,
     law: &ContactLaw,
@@ -621,23 +660,14 @@ fn block<const SHEAR: bool, const ROT: bool, const K: usize>(
     let mut wj = [[0.0; LANES]; 3];
     let mut ri = [0.0; LANES];
     let mut rj = [0.0; LANES];
-    for l in 0..LANES {
-        let c = c0 + l;
-        let [i, j] = m.pair[c];
-        let (i, j) = (i as usize, j as usize);
-        let (xi, xj) = (p.x[i], p.x[j]);
-        let (vi, vj) = (p.v[i], p.v[j]);
-        for q in 0..3 {
-            d[q][l] = xj[q] - xi[q];
-            vrel[q][l] = vj[q] - vi[q];
-        }
-        if ROT {
-            let (a, b) = (p.w[i], p.w[j]);
-            for q in 0..3 {
-                wi[q][l] = a[q];
-                wj[q][l] = b[q];
-            }
-        }
+    if wide::<WIDE>() {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: WIDE is set only by the callers compiled with AVX2.
+        unsafe {
+            x86::gather::<ROT>(p, c0, &mut d, &mut vrel, &mut wi, &mut wj)
+        };
+    } else {
+        gather_generic::<ROT>(p, c0, &mut d, &mut vrel, &mut wi, &mut wj);
     }
     // The fixed per-contact words as lanes (one vector load each).
     let g = &p.geometry[c0 / LANES * GEOMETRY_WORDS..][..GEOMETRY_WORDS];
@@ -769,13 +799,13 @@ fn block<const SHEAR: bool, const ROT: bool, const K: usize>(
             if SHEAR {
                 let c_max = lanes!(|l| strength.cohesion * area[l]);
                 let k_s = lanes!(|l| gk.maxwell_stiffness(s_s[l]));
-                let onset_s = lanes!(
-                    |l| if c_max[l] > 0.0 && st.max_shear[l] * k_s[l] >= c_max[l] {
-                        1.0
-                    } else {
-                        0.0
-                    }
-                );
+                let onset_s = lanes!(|l| if (c_max[l] > 0.0)
+                    & (st.max_shear[l] * k_s[l] >= c_max[l])
+                {
+                    1.0
+                } else {
+                    0.0
+                });
                 if onset_s.iter().any(|&o| o != 0.0) {
                     let d_s = branch_damage(&c_max, &k_s, energy.mode_ii, &area, &st.max_shear);
                     // `d + 0.0` is `d` (d ≥ +0): the scalar step's skipped `+=`.
@@ -855,13 +885,21 @@ fn block<const SHEAR: bool, const ROT: bool, const K: usize>(
     } else {
         [[0.0; LANES]; 3]
     };
-    for l in 0..LANES {
-        out[l] = ContactOut {
-            force: [force[0][l], force[1][l], force[2][l]],
-            arm_i: a_i[l],
-            n_cross_f: [nxf[0][l], nxf[1][l], nxf[2][l]],
-            arm_j: a_j[l],
+    if wide::<WIDE>() {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as for the gather; `out` holds the block's eight contacts.
+        unsafe {
+            x86::scatter_out(&force, &a_i, &nxf, &a_j, out)
         };
+    } else {
+        for l in 0..LANES {
+            out[l] = ContactOut {
+                force: [force[0][l], force[1][l], force[2][l]],
+                arm_i: a_i[l],
+                n_cross_f: [nxf[0][l], nxf[1][l], nxf[2][l]],
+                arm_j: a_j[l],
+            };
+        }
     }
     if bad.iter().any(|&b| b) {
         redo_bad_lanes::<SHEAR, ROT, K>(p, f, blk, out, c0, &bad, &mut st);
@@ -958,6 +996,138 @@ fn rotate_vector(a: &mut [V; 3], n: &[V; 3], bad: &mut [bool; LANES]) {
         } else {
             (a[q][l] - d[l] * n[q][l]) * s[l]
         });
+    }
+}
+
+/// The block's two transpositions with AVX2 shuffles: the particles' rows
+/// into lanes (loads and subtractions as the generic loop's, so the same
+/// bits) and the lanes back into one [`ContactOut`] row per contact. The
+/// generic loops move element by element (`benches/instructions.sh`: about
+/// 40 instructions a contact for the gather alone).
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    use super::{ContactOut, Pass, LANES, V};
+    use std::arch::x86_64::*;
+
+    /// A particle's three components as four lanes, the fourth zero: a
+    /// 16-byte and an 8-byte load, never touching the next particle's words
+    /// (or past the end of the slice for the last one). (A masked load,
+    /// `vmaskmovpd`, ran the pass 2× slower on the AMD EPYC this was
+    /// measured on.)
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn row(p: &[f64; 3]) -> __m256d {
+        let xy = _mm_loadu_pd(p.as_ptr());
+        let z = _mm_load_sd(p.as_ptr().add(2));
+        _mm256_set_m128d(z, xy)
+    }
+
+    /// Rows `(x, y, z, _)` of four lanes to the columns x, y and z.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn columns(r: [__m256d; 4]) -> [__m256d; 3] {
+        let t0 = _mm256_unpacklo_pd(r[0], r[1]); // x0 x1 z0 z1
+        let t1 = _mm256_unpackhi_pd(r[0], r[1]); // y0 y1 _ _
+        let t2 = _mm256_unpacklo_pd(r[2], r[3]); // x2 x3 z2 z3
+        let t3 = _mm256_unpackhi_pd(r[2], r[3]); // y2 y3 _ _
+        [
+            _mm256_permute2f128_pd(t0, t2, 0x20),
+            _mm256_permute2f128_pd(t1, t3, 0x20),
+            _mm256_permute2f128_pd(t0, t2, 0x31),
+        ]
+    }
+
+    /// Columns of four lanes `(a, b, c, e)` to one row per lane.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn rows(c: [__m256d; 4]) -> [__m256d; 4] {
+        let t0 = _mm256_unpacklo_pd(c[0], c[1]); // a0 b0 a2 b2
+        let t1 = _mm256_unpackhi_pd(c[0], c[1]); // a1 b1 a3 b3
+        let t2 = _mm256_unpacklo_pd(c[2], c[3]); // c0 e0 c2 e2
+        let t3 = _mm256_unpackhi_pd(c[2], c[3]); // c1 e1 c3 e3
+        [
+            _mm256_permute2f128_pd(t0, t2, 0x20),
+            _mm256_permute2f128_pd(t1, t3, 0x20),
+            _mm256_permute2f128_pd(t0, t2, 0x31),
+            _mm256_permute2f128_pd(t1, t3, 0x31),
+        ]
+    }
+
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    unsafe fn put(dst: &mut [V; 3], half: usize, cols: [__m256d; 3]) {
+        for (q, c) in cols.into_iter().enumerate() {
+            _mm256_storeu_pd(dst[q][4 * half..].as_mut_ptr(), c);
+        }
+    }
+
+    /// The generic gather of `block`: `x_j − x_i`, `v_j − v_i` and both
+    /// angular velocities of the eight contacts from `c0`, as lanes.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn gather<const ROT: bool>(
+        p: &Pass,
+        c0: usize,
+        d: &mut [V; 3],
+        vrel: &mut [V; 3],
+        wi: &mut [V; 3],
+        wj: &mut [V; 3],
+    ) {
+        let zero = _mm256_setzero_pd();
+        for half in 0..LANES / 4 {
+            let (mut rd, mut rv, mut rwi, mut rwj) = ([zero; 4], [zero; 4], [zero; 4], [zero; 4]);
+            for k in 0..4 {
+                let [i, j] = p.m.pair[c0 + 4 * half + k];
+                let (i, j) = (i as usize, j as usize);
+                rd[k] = _mm256_sub_pd(row(&p.x[j]), row(&p.x[i]));
+                rv[k] = _mm256_sub_pd(row(&p.v[j]), row(&p.v[i]));
+                if ROT {
+                    rwi[k] = row(&p.w[i]);
+                    rwj[k] = row(&p.w[j]);
+                }
+            }
+            put(d, half, columns(rd));
+            put(vrel, half, columns(rv));
+            if ROT {
+                put(wi, half, columns(rwi));
+                put(wj, half, columns(rwj));
+            }
+        }
+    }
+
+    /// The generic output loop of `block`: one [`ContactOut`] per lane.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn scatter_out(
+        force: &[V; 3],
+        a_i: &V,
+        nxf: &[V; 3],
+        a_j: &V,
+        out: &mut [ContactOut],
+    ) {
+        assert!(out.len() >= LANES);
+        let at = |v: &V, half: usize| _mm256_loadu_pd(v[4 * half..].as_ptr());
+        for half in 0..LANES / 4 {
+            let first = rows([
+                at(&force[0], half),
+                at(&force[1], half),
+                at(&force[2], half),
+                at(a_i, half),
+            ]);
+            let second = rows([
+                at(&nxf[0], half),
+                at(&nxf[1], half),
+                at(&nxf[2], half),
+                at(a_j, half),
+            ]);
+            for k in 0..4 {
+                // ContactOut is `repr(C, align(64))`: force, arm_i, n × F,
+                // arm_j, eight f64 in one aligned line.
+                let o = (&mut out[4 * half + k] as *mut ContactOut).cast::<f64>();
+                _mm256_store_pd(o, first[k]);
+                _mm256_store_pd(o.add(4), second[k]);
+            }
+        }
     }
 }
 

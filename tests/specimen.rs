@@ -241,6 +241,32 @@ fn the_contact_area_reading_is_a_scene_key() {
     let r = sphere_sum / face_sum;
     eprintln!("sphere cross-section / face area: {r:.2}");
     assert!(r > 2.0 && r < 3.5, "the ~2.7× of the issue: {r}");
+
+    // `specimen.contact_length`: r_i + r_j by default (eq. 20), or the
+    // centres' reference distance; the area stays the face's.
+    let (centre, _) = model(&["specimen.contact_length=\"centre_distance\""]);
+    let mut gapped = 0;
+    for c in 0..face.contacts() {
+        let [i, j] = face.pair[c];
+        let (a, b) = (face.reference[i as usize], face.reference[j as usize]);
+        let d = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2) + (b[2] - a[2]).powi(2)).sqrt();
+        let l = face.radius[i as usize] + face.radius[j as usize];
+        assert_eq!(centre.geom[c].area, face.geom[c].area);
+        let ratio = centre.geom[c].scale / face.geom[c].scale;
+        assert!(
+            (ratio - l / d).abs() < 1e-12,
+            "contact {c}: {ratio} against L/d {}",
+            l / d
+        );
+        gapped += usize::from(d > 1.05 * l);
+    }
+    assert!(
+        gapped > 0,
+        "no Laguerre neighbour 5 % apart: the check cannot fail"
+    );
+    let err = gkdem::scene::load(&path, &["specimen.contact_length=\"radius\"".to_string()])
+        .expect_err("an unknown contact length");
+    assert!(format!("{err}").contains("contact_length"), "{err}");
 }
 
 /// A mixture-only setting does not rename a mastic specimen: its key (the

@@ -242,7 +242,7 @@ fn build_in_order(scene: &Scene, specimen: &Specimen) -> Result<Model> {
         kind,
         notch_zone,
         point,
-    } = contact_arrays(specimen, &models, scene.contact_area);
+    } = contact_arrays(specimen, &models, scene.contact_area, scene.contact_length);
     let (csr_start, csr) = csr_lists(n, &pair);
     let (mass, inertia) = masses(specimen, &dynamics);
     let (k_bottom, k_top) = wall_springs(scene, specimen, &file)?;
@@ -350,6 +350,7 @@ fn contact_arrays(
     specimen: &Specimen,
     models: &[Option<&ContactModel>; 3],
     area_model: crate::scene::SpecimenArea,
+    length_model: crate::scene::SpecimenLength,
 ) -> ContactArrays {
     // Sort contacts by law so the branch on the law in the hot loop is
     // predictable; the order is fixed by the specimen, so runs are repeatable.
@@ -374,7 +375,17 @@ fn contact_arrays(
                 std::f64::consts::PI * r * r
             }
         };
-        geom.push(ContactGeometry::new(scale(model, area, ct.length), area));
+        let length = match length_model {
+            crate::scene::SpecimenLength::SumOfRadii => ct.length,
+            crate::scene::SpecimenLength::CentreDistance => {
+                let (a, b) = (
+                    specimen.centres[ct.i as usize],
+                    specimen.centres[ct.j as usize],
+                );
+                ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2) + (b[2] - a[2]).powi(2)).sqrt()
+            }
+        };
+        geom.push(ContactGeometry::new(scale(model, area, length), area));
         law_of.push(li);
         kind.push(ct.kind);
         notch_zone.push(ct.notch_zone);

@@ -11,7 +11,7 @@ mod validate;
 
 use std::path::{Path, PathBuf};
 
-pub use raw::{AreaModel, RawContactModel, RawScene, SpecimenArea};
+pub use raw::{AreaModel, RawContactModel, RawScene, SpecimenArea, SpecimenLength};
 pub use resolved::resolved_toml;
 pub use specimen_spec::{SpecimenSpec, DEFAULT_RELAX_SWEEPS};
 pub use validate::{

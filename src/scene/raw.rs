@@ -99,6 +99,30 @@ impl SpecimenArea {
     }
 }
 
+/// How a specimen contact's length L is taken (eq. 20: `κ = E·A_c/L·δ`).
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum SpecimenLength {
+    /// `r_i + r_j`, "the sum of the radii" of eq. 20 (default; SPEC §2).
+    #[default]
+    SumOfRadii,
+    /// The centres' distance in the reference configuration. Not the
+    /// paper's: a what-if for Laguerre neighbours that do not touch
+    /// (d > r_i + r_j), which with the sum of the radii are as stiff as a
+    /// touching contact of length r_i + r_j while they open over d.
+    CentreDistance,
+}
+
+impl SpecimenLength {
+    /// The scene-file name.
+    pub fn name(self) -> &'static str {
+        match self {
+            SpecimenLength::SumOfRadii => "sum_of_radii",
+            SpecimenLength::CentreDistance => "centre_distance",
+        }
+    }
+}
+
 fn default_area() -> AreaModel {
     AreaModel::SphereCrossSection
 }
@@ -123,6 +147,9 @@ pub struct RawSpecimen {
     pub kind: SpecimenKind,
     /// How contact areas are taken: `face` (default) or `sphere_cross_section`.
     pub contact_area: Option<SpecimenArea>,
+    /// The contact length L of eq. 20: `sum_of_radii` (default) or
+    /// `centre_distance`.
+    pub contact_length: Option<SpecimenLength>,
     /// Lattice spacing (= particle diameter) of a `lattice` specimen, m.
     pub lattice_spacing: Option<Quantity<Length>>,
     /// Glue the bottom and top layers to the walls (default true).

@@ -82,6 +82,7 @@ pub fn resolved_toml(scene: &Scene, sample_every: u64, snapshot_every: Option<u6
         fill(s, "mastic_diameter_max", sp.mastic_diameter[1]);
         fill(s, "mastic_diameter_mean", sp.mastic_diameter_mean);
         fill(s, "contact_area", scene.contact_area.name());
+        fill(s, "contact_length", scene.contact_length.name());
         fill(s, "notch_depth", sp.notch_depth);
         fill(s, "notch_height", sp.notch_height);
         fill(s, "relax_sweeps", sp.relax_sweeps as i64);

@@ -119,6 +119,8 @@ pub struct Scene {
     pub contacts: ContactTypes,
     /// Specimen scenes: how contact areas are taken.
     pub contact_area: super::raw::SpecimenArea,
+    /// Specimen scenes: how contact lengths are taken.
+    pub contact_length: super::raw::SpecimenLength,
 }
 
 /// The test set-ups.
@@ -290,6 +292,11 @@ pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Sce
         .as_ref()
         .and_then(|s| s.contact_area)
         .unwrap_or_default();
+    let contact_length = raw
+        .specimen
+        .as_ref()
+        .and_then(|s| s.contact_length)
+        .unwrap_or_default();
     let kind = test_setup(&cx, raw.two_particle, raw.specimen)?;
     let RunLength {
         dt,
@@ -334,6 +341,7 @@ pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Sce
         sample_every,
         contacts,
         contact_area,
+        contact_length,
     })
 }
 

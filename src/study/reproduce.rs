@@ -405,6 +405,25 @@ const CASE2: &[Compare] = &[
     cell(2, false, true, 1234.0),
 ];
 
+/// Case 2 to its peak: the peaks only (its damage is not the end's).
+const CASE2_PEAK: &[Compare] = &[
+    Compare {
+        metric: Metric::PeakGross,
+        paper: PaperValue::Number(2.30),
+        source: "§6.3.1: peak 2.30 MPa (Case 2, BRM-NT)",
+    },
+    Compare {
+        metric: Metric::PeakNet,
+        paper: PaperValue::Number(2.30),
+        source: "§6.3.1 (the paper does not say gross or net)",
+    },
+    Compare {
+        metric: Metric::StrainAtPeak,
+        paper: PaperValue::Figure("Fig. 20a"),
+        source: "§6.3.1, Fig. 20a",
+    },
+];
+
 const CASE3: &[Compare] = &[
     Compare {
         metric: Metric::PeakGross,
@@ -895,6 +914,21 @@ pub const CASES: &[Case] = &[
         ],
         paper_run_time: None,
         kind: Kind::Specimen(CASE1_PEAK),
+    },
+    Case {
+        id: "case2_centre_distance",
+        group: "length",
+        title: "mixture Case 2 with L = the centres' distance (not the paper's), to the peak (4Δt, mass × 16)",
+        figures: "beyond the paper: Table 10's broken contacts away from the crack",
+        file: "paper/mixture/case2_gk_brittle_brmnt.toml",
+        set: &[
+            "specimen.contact_length=\"centre_distance\"",
+            "time.dt=\"7.92e-7 s\"",
+            "time.mass_scaling=16",
+            TO_THE_PEAK,
+        ],
+        paper_run_time: None,
+        kind: Kind::Specimen(CASE2_PEAK),
     },
     Case {
         id: "case2",

@@ -299,6 +299,26 @@ const MASTIC_BILINEAR: &[Compare] = &[
     },
 ];
 
+/// The reduced GK-Bilinear mastic's peak and the damage before it (a run
+/// that stops short of the end of the test).
+const MASTIC_BILINEAR_PEAK: &[Compare] = &[
+    Compare {
+        metric: Metric::PeakGross,
+        paper: PaperValue::Figure("Fig. 15b"),
+        source: "§6.1, Fig. 15b (the text gives no value)",
+    },
+    Compare {
+        metric: Metric::StrainAtPeak,
+        paper: PaperValue::Figure("Fig. 15b"),
+        source: "§6.1, Fig. 15b",
+    },
+    Compare {
+        metric: Metric::Over075AtPeakPct,
+        paper: PaperValue::Number(6.0),
+        source: "§6.1: \"nearly 6.0 % of contacts\" with D > 0.75 before the peak",
+    },
+];
+
 const FULL_BRITTLE: &[Compare] = &[
     Compare {
         metric: Metric::PeakGross,
@@ -829,6 +849,20 @@ pub const CASES: &[Case] = &[
         set: &["time.dt=\"1.508e-6 s\"", "time.mass_scaling=16"],
         paper_run_time: Some("≈ 8 days"),
         kind: Kind::Specimen(MASTIC_BILINEAR),
+    },
+    Case {
+        id: "reduced_gk_bilinear_8dt",
+        group: "mastic",
+        title: "reduced mastic, GK-Bilinear, at 8Δt with 64× mass, to ε = 1.2 % (what 8Δt costs against 4Δt)",
+        figures: "Fig. 15b; the setting of the long softening runs",
+        file: "paper/mastic/reduced_gk_bilinear.toml",
+        set: &[
+            "time.dt=\"3.016e-6 s\"",
+            "time.mass_scaling=64",
+            "time.end_strain=0.012",
+        ],
+        paper_run_time: None,
+        kind: Kind::Specimen(MASTIC_BILINEAR_PEAK),
     },
     scatter(
         "scatter_bilinear_seed1",
@@ -2158,6 +2192,7 @@ pub fn write_report(root: &Path, report: &Path) -> Result<()> {
 const FAST_PAIRS: &[(&str, &str)] = &[
     ("scatter_brittle_seed1", "reduced_gk_brittle"),
     ("reduced_gk_bilinear_fast", "reduced_gk_bilinear"),
+    ("reduced_gk_bilinear_8dt", "reduced_gk_bilinear_fast"),
     ("case1_fast", "case1"),
     ("case4_fast", "case4"),
 ];
@@ -2231,10 +2266,11 @@ fn fast_section(md: &mut String, root: &Path) {
         md,
         "\n## What the faster settings cost\n\n\
          Cases run at 4Δt with 16× mass (the same Δt/Δt_c) next to the same case at the paper's \
-         Δt, compared on their sampled curves over the strain both have reached: the largest stress difference (of the \
-         paper-settings run's highest stress there) and the highest stress of each in that range \
-         (the peaks once both have passed theirs).\n\n\
-         | faster | paper settings | strains compared | max \\|Δσ\\| / σ_max to the peak | over the range | highest stress, faster / paper settings |\n\
+         Δt, and at 8Δt with 64× mass next to 4Δt, compared on their sampled curves over the strain \
+         both have reached: the largest stress difference (of the reference run's highest stress \
+         there) and the highest stress of each in that range (the peaks once both have passed \
+         theirs).\n\n\
+         | faster | reference (slower setting) | strains compared | max \\|Δσ\\| / σ_max to the peak | over the range | highest stress, faster / reference |\n\
          |---|---|---|---:|---:|---|"
     );
     for l in lines {

@@ -3,9 +3,9 @@
 the crack band, their alignment with the loading axis, face area and gap.
 
     gkdem specimen SCENE --vtk --out SPEC_DIR [--set ...]   # faces and areas
-    scripts/broken_contacts_by_geometry.py RUN_FOLDER SPEC_DIR [BAND_MM]
+    scripts/broken_contacts_by_geometry.py RUN_FOLDER SPEC_DIR [BAND_MM [STEP]]
 
-RUN_FOLDER's last `vtk/contacts_<step>.vtu` gives each contact's damage and
+RUN_FOLDER's last `vtk/contacts_<step>.vtu` (or that of STEP) gives each contact's damage and
 type, `vtk/particles_000000000.vtu` the reference centres and radii;
 SPEC_DIR's `contacts.vtu` (the same scene's specimen) gives the Laguerre face
 areas. The particles are matched by position (the model orders them its own
@@ -32,6 +32,8 @@ def main():
     run, spec = Path(sys.argv[1]), Path(sys.argv[2])
     band = float(sys.argv[3]) * 1e-3 if len(sys.argv) > 3 else 8e-3
     snap = sorted((run / "vtk").glob("contacts_*.vtu"))[-1]
+    if len(sys.argv) > 4:
+        snap = run / "vtk" / f"contacts_{int(sys.argv[4]):09d}.vtu"
     ref = arrays(run / "vtk" / "particles_000000000.vtu")
     centres, radius = ref["Points"].reshape(-1, 3), ref["radius"]
     sp = arrays(spec / "particles.vtu")

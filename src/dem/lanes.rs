@@ -1022,35 +1022,30 @@ mod x86 {
         _mm256_set_m128d(z, xy)
     }
 
-    /// Rows `(x, y, z, _)` of four lanes to the columns x, y and z.
+    /// The 4×4 transpose: four rows of four lanes to four columns (rows
+    /// `(x, y, z, _)` of four particles to their x, y, z and unused
+    /// columns; four columns of four contacts to one row per contact).
     #[inline]
     #[target_feature(enable = "avx2")]
-    fn columns(r: [__m256d; 4]) -> [__m256d; 3] {
-        let t0 = _mm256_unpacklo_pd(r[0], r[1]); // x0 x1 z0 z1
-        let t1 = _mm256_unpackhi_pd(r[0], r[1]); // y0 y1 _ _
-        let t2 = _mm256_unpacklo_pd(r[2], r[3]); // x2 x3 z2 z3
-        let t3 = _mm256_unpackhi_pd(r[2], r[3]); // y2 y3 _ _
-        [
-            _mm256_permute2f128_pd(t0, t2, 0x20),
-            _mm256_permute2f128_pd(t1, t3, 0x20),
-            _mm256_permute2f128_pd(t0, t2, 0x31),
-        ]
-    }
-
-    /// Columns of four lanes `(a, b, c, e)` to one row per lane.
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    fn rows(c: [__m256d; 4]) -> [__m256d; 4] {
-        let t0 = _mm256_unpacklo_pd(c[0], c[1]); // a0 b0 a2 b2
-        let t1 = _mm256_unpackhi_pd(c[0], c[1]); // a1 b1 a3 b3
-        let t2 = _mm256_unpacklo_pd(c[2], c[3]); // c0 e0 c2 e2
-        let t3 = _mm256_unpackhi_pd(c[2], c[3]); // c1 e1 c3 e3
+    fn transpose(r: [__m256d; 4]) -> [__m256d; 4] {
+        let t0 = _mm256_unpacklo_pd(r[0], r[1]); // a0 b0 a2 b2
+        let t1 = _mm256_unpackhi_pd(r[0], r[1]); // a1 b1 a3 b3
+        let t2 = _mm256_unpacklo_pd(r[2], r[3]); // c0 e0 c2 e2
+        let t3 = _mm256_unpackhi_pd(r[2], r[3]); // c1 e1 c3 e3
         [
             _mm256_permute2f128_pd(t0, t2, 0x20),
             _mm256_permute2f128_pd(t1, t3, 0x20),
             _mm256_permute2f128_pd(t0, t2, 0x31),
             _mm256_permute2f128_pd(t1, t3, 0x31),
         ]
+    }
+
+    /// The x, y and z columns of four particle rows.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn columns(r: [__m256d; 4]) -> [__m256d; 3] {
+        let [x, y, z, _] = transpose(r);
+        [x, y, z]
     }
 
     #[inline]
@@ -1108,13 +1103,13 @@ mod x86 {
         assert!(out.len() >= LANES);
         let at = |v: &V, half: usize| _mm256_loadu_pd(v[4 * half..].as_ptr());
         for half in 0..LANES / 4 {
-            let first = rows([
+            let first = transpose([
                 at(&force[0], half),
                 at(&force[1], half),
                 at(&force[2], half),
                 at(a_i, half),
             ]);
-            let second = rows([
+            let second = transpose([
                 at(&nxf[0], half),
                 at(&nxf[1], half),
                 at(&nxf[2], half),

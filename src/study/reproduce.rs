@@ -300,24 +300,9 @@ const MASTIC_BILINEAR: &[Compare] = &[
 ];
 
 /// The reduced GK-Bilinear mastic's peak and the damage before it (a run
-/// that stops short of the end of the test).
-const MASTIC_BILINEAR_PEAK: &[Compare] = &[
-    Compare {
-        metric: Metric::PeakGross,
-        paper: PaperValue::Figure("Fig. 15b"),
-        source: "§6.1, Fig. 15b (the text gives no value)",
-    },
-    Compare {
-        metric: Metric::StrainAtPeak,
-        paper: PaperValue::Figure("Fig. 15b"),
-        source: "§6.1, Fig. 15b",
-    },
-    Compare {
-        metric: Metric::Over075AtPeakPct,
-        paper: PaperValue::Number(6.0),
-        source: "§6.1: \"nearly 6.0 % of contacts\" with D > 0.75 before the peak",
-    },
-];
+/// that stops short of the end of the test): the first three of
+/// [`MASTIC_BILINEAR`].
+const MASTIC_BILINEAR_PEAK: &[Compare] = MASTIC_BILINEAR.split_at(3).0;
 
 const FULL_BRITTLE: &[Compare] = &[
     Compare {
@@ -2496,11 +2481,24 @@ fn scatter_section(md: &mut String, root: &Path) {
         };
         let cell = |v: Vec<f64>| {
             let (m, sd) = mean_sd(&v);
-            format!("{m:.3} ± {sd:.3}")
+            if v.len() > 1 {
+                format!("{m:.3} ± {sd:.3}")
+            } else {
+                format!("{m:.3} (one seed)")
+            }
         };
+        // Only a finished paper-settings run has its peak in its summary: a
+        // run in progress has the highest stress so far, which before the
+        // peak is not one.
+        let reference_done = CASES.iter().find(|c| c.id == *reference).is_some_and(|c| {
+            matches!(
+                published_state(c, &root.join(reference)),
+                CaseState::Finished { .. }
+            )
+        });
         let check = match (
             summary_of(&root.join(format!("{group}_seed1"))),
-            summary_of(&root.join(reference)),
+            summary_of(&root.join(reference)).filter(|_| reference_done),
         ) {
             (Some(fast), Some(paper)) => {
                 let rel = |k: &str| {
@@ -2516,7 +2514,7 @@ fn scatter_section(md: &mut String, root: &Path) {
                     rel("strain_at_peak")
                 )
             }
-            _ => format!("not yet ({reference} at the paper's settings not published)"),
+            _ => format!("not yet ({reference} at the paper's settings not finished)"),
         };
         lines.push(format!(
             "| {group} | {} | {} | {} | {} | {check} |",

@@ -400,6 +400,11 @@ const CASE2: &[Compare] = &[
         source: "§6.3.1 (the paper does not say gross or net)",
     },
     Compare {
+        metric: Metric::StrainAtPeak,
+        paper: PaperValue::Figure("Fig. 20a"),
+        source: "§6.3.1, Fig. 20a",
+    },
+    Compare {
         metric: Metric::NotchZoneDamageAtEndPct,
         paper: PaperValue::Number(20.2),
         source: "§6.3.2: notch-zone damage 20.2 % at the end",
@@ -410,24 +415,9 @@ const CASE2: &[Compare] = &[
     cell(2, false, true, 1234.0),
 ];
 
-/// Case 2 to its peak: the peaks only (its damage is not the end's).
-const CASE2_PEAK: &[Compare] = &[
-    Compare {
-        metric: Metric::PeakGross,
-        paper: PaperValue::Number(2.30),
-        source: "§6.3.1: peak 2.30 MPa (Case 2, BRM-NT)",
-    },
-    Compare {
-        metric: Metric::PeakNet,
-        paper: PaperValue::Number(2.30),
-        source: "§6.3.1 (the paper does not say gross or net)",
-    },
-    Compare {
-        metric: Metric::StrainAtPeak,
-        paper: PaperValue::Figure("Fig. 20a"),
-        source: "§6.3.1, Fig. 20a",
-    },
-];
+/// Case 2 to its peak: the peaks only (its damage is not the end's), the
+/// first three of [`CASE2`].
+const CASE2_PEAK: &[Compare] = CASE2.split_at(3).0;
 
 const CASE3: &[Compare] = &[
     Compare {

@@ -2706,6 +2706,48 @@ mod tests {
         assert_eq!(stress_at(&rows, -1.0), None);
     }
 
+    /// Seed 1 of a scatter group is compared with the paper-settings run
+    /// only once that run has finished: while it is under way its summary
+    /// holds the highest stress so far, which is not a peak.
+    #[test]
+    fn the_scatter_check_waits_for_a_finished_reference() {
+        let root = std::env::temp_dir().join(format!("gkdem-scatter-{}", std::process::id()));
+        let write = |case: &str, reason: &str, peak: f64, at: f64| {
+            let dir = root.join(case);
+            std::fs::create_dir_all(&dir).expect("dir");
+            let summary = serde_json::json!({
+                "end_reason": reason,
+                "final_strain": 0.01,
+                "peak_stress_pa": peak,
+                "peak_stress_net_pa": 1.47 * peak,
+                "strain_at_peak": at,
+            });
+            std::fs::write(dir.join("summary.json"), summary.to_string()).expect("summary");
+        };
+        let seed = "stress fell below 0.99 of the peak (2.2347 MPa) after the peak";
+        write("scatter_bilinear_seed1", seed, 2.2347e6, 0.00489);
+        write(
+            "reduced_gk_bilinear",
+            "interrupted by a signal at step 200000",
+            1.2361e6,
+            0.00075,
+        );
+        let mut md = String::new();
+        scatter_section(&mut md, &root);
+        assert!(md.contains("(one seed)"), "{md}");
+        assert!(md.contains("not yet (reduced_gk_bilinear"), "{md}");
+        write(
+            "reduced_gk_bilinear",
+            "reached time.end_strain = 0.024",
+            2.2e6,
+            0.0049,
+        );
+        let mut md = String::new();
+        scatter_section(&mut md, &root);
+        let _ = std::fs::remove_dir_all(&root);
+        assert!(md.contains("peak +1.58 %"), "{md}");
+    }
+
     #[test]
     fn a_run_without_a_summary_has_the_sampled_curves_peak_and_nothing_else() {
         let rows = rows(&[(0.001, 1.0e6), (0.002, 3.0e6), (0.003, 2.0e6)]);

@@ -23,7 +23,9 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from notch_zone_readings import arrays  # noqa: E402
+import tomllib  # noqa: E402
+
+from notch_zone_readings import arrays, mm  # noqa: E402
 
 
 def main():
@@ -63,7 +65,8 @@ def main():
     nz = np.abs(d[:, 2]) / dist
     gap = dist / (radius[pairs[:, 0]] + radius[pairs[:, 1]])
     z_mid = 0.5 * (xi[:, 2] + xj[:, 2])
-    plane = 0.5 * (centres[:, 2].min() + centres[:, 2].max())
+    # The notch plane: half the specimen's height, as gkdem's notch zone.
+    plane = 0.5 * mm(tomllib.loads((run / "scene.resolved.toml").read_text())["specimen"]["height"])
     away = np.abs(z_mid - plane) > band
     broken = damage >= 1.0
     print(f"{run}: snapshot {snap.name}; crack band ±{band * 1e3:g} mm about z = {plane * 1e3:.1f} mm")

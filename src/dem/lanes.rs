@@ -607,35 +607,59 @@ const fn wide<const WIDE: bool>() -> bool {
     cfg!(target_arch = "x86_64") && WIDE
 }
 
-/// The particles of a block's eight contacts as lanes, element by element
-/// (the baseline build; [`x86::gather`] with AVX2): `x_j − x_i`,
-/// `v_j − v_i` and, with rotation, both angular velocities.
-#[inline(always)]
-fn gather_generic<const ROT: bool>(
-    p: &Pass,
-    c0: usize,
-    d: &mut [V; 3],
-    vrel: &mut [V; 3],
-    wi: &mut [V; 3],
-    wj: &mut [V; 3],
-) {
-    for l in 0..LANES {
-        let [i, j] = p.m.pair[c0 + l];
-        let (i, j) = (i as usize, j as usize);
-        let (xi, xj) = (p.x[i], p.x[j]);
-        let (vi, vj) = (p.v[i], p.v[j]);
-        for q in 0..3 {
-            d[q][l] = xj[q] - xi[q];
-            vrel[q][l] = vj[q] - vi[q];
-        }
-        if ROT {
-            let (a, b) = (p.w[i], p.w[j]);
+/// The particles of a block's eight contacts as lanes: `x_j − x_i`,
+/// `v_j − v_i` and, with rotation, both angular velocities (zero without).
+#[derive(Clone, Copy)]
+struct Gathered {
+    d: [V; 3],
+    vrel: [V; 3],
+    wi: [V; 3],
+    wj: [V; 3],
+}
+
+impl Gathered {
+    /// The gather element by element (the baseline build; [`x86::gather`]
+    /// is the same with AVX2 shuffles).
+    #[inline(always)]
+    fn generic<const ROT: bool>(p: &Pass, c0: usize) -> Self {
+        let z = [[0.0; LANES]; 3];
+        let mut g = Gathered {
+            d: z,
+            vrel: z,
+            wi: z,
+            wj: z,
+        };
+        for l in 0..LANES {
+            let [i, j] = p.m.pair[c0 + l];
+            let (i, j) = (i as usize, j as usize);
+            let (xi, xj) = (p.x[i], p.x[j]);
+            let (vi, vj) = (p.v[i], p.v[j]);
             for q in 0..3 {
-                wi[q][l] = a[q];
-                wj[q][l] = b[q];
+                g.d[q][l] = xj[q] - xi[q];
+                g.vrel[q][l] = vj[q] - vi[q];
+            }
+            if ROT {
+                let (a, b) = (p.w[i], p.w[j]);
+                for q in 0..3 {
+                    g.wi[q][l] = a[q];
+                    g.wj[q][l] = b[q];
+                }
             }
         }
+        g
     }
+}
+
+/// [`Gathered`] by the AVX2 shuffles where the caller has AVX2 (`WIDE`),
+/// else element by element.
+#[inline(always)]
+fn gather<const ROT: bool, const WIDE: bool>(p: &Pass, c0: usize) -> Gathered {
+    #[cfg(target_arch = "x86_64")]
+    if WIDE {
+        // SAFETY: WIDE is set only by the callers compiled with AVX2.
+        return unsafe { x86::gather::<ROT>(p, c0) };
+    }
+    Gathered::generic::<ROT>(p, c0)
 }
 
 /// One full block of eight contacts of one law with `K` Kelvin units: the
@@ -654,21 +678,14 @@ fn block<const SHEAR: bool, const ROT: bool, const WIDE: bool, const K: usize>(
     let m = p.m;
     let dt = m.dt;
     // Gather the particles of each lane.
-    let mut d = [[0.0; LANES]; 3];
-    let mut vrel = [[0.0; LANES]; 3];
-    let mut wi = [[0.0; LANES]; 3];
-    let mut wj = [[0.0; LANES]; 3];
+    let Gathered {
+        d,
+        mut vrel,
+        wi,
+        wj,
+    } = gather::<ROT, WIDE>(p, c0);
     let mut ri = [0.0; LANES];
     let mut rj = [0.0; LANES];
-    if wide::<WIDE>() {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: WIDE is set only by the callers compiled with AVX2.
-        unsafe {
-            x86::gather::<ROT>(p, c0, &mut d, &mut vrel, &mut wi, &mut wj)
-        };
-    } else {
-        gather_generic::<ROT>(p, c0, &mut d, &mut vrel, &mut wi, &mut wj);
-    }
     // The fixed per-contact words as lanes (one vector load each).
     let g = &p.geometry[c0 / LANES * GEOMETRY_WORDS..][..GEOMETRY_WORDS];
     let lane = |k: usize| -> V { g[k * LANES..(k + 1) * LANES].try_into().expect("lanes") };
@@ -1006,7 +1023,12 @@ fn rotate_vector(a: &mut [V; 3], n: &[V; 3], bad: &mut [bool; LANES]) {
 /// 40 instructions a contact for the gather alone).
 #[cfg(target_arch = "x86_64")]
 mod x86 {
-    use super::{ContactOut, Pass, LANES, V};
+    use super::{ContactOut, Gathered, Pass, LANES, V};
+
+    // `scatter_out` stores each row as two aligned 32-byte halves.
+    const _: () = assert!(
+        std::mem::size_of::<ContactOut>() == 64 && std::mem::align_of::<ContactOut>() == 64
+    );
     use std::arch::x86_64::*;
 
     /// A particle's three components as four lanes, the fourth zero: a
@@ -1056,18 +1078,18 @@ mod x86 {
         }
     }
 
-    /// The generic gather of `block`: `x_j − x_i`, `v_j − v_i` and both
-    /// angular velocities of the eight contacts from `c0`, as lanes.
+    /// [`Gathered::generic`] with AVX2: four particle rows a half block,
+    /// one packed subtraction a row, transposed into the lanes.
     #[inline]
     #[target_feature(enable = "avx2")]
-    pub(super) unsafe fn gather<const ROT: bool>(
-        p: &Pass,
-        c0: usize,
-        d: &mut [V; 3],
-        vrel: &mut [V; 3],
-        wi: &mut [V; 3],
-        wj: &mut [V; 3],
-    ) {
+    pub(super) unsafe fn gather<const ROT: bool>(p: &Pass, c0: usize) -> Gathered {
+        let z = [[0.0; LANES]; 3];
+        let mut g = Gathered {
+            d: z,
+            vrel: z,
+            wi: z,
+            wj: z,
+        };
         let zero = _mm256_setzero_pd();
         for half in 0..LANES / 4 {
             let (mut rd, mut rv, mut rwi, mut rwj) = ([zero; 4], [zero; 4], [zero; 4], [zero; 4]);
@@ -1081,16 +1103,18 @@ mod x86 {
                     rwj[k] = row(&p.w[j]);
                 }
             }
-            put(d, half, columns(rd));
-            put(vrel, half, columns(rv));
+            put(&mut g.d, half, columns(rd));
+            put(&mut g.vrel, half, columns(rv));
             if ROT {
-                put(wi, half, columns(rwi));
-                put(wj, half, columns(rwj));
+                put(&mut g.wi, half, columns(rwi));
+                put(&mut g.wj, half, columns(rwj));
             }
         }
+        g
     }
 
-    /// The generic output loop of `block`: one [`ContactOut`] per lane.
+    /// `block`'s output loop with AVX2: the lanes transposed into one
+    /// [`ContactOut`] row per contact, two aligned 32-byte stores each.
     #[inline]
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn scatter_out(

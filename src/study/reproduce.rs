@@ -2711,7 +2711,8 @@ mod tests {
     /// holds the highest stress so far, which is not a peak.
     #[test]
     fn the_scatter_check_waits_for_a_finished_reference() {
-        let root = std::env::temp_dir().join(format!("gkdem-scatter-{}", std::process::id()));
+        let tmp = tempfile::tempdir().expect("temp dir");
+        let root = tmp.path();
         let write = |case: &str, reason: &str, peak: f64, at: f64| {
             let dir = root.join(case);
             std::fs::create_dir_all(&dir).expect("dir");
@@ -2733,7 +2734,7 @@ mod tests {
             0.00075,
         );
         let mut md = String::new();
-        scatter_section(&mut md, &root);
+        scatter_section(&mut md, root);
         assert!(md.contains("(one seed)"), "{md}");
         assert!(md.contains("not yet (reduced_gk_bilinear"), "{md}");
         write(
@@ -2743,9 +2744,31 @@ mod tests {
             0.0049,
         );
         let mut md = String::new();
-        scatter_section(&mut md, &root);
-        let _ = std::fs::remove_dir_all(&root);
+        scatter_section(&mut md, root);
         assert!(md.contains("peak +1.58 %"), "{md}");
+    }
+
+    /// The to-the-peak lists are prefixes of the full ones (`split_at`):
+    /// a reorder of the full list must not slip an end-of-test comparison
+    /// into a run that stops at its peak.
+    #[test]
+    fn the_to_the_peak_comparisons_are_peak_comparisons() {
+        for list in [MASTIC_BILINEAR_PEAK, CASE2_PEAK] {
+            assert_eq!(list.len(), 3);
+            for c in list {
+                assert!(
+                    matches!(
+                        c.metric,
+                        Metric::PeakGross
+                            | Metric::PeakNet
+                            | Metric::StrainAtPeak
+                            | Metric::Over075AtPeakPct
+                    ),
+                    "{}",
+                    c.source
+                );
+            }
+        }
     }
 
     #[test]

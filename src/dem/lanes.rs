@@ -618,17 +618,18 @@ struct Gathered {
 }
 
 impl Gathered {
+    const ZERO: Gathered = Gathered {
+        d: [[0.0; LANES]; 3],
+        vrel: [[0.0; LANES]; 3],
+        wi: [[0.0; LANES]; 3],
+        wj: [[0.0; LANES]; 3],
+    };
+
     /// The gather element by element (the baseline build; [`x86::gather`]
     /// is the same with AVX2 shuffles).
     #[inline(always)]
     fn generic<const ROT: bool>(p: &Pass, c0: usize) -> Self {
-        let z = [[0.0; LANES]; 3];
-        let mut g = Gathered {
-            d: z,
-            vrel: z,
-            wi: z,
-            wj: z,
-        };
+        let mut g = Gathered::ZERO;
         for l in 0..LANES {
             let [i, j] = p.m.pair[c0 + l];
             let (i, j) = (i as usize, j as usize);
@@ -1083,13 +1084,7 @@ mod x86 {
     #[inline]
     #[target_feature(enable = "avx2")]
     pub(super) unsafe fn gather<const ROT: bool>(p: &Pass, c0: usize) -> Gathered {
-        let z = [[0.0; LANES]; 3];
-        let mut g = Gathered {
-            d: z,
-            vrel: z,
-            wi: z,
-            wj: z,
-        };
+        let mut g = Gathered::ZERO;
         let zero = _mm256_setzero_pd();
         for half in 0..LANES / 4 {
             let (mut rd, mut rv, mut rwi, mut rwj) = ([zero; 4], [zero; 4], [zero; 4], [zero; 4]);

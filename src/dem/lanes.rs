@@ -504,33 +504,39 @@ struct LaneState<const K: usize> {
 
 impl<const K: usize> LaneState<K> {
     #[inline(always)]
-    fn load<const SHEAR: bool>(blk: &[f64], f: Fields) -> Self {
+    fn load<'s, const SHEAR: bool>(
+        slot: &'s mut std::mem::MaybeUninit<Self>,
+        blk: &[f64],
+        f: Fields,
+    ) -> &'s mut Self {
+        // Each field loaded into the caller's slot where it lives: a zeroed
+        // struct filled in afterwards cost a memcpy of the shear Kelvin
+        // vectors a block (~11 instructions a contact), a returned one a
+        // memcpy of all of it, and `array::from_fn` was not inlined.
         let z = [0.0; LANES];
-        let mut s = LaneState {
-            f_n: load(blk, Fields::F_N),
-            kn: [z; K],
-            fs: [z; 3],
-            ks: [[z; 3]; K],
-            opening: load(blk, f.opening()),
-            sd: [z; 3],
-            max_opening: load(blk, f.max_opening()),
-            max_shear: load(blk, f.max_shear()),
-            damage: load(blk, f.damage()),
-            broken: load(blk, f.broken()),
-        };
-        for i in 0..K {
-            s.kn[i] = load(blk, f.kn(i));
-        }
-        if SHEAR {
-            for q in 0..3 {
-                s.fs[q] = load(blk, f.fs(q));
-                s.sd[q] = load(blk, f.sd(q));
-                for i in 0..K {
-                    s.ks[i][q] = load(blk, f.ks(i, q));
+        let shear = |field: usize| if SHEAR { load(blk, field) } else { z };
+        let p = slot.as_mut_ptr();
+        // SAFETY: every field, and every element of the array fields, is
+        // written below before `assume_init`; all are plain f64 arrays.
+        unsafe {
+            std::ptr::addr_of_mut!((*p).f_n).write(load(blk, Fields::F_N));
+            for i in 0..K {
+                std::ptr::addr_of_mut!((*p).kn[i]).write(load(blk, f.kn(i)));
+                for q in 0..3 {
+                    std::ptr::addr_of_mut!((*p).ks[i][q]).write(shear(f.ks(i, q)));
                 }
             }
+            for q in 0..3 {
+                std::ptr::addr_of_mut!((*p).fs[q]).write(shear(f.fs(q)));
+                std::ptr::addr_of_mut!((*p).sd[q]).write(shear(f.sd(q)));
+            }
+            std::ptr::addr_of_mut!((*p).opening).write(load(blk, f.opening()));
+            std::ptr::addr_of_mut!((*p).max_opening).write(load(blk, f.max_opening()));
+            std::ptr::addr_of_mut!((*p).max_shear).write(load(blk, f.max_shear()));
+            std::ptr::addr_of_mut!((*p).damage).write(load(blk, f.damage()));
+            std::ptr::addr_of_mut!((*p).broken).write(load(blk, f.broken()));
+            slot.assume_init_mut()
         }
-        s
     }
 
     #[inline(always)]
@@ -720,13 +726,14 @@ fn block<const SHEAR: bool, const ROT: bool, const WIDE: bool, const K: usize>(
         }
     }
     // The state, the shear history rotated into the new plane.
-    let mut st = LaneState::<K>::load::<SHEAR>(blk, f);
+    let mut slot = std::mem::MaybeUninit::<LaneState<K>>::uninit();
+    let st = LaneState::<K>::load::<SHEAR>(&mut slot, blk, f);
     let mut bad = [false; LANES];
     for l in 0..LANES {
         bad[l] |= st.broken[l] != 0.0;
     }
     if SHEAR {
-        rotate_lanes::<K>(&mut st, &n, &mut bad);
+        rotate_lanes::<K>(st, &n, &mut bad);
     }
     st.opening = lanes!(|l| st.opening[l] + inc_n[l]);
     if SHEAR {
@@ -920,7 +927,7 @@ fn block<const SHEAR: bool, const ROT: bool, const WIDE: bool, const K: usize>(
         }
     }
     if bad.iter().any(|&b| b) {
-        redo_bad_lanes::<SHEAR, ROT, K>(p, f, blk, out, c0, &bad, &mut st);
+        redo_bad_lanes::<SHEAR, ROT, K>(p, f, blk, out, c0, &bad, st);
     }
     st.store::<SHEAR>(blk, f);
 }
@@ -1037,8 +1044,7 @@ mod x86 {
     /// (or past the end of the slice for the last one). (A masked load,
     /// `vmaskmovpd`, ran the pass 2× slower on the AMD EPYC this was
     /// measured on.)
-    #[inline]
-    #[target_feature(enable = "avx2")]
+    #[inline(always)]
     unsafe fn row(p: &[f64; 3]) -> __m256d {
         let xy = _mm_loadu_pd(p.as_ptr());
         let z = _mm_load_sd(p.as_ptr().add(2));
@@ -1048,9 +1054,8 @@ mod x86 {
     /// The 4×4 transpose: four rows of four lanes to four columns (rows
     /// `(x, y, z, _)` of four particles to their x, y, z and unused
     /// columns; four columns of four contacts to one row per contact).
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    fn transpose(r: [__m256d; 4]) -> [__m256d; 4] {
+    #[inline(always)]
+    unsafe fn transpose(r: [__m256d; 4]) -> [__m256d; 4] {
         let t0 = _mm256_unpacklo_pd(r[0], r[1]); // a0 b0 a2 b2
         let t1 = _mm256_unpackhi_pd(r[0], r[1]); // a1 b1 a3 b3
         let t2 = _mm256_unpacklo_pd(r[2], r[3]); // c0 e0 c2 e2
@@ -1064,27 +1069,28 @@ mod x86 {
     }
 
     /// The x, y and z columns of four particle rows.
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    fn columns(r: [__m256d; 4]) -> [__m256d; 3] {
+    #[inline(always)]
+    unsafe fn columns(r: [__m256d; 4]) -> [__m256d; 3] {
         let [x, y, z, _] = transpose(r);
         [x, y, z]
     }
 
-    #[inline]
-    #[target_feature(enable = "avx2")]
-    unsafe fn put(dst: &mut [V; 3], half: usize, cols: [__m256d; 3]) {
+    /// Columns `cols` as lanes `4·half..4·half + 4` of `dst`.
+    #[inline(always)]
+    unsafe fn put(dst: *mut [V; 3], half: usize, cols: [__m256d; 3]) {
         for (q, c) in cols.into_iter().enumerate() {
-            _mm256_storeu_pd(dst[q][4 * half..].as_mut_ptr(), c);
+            _mm256_storeu_pd(dst.cast::<f64>().add(q * LANES + 4 * half), c);
         }
     }
 
     /// [`Gathered::generic`] with AVX2: four particle rows a half block,
-    /// one packed subtraction a row, transposed into the lanes.
-    #[inline]
-    #[target_feature(enable = "avx2")]
+    /// one packed subtraction a row, transposed into the lanes, stored
+    /// straight into the result (zeroing it first cost a 768-byte memset,
+    /// ~7 instructions a contact).
+    #[inline(always)]
     pub(super) unsafe fn gather<const ROT: bool>(p: &Pass, c0: usize) -> Gathered {
-        let mut g = Gathered::ZERO;
+        let mut g = std::mem::MaybeUninit::<Gathered>::uninit();
+        let gp = g.as_mut_ptr();
         let zero = _mm256_setzero_pd();
         for half in 0..LANES / 4 {
             let (mut rd, mut rv, mut rwi, mut rwj) = ([zero; 4], [zero; 4], [zero; 4], [zero; 4]);
@@ -1098,20 +1104,24 @@ mod x86 {
                     rwj[k] = row(&p.w[j]);
                 }
             }
-            put(&mut g.d, half, columns(rd));
-            put(&mut g.vrel, half, columns(rv));
-            if ROT {
-                put(&mut g.wi, half, columns(rwi));
-                put(&mut g.wj, half, columns(rwj));
-            }
+            // Every lane of all four fields is written (zeros without
+            // rotation), so `g` is initialised below.
+            put(std::ptr::addr_of_mut!((*gp).d), half, columns(rd));
+            put(std::ptr::addr_of_mut!((*gp).vrel), half, columns(rv));
+            let (wi, wj) = if ROT {
+                (columns(rwi), columns(rwj))
+            } else {
+                ([zero; 3], [zero; 3])
+            };
+            put(std::ptr::addr_of_mut!((*gp).wi), half, wi);
+            put(std::ptr::addr_of_mut!((*gp).wj), half, wj);
         }
-        g
+        g.assume_init()
     }
 
     /// `block`'s output loop with AVX2: the lanes transposed into one
     /// [`ContactOut`] row per contact, two aligned 32-byte stores each.
-    #[inline]
-    #[target_feature(enable = "avx2")]
+    #[inline(always)]
     pub(super) unsafe fn scatter_out(
         force: &[V; 3],
         a_i: &V,

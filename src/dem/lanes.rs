@@ -474,15 +474,25 @@ fn scalar_lane<const SHEAR: bool, const ROT: bool>(
 }
 
 #[inline(always)]
-fn load(blk: &[f64], field: usize) -> V {
-    let mut v = [0.0; LANES];
-    v.copy_from_slice(&blk[field * LANES..field * LANES + LANES]);
-    v
+/// Field `field` of a block, unchecked.
+///
+/// # Safety
+/// `blk` holds at least `field + 1` fields ([`LaneState::load`] checks its
+/// block once: a checked slice a field cost ~30 instructions a contact in
+/// bounds tests and spilled offsets).
+unsafe fn load(blk: &[f64], field: usize) -> V {
+    debug_assert!((field + 1) * LANES <= blk.len());
+    blk.as_ptr().add(field * LANES).cast::<V>().read()
 }
 
 #[inline(always)]
-fn store(blk: &mut [f64], field: usize, v: &V) {
-    blk[field * LANES..field * LANES + LANES].copy_from_slice(v);
+/// Set field `field` of a block, unchecked.
+///
+/// # Safety
+/// As for [`load`].
+unsafe fn store(blk: &mut [f64], field: usize, v: &V) {
+    debug_assert!((field + 1) * LANES <= blk.len());
+    blk.as_mut_ptr().add(field * LANES).cast::<V>().write(*v);
 }
 
 /// The state of a block's eight contacts, field by field, sized to the
@@ -513,8 +523,20 @@ impl<const K: usize> LaneState<K> {
         // struct filled in afterwards cost a memcpy of the shear Kelvin
         // vectors a block (~11 instructions a contact), a returned one a
         // memcpy of all of it, and `array::from_fn` was not inlined.
+        // Every field named below is below `f.count()` when K ≤ f.k.
+        assert!(
+            K <= f.k && blk.len() >= f.count() * LANES,
+            "a block of {K} units"
+        );
         let z = [0.0; LANES];
-        let shear = |field: usize| if SHEAR { load(blk, field) } else { z };
+        // SAFETY: checked above.
+        let shear = |field: usize| {
+            if SHEAR {
+                unsafe { load(blk, field) }
+            } else {
+                z
+            }
+        };
         let p = slot.as_mut_ptr();
         // SAFETY: every field, and every element of the array fields, is
         // written below before `assume_init`; all are plain f64 arrays.
@@ -541,6 +563,19 @@ impl<const K: usize> LaneState<K> {
 
     #[inline(always)]
     fn store<const SHEAR: bool>(&self, blk: &mut [f64], f: Fields) {
+        // As in `load`: every field named below is then in the block.
+        assert!(
+            K <= f.k && blk.len() >= f.count() * LANES,
+            "a block of {K} units"
+        );
+        // SAFETY: checked above.
+        unsafe { self.store_unchecked::<SHEAR>(blk, f) }
+    }
+
+    /// # Safety
+    /// `K ≤ f.k` and `blk` holds `f.count()` fields.
+    #[inline(always)]
+    unsafe fn store_unchecked<const SHEAR: bool>(&self, blk: &mut [f64], f: Fields) {
         store(blk, Fields::F_N, &self.f_n);
         for i in 0..K {
             store(blk, f.kn(i), &self.kn[i]);

@@ -7,14 +7,17 @@
 //! units, 192 bytes a contact against the 224 of the fixed-size struct).
 //!
 //! **Arithmetic.** The block kernel is the scalar reference
-//! ([`super::cpu`]'s `scalar_contact`) written lane by lane on `[f64; 8]`
-//! arrays, operation for operation in the same order, which LLVM turns into
-//! packed AVX2 (two registers a field) or AVX-512 (one) instructions. Rust
-//! never contracts a multiply and an add into an FMA, and packed IEEE add,
-//! multiply, divide and square root round exactly as their scalar forms,
-//! so every lane's result is bit for bit the scalar reference's; a test
-//! (`tests/simd.rs`) pins that on every SIMD level this CPU has, through
-//! damage and breakage, and for any thread count.
+//! ([`super::cpu`]'s `scalar_contact`) written on eight-lane values
+//! ([`super::lane_math`]: two AVX registers on AVX2 machines, an array of
+//! eight f64 in the baseline build), operation for operation in the same
+//! order. Rust never contracts a multiply and an add into an FMA, and
+//! packed IEEE add, multiply, divide and square root round exactly as
+//! their scalar forms, so every lane's result is bit for bit the scalar
+//! reference's; a test (`tests/simd.rs`) pins that on every SIMD level this
+//! CPU has, through damage and breakage, and for any thread count. (The
+//! first version computed on `[f64; 8]` arrays and left the rest to the
+//! auto-vectoriser: its intermediates lived in stack memory and it ran
+//! 1.35× slower.)
 //!
 //! **Rare events** — a lane whose contact is broken, is past its damage
 //! onset, hits a strength cap or breaks this step, or needs the exact
@@ -34,12 +37,11 @@
 use crate::law::{ContactLaw, ContactState, Damage, MAX_KELVIN};
 
 use super::cpu::ContactOut;
+use super::lane_math::{self, Array, Lanes, Mask, V};
 use super::model::Model;
 
 /// Contacts per block.
-pub const LANES: usize = 8;
-
-type V = [f64; LANES];
+pub const LANES: usize = lane_math::LANES;
 
 /// Field offsets of a block holding `k` Kelvin units per contact.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -359,7 +361,7 @@ pub(super) fn chunk<const SHEAR: bool, const ROT: bool>(
         #[cfg(target_arch = "x86_64")]
         // SAFETY: as above.
         SimdLevel::Avx2 => unsafe { chunk_avx2::<SHEAR, ROT>(p, words, out, base) },
-        _ => chunk_generic::<SHEAR, ROT, false>(p, words, out, base),
+        _ => chunk_generic::<SHEAR, ROT, Array>(p, words, out, base),
     }
 }
 
@@ -371,7 +373,7 @@ unsafe fn chunk_avx512<const SHEAR: bool, const ROT: bool>(
     out: &mut [ContactOut],
     base: usize,
 ) {
-    chunk_generic::<SHEAR, ROT, true>(p, words, out, base)
+    chunk_generic::<SHEAR, ROT, lane_math::x86::Avx2>(p, words, out, base)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -382,13 +384,13 @@ unsafe fn chunk_avx2<const SHEAR: bool, const ROT: bool>(
     out: &mut [ContactOut],
     base: usize,
 ) {
-    chunk_generic::<SHEAR, ROT, true>(p, words, out, base)
+    chunk_generic::<SHEAR, ROT, lane_math::x86::Avx2>(p, words, out, base)
 }
 
-/// `WIDE`: the caller has AVX2 enabled, so the block's two transpositions
-/// may use the AVX2 shuffles of [`x86`].
+/// `L`: the lanes the blocks are computed in ([`lane_math::x86::Avx2`] only
+/// where the caller has AVX2 enabled).
 #[inline(always)]
-fn chunk_generic<const SHEAR: bool, const ROT: bool, const WIDE: bool>(
+fn chunk_generic<const SHEAR: bool, const ROT: bool, L: Wide>(
     p: &Pass,
     words: &mut [f64],
     out: &mut [ContactOut],
@@ -411,11 +413,11 @@ fn chunk_generic<const SHEAR: bool, const ROT: bool, const WIDE: bool>(
             continue;
         }
         match law.gk.n_kelvin {
-            0 => block::<SHEAR, ROT, WIDE, 0>(p, f, law, blk, out, c0),
-            1 => block::<SHEAR, ROT, WIDE, 1>(p, f, law, blk, out, c0),
-            2 => block::<SHEAR, ROT, WIDE, 2>(p, f, law, blk, out, c0),
-            3 => block::<SHEAR, ROT, WIDE, 3>(p, f, law, blk, out, c0),
-            _ => block::<SHEAR, ROT, WIDE, 4>(p, f, law, blk, out, c0),
+            0 => block::<SHEAR, ROT, L, 0>(p, f, law, blk, out, c0),
+            1 => block::<SHEAR, ROT, L, 1>(p, f, law, blk, out, c0),
+            2 => block::<SHEAR, ROT, L, 2>(p, f, law, blk, out, c0),
+            3 => block::<SHEAR, ROT, L, 3>(p, f, law, blk, out, c0),
+            _ => block::<SHEAR, ROT, L, 4>(p, f, law, blk, out, c0),
         }
     }
 }
@@ -474,22 +476,11 @@ fn scalar_lane<const SHEAR: bool, const ROT: bool>(
 }
 
 #[inline(always)]
-/// Field `field` of a block, unchecked.
-///
-/// # Safety
-/// `blk` holds at least `field + 1` fields ([`LaneState::load`] checks its
-/// block once: a checked slice a field cost ~30 instructions a contact in
-/// bounds tests and spilled offsets).
-unsafe fn load(blk: &[f64], field: usize) -> V {
-    debug_assert!((field + 1) * LANES <= blk.len());
-    blk.as_ptr().add(field * LANES).cast::<V>().read()
-}
-
-#[inline(always)]
 /// Set field `field` of a block, unchecked.
 ///
 /// # Safety
-/// As for [`load`].
+/// `blk` holds at least `field + 1` fields ([`LaneState::store`] checks
+/// its block once).
 unsafe fn store(blk: &mut [f64], field: usize, v: &V) {
     debug_assert!((field + 1) * LANES <= blk.len());
     blk.as_mut_ptr().add(field * LANES).cast::<V>().write(*v);
@@ -514,56 +505,8 @@ struct LaneState<const K: usize> {
 
 impl<const K: usize> LaneState<K> {
     #[inline(always)]
-    fn load<'s, const SHEAR: bool>(
-        slot: &'s mut std::mem::MaybeUninit<Self>,
-        blk: &[f64],
-        f: Fields,
-    ) -> &'s mut Self {
-        // Each field loaded into the caller's slot where it lives: a zeroed
-        // struct filled in afterwards cost a memcpy of the shear Kelvin
-        // vectors a block (~11 instructions a contact), a returned one a
-        // memcpy of all of it, and `array::from_fn` was not inlined.
-        // Every field named below is below `f.count()` when K ≤ f.k.
-        assert!(
-            K <= f.k && blk.len() >= f.count() * LANES,
-            "a block of {K} units"
-        );
-        let z = [0.0; LANES];
-        // SAFETY: checked above.
-        let shear = |field: usize| {
-            if SHEAR {
-                unsafe { load(blk, field) }
-            } else {
-                z
-            }
-        };
-        let p = slot.as_mut_ptr();
-        // SAFETY: every field, and every element of the array fields, is
-        // written below before `assume_init`; all are plain f64 arrays.
-        unsafe {
-            std::ptr::addr_of_mut!((*p).f_n).write(load(blk, Fields::F_N));
-            for i in 0..K {
-                std::ptr::addr_of_mut!((*p).kn[i]).write(load(blk, f.kn(i)));
-                for q in 0..3 {
-                    std::ptr::addr_of_mut!((*p).ks[i][q]).write(shear(f.ks(i, q)));
-                }
-            }
-            for q in 0..3 {
-                std::ptr::addr_of_mut!((*p).fs[q]).write(shear(f.fs(q)));
-                std::ptr::addr_of_mut!((*p).sd[q]).write(shear(f.sd(q)));
-            }
-            std::ptr::addr_of_mut!((*p).opening).write(load(blk, f.opening()));
-            std::ptr::addr_of_mut!((*p).max_opening).write(load(blk, f.max_opening()));
-            std::ptr::addr_of_mut!((*p).max_shear).write(load(blk, f.max_shear()));
-            std::ptr::addr_of_mut!((*p).damage).write(load(blk, f.damage()));
-            std::ptr::addr_of_mut!((*p).broken).write(load(blk, f.broken()));
-            slot.assume_init_mut()
-        }
-    }
-
-    #[inline(always)]
     fn store<const SHEAR: bool>(&self, blk: &mut [f64], f: Fields) {
-        // As in `load`: every field named below is then in the block.
+        // Every field named below is below `f.count()` when K ≤ f.k.
         assert!(
             K <= f.k && blk.len() >= f.count() * LANES,
             "a block of {K} units"
@@ -618,36 +561,6 @@ impl<const K: usize> LaneState<K> {
     }
 }
 
-/// Lane-by-lane operations on [`V`], each the scalar operation per lane.
-macro_rules! lanes {
-    (|$l:ident| $e:expr) => {{
-        let mut r = [0.0; LANES];
-        for $l in 0..LANES {
-            r[$l] = $e;
-        }
-        r
-    }};
-}
-
-/// Three lane vectors, one per component `q`.
-macro_rules! comps {
-    (|$q:ident, $l:ident| $e:expr) => {{
-        let mut r = [[0.0; LANES]; 3];
-        for $q in 0..3 {
-            for $l in 0..LANES {
-                r[$q][$l] = $e;
-            }
-        }
-        r
-    }};
-}
-
-/// Whether the block may use [`x86`]'s AVX2 transpositions.
-#[inline(always)]
-const fn wide<const WIDE: bool>() -> bool {
-    cfg!(target_arch = "x86_64") && WIDE
-}
-
 /// The particles of a block's eight contacts as lanes: `x_j − x_i`,
 /// `v_j − v_i` and, with rotation, both angular velocities (zero without).
 #[derive(Clone, Copy)]
@@ -666,8 +579,8 @@ impl Gathered {
         wj: [[0.0; LANES]; 3],
     };
 
-    /// The gather element by element (the baseline build; [`x86::gather`]
-    /// is the same with AVX2 shuffles).
+    /// The gather element by element (the baseline build; the AVX2 lanes
+    /// do the same with shuffles, `x86::gather`).
     #[inline(always)]
     fn generic<const ROT: bool>(p: &Pass, c0: usize) -> Self {
         let mut g = Gathered::ZERO;
@@ -692,24 +605,197 @@ impl Gathered {
     }
 }
 
-/// [`Gathered`] by the AVX2 shuffles where the caller has AVX2 (`WIDE`),
-/// else element by element.
-#[inline(always)]
-fn gather<const ROT: bool, const WIDE: bool>(p: &Pass, c0: usize) -> Gathered {
-    #[cfg(target_arch = "x86_64")]
-    if WIDE {
-        // SAFETY: WIDE is set only by the callers compiled with AVX2.
-        return unsafe { x86::gather::<ROT>(p, c0) };
+/// What a lane type needs beyond its arithmetic: the block's two
+/// transpositions, particles into lanes and lanes into output rows.
+trait Wide: Lanes {
+    /// The block's `[x_j − x_i, v_j − v_i, ω_i, ω_j]` as lanes (ω zero
+    /// without rotation).
+    fn gather<const ROT: bool>(p: &Pass, c0: usize) -> [[Self; 3]; 4];
+    /// One [`ContactOut`] row per lane.
+    fn write_out(force: &[Self; 3], a_i: Self, nxf: &[Self; 3], a_j: Self, out: &mut [ContactOut]);
+}
+
+#[allow(clippy::needless_range_loop)]
+impl Wide for Array {
+    #[inline(always)]
+    fn gather<const ROT: bool>(p: &Pass, c0: usize) -> [[Self; 3]; 4] {
+        let g = Gathered::generic::<ROT>(p, c0);
+        [g.d, g.vrel, g.wi, g.wj].map(|c| c.map(Array))
     }
-    Gathered::generic::<ROT>(p, c0)
+
+    #[inline(always)]
+    fn write_out(force: &[Self; 3], a_i: Self, nxf: &[Self; 3], a_j: Self, out: &mut [ContactOut]) {
+        for l in 0..LANES {
+            out[l] = ContactOut {
+                force: [force[0].0[l], force[1].0[l], force[2].0[l]],
+                arm_i: a_i.0[l],
+                n_cross_f: [nxf[0].0[l], nxf[1].0[l], nxf[2].0[l]],
+                arm_j: a_j.0[l],
+            };
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Wide for lane_math::x86::Avx2 {
+    #[inline(always)]
+    fn gather<const ROT: bool>(p: &Pass, c0: usize) -> [[Self; 3]; 4] {
+        // SAFETY: Avx2 values exist only where AVX2 is enabled (lane_math).
+        unsafe { x86::gather::<ROT>(p, c0) }
+    }
+
+    #[inline(always)]
+    fn write_out(force: &[Self; 3], a_i: Self, nxf: &[Self; 3], a_j: Self, out: &mut [ContactOut]) {
+        // SAFETY: as above; `out` holds the block's eight contacts.
+        unsafe { x86::write_out(force, a_i, nxf, a_j, out) }
+    }
+}
+
+/// Field `field` of a block as lanes (no closures in the lane code: a
+/// closure is compiled without the caller's AVX2 and was left out of line,
+/// its intrinsics with it).
+///
+/// # Safety
+/// `blk` holds at least `field + 1` fields.
+#[inline(always)]
+unsafe fn field_at<L: Lanes>(blk: &[f64], field: usize) -> L {
+    debug_assert!((field + 1) * LANES <= blk.len());
+    L::read(blk.as_ptr().add(field * LANES))
+}
+
+/// Set field `field` of a block.
+///
+/// # Safety
+/// As for [`field_at`].
+#[inline(always)]
+unsafe fn set_field<L: Lanes>(blk: &mut [f64], field: usize, v: L) {
+    debug_assert!((field + 1) * LANES <= blk.len());
+    v.write(blk.as_mut_ptr().add(field * LANES))
+}
+
+/// `Strength::shear_strength(area, intact, normal)` on every lane.
+#[inline(always)]
+fn shear_limit<L: Lanes>(s: &crate::law::Strength, area: L, intact: L, normal: L) -> L {
+    (intact * L::splat(s.cohesion) * area - L::splat(s.friction) * normal).max(L::splat(0.0))
+}
+
+/// A block's state as lane values, sized to the law's `K` Kelvin units.
+#[derive(Clone, Copy)]
+struct Regs<L, const K: usize> {
+    f_n: L,
+    kn: [L; K],
+    fs: [L; 3],
+    ks: [[L; 3]; K],
+    opening: L,
+    sd: [L; 3],
+    max_opening: L,
+    max_shear: L,
+    damage: L,
+    broken: L,
+}
+
+#[allow(clippy::needless_range_loop)]
+impl<L: Lanes, const K: usize> Regs<L, K> {
+    /// The block's state (the shear fields zero without shear).
+    #[inline(always)]
+    fn load<const SHEAR: bool>(blk: &[f64], f: Fields) -> Self {
+        // Every field named below is below `f.count()` when K ≤ f.k, so
+        // one check covers the block (a checked slice a field cost ~18
+        // instructions a contact in bounds tests and spilled offsets).
+        assert!(
+            K <= f.k && blk.len() >= f.count() * LANES,
+            "a block of {K} units"
+        );
+        let z = L::splat(0.0);
+        // SAFETY (every `field_at` below): checked above.
+        let mut kn = [z; K];
+        let mut ks = [[z; 3]; K];
+        let mut fs = [z; 3];
+        let mut sd = [z; 3];
+        for i in 0..K {
+            kn[i] = unsafe { field_at::<L>(blk, f.kn(i)) };
+        }
+        if SHEAR {
+            for q in 0..3 {
+                fs[q] = unsafe { field_at::<L>(blk, f.fs(q)) };
+                sd[q] = unsafe { field_at::<L>(blk, f.sd(q)) };
+                for i in 0..K {
+                    ks[i][q] = unsafe { field_at::<L>(blk, f.ks(i, q)) };
+                }
+            }
+        }
+        unsafe {
+            Regs {
+                f_n: field_at::<L>(blk, Fields::F_N),
+                kn,
+                fs,
+                ks,
+                opening: field_at::<L>(blk, f.opening()),
+                sd,
+                max_opening: field_at::<L>(blk, f.max_opening()),
+                max_shear: field_at::<L>(blk, f.max_shear()),
+                damage: field_at::<L>(blk, f.damage()),
+                broken: field_at::<L>(blk, f.broken()),
+            }
+        }
+    }
+
+    /// Written back into the block (the shear fields only with shear).
+    #[inline(always)]
+    fn store<const SHEAR: bool>(&self, blk: &mut [f64], f: Fields) {
+        assert!(
+            K <= f.k && blk.len() >= f.count() * LANES,
+            "a block of {K} units"
+        );
+        // SAFETY (every `set_field` below): checked above, as in `load`.
+        unsafe {
+            set_field(blk, Fields::F_N, self.f_n);
+            for i in 0..K {
+                set_field(blk, f.kn(i), self.kn[i]);
+            }
+            if SHEAR {
+                for q in 0..3 {
+                    set_field(blk, f.fs(q), self.fs[q]);
+                    set_field(blk, f.sd(q), self.sd[q]);
+                    for i in 0..K {
+                        set_field(blk, f.ks(i, q), self.ks[i][q]);
+                    }
+                }
+            }
+            set_field(blk, f.opening(), self.opening);
+            set_field(blk, f.max_opening(), self.max_opening);
+            set_field(blk, f.max_shear(), self.max_shear);
+            set_field(blk, f.damage(), self.damage);
+            set_field(blk, f.broken(), self.broken);
+        }
+    }
+
+    /// The lanes as arrays, for the scalar redo of rare lanes.
+    #[inline(always)]
+    fn to_arrays(self) -> LaneState<K> {
+        let a = |v: L| v.to_array();
+        LaneState {
+            f_n: a(self.f_n),
+            kn: self.kn.map(a),
+            fs: self.fs.map(a),
+            ks: self.ks.map(|v| v.map(a)),
+            opening: a(self.opening),
+            sd: self.sd.map(a),
+            max_opening: a(self.max_opening),
+            max_shear: a(self.max_shear),
+            damage: a(self.damage),
+            broken: a(self.broken),
+        }
+    }
 }
 
 /// One full block of eight contacts of one law with `K` Kelvin units: the
-/// scalar reference's arithmetic on every lane, then the lanes that met a
-/// rare event recomputed by the scalar reference from their unchanged state.
+/// scalar reference's arithmetic on every lane (operation for operation, in
+/// the same order), then the lanes that met a rare event recomputed by the
+/// scalar reference from their unchanged state.
 #[inline(always)]
 #[allow(clippy::needless_range_loop, clippy::too_many_arguments)]
-fn block<const SHEAR: bool, const ROT: bool, const WIDE: bool, const K: usize>(
+fn block<const SHEAR: bool, const ROT: bool, L: Wide, const K: usize>(
     p: &Pass,
     f: Fields,
     law: &ContactLaw,
@@ -717,105 +803,97 @@ fn block<const SHEAR: bool, const ROT: bool, const WIDE: bool, const K: usize>(
     out: &mut [ContactOut],
     c0: usize,
 ) {
-    let m = p.m;
-    let dt = m.dt;
+    let c = L::splat;
+    let zero = c(0.0);
+    let dt = c(p.m.dt);
     // Gather the particles of each lane.
-    let Gathered {
-        d,
-        mut vrel,
-        wi,
-        wj,
-    } = gather::<ROT, WIDE>(p, c0);
-    let mut ri = [0.0; LANES];
-    let mut rj = [0.0; LANES];
+    let [d, mut vrel, wi, wj] = L::gather::<ROT>(p, c0);
     // The fixed per-contact words as lanes (one vector load each).
     let g = &p.geometry[c0 / LANES * GEOMETRY_WORDS..][..GEOMETRY_WORDS];
-    let lane = |k: usize| -> V { g[k * LANES..(k + 1) * LANES].try_into().expect("lanes") };
-    let (scale, area, inv_scale) = (lane(0), lane(1), lane(2));
-    if ROT {
-        ri = lane(3);
-        rj = lane(4);
-    }
+    // SAFETY: `g` holds GEOMETRY_WORDS = 5 · LANES words, five fields.
+    let (scale, area, inv_scale) = unsafe {
+        (
+            field_at::<L>(g, 0),
+            field_at::<L>(g, 1),
+            field_at::<L>(g, 2),
+        )
+    };
+    let (ri, rj) = if ROT {
+        unsafe { (field_at::<L>(g, 3), field_at::<L>(g, 4)) }
+    } else {
+        (zero, zero)
+    };
     // Normal, relative velocity at the contact point, increments.
-    let dist2 = lanes!(|l| d[0][l] * d[0][l] + d[1][l] * d[1][l] + d[2][l] * d[2][l]);
-    let dist = lanes!(|l| dist2[l].sqrt());
-    let inv = lanes!(|l| 1.0 / dist[l]);
-    let n = comps!(|q, l| d[q][l] * inv[l]);
-    let mut a_i = [0.0; LANES];
-    let mut a_j = [0.0; LANES];
+    let dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+    let dist = dist2.sqrt();
+    let inv = c(1.0) / dist;
+    let n = [d[0] * inv, d[1] * inv, d[2] * inv];
+    let (mut a_i, mut a_j) = (zero, zero);
     if ROT {
-        a_i = lanes!(|l| (dist2[l] + ri[l] * ri[l] - rj[l] * rj[l]) * 0.5 * inv[l]);
-        a_j = lanes!(|l| dist[l] - a_i[l]);
-        let ci = cross_lanes(&wi, &n);
-        let cj = cross_lanes(&wj, &n);
+        a_i = (dist2 + ri * ri - rj * rj) * c(0.5) * inv;
+        a_j = dist - a_i;
+        let ci = cross(&wi, &n);
+        let cj = cross(&wj, &n);
         for q in 0..3 {
-            vrel[q] = lanes!(|l| vrel[q][l] + (-a_j[l] * cj[q][l] - a_i[l] * ci[q][l]));
+            vrel[q] = vrel[q] + (a_j.neg() * cj[q] - a_i * ci[q]);
         }
     }
-    let vn = lanes!(|l| vrel[0][l] * n[0][l] + vrel[1][l] * n[1][l] + vrel[2][l] * n[2][l]);
-    let inc_n = lanes!(|l| vn[l] * dt);
-    let mut inc_s = [[0.0; LANES]; 3];
+    let vn = vrel[0] * n[0] + vrel[1] * n[1] + vrel[2] * n[2];
+    let inc_n = vn * dt;
+    let mut inc_s = [zero; 3];
     if SHEAR {
         for q in 0..3 {
-            inc_s[q] = lanes!(|l| (vrel[q][l] - vn[l] * n[q][l]) * dt);
+            inc_s[q] = (vrel[q] - vn * n[q]) * dt;
         }
     }
     // The state, the shear history rotated into the new plane.
-    let mut slot = std::mem::MaybeUninit::<LaneState<K>>::uninit();
-    let st = LaneState::<K>::load::<SHEAR>(&mut slot, blk, f);
-    let mut bad = [false; LANES];
-    for l in 0..LANES {
-        bad[l] |= st.broken[l] != 0.0;
-    }
+    let mut st = Regs::<L, K>::load::<SHEAR>(blk, f);
+    let mut bad = st.broken.ne(zero);
     if SHEAR {
-        rotate_lanes::<K>(st, &n, &mut bad);
+        rotate_vector(&mut st.fs, &n, &mut bad);
+        for i in 0..K {
+            rotate_vector(&mut st.ks[i], &n, &mut bad);
+        }
+        rotate_vector(&mut st.sd, &n, &mut bad);
     }
-    st.opening = lanes!(|l| st.opening[l] + inc_n[l]);
+    st.opening = st.opening + inc_n;
     if SHEAR {
         for q in 0..3 {
-            st.sd[q] = lanes!(|l| st.sd[q][l] + inc_s[q][l]);
+            st.sd[q] = st.sd[q] + inc_s[q];
         }
     }
     // Trial increments (GkCoefficients::trial_increment_k).
     let gk = &law.gk;
     let mut df_n = {
-        let mut relax = [0.0; LANES];
+        let mut relax = zero;
         for i in 0..K {
-            relax = lanes!(|l| relax[l] + gk.a_minus_1[i] * st.kn[i][l]);
+            relax = relax + c(gk.a_minus_1[i]) * st.kn[i];
         }
-        lanes!(
-            |l| (scale[l] * (inc_n[l] - relax[l]) - st.f_n[l] * gk.b_old_sum) * gk.inv_denominator
-        )
+        (scale * (inc_n - relax) - st.f_n * c(gk.b_old_sum)) * c(gk.inv_denominator)
     };
-    let s_s = lanes!(|l| scale[l] * law.shear_ratio);
-    let mut df_s = [[0.0; LANES]; 3];
+    let s_s = scale * c(law.shear_ratio);
+    let mut df_s = [zero; 3];
     if SHEAR {
         for q in 0..3 {
-            let mut relax = [0.0; LANES];
+            let mut relax = zero;
             for i in 0..K {
-                relax = lanes!(|l| relax[l] + gk.a_minus_1[i] * st.ks[i][q][l]);
+                relax = relax + c(gk.a_minus_1[i]) * st.ks[i][q];
             }
-            df_s[q] = lanes!(
-                |l| (s_s[l] * (inc_s[q][l] - relax[l]) - st.fs[q][l] * gk.b_old_sum)
-                    * gk.inv_denominator
-            );
+            df_s[q] =
+                (s_s * (inc_s[q] - relax) - st.fs[q] * c(gk.b_old_sum)) * c(gk.inv_denominator);
         }
     }
-    let mut fnt = lanes!(|l| st.f_n[l] + df_n[l]);
-    let mut trial_s = comps!(|q, l| st.fs[q][l] + df_s[q][l]);
-    let trial_len2 = lanes!(|l| trial_s[0][l] * trial_s[0][l]
-        + trial_s[1][l] * trial_s[1][l]
-        + trial_s[2][l] * trial_s[2][l]);
+    let mut fnt = st.f_n + df_n;
+    let mut trial_s = [st.fs[0] + df_s[0], st.fs[1] + df_s[1], st.fs[2] + df_s[2]];
+    let trial_len2 = trial_s[0] * trial_s[0] + trial_s[1] * trial_s[1] + trial_s[2] * trial_s[2];
     // The damage rule on the intact path: any event is a bad lane.
     match law.damage {
         Damage::None | Damage::NoCohesion => {}
         Damage::Brittle(strength) => {
-            for l in 0..LANES {
-                bad[l] |= fnt[l] >= strength.tensile * area[l];
-                if SHEAR {
-                    let norm = trial_len2[l].sqrt();
-                    bad[l] |= norm >= strength.shear_strength(area[l], 1.0, fnt[l]);
-                }
+            bad = bad | fnt.ge(c(strength.tensile) * area);
+            if SHEAR {
+                let norm = trial_len2.sqrt();
+                bad = bad | norm.ge(shear_limit(&strength, area, c(1.0), fnt));
             }
         }
         Damage::Bilinear(strength, energy) => {
@@ -825,146 +903,93 @@ fn block<const SHEAR: bool, const ROT: bool, const WIDE: bool, const K: usize>(
             // break (D reaching 1) goes to the scalar path: a softening
             // specimen past its peak has thousands of damaged contacts.
             // Every branch of the scalar step is a per-lane select here
-            // (both sides computed, one kept: the same bits, no branches
-            // for the predictor, packed instructions throughout).
-            st.max_opening = lanes!(|l| st.max_opening[l].max(st.opening[l]));
+            // (both sides computed, one kept: the same bits).
+            st.max_opening = st.max_opening.max(st.opening);
             if SHEAR {
-                let len2 = lanes!(|l| st.sd[0][l] * st.sd[0][l]
-                    + st.sd[1][l] * st.sd[1][l]
-                    + st.sd[2][l] * st.sd[2][l]);
-                let len = lanes!(|l| len2[l].sqrt());
-                st.max_shear = lanes!(|l| if len2[l] > st.max_shear[l] * st.max_shear[l] {
-                    len[l]
-                } else {
-                    st.max_shear[l]
-                });
+                let len2 = st.sd[0] * st.sd[0] + st.sd[1] * st.sd[1] + st.sd[2] * st.sd[2];
+                let len = len2.sqrt();
+                st.max_shear = L::select(len2.gt(st.max_shear * st.max_shear), len, st.max_shear);
             }
-            let f_n_max = lanes!(|l| strength.tensile * area[l]);
-            let k_n = lanes!(|l| gk.maxwell_stiffness(scale[l]));
+            let f_n_max = c(strength.tensile) * area;
+            // GkCoefficients::maxwell_stiffness.
+            let k_n = scale / c(gk.inv_maxwell_modulus);
             // A branch's damage is computed only where some lane is past
             // its onset: before the peak almost no block is, and the eight
             // divisions of `branch_damage` are the costliest arithmetic of
             // the block. A lane below the onset takes 0 either way, so the
             // bits are the scalar step's.
-            let onset_n = lanes!(|l| if st.max_opening[l] * k_n[l] >= f_n_max[l] {
-                1.0
-            } else {
-                0.0
-            });
-            let mut d = [0.0; LANES];
-            if onset_n.iter().any(|&o| o != 0.0) {
-                let d_n = branch_damage(&f_n_max, &k_n, energy.mode_i, &area, &st.max_opening);
-                d = lanes!(|l| if onset_n[l] != 0.0 { d_n[l] } else { 0.0 });
+            let onset_n = (st.max_opening * k_n).ge(f_n_max);
+            let mut dmg = zero;
+            if onset_n.any() {
+                let d_n = branch_damage(f_n_max, k_n, energy.mode_i, area, st.max_opening);
+                dmg = L::select(onset_n, d_n, zero);
             }
             if SHEAR {
-                let c_max = lanes!(|l| strength.cohesion * area[l]);
-                let k_s = lanes!(|l| gk.maxwell_stiffness(s_s[l]));
-                let onset_s = lanes!(|l| if (c_max[l] > 0.0)
-                    & (st.max_shear[l] * k_s[l] >= c_max[l])
-                {
-                    1.0
-                } else {
-                    0.0
-                });
-                if onset_s.iter().any(|&o| o != 0.0) {
-                    let d_s = branch_damage(&c_max, &k_s, energy.mode_ii, &area, &st.max_shear);
+                let c_max = c(strength.cohesion) * area;
+                let k_s = s_s / c(gk.inv_maxwell_modulus);
+                let onset_s = c_max.gt(zero) & (st.max_shear * k_s).ge(c_max);
+                if onset_s.any() {
+                    let d_s = branch_damage(c_max, k_s, energy.mode_ii, area, st.max_shear);
                     // `d + 0.0` is `d` (d ≥ +0): the scalar step's skipped `+=`.
-                    d = lanes!(|l| d[l] + if onset_s[l] != 0.0 { d_s[l] } else { 0.0 });
+                    dmg = dmg + L::select(onset_s, d_s, zero);
                 }
             }
-            st.damage = lanes!(|l| st.damage[l].max(d[l].min(1.0)));
-            for l in 0..LANES {
-                bad[l] |= st.damage[l] >= 1.0;
-            }
-            let intact = lanes!(|l| 1.0 - st.damage[l]);
-            let f_n_cap = lanes!(|l| intact[l] * f_n_max[l]);
-            let capped = lanes!(|l| f_n_cap[l] - st.f_n[l]);
-            df_n = lanes!(|l| if fnt[l] > f_n_cap[l] {
-                capped[l]
-            } else {
-                df_n[l]
-            });
-            fnt = lanes!(|l| if fnt[l] > f_n_cap[l] {
-                st.f_n[l] + df_n[l]
-            } else {
-                fnt[l]
-            });
+            st.damage = st.damage.max(dmg.min(c(1.0)));
+            bad = bad | st.damage.ge(c(1.0));
+            let intact = c(1.0) - st.damage;
+            let f_n_cap = intact * f_n_max;
+            let capped = f_n_cap - st.f_n;
+            let over_n = fnt.gt(f_n_cap);
+            df_n = L::select(over_n, capped, df_n);
+            fnt = L::select(over_n, st.f_n + df_n, fnt);
             if SHEAR {
                 // contact::capped_shear_increment.
-                let limit = lanes!(|l| strength.shear_strength(area[l], intact[l], fnt[l]));
-                let over = lanes!(|l| if trial_len2[l] > limit[l] * limit[l] {
-                    1.0
-                } else {
-                    0.0
-                });
-                let len = lanes!(|l| trial_len2[l].sqrt());
-                let k = lanes!(|l| if len[l] > 0.0 { limit[l] / len[l] } else { 0.0 });
+                let limit = shear_limit(&strength, area, intact, fnt);
+                let over = trial_len2.gt(limit * limit);
+                let len = trial_len2.sqrt();
+                let k = L::select(len.gt(zero), limit / len, zero);
                 for q in 0..3 {
-                    let capped = lanes!(|l| trial_s[q][l] * k[l] - st.fs[q][l]);
-                    df_s[q] = lanes!(|l| if over[l] != 0.0 {
-                        capped[l]
-                    } else {
-                        df_s[q][l]
-                    });
-                    trial_s[q] = lanes!(|l| if over[l] != 0.0 {
-                        st.fs[q][l] + df_s[q][l]
-                    } else {
-                        trial_s[q][l]
-                    });
+                    let capped = trial_s[q] * k - st.fs[q];
+                    df_s[q] = L::select(over, capped, df_s[q]);
+                    trial_s[q] = L::select(over, st.fs[q] + df_s[q], trial_s[q]);
                 }
             }
         }
     }
     // Commit both directions (GkCoefficients::commit_k).
     for i in 0..K {
-        st.kn[i] = lanes!(|l| st.kn[i][l]
-            + gk.a_minus_1[i] * st.kn[i][l]
-            + (gk.b_old[i] * st.f_n[l] + gk.b_inc[i] * df_n[l]) * inv_scale[l]);
+        st.kn[i] = st.kn[i]
+            + c(gk.a_minus_1[i]) * st.kn[i]
+            + (c(gk.b_old[i]) * st.f_n + c(gk.b_inc[i]) * df_n) * inv_scale;
     }
     st.f_n = fnt;
     if SHEAR {
-        let inv_s = lanes!(|l| inv_scale[l] * law.inv_shear_ratio);
+        let inv_s = inv_scale * c(law.inv_shear_ratio);
         for q in 0..3 {
             for i in 0..K {
-                st.ks[i][q] = lanes!(|l| st.ks[i][q][l]
-                    + gk.a_minus_1[i] * st.ks[i][q][l]
-                    + (gk.b_old[i] * st.fs[q][l] + gk.b_inc[i] * df_s[q][l]) * inv_s[l]);
+                st.ks[i][q] = st.ks[i][q]
+                    + c(gk.a_minus_1[i]) * st.ks[i][q]
+                    + (c(gk.b_old[i]) * st.fs[q] + c(gk.b_inc[i]) * df_s[q]) * inv_s;
             }
             st.fs[q] = trial_s[q];
         }
     }
     // Forces and torques.
-    let mut force = comps!(|q, l| n[q][l] * st.f_n[l]);
+    let mut force = [n[0] * st.f_n, n[1] * st.f_n, n[2] * st.f_n];
     if SHEAR {
         for q in 0..3 {
-            force[q] = lanes!(|l| force[q][l] + st.fs[q][l]);
+            force[q] = force[q] + st.fs[q];
         }
     }
-    let nxf = if ROT {
-        cross_lanes(&n, &force)
+    let nxf = if ROT { cross(&n, &force) } else { [zero; 3] };
+    L::write_out(&force, a_i, &nxf, a_j, out);
+    if bad.any() {
+        let mut arrays = st.to_arrays();
+        redo_bad_lanes::<SHEAR, ROT, K>(p, f, blk, out, c0, &bad.to_bools(), &mut arrays);
+        arrays.store::<SHEAR>(blk, f);
     } else {
-        [[0.0; LANES]; 3]
-    };
-    if wide::<WIDE>() {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: as for the gather; `out` holds the block's eight contacts.
-        unsafe {
-            x86::scatter_out(&force, &a_i, &nxf, &a_j, out)
-        };
-    } else {
-        for l in 0..LANES {
-            out[l] = ContactOut {
-                force: [force[0][l], force[1][l], force[2][l]],
-                arm_i: a_i[l],
-                n_cross_f: [nxf[0][l], nxf[1][l], nxf[2][l]],
-                arm_j: a_j[l],
-            };
-        }
+        st.store::<SHEAR>(blk, f);
     }
-    if bad.iter().any(|&b| b) {
-        redo_bad_lanes::<SHEAR, ROT, K>(p, f, blk, out, c0, &bad, st);
-    }
-    st.store::<SHEAR>(blk, f);
 }
 
 /// The rare lanes of a block: the scalar reference from the unchanged
@@ -994,68 +1019,46 @@ fn redo_bad_lanes<const SHEAR: bool, const ROT: bool, const K: usize>(
 /// `SofteningBranch::new(f_max, k, g, area).damage(u)` on every lane, the
 /// branches of eq. 11 as selects.
 #[inline(always)]
-fn branch_damage(f_max: &V, k: &V, g: f64, area: &V, u: &V) -> V {
-    let u_max = lanes!(|l| f_max[l] / k[l]);
-    let w = lanes!(|l| g * area[l] / f_max[l]);
-    let u_0 = lanes!(|l| 0.75 * w[l] + u_max[l]);
-    let u_d = lanes!(|l| 5.0 * w[l] + u_max[l]);
-    let rising = lanes!(|l| 0.75 * (u[l] - u_max[l]) / (u_0[l] - u_max[l]));
-    let falling = lanes!(|l| 0.75 + 0.25 * (u[l] - u_0[l]) / (u_d[l] - u_0[l]));
-    lanes!(|l| if u[l] < u_max[l] {
-        0.0
-    } else if u[l] < u_0[l] {
-        rising[l]
-    } else if u[l] < u_d[l] {
-        falling[l]
-    } else {
-        1.0
-    })
+fn branch_damage<L: Lanes>(f_max: L, k: L, g: f64, area: L, u: L) -> L {
+    let c = L::splat;
+    let u_max = f_max / k;
+    let w = c(g) * area / f_max;
+    let u_0 = c(0.75) * w + u_max;
+    let u_d = c(5.0) * w + u_max;
+    let rising = c(0.75) * (u - u_max) / (u_0 - u_max);
+    let falling = c(0.75) + c(0.25) * (u - u_0) / (u_d - u_0);
+    L::select(
+        u.lt(u_max),
+        c(0.0),
+        L::select(u.lt(u_0), rising, L::select(u.lt(u_d), falling, c(1.0))),
+    )
 }
 
 #[inline(always)]
-fn cross_lanes(a: &[V; 3], b: &[V; 3]) -> [V; 3] {
+fn cross<L: Lanes>(a: &[L; 3], b: &[L; 3]) -> [L; 3] {
     [
-        lanes!(|l| a[1][l] * b[2][l] - a[2][l] * b[1][l]),
-        lanes!(|l| a[2][l] * b[0][l] - a[0][l] * b[2][l]),
-        lanes!(|l| a[0][l] * b[1][l] - a[1][l] * b[0][l]),
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
     ]
 }
 
-/// `ContactState::rotate_shear` on every lane: the shear force, the Kelvin
-/// shear vectors and the shear displacement rotated into the plane of `n`
-/// (`rotate_into_plane`, the GPU's algorithm too). A lane needing the
-/// exact rotation (ε ≥ 1e-6: the plane turned by more than ~1e-3 rad in a
-/// step) is marked bad.
+/// `rotate_into_plane` of one lane vector (`ContactState::rotate_shear`
+/// applies it to the shear force, every Kelvin shear vector and the shear
+/// displacement; the GPU's algorithm too); a zero vector stays as it is. A
+/// lane needing the exact rotation (ε ≥ 1e-6: the plane turned by more than
+/// ~1e-3 rad in a step), or NaN, is marked bad.
 #[inline(always)]
-fn rotate_lanes<const K: usize>(st: &mut LaneState<K>, n: &[V; 3], bad: &mut [bool; LANES]) {
-    rotate_vector(&mut st.fs, n, bad);
-    for i in 0..K {
-        rotate_vector(&mut st.ks[i], n, bad);
-    }
-    rotate_vector(&mut st.sd, n, bad);
-}
-
-/// `rotate_into_plane` of one lane vector; a zero vector stays as it is.
-#[inline(always)]
-#[allow(clippy::needless_range_loop)]
-fn rotate_vector(a: &mut [V; 3], n: &[V; 3], bad: &mut [bool; LANES]) {
-    let len2 = lanes!(|l| a[0][l] * a[0][l] + a[1][l] * a[1][l] + a[2][l] * a[2][l]);
-    let d = lanes!(|l| a[0][l] * n[0][l] + a[1][l] * n[1][l] + a[2][l] * n[2][l]);
-    let eps = lanes!(|l| d[l] * d[l] / len2[l]);
-    for l in 0..LANES {
-        // NaN counts as bad too (`>=` would let it through); a plain `<`
-        // compiles to one packed compare, `partial_cmp` did not.
-        #[allow(clippy::neg_cmp_op_on_partial_ord)]
-        let not_small = !(eps[l] < 1e-6);
-        bad[l] |= len2[l] != 0.0 && not_small;
-    }
-    let s = lanes!(|l| 1.0 + eps[l] * (0.5 + 0.375 * eps[l]));
+fn rotate_vector<L: Lanes>(a: &mut [L; 3], n: &[L; 3], bad: &mut L::M) {
+    let c = L::splat;
+    let len2 = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
+    let d = a[0] * n[0] + a[1] * n[1] + a[2] * n[2];
+    let eps = d * d / len2;
+    *bad = *bad | (len2.ne(c(0.0)) & !eps.lt(c(1e-6)));
+    let s = c(1.0) + eps * (c(0.5) + c(0.375) * eps);
+    let zero_len = len2.eq(c(0.0));
     for q in 0..3 {
-        a[q] = lanes!(|l| if len2[l] == 0.0 {
-            a[q][l]
-        } else {
-            (a[q][l] - d[l] * n[q][l]) * s[l]
-        });
+        a[q] = L::select(zero_len, a[q], (a[q] - d * n[q]) * s);
     }
 }
 
@@ -1066,9 +1069,10 @@ fn rotate_vector(a: &mut [V; 3], n: &[V; 3], bad: &mut [bool; LANES]) {
 /// 40 instructions a contact for the gather alone).
 #[cfg(target_arch = "x86_64")]
 mod x86 {
-    use super::{ContactOut, Gathered, Pass, LANES, V};
+    use super::lane_math::x86::Avx2;
+    use super::{ContactOut, Pass, LANES};
 
-    // `scatter_out` stores each row as two aligned 32-byte halves.
+    // `write_out` stores each row as two aligned 32-byte halves.
     const _: () = assert!(
         std::mem::size_of::<ContactOut>() == 64 && std::mem::align_of::<ContactOut>() == 64
     );
@@ -1110,75 +1114,73 @@ mod x86 {
         [x, y, z]
     }
 
-    /// Columns `cols` as lanes `4·half..4·half + 4` of `dst`.
+    /// The block's particles as AVX2 lanes: four particle rows a half
+    /// block, one packed subtraction a row, transposed into the lanes.
     #[inline(always)]
-    unsafe fn put(dst: *mut [V; 3], half: usize, cols: [__m256d; 3]) {
-        for (q, c) in cols.into_iter().enumerate() {
-            _mm256_storeu_pd(dst.cast::<f64>().add(q * LANES + 4 * half), c);
-        }
+    pub(super) unsafe fn gather<const ROT: bool>(p: &Pass, c0: usize) -> [[Avx2; 3]; 4] {
+        let (d0, v0, wi0, wj0) = half::<ROT>(p, c0, 0);
+        let (d1, v1, wi1, wj1) = half::<ROT>(p, c0, 1);
+        [join(d0, d1), join(v0, v1), join(wi0, wi1), join(wj0, wj1)]
     }
 
-    /// [`Gathered::generic`] with AVX2: four particle rows a half block,
-    /// one packed subtraction a row, transposed into the lanes, stored
-    /// straight into the result (zeroing it first cost a 768-byte memset,
-    /// ~7 instructions a contact).
+    /// Three columns of each half as three lane values.
     #[inline(always)]
-    pub(super) unsafe fn gather<const ROT: bool>(p: &Pass, c0: usize) -> Gathered {
-        let mut g = std::mem::MaybeUninit::<Gathered>::uninit();
-        let gp = g.as_mut_ptr();
+    fn join(lo: [__m256d; 3], hi: [__m256d; 3]) -> [Avx2; 3] {
+        [
+            Avx2([lo[0], hi[0]]),
+            Avx2([lo[1], hi[1]]),
+            Avx2([lo[2], hi[2]]),
+        ]
+    }
+
+    /// Half `h` of a block (contacts `4h..4h + 4`) as columns: the
+    /// relative position and velocity and, with rotation, both angular
+    /// velocities (zero without).
+    #[inline(always)]
+    #[allow(clippy::type_complexity)]
+    unsafe fn half<const ROT: bool>(
+        p: &Pass,
+        c0: usize,
+        h: usize,
+    ) -> ([__m256d; 3], [__m256d; 3], [__m256d; 3], [__m256d; 3]) {
         let zero = _mm256_setzero_pd();
-        for half in 0..LANES / 4 {
-            let (mut rd, mut rv, mut rwi, mut rwj) = ([zero; 4], [zero; 4], [zero; 4], [zero; 4]);
-            for k in 0..4 {
-                let [i, j] = p.m.pair[c0 + 4 * half + k];
-                let (i, j) = (i as usize, j as usize);
-                rd[k] = _mm256_sub_pd(row(&p.x[j]), row(&p.x[i]));
-                rv[k] = _mm256_sub_pd(row(&p.v[j]), row(&p.v[i]));
-                if ROT {
-                    rwi[k] = row(&p.w[i]);
-                    rwj[k] = row(&p.w[j]);
-                }
+        let (mut rd, mut rv, mut rwi, mut rwj) = ([zero; 4], [zero; 4], [zero; 4], [zero; 4]);
+        for k in 0..4 {
+            let [i, j] = p.m.pair[c0 + 4 * h + k];
+            let (i, j) = (i as usize, j as usize);
+            rd[k] = _mm256_sub_pd(row(&p.x[j]), row(&p.x[i]));
+            rv[k] = _mm256_sub_pd(row(&p.v[j]), row(&p.v[i]));
+            if ROT {
+                rwi[k] = row(&p.w[i]);
+                rwj[k] = row(&p.w[j]);
             }
-            // Every lane of all four fields is written (zeros without
-            // rotation), so `g` is initialised below.
-            put(std::ptr::addr_of_mut!((*gp).d), half, columns(rd));
-            put(std::ptr::addr_of_mut!((*gp).vrel), half, columns(rv));
-            let (wi, wj) = if ROT {
-                (columns(rwi), columns(rwj))
-            } else {
-                ([zero; 3], [zero; 3])
-            };
-            put(std::ptr::addr_of_mut!((*gp).wi), half, wi);
-            put(std::ptr::addr_of_mut!((*gp).wj), half, wj);
         }
-        g.assume_init()
+        if ROT {
+            (columns(rd), columns(rv), columns(rwi), columns(rwj))
+        } else {
+            (columns(rd), columns(rv), [zero; 3], [zero; 3])
+        }
     }
 
-    /// `block`'s output loop with AVX2: the lanes transposed into one
+    /// `block`'s output rows with AVX2: the lanes transposed into one
     /// [`ContactOut`] row per contact, two aligned 32-byte stores each.
     #[inline(always)]
-    pub(super) unsafe fn scatter_out(
-        force: &[V; 3],
-        a_i: &V,
-        nxf: &[V; 3],
-        a_j: &V,
+    pub(super) unsafe fn write_out(
+        force: &[Avx2; 3],
+        a_i: Avx2,
+        nxf: &[Avx2; 3],
+        a_j: Avx2,
         out: &mut [ContactOut],
     ) {
         assert!(out.len() >= LANES);
-        let at = |v: &V, half: usize| _mm256_loadu_pd(v[4 * half..].as_ptr());
         for half in 0..LANES / 4 {
             let first = transpose([
-                at(&force[0], half),
-                at(&force[1], half),
-                at(&force[2], half),
-                at(a_i, half),
+                force[0].0[half],
+                force[1].0[half],
+                force[2].0[half],
+                a_i.0[half],
             ]);
-            let second = transpose([
-                at(&nxf[0], half),
-                at(&nxf[1], half),
-                at(&nxf[2], half),
-                at(a_j, half),
-            ]);
+            let second = transpose([nxf[0].0[half], nxf[1].0[half], nxf[2].0[half], a_j.0[half]]);
             for k in 0..4 {
                 // ContactOut is `repr(C, align(64))`: force, arm_i, n × F,
                 // arm_j, eight f64 in one aligned line.

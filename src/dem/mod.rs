@@ -3,6 +3,7 @@
 
 pub mod checkpoint;
 pub mod cpu;
+mod lane_math;
 pub mod lanes;
 pub mod measures;
 pub mod model;

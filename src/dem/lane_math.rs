@@ -30,8 +30,8 @@ pub(super) trait Mask:
 {
     /// Whether any lane is set.
     fn any(self) -> bool;
-    /// Lane by lane.
-    fn to_bools(self) -> [bool; LANES];
+    /// Bit `l` set where lane `l` is.
+    fn bits(self) -> u32;
 }
 
 /// Eight f64 lanes.
@@ -40,23 +40,27 @@ pub(super) trait Lanes:
 {
     /// Its mask type.
     type M: Mask;
+    /// Lanes a value holds (a block of [`LANES`] contacts is computed in
+    /// `LANES / WIDTH` parts).
+    const WIDTH: usize;
     /// Every lane `x`.
     fn splat(x: f64) -> Self;
-    /// Eight consecutive f64 from `p` (any alignment of f64).
+    /// `WIDTH` consecutive f64 from `p` (any alignment of f64).
     ///
     /// # Safety
-    /// `p` points at eight readable f64.
+    /// `p` points at `WIDTH` readable f64.
     unsafe fn read(p: *const f64) -> Self;
-    /// Written to eight consecutive f64 at `p`.
+    /// Written to `WIDTH` consecutive f64 at `p`.
     ///
     /// # Safety
-    /// `p` points at eight writable f64.
+    /// `p` points at `WIDTH` writable f64.
     unsafe fn write(self, p: *mut f64);
-    /// The lanes as an array.
+    /// The lanes as an array (the first `WIDTH` of it).
+    #[cfg(test)]
     #[inline(always)]
     fn to_array(self) -> V {
         let mut v = [0.0; LANES];
-        // SAFETY: `v` is eight f64.
+        // SAFETY: `v` is eight f64, WIDTH ≤ 8.
         unsafe { self.write(v.as_mut_ptr()) };
         v
     }
@@ -130,8 +134,8 @@ impl Mask for Bools {
         self.0.iter().any(|&b| b)
     }
     #[inline(always)]
-    fn to_bools(self) -> [bool; LANES] {
-        self.0
+    fn bits(self) -> u32 {
+        (0..LANES).fold(0, |b, l| b | (self.0[l] as u32) << l)
     }
 }
 
@@ -153,6 +157,7 @@ array_op!(Div, div, /);
 
 impl Lanes for Array {
     type M = Bools;
+    const WIDTH: usize = LANES;
     #[inline(always)]
     fn splat(x: f64) -> Self {
         Array([x; LANES])
@@ -213,7 +218,7 @@ impl Lanes for Array {
 /// `#[inline(always)]` so that they inline into those functions.
 #[cfg(target_arch = "x86_64")]
 pub(super) mod x86 {
-    use super::{Lanes, Mask, LANES};
+    use super::{Lanes, Mask};
     use std::arch::x86_64::*;
     use std::ops::{Add, BitAnd, BitOr, Div, Mul, Not, Sub};
 
@@ -265,12 +270,9 @@ pub(super) mod x86 {
             unsafe { _mm256_movemask_pd(_mm256_or_pd(self.0[0], self.0[1])) != 0 }
         }
         #[inline(always)]
-        fn to_bools(self) -> [bool; LANES] {
+        fn bits(self) -> u32 {
             // SAFETY: as in `two!`.
-            let bits = unsafe {
-                (_mm256_movemask_pd(self.0[0]) | _mm256_movemask_pd(self.0[1]) << 4) as u32
-            };
-            std::array::from_fn(|l| bits >> l & 1 != 0)
+            unsafe { (_mm256_movemask_pd(self.0[0]) | _mm256_movemask_pd(self.0[1]) << 4) as u32 }
         }
     }
 
@@ -303,6 +305,7 @@ pub(super) mod x86 {
 
     impl Lanes for Avx2 {
         type M = Avx2Mask;
+        const WIDTH: usize = 8;
         #[inline(always)]
         fn splat(x: f64) -> Self {
             // SAFETY: as in `two!`.
@@ -393,37 +396,52 @@ mod tests {
     #[inline(always)]
     fn check<L: Lanes>() {
         let (sa, sb) = (std::hint::black_box(A), std::hint::black_box(B));
-        // SAFETY: eight f64 each.
+        for off in (0..LANES).step_by(L::WIDTH) {
+            check_at::<L>(&sa[off..], &sb[off..]);
+        }
+    }
+
+    /// The first `L::WIDTH` pairs of `sa` and `sb`.
+    #[inline(always)]
+    fn check_at<L: Lanes>(sa: &[f64], sb: &[f64]) {
+        let w = L::WIDTH;
+        assert!(sa.len() >= w && sb.len() >= w);
+        // SAFETY: WIDTH f64 each.
         let (a, b) = unsafe { (L::read(sa.as_ptr()), L::read(sb.as_ptr())) };
-        let same = |what: &str, got: V, want: V| {
-            let g: Vec<u64> = got.iter().map(|x| x.to_bits()).collect();
+        let same = |what: &str, got: V, want: Vec<f64>| {
+            let g: Vec<u64> = got[..w].iter().map(|x| x.to_bits()).collect();
             let w: Vec<u64> = want.iter().map(|x| x.to_bits()).collect();
             assert_eq!(g, w, "{what}");
         };
-        let per = |f: fn(f64, f64) -> f64| -> V { std::array::from_fn(|l| f(sa[l], sb[l])) };
+        let per =
+            |f: fn(f64, f64) -> f64| -> Vec<f64> { (0..w).map(|l| f(sa[l], sb[l])).collect() };
         same("max", a.max(b).to_array(), per(f64::max));
         same("min", a.min(b).to_array(), per(f64::min));
         same("add", (a + b).to_array(), per(|x, y| x + y));
         same("div", (a / b).to_array(), per(|x, y| x / y));
-        same("sqrt", a.sqrt().to_array(), sa.map(f64::sqrt));
-        same("neg", a.neg().to_array(), sa.map(|x| -x));
-        let bools =
-            |f: fn(f64, f64) -> bool| -> [bool; LANES] { std::array::from_fn(|l| f(sa[l], sb[l])) };
-        assert_eq!(a.eq(b).to_bools(), bools(|x, y| x == y));
-        assert_eq!(a.ne(b).to_bools(), bools(|x, y| x != y));
-        assert_eq!(a.lt(b).to_bools(), bools(|x, y| x < y));
-        assert_eq!(a.gt(b).to_bools(), bools(|x, y| x > y));
-        assert_eq!(a.ge(b).to_bools(), bools(|x, y| x >= y));
+        same("sqrt", a.sqrt().to_array(), per(|x, _| x.sqrt()));
+        same("neg", a.neg().to_array(), per(|x, _| -x));
+        let bits = |f: fn(f64, f64) -> bool| -> u32 {
+            (0..w).fold(0, |b, l| b | (f(sa[l], sb[l]) as u32) << l)
+        };
+        assert_eq!(a.eq(b).bits(), bits(|x, y| x == y));
+        assert_eq!(a.ne(b).bits(), bits(|x, y| x != y));
+        assert_eq!(a.lt(b).bits(), bits(|x, y| x < y));
+        assert_eq!(a.gt(b).bits(), bits(|x, y| x > y));
+        assert_eq!(a.ge(b).bits(), bits(|x, y| x >= y));
         let m = a.lt(b);
         same(
             "select",
             L::select(m, a, b).to_array(),
-            std::array::from_fn(|l| if sa[l] < sb[l] { sa[l] } else { sb[l] }),
+            (0..w)
+                .map(|l| if sa[l] < sb[l] { sa[l] } else { sb[l] })
+                .collect(),
         );
+        let all = (1u32 << w) - 1;
         let none = a.lt(a) & a.gt(a);
         assert!(!none.any());
-        assert_eq!((!none).to_bools(), [true; LANES]);
-        assert_eq!((m | !m).to_bools(), [true; LANES]);
+        assert_eq!((!none).bits(), all);
+        assert_eq!((m | !m).bits(), all);
     }
 
     #[test]

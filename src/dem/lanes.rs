@@ -475,92 +475,6 @@ fn scalar_lane<const SHEAR: bool, const ROT: bool>(
     lane_put(blk, f, l, &st);
 }
 
-#[inline(always)]
-/// Set field `field` of a block, unchecked.
-///
-/// # Safety
-/// `blk` holds at least `field + 1` fields ([`LaneState::store`] checks
-/// its block once).
-unsafe fn store(blk: &mut [f64], field: usize, v: &V) {
-    debug_assert!((field + 1) * LANES <= blk.len());
-    blk.as_mut_ptr().add(field * LANES).cast::<V>().write(*v);
-}
-
-/// The state of a block's eight contacts, field by field, sized to the
-/// law's `K` Kelvin units (a `MAX_KELVIN`-sized copy zeroed and moved
-/// 768 bytes a block that the law never reads).
-#[derive(Clone, Copy)]
-struct LaneState<const K: usize> {
-    f_n: V,
-    kn: [V; K],
-    fs: [V; 3],
-    ks: [[V; 3]; K],
-    opening: V,
-    sd: [V; 3],
-    max_opening: V,
-    max_shear: V,
-    damage: V,
-    broken: V,
-}
-
-impl<const K: usize> LaneState<K> {
-    #[inline(always)]
-    fn store<const SHEAR: bool>(&self, blk: &mut [f64], f: Fields) {
-        // Every field named below is below `f.count()` when K ≤ f.k.
-        assert!(
-            K <= f.k && blk.len() >= f.count() * LANES,
-            "a block of {K} units"
-        );
-        // SAFETY: checked above.
-        unsafe { self.store_unchecked::<SHEAR>(blk, f) }
-    }
-
-    /// # Safety
-    /// `K ≤ f.k` and `blk` holds `f.count()` fields.
-    #[inline(always)]
-    unsafe fn store_unchecked<const SHEAR: bool>(&self, blk: &mut [f64], f: Fields) {
-        store(blk, Fields::F_N, &self.f_n);
-        for i in 0..K {
-            store(blk, f.kn(i), &self.kn[i]);
-        }
-        if SHEAR {
-            for q in 0..3 {
-                store(blk, f.fs(q), &self.fs[q]);
-                store(blk, f.sd(q), &self.sd[q]);
-                for i in 0..K {
-                    store(blk, f.ks(i, q), &self.ks[i][q]);
-                }
-            }
-        }
-        store(blk, f.opening(), &self.opening);
-        store(blk, f.max_opening(), &self.max_opening);
-        store(blk, f.max_shear(), &self.max_shear);
-        store(blk, f.damage(), &self.damage);
-        store(blk, f.broken(), &self.broken);
-    }
-
-    /// Lane `l` set to `s` (a lane the scalar reference computed).
-    #[inline(always)]
-    fn patch(&mut self, l: usize, s: &ContactState) {
-        self.f_n[l] = s.normal.force[0];
-        for i in 0..K {
-            self.kn[i][l] = s.normal.kelvin[i][0];
-            for q in 0..3 {
-                self.ks[i][q][l] = s.shear.kelvin[i][q];
-            }
-        }
-        for q in 0..3 {
-            self.fs[q][l] = s.shear.force[q];
-            self.sd[q][l] = s.shear_displacement[q];
-        }
-        self.opening[l] = s.opening;
-        self.max_opening[l] = s.max_opening;
-        self.max_shear[l] = s.max_shear;
-        self.damage[l] = s.damage;
-        self.broken[l] = if s.broken { 1.0 } else { 0.0 };
-    }
-}
-
 /// The particles of a block's eight contacts as lanes: `x_j − x_i`,
 /// `v_j − v_i` and, with rotation, both angular velocities (zero without).
 #[derive(Clone, Copy)]
@@ -651,26 +565,26 @@ impl Wide for lane_math::x86::Avx2 {
     }
 }
 
-/// Field `field` of a block as lanes (no closures in the lane code: a
-/// closure is compiled without the caller's AVX2 and was left out of line,
-/// its intrinsics with it).
+/// Lanes `off..off + L::WIDTH` of field `field` of a block (no closures in
+/// the lane code: a closure is compiled without the caller's AVX2 and was
+/// left out of line, its intrinsics with it).
 ///
 /// # Safety
-/// `blk` holds at least `field + 1` fields.
+/// `blk` holds at least `field + 1` fields and `off + L::WIDTH ≤ LANES`.
 #[inline(always)]
-unsafe fn field_at<L: Lanes>(blk: &[f64], field: usize) -> L {
-    debug_assert!((field + 1) * LANES <= blk.len());
-    L::read(blk.as_ptr().add(field * LANES))
+unsafe fn field_at<L: Lanes>(blk: &[f64], field: usize, off: usize) -> L {
+    debug_assert!((field + 1) * LANES <= blk.len() && off + L::WIDTH <= LANES);
+    L::read(blk.as_ptr().add(field * LANES + off))
 }
 
-/// Set field `field` of a block.
+/// Set lanes `off..off + L::WIDTH` of field `field` of a block.
 ///
 /// # Safety
 /// As for [`field_at`].
 #[inline(always)]
-unsafe fn set_field<L: Lanes>(blk: &mut [f64], field: usize, v: L) {
-    debug_assert!((field + 1) * LANES <= blk.len());
-    v.write(blk.as_mut_ptr().add(field * LANES))
+unsafe fn set_field<L: Lanes>(blk: &mut [f64], field: usize, off: usize, v: L) {
+    debug_assert!((field + 1) * LANES <= blk.len() && off + L::WIDTH <= LANES);
+    v.write(blk.as_mut_ptr().add(field * LANES + off))
 }
 
 /// `Strength::shear_strength(area, intact, normal)` on every lane.
@@ -698,12 +612,12 @@ struct Regs<L, const K: usize> {
 impl<L: Lanes, const K: usize> Regs<L, K> {
     /// The block's state (the shear fields zero without shear).
     #[inline(always)]
-    fn load<const SHEAR: bool>(blk: &[f64], f: Fields) -> Self {
+    fn load<const SHEAR: bool>(blk: &[f64], f: Fields, off: usize) -> Self {
         // Every field named below is below `f.count()` when K ≤ f.k, so
         // one check covers the block (a checked slice a field cost ~18
         // instructions a contact in bounds tests and spilled offsets).
         assert!(
-            K <= f.k && blk.len() >= f.count() * LANES,
+            K <= f.k && blk.len() >= f.count() * LANES && off + L::WIDTH <= LANES,
             "a block of {K} units"
         );
         let z = L::splat(0.0);
@@ -713,88 +627,67 @@ impl<L: Lanes, const K: usize> Regs<L, K> {
         let mut fs = [z; 3];
         let mut sd = [z; 3];
         for i in 0..K {
-            kn[i] = unsafe { field_at::<L>(blk, f.kn(i)) };
+            kn[i] = unsafe { field_at::<L>(blk, f.kn(i), off) };
         }
         if SHEAR {
             for q in 0..3 {
-                fs[q] = unsafe { field_at::<L>(blk, f.fs(q)) };
-                sd[q] = unsafe { field_at::<L>(blk, f.sd(q)) };
+                fs[q] = unsafe { field_at::<L>(blk, f.fs(q), off) };
+                sd[q] = unsafe { field_at::<L>(blk, f.sd(q), off) };
                 for i in 0..K {
-                    ks[i][q] = unsafe { field_at::<L>(blk, f.ks(i, q)) };
+                    ks[i][q] = unsafe { field_at::<L>(blk, f.ks(i, q), off) };
                 }
             }
         }
         unsafe {
             Regs {
-                f_n: field_at::<L>(blk, Fields::F_N),
+                f_n: field_at::<L>(blk, Fields::F_N, off),
                 kn,
                 fs,
                 ks,
-                opening: field_at::<L>(blk, f.opening()),
+                opening: field_at::<L>(blk, f.opening(), off),
                 sd,
-                max_opening: field_at::<L>(blk, f.max_opening()),
-                max_shear: field_at::<L>(blk, f.max_shear()),
-                damage: field_at::<L>(blk, f.damage()),
-                broken: field_at::<L>(blk, f.broken()),
+                max_opening: field_at::<L>(blk, f.max_opening(), off),
+                max_shear: field_at::<L>(blk, f.max_shear(), off),
+                damage: field_at::<L>(blk, f.damage(), off),
+                broken: field_at::<L>(blk, f.broken(), off),
             }
         }
     }
 
     /// Written back into the block (the shear fields only with shear).
     #[inline(always)]
-    fn store<const SHEAR: bool>(&self, blk: &mut [f64], f: Fields) {
+    fn store<const SHEAR: bool>(&self, blk: &mut [f64], f: Fields, off: usize) {
         assert!(
-            K <= f.k && blk.len() >= f.count() * LANES,
+            K <= f.k && blk.len() >= f.count() * LANES && off + L::WIDTH <= LANES,
             "a block of {K} units"
         );
         // SAFETY (every `set_field` below): checked above, as in `load`.
         unsafe {
-            set_field(blk, Fields::F_N, self.f_n);
+            set_field(blk, Fields::F_N, off, self.f_n);
             for i in 0..K {
-                set_field(blk, f.kn(i), self.kn[i]);
+                set_field(blk, f.kn(i), off, self.kn[i]);
             }
             if SHEAR {
                 for q in 0..3 {
-                    set_field(blk, f.fs(q), self.fs[q]);
-                    set_field(blk, f.sd(q), self.sd[q]);
+                    set_field(blk, f.fs(q), off, self.fs[q]);
+                    set_field(blk, f.sd(q), off, self.sd[q]);
                     for i in 0..K {
-                        set_field(blk, f.ks(i, q), self.ks[i][q]);
+                        set_field(blk, f.ks(i, q), off, self.ks[i][q]);
                     }
                 }
             }
-            set_field(blk, f.opening(), self.opening);
-            set_field(blk, f.max_opening(), self.max_opening);
-            set_field(blk, f.max_shear(), self.max_shear);
-            set_field(blk, f.damage(), self.damage);
-            set_field(blk, f.broken(), self.broken);
-        }
-    }
-
-    /// The lanes as arrays, for the scalar redo of rare lanes.
-    #[inline(always)]
-    fn to_arrays(self) -> LaneState<K> {
-        let a = |v: L| v.to_array();
-        LaneState {
-            f_n: a(self.f_n),
-            kn: self.kn.map(a),
-            fs: self.fs.map(a),
-            ks: self.ks.map(|v| v.map(a)),
-            opening: a(self.opening),
-            sd: self.sd.map(a),
-            max_opening: a(self.max_opening),
-            max_shear: a(self.max_shear),
-            damage: a(self.damage),
-            broken: a(self.broken),
+            set_field(blk, f.opening(), off, self.opening);
+            set_field(blk, f.max_opening(), off, self.max_opening);
+            set_field(blk, f.max_shear(), off, self.max_shear);
+            set_field(blk, f.damage(), off, self.damage);
+            set_field(blk, f.broken(), off, self.broken);
         }
     }
 }
 
-/// One full block of eight contacts of one law with `K` Kelvin units: the
-/// scalar reference's arithmetic on every lane (operation for operation, in
-/// the same order), then the lanes that met a rare event recomputed by the
-/// scalar reference from their unchanged state.
+/// One full block of eight contacts of one law with `K` Kelvin units, in
+/// `LANES / L::WIDTH` parts.
 #[inline(always)]
-#[allow(clippy::needless_range_loop, clippy::too_many_arguments)]
 fn block<const SHEAR: bool, const ROT: bool, L: Wide, const K: usize>(
     p: &Pass,
     f: Fields,
@@ -803,23 +696,45 @@ fn block<const SHEAR: bool, const ROT: bool, L: Wide, const K: usize>(
     out: &mut [ContactOut],
     c0: usize,
 ) {
+    let mut off = 0;
+    while off < LANES {
+        part::<SHEAR, ROT, L, K>(p, f, law, blk, &mut out[off..off + L::WIDTH], c0, off);
+        off += L::WIDTH;
+    }
+}
+
+/// Lanes `off..off + L::WIDTH` of a block: the scalar reference's
+/// arithmetic on every lane (operation for operation, in the same order),
+/// then the lanes that met a rare event recomputed by the scalar reference
+/// from their unchanged state.
+#[inline(always)]
+#[allow(clippy::needless_range_loop, clippy::too_many_arguments)]
+fn part<const SHEAR: bool, const ROT: bool, L: Wide, const K: usize>(
+    p: &Pass,
+    f: Fields,
+    law: &ContactLaw,
+    blk: &mut [f64],
+    out: &mut [ContactOut],
+    c0: usize,
+    off: usize,
+) {
     let c = L::splat;
     let zero = c(0.0);
     let dt = c(p.m.dt);
     // Gather the particles of each lane.
-    let [d, mut vrel, wi, wj] = L::gather::<ROT>(p, c0);
+    let [d, mut vrel, wi, wj] = L::gather::<ROT>(p, c0 + off);
     // The fixed per-contact words as lanes (one vector load each).
     let g = &p.geometry[c0 / LANES * GEOMETRY_WORDS..][..GEOMETRY_WORDS];
     // SAFETY: `g` holds GEOMETRY_WORDS = 5 · LANES words, five fields.
     let (scale, area, inv_scale) = unsafe {
         (
-            field_at::<L>(g, 0),
-            field_at::<L>(g, 1),
-            field_at::<L>(g, 2),
+            field_at::<L>(g, 0, off),
+            field_at::<L>(g, 1, off),
+            field_at::<L>(g, 2, off),
         )
     };
     let (ri, rj) = if ROT {
-        unsafe { (field_at::<L>(g, 3), field_at::<L>(g, 4)) }
+        unsafe { (field_at::<L>(g, 3, off), field_at::<L>(g, 4, off)) }
     } else {
         (zero, zero)
     };
@@ -847,7 +762,7 @@ fn block<const SHEAR: bool, const ROT: bool, L: Wide, const K: usize>(
         }
     }
     // The state, the shear history rotated into the new plane.
-    let mut st = Regs::<L, K>::load::<SHEAR>(blk, f);
+    let mut st = Regs::<L, K>::load::<SHEAR>(blk, f, off);
     let mut bad = st.broken.ne(zero);
     if SHEAR {
         rotate_vector(&mut st.fs, &n, &mut bad);
@@ -984,35 +899,46 @@ fn block<const SHEAR: bool, const ROT: bool, L: Wide, const K: usize>(
     let nxf = if ROT { cross(&n, &force) } else { [zero; 3] };
     L::write_out(&force, a_i, &nxf, a_j, out);
     if bad.any() {
-        let mut arrays = st.to_arrays();
-        redo_bad_lanes::<SHEAR, ROT, K>(p, f, blk, out, c0, &bad.to_bools(), &mut arrays);
-        arrays.store::<SHEAR>(blk, f);
+        redo_bad_lanes::<SHEAR, ROT, L, K>(p, f, blk, out, c0, off, bad.bits(), st);
     } else {
-        st.store::<SHEAR>(blk, f);
+        st.store::<SHEAR>(blk, f, off);
     }
 }
 
-/// The rare lanes of a block: the scalar reference from the unchanged
-/// block, its results patched into `st` (stored by the caller) and `out`.
+/// The rare lanes (`bad`, bit `l` for lane `off + l`) of a part: their
+/// unchanged states stepped by the scalar reference, written over the lane
+/// results `st` once those are stored, their output rows likewise.
 #[cold]
 #[inline(never)]
 #[allow(clippy::too_many_arguments)]
-fn redo_bad_lanes<const SHEAR: bool, const ROT: bool, const K: usize>(
+fn redo_bad_lanes<const SHEAR: bool, const ROT: bool, L: Lanes, const K: usize>(
     p: &Pass,
     f: Fields,
-    blk: &[f64],
+    blk: &mut [f64],
     out: &mut [ContactOut],
     c0: usize,
-    bad: &[bool; LANES],
-    st: &mut LaneState<K>,
+    off: usize,
+    bad: u32,
+    st: Regs<L, K>,
 ) {
-    for l in 0..LANES {
-        if !bad[l] {
-            continue;
-        }
-        let mut s = lane_get(blk, f, l);
-        super::cpu::scalar_contact::<SHEAR, ROT>(p.m, p.x, p.v, p.w, &mut s, &mut out[l], c0 + l);
-        st.patch(l, &s);
+    let mut redone = [ContactState::default(); LANES];
+    let lanes = || (0..L::WIDTH).filter(|l| bad >> l & 1 != 0);
+    for l in lanes() {
+        redone[l] = lane_get(blk, f, off + l);
+        let c = c0 + off + l;
+        super::cpu::scalar_contact::<SHEAR, ROT>(
+            p.m,
+            p.x,
+            p.v,
+            p.w,
+            &mut redone[l],
+            &mut out[l],
+            c,
+        );
+    }
+    st.store::<SHEAR>(blk, f, off);
+    for l in lanes() {
+        lane_put(blk, f, off + l, &redone[l]);
     }
 }
 

@@ -1071,14 +1071,22 @@ mod x86 {
     ) -> ([__m256d; 3], [__m256d; 3], [__m256d; 3], [__m256d; 3]) {
         let zero = _mm256_setzero_pd();
         let (mut rd, mut rv, mut rwi, mut rwj) = ([zero; 4], [zero; 4], [zero; 4], [zero; 4]);
+        // One bounds check a contact instead of one a particle row (six):
+        // the three particle arrays have one length (checked once a half).
+        let pairs: &[[u32; 2]; 4] = p.m.pair[c0 + 4 * h..][..4].try_into().expect("four");
+        let n = p.x.len();
+        assert!(p.v.len() == n && (!ROT || p.w.len() == n));
         for k in 0..4 {
-            let [i, j] = p.m.pair[c0 + 4 * h + k];
+            let [i, j] = pairs[k];
             let (i, j) = (i as usize, j as usize);
-            rd[k] = _mm256_sub_pd(row(&p.x[j]), row(&p.x[i]));
-            rv[k] = _mm256_sub_pd(row(&p.v[j]), row(&p.v[i]));
+            assert!(i.max(j) < n, "particle index out of range");
+            // SAFETY (the unchecked reads): i, j < n, the length of x, v
+            // and, with rotation, w.
+            rd[k] = _mm256_sub_pd(row(p.x.get_unchecked(j)), row(p.x.get_unchecked(i)));
+            rv[k] = _mm256_sub_pd(row(p.v.get_unchecked(j)), row(p.v.get_unchecked(i)));
             if ROT {
-                rwi[k] = row(&p.w[i]);
-                rwj[k] = row(&p.w[j]);
+                rwi[k] = row(p.w.get_unchecked(i));
+                rwj[k] = row(p.w.get_unchecked(j));
             }
         }
         if ROT {

@@ -653,36 +653,6 @@ impl<L: Lanes, const K: usize> Regs<L, K> {
             }
         }
     }
-
-    /// Written back into the block (the shear fields only with shear).
-    #[inline(always)]
-    fn store<const SHEAR: bool>(&self, blk: &mut [f64], f: Fields, off: usize) {
-        assert!(
-            K <= f.k && blk.len() >= f.count() * LANES && off + L::WIDTH <= LANES,
-            "a block of {K} units"
-        );
-        // SAFETY (every `set_field` below): checked above, as in `load`.
-        unsafe {
-            set_field(blk, Fields::F_N, off, self.f_n);
-            for i in 0..K {
-                set_field(blk, f.kn(i), off, self.kn[i]);
-            }
-            if SHEAR {
-                for q in 0..3 {
-                    set_field(blk, f.fs(q), off, self.fs[q]);
-                    set_field(blk, f.sd(q), off, self.sd[q]);
-                    for i in 0..K {
-                        set_field(blk, f.ks(i, q), off, self.ks[i][q]);
-                    }
-                }
-            }
-            set_field(blk, f.opening(), off, self.opening);
-            set_field(blk, f.max_opening(), off, self.max_opening);
-            set_field(blk, f.max_shear(), off, self.max_shear);
-            set_field(blk, f.damage(), off, self.damage);
-            set_field(blk, f.broken(), off, self.broken);
-        }
-    }
 }
 
 /// One full block of eight contacts of one law with `K` Kelvin units, in
@@ -871,47 +841,91 @@ fn part<const SHEAR: bool, const ROT: bool, L: Wide, const K: usize>(
             }
         }
     }
-    // Commit both directions (GkCoefficients::commit_k).
-    for i in 0..K {
-        st.kn[i] = st.kn[i]
-            + c(gk.a_minus_1[i]) * st.kn[i]
-            + (c(gk.b_old[i]) * st.f_n + c(gk.b_inc[i]) * df_n) * inv_scale;
-    }
-    st.f_n = fnt;
-    if SHEAR {
-        let inv_s = inv_scale * c(law.inv_shear_ratio);
-        for q in 0..3 {
-            for i in 0..K {
-                st.ks[i][q] = st.ks[i][q]
-                    + c(gk.a_minus_1[i]) * st.ks[i][q]
-                    + (c(gk.b_old[i]) * st.fs[q] + c(gk.b_inc[i]) * df_s[q]) * inv_s;
+    // `bad` is final here. The fields are now stored as soon as each is
+    // final (shorter live ranges, fewer spills), so the rare lanes' unchanged
+    // words are read first.
+    let redo = if bad.any() {
+        Some(unchanged_lanes(blk, f, off, bad.bits(), L::WIDTH))
+    } else {
+        None
+    };
+    assert!(
+        K <= f.k && blk.len() >= f.count() * LANES && off + L::WIDTH <= LANES,
+        "a block of {K} units"
+    );
+    // SAFETY (every `set_field` below): checked above, every field named
+    // is below `f.count()` when K ≤ f.k.
+    unsafe {
+        set_field(blk, f.opening(), off, st.opening);
+        set_field(blk, f.max_opening(), off, st.max_opening);
+        set_field(blk, f.max_shear(), off, st.max_shear);
+        set_field(blk, f.damage(), off, st.damage);
+        set_field(blk, f.broken(), off, st.broken);
+        if SHEAR {
+            for q in 0..3 {
+                set_field(blk, f.sd(q), off, st.sd[q]);
             }
-            st.fs[q] = trial_s[q];
+        }
+        // Commit both directions (GkCoefficients::commit_k).
+        for i in 0..K {
+            let kn = st.kn[i]
+                + c(gk.a_minus_1[i]) * st.kn[i]
+                + (c(gk.b_old[i]) * st.f_n + c(gk.b_inc[i]) * df_n) * inv_scale;
+            set_field(blk, f.kn(i), off, kn);
+        }
+        set_field(blk, Fields::F_N, off, fnt);
+        if SHEAR {
+            let inv_s = inv_scale * c(law.inv_shear_ratio);
+            for q in 0..3 {
+                for i in 0..K {
+                    let ks = st.ks[i][q]
+                        + c(gk.a_minus_1[i]) * st.ks[i][q]
+                        + (c(gk.b_old[i]) * st.fs[q] + c(gk.b_inc[i]) * df_s[q]) * inv_s;
+                    set_field(blk, f.ks(i, q), off, ks);
+                }
+                set_field(blk, f.fs(q), off, trial_s[q]);
+            }
         }
     }
     // Forces and torques.
-    let mut force = [n[0] * st.f_n, n[1] * st.f_n, n[2] * st.f_n];
+    let mut force = [n[0] * fnt, n[1] * fnt, n[2] * fnt];
     if SHEAR {
         for q in 0..3 {
-            force[q] = force[q] + st.fs[q];
+            force[q] = force[q] + trial_s[q];
         }
     }
     let nxf = if ROT { cross(&n, &force) } else { [zero; 3] };
     L::write_out(&force, a_i, &nxf, a_j, out);
-    if bad.any() {
-        redo_bad_lanes::<SHEAR, ROT, L, K>(p, f, blk, out, c0, off, bad.bits(), st);
-    } else {
-        st.store::<SHEAR>(blk, f, off);
+    if let Some(states) = redo {
+        redo_bad_lanes::<SHEAR, ROT>(p, f, blk, out, c0, off, bad.bits(), L::WIDTH, states);
     }
 }
 
-/// The rare lanes (`bad`, bit `l` for lane `off + l`) of a part: their
-/// unchanged states stepped by the scalar reference, written over the lane
-/// results `st` once those are stored, their output rows likewise.
+/// The unchanged states of a part's rare lanes (`bad`, bit `l` for lane
+/// `off + l`), read before the part's results are stored.
+#[cold]
+#[inline(never)]
+fn unchanged_lanes(
+    blk: &[f64],
+    f: Fields,
+    off: usize,
+    bad: u32,
+    width: usize,
+) -> [ContactState; LANES] {
+    let mut states = [ContactState::default(); LANES];
+    for l in (0..width).filter(|l| bad >> l & 1 != 0) {
+        states[l] = lane_get(blk, f, off + l);
+    }
+    states
+}
+
+/// The rare lanes of a part: their unchanged `states` stepped by the
+/// scalar reference and written over the part's stored lane results,
+/// their output rows likewise.
 #[cold]
 #[inline(never)]
 #[allow(clippy::too_many_arguments)]
-fn redo_bad_lanes<const SHEAR: bool, const ROT: bool, L: Lanes, const K: usize>(
+fn redo_bad_lanes<const SHEAR: bool, const ROT: bool>(
     p: &Pass,
     f: Fields,
     blk: &mut [f64],
@@ -919,26 +933,21 @@ fn redo_bad_lanes<const SHEAR: bool, const ROT: bool, L: Lanes, const K: usize>(
     c0: usize,
     off: usize,
     bad: u32,
-    st: Regs<L, K>,
+    width: usize,
+    mut states: [ContactState; LANES],
 ) {
-    let mut redone = [ContactState::default(); LANES];
-    let lanes = || (0..L::WIDTH).filter(|l| bad >> l & 1 != 0);
-    for l in lanes() {
-        redone[l] = lane_get(blk, f, off + l);
+    for l in (0..width).filter(|l| bad >> l & 1 != 0) {
         let c = c0 + off + l;
         super::cpu::scalar_contact::<SHEAR, ROT>(
             p.m,
             p.x,
             p.v,
             p.w,
-            &mut redone[l],
+            &mut states[l],
             &mut out[l],
             c,
         );
-    }
-    st.store::<SHEAR>(blk, f, off);
-    for l in lanes() {
-        lane_put(blk, f, off + l, &redone[l]);
+        lane_put(blk, f, off + l, &states[l]);
     }
 }
 

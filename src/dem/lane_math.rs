@@ -40,27 +40,24 @@ pub(super) trait Lanes:
 {
     /// Its mask type.
     type M: Mask;
-    /// Lanes a value holds (a block of [`LANES`] contacts is computed in
-    /// `LANES / WIDTH` parts).
-    const WIDTH: usize;
     /// Every lane `x`.
     fn splat(x: f64) -> Self;
-    /// `WIDTH` consecutive f64 from `p` (any alignment of f64).
+    /// eight consecutive f64 from `p` (any alignment of f64).
     ///
     /// # Safety
-    /// `p` points at `WIDTH` readable f64.
+    /// `p` points at eight readable f64.
     unsafe fn read(p: *const f64) -> Self;
-    /// Written to `WIDTH` consecutive f64 at `p`.
+    /// Written to eight consecutive f64 at `p`.
     ///
     /// # Safety
-    /// `p` points at `WIDTH` writable f64.
+    /// `p` points at eight writable f64.
     unsafe fn write(self, p: *mut f64);
-    /// The lanes as an array (the first `WIDTH` of it).
+    /// The lanes as an array.
     #[cfg(test)]
     #[inline(always)]
     fn to_array(self) -> V {
         let mut v = [0.0; LANES];
-        // SAFETY: `v` is eight f64, WIDTH ≤ 8.
+        // SAFETY: `v` is eight f64.
         unsafe { self.write(v.as_mut_ptr()) };
         v
     }
@@ -157,7 +154,6 @@ array_op!(Div, div, /);
 
 impl Lanes for Array {
     type M = Bools;
-    const WIDTH: usize = LANES;
     #[inline(always)]
     fn splat(x: f64) -> Self {
         Array([x; LANES])
@@ -305,7 +301,6 @@ pub(super) mod x86 {
 
     impl Lanes for Avx2 {
         type M = Avx2Mask;
-        const WIDTH: usize = 8;
         #[inline(always)]
         fn splat(x: f64) -> Self {
             // SAFETY: as in `two!`.
@@ -396,17 +391,15 @@ mod tests {
     #[inline(always)]
     fn check<L: Lanes>() {
         let (sa, sb) = (std::hint::black_box(A), std::hint::black_box(B));
-        for off in (0..LANES).step_by(L::WIDTH) {
-            check_at::<L>(&sa[off..], &sb[off..]);
-        }
+        check_at::<L>(&sa, &sb);
     }
 
-    /// The first `L::WIDTH` pairs of `sa` and `sb`.
+    /// The eight pairs of `sa` and `sb`.
     #[inline(always)]
     fn check_at<L: Lanes>(sa: &[f64], sb: &[f64]) {
-        let w = L::WIDTH;
+        let w = LANES;
         assert!(sa.len() >= w && sb.len() >= w);
-        // SAFETY: WIDTH f64 each.
+        // SAFETY: eight f64 each.
         let (a, b) = unsafe { (L::read(sa.as_ptr()), L::read(sb.as_ptr())) };
         let same = |what: &str, got: V, want: Vec<f64>| {
             let g: Vec<u64> = got[..w].iter().map(|x| x.to_bits()).collect();

@@ -565,26 +565,26 @@ impl Wide for lane_math::x86::Avx2 {
     }
 }
 
-/// Lanes `off..off + L::WIDTH` of field `field` of a block (no closures in
-/// the lane code: a closure is compiled without the caller's AVX2 and was
-/// left out of line, its intrinsics with it).
+/// Field `field` of a block as lanes (no closures in the lane code: a
+/// closure is compiled without the caller's AVX2 and was left out of line,
+/// its intrinsics with it).
 ///
 /// # Safety
-/// `blk` holds at least `field + 1` fields and `off + L::WIDTH ≤ LANES`.
+/// `blk` holds at least `field + 1` fields.
 #[inline(always)]
-unsafe fn field_at<L: Lanes>(blk: &[f64], field: usize, off: usize) -> L {
-    debug_assert!((field + 1) * LANES <= blk.len() && off + L::WIDTH <= LANES);
-    L::read(blk.as_ptr().add(field * LANES + off))
+unsafe fn field_at<L: Lanes>(blk: &[f64], field: usize) -> L {
+    debug_assert!((field + 1) * LANES <= blk.len());
+    L::read(blk.as_ptr().add(field * LANES))
 }
 
-/// Set lanes `off..off + L::WIDTH` of field `field` of a block.
+/// Set field `field` of a block.
 ///
 /// # Safety
 /// As for [`field_at`].
 #[inline(always)]
-unsafe fn set_field<L: Lanes>(blk: &mut [f64], field: usize, off: usize, v: L) {
-    debug_assert!((field + 1) * LANES <= blk.len() && off + L::WIDTH <= LANES);
-    v.write(blk.as_mut_ptr().add(field * LANES + off))
+unsafe fn set_field<L: Lanes>(blk: &mut [f64], field: usize, v: L) {
+    debug_assert!((field + 1) * LANES <= blk.len());
+    v.write(blk.as_mut_ptr().add(field * LANES))
 }
 
 /// `Strength::shear_strength(area, intact, normal)` on every lane.
@@ -612,12 +612,12 @@ struct Regs<L, const K: usize> {
 impl<L: Lanes, const K: usize> Regs<L, K> {
     /// The block's state (the shear fields zero without shear).
     #[inline(always)]
-    fn load<const SHEAR: bool>(blk: &[f64], f: Fields, off: usize) -> Self {
+    fn load<const SHEAR: bool>(blk: &[f64], f: Fields) -> Self {
         // Every field named below is below `f.count()` when K ≤ f.k, so
         // one check covers the block (a checked slice a field cost ~18
         // instructions a contact in bounds tests and spilled offsets).
         assert!(
-            K <= f.k && blk.len() >= f.count() * LANES && off + L::WIDTH <= LANES,
+            K <= f.k && blk.len() >= f.count() * LANES,
             "a block of {K} units"
         );
         let z = L::splat(0.0);
@@ -627,37 +627,40 @@ impl<L: Lanes, const K: usize> Regs<L, K> {
         let mut fs = [z; 3];
         let mut sd = [z; 3];
         for i in 0..K {
-            kn[i] = unsafe { field_at::<L>(blk, f.kn(i), off) };
+            kn[i] = unsafe { field_at::<L>(blk, f.kn(i)) };
         }
         if SHEAR {
             for q in 0..3 {
-                fs[q] = unsafe { field_at::<L>(blk, f.fs(q), off) };
-                sd[q] = unsafe { field_at::<L>(blk, f.sd(q), off) };
+                fs[q] = unsafe { field_at::<L>(blk, f.fs(q)) };
+                sd[q] = unsafe { field_at::<L>(blk, f.sd(q)) };
                 for i in 0..K {
-                    ks[i][q] = unsafe { field_at::<L>(blk, f.ks(i, q), off) };
+                    ks[i][q] = unsafe { field_at::<L>(blk, f.ks(i, q)) };
                 }
             }
         }
         unsafe {
             Regs {
-                f_n: field_at::<L>(blk, Fields::F_N, off),
+                f_n: field_at::<L>(blk, Fields::F_N),
                 kn,
                 fs,
                 ks,
-                opening: field_at::<L>(blk, f.opening(), off),
+                opening: field_at::<L>(blk, f.opening()),
                 sd,
-                max_opening: field_at::<L>(blk, f.max_opening(), off),
-                max_shear: field_at::<L>(blk, f.max_shear(), off),
-                damage: field_at::<L>(blk, f.damage(), off),
-                broken: field_at::<L>(blk, f.broken(), off),
+                max_opening: field_at::<L>(blk, f.max_opening()),
+                max_shear: field_at::<L>(blk, f.max_shear()),
+                damage: field_at::<L>(blk, f.damage()),
+                broken: field_at::<L>(blk, f.broken()),
             }
         }
     }
 }
 
-/// One full block of eight contacts of one law with `K` Kelvin units, in
-/// `LANES / L::WIDTH` parts.
+/// One full block of eight contacts of one law with `K` Kelvin units: the
+/// scalar reference's arithmetic on every lane (operation for operation, in
+/// the same order), then the lanes that met a rare event recomputed by the
+/// scalar reference from their unchanged state.
 #[inline(always)]
+#[allow(clippy::needless_range_loop, clippy::too_many_arguments)]
 fn block<const SHEAR: bool, const ROT: bool, L: Wide, const K: usize>(
     p: &Pass,
     f: Fields,
@@ -666,45 +669,23 @@ fn block<const SHEAR: bool, const ROT: bool, L: Wide, const K: usize>(
     out: &mut [ContactOut],
     c0: usize,
 ) {
-    let mut off = 0;
-    while off < LANES {
-        part::<SHEAR, ROT, L, K>(p, f, law, blk, &mut out[off..off + L::WIDTH], c0, off);
-        off += L::WIDTH;
-    }
-}
-
-/// Lanes `off..off + L::WIDTH` of a block: the scalar reference's
-/// arithmetic on every lane (operation for operation, in the same order),
-/// then the lanes that met a rare event recomputed by the scalar reference
-/// from their unchanged state.
-#[inline(always)]
-#[allow(clippy::needless_range_loop, clippy::too_many_arguments)]
-fn part<const SHEAR: bool, const ROT: bool, L: Wide, const K: usize>(
-    p: &Pass,
-    f: Fields,
-    law: &ContactLaw,
-    blk: &mut [f64],
-    out: &mut [ContactOut],
-    c0: usize,
-    off: usize,
-) {
     let c = L::splat;
     let zero = c(0.0);
     let dt = c(p.m.dt);
     // Gather the particles of each lane.
-    let [d, mut vrel, wi, wj] = L::gather::<ROT>(p, c0 + off);
+    let [d, mut vrel, wi, wj] = L::gather::<ROT>(p, c0);
     // The fixed per-contact words as lanes (one vector load each).
     let g = &p.geometry[c0 / LANES * GEOMETRY_WORDS..][..GEOMETRY_WORDS];
     // SAFETY: `g` holds GEOMETRY_WORDS = 5 · LANES words, five fields.
     let (scale, area, inv_scale) = unsafe {
         (
-            field_at::<L>(g, 0, off),
-            field_at::<L>(g, 1, off),
-            field_at::<L>(g, 2, off),
+            field_at::<L>(g, 0),
+            field_at::<L>(g, 1),
+            field_at::<L>(g, 2),
         )
     };
     let (ri, rj) = if ROT {
-        unsafe { (field_at::<L>(g, 3, off), field_at::<L>(g, 4, off)) }
+        unsafe { (field_at::<L>(g, 3), field_at::<L>(g, 4)) }
     } else {
         (zero, zero)
     };
@@ -732,7 +713,7 @@ fn part<const SHEAR: bool, const ROT: bool, L: Wide, const K: usize>(
         }
     }
     // The state, the shear history rotated into the new plane.
-    let mut st = Regs::<L, K>::load::<SHEAR>(blk, f, off);
+    let mut st = Regs::<L, K>::load::<SHEAR>(blk, f);
     let mut bad = st.broken.ne(zero);
     if SHEAR {
         rotate_vector(&mut st.fs, &n, &mut bad);
@@ -845,25 +826,25 @@ fn part<const SHEAR: bool, const ROT: bool, L: Wide, const K: usize>(
     // final (shorter live ranges, fewer spills), so the rare lanes' unchanged
     // words are read first.
     let redo = if bad.any() {
-        Some(unchanged_lanes(blk, f, off, bad.bits(), L::WIDTH))
+        Some(unchanged_lanes(blk, f, bad.bits()))
     } else {
         None
     };
     assert!(
-        K <= f.k && blk.len() >= f.count() * LANES && off + L::WIDTH <= LANES,
+        K <= f.k && blk.len() >= f.count() * LANES,
         "a block of {K} units"
     );
     // SAFETY (every `set_field` below): checked above, every field named
     // is below `f.count()` when K ≤ f.k.
     unsafe {
-        set_field(blk, f.opening(), off, st.opening);
-        set_field(blk, f.max_opening(), off, st.max_opening);
-        set_field(blk, f.max_shear(), off, st.max_shear);
-        set_field(blk, f.damage(), off, st.damage);
-        set_field(blk, f.broken(), off, st.broken);
+        set_field(blk, f.opening(), st.opening);
+        set_field(blk, f.max_opening(), st.max_opening);
+        set_field(blk, f.max_shear(), st.max_shear);
+        set_field(blk, f.damage(), st.damage);
+        set_field(blk, f.broken(), st.broken);
         if SHEAR {
             for q in 0..3 {
-                set_field(blk, f.sd(q), off, st.sd[q]);
+                set_field(blk, f.sd(q), st.sd[q]);
             }
         }
         // Commit both directions (GkCoefficients::commit_k).
@@ -871,9 +852,9 @@ fn part<const SHEAR: bool, const ROT: bool, L: Wide, const K: usize>(
             let kn = st.kn[i]
                 + c(gk.a_minus_1[i]) * st.kn[i]
                 + (c(gk.b_old[i]) * st.f_n + c(gk.b_inc[i]) * df_n) * inv_scale;
-            set_field(blk, f.kn(i), off, kn);
+            set_field(blk, f.kn(i), kn);
         }
-        set_field(blk, Fields::F_N, off, fnt);
+        set_field(blk, Fields::F_N, fnt);
         if SHEAR {
             let inv_s = inv_scale * c(law.inv_shear_ratio);
             for q in 0..3 {
@@ -881,9 +862,9 @@ fn part<const SHEAR: bool, const ROT: bool, L: Wide, const K: usize>(
                     let ks = st.ks[i][q]
                         + c(gk.a_minus_1[i]) * st.ks[i][q]
                         + (c(gk.b_old[i]) * st.fs[q] + c(gk.b_inc[i]) * df_s[q]) * inv_s;
-                    set_field(blk, f.ks(i, q), off, ks);
+                    set_field(blk, f.ks(i, q), ks);
                 }
-                set_field(blk, f.fs(q), off, trial_s[q]);
+                set_field(blk, f.fs(q), trial_s[q]);
             }
         }
     }
@@ -897,30 +878,24 @@ fn part<const SHEAR: bool, const ROT: bool, L: Wide, const K: usize>(
     let nxf = if ROT { cross(&n, &force) } else { [zero; 3] };
     L::write_out(&force, a_i, &nxf, a_j, out);
     if let Some(states) = redo {
-        redo_bad_lanes::<SHEAR, ROT>(p, f, blk, out, c0, off, bad.bits(), L::WIDTH, states);
+        redo_bad_lanes::<SHEAR, ROT>(p, f, blk, out, c0, bad.bits(), states);
     }
 }
 
-/// The unchanged states of a part's rare lanes (`bad`, bit `l` for lane
-/// `off + l`), read before the part's results are stored.
+/// The unchanged states of a block's rare lanes (`bad`, bit `l` for lane
+/// `l`), read before the block's results are stored.
 #[cold]
 #[inline(never)]
-fn unchanged_lanes(
-    blk: &[f64],
-    f: Fields,
-    off: usize,
-    bad: u32,
-    width: usize,
-) -> [ContactState; LANES] {
+fn unchanged_lanes(blk: &[f64], f: Fields, bad: u32) -> [ContactState; LANES] {
     let mut states = [ContactState::default(); LANES];
-    for l in (0..width).filter(|l| bad >> l & 1 != 0) {
-        states[l] = lane_get(blk, f, off + l);
+    for l in (0..LANES).filter(|l| bad >> l & 1 != 0) {
+        states[l] = lane_get(blk, f, l);
     }
     states
 }
 
-/// The rare lanes of a part: their unchanged `states` stepped by the
-/// scalar reference and written over the part's stored lane results,
+/// The rare lanes of a block: their unchanged `states` stepped by the
+/// scalar reference and written over the block's stored lane results,
 /// their output rows likewise.
 #[cold]
 #[inline(never)]
@@ -931,23 +906,13 @@ fn redo_bad_lanes<const SHEAR: bool, const ROT: bool>(
     blk: &mut [f64],
     out: &mut [ContactOut],
     c0: usize,
-    off: usize,
     bad: u32,
-    width: usize,
     mut states: [ContactState; LANES],
 ) {
-    for l in (0..width).filter(|l| bad >> l & 1 != 0) {
-        let c = c0 + off + l;
-        super::cpu::scalar_contact::<SHEAR, ROT>(
-            p.m,
-            p.x,
-            p.v,
-            p.w,
-            &mut states[l],
-            &mut out[l],
-            c,
-        );
-        lane_put(blk, f, off + l, &states[l]);
+    for l in (0..LANES).filter(|l| bad >> l & 1 != 0) {
+        let (st, o) = (&mut states[l], &mut out[l]);
+        super::cpu::scalar_contact::<SHEAR, ROT>(p.m, p.x, p.v, p.w, st, o, c0 + l);
+        lane_put(blk, f, l, st);
     }
 }
 

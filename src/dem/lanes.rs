@@ -611,17 +611,15 @@ struct Regs<L, const K: usize> {
 #[allow(clippy::needless_range_loop)]
 impl<L: Lanes, const K: usize> Regs<L, K> {
     /// The block's state (the shear fields zero without shear).
+    ///
+    /// # Safety
+    /// `K ≤ f.k` and `blk` holds `f.count()` fields ([`block`] checks it
+    /// once for its loads and stores).
     #[inline(always)]
-    fn load<const SHEAR: bool>(blk: &[f64], f: Fields) -> Self {
-        // Every field named below is below `f.count()` when K ≤ f.k, so
-        // one check covers the block (a checked slice a field cost ~18
-        // instructions a contact in bounds tests and spilled offsets).
-        assert!(
-            K <= f.k && blk.len() >= f.count() * LANES,
-            "a block of {K} units"
-        );
+    unsafe fn load<const SHEAR: bool>(blk: &[f64], f: Fields) -> Self {
         let z = L::splat(0.0);
-        // SAFETY (every `field_at` below): checked above.
+        // SAFETY (every `field_at` below): every field named is below
+        // `f.count()` when K ≤ f.k, and the caller guarantees both.
         let mut kn = [z; K];
         let mut ks = [[z; 3]; K];
         let mut fs = [z; 3];
@@ -713,7 +711,16 @@ fn block<const SHEAR: bool, const ROT: bool, L: Wide, const K: usize>(
         }
     }
     // The state, the shear history rotated into the new plane.
-    let mut st = Regs::<L, K>::load::<SHEAR>(blk, f);
+    // Every field a block reads or writes is below `f.count()` when K ≤ f.k,
+    // so one check covers the block's loads and stores (a checked slice a
+    // field cost ~18 instructions a contact in bounds tests and spilled
+    // offsets).
+    assert!(
+        K <= f.k && blk.len() >= f.count() * LANES,
+        "a block of {K} units"
+    );
+    // SAFETY: checked above.
+    let mut st = unsafe { Regs::<L, K>::load::<SHEAR>(blk, f) };
     let mut bad = st.broken.ne(zero);
     if SHEAR {
         rotate_vector(&mut st.fs, &n, &mut bad);
@@ -830,12 +837,8 @@ fn block<const SHEAR: bool, const ROT: bool, L: Wide, const K: usize>(
     } else {
         None
     };
-    assert!(
-        K <= f.k && blk.len() >= f.count() * LANES,
-        "a block of {K} units"
-    );
-    // SAFETY (every `set_field` below): checked above, every field named
-    // is below `f.count()` when K ≤ f.k.
+    // SAFETY (every `set_field` below): the block's check before the load,
+    // `blk` and `f` unchanged since.
     unsafe {
         set_field(blk, f.opening(), st.opening);
         set_field(blk, f.max_opening(), st.max_opening);

@@ -80,23 +80,35 @@ fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 }
 
 impl ContactOut {
-    /// `force` and `arm_i` as four lanes (one vector load).
+    /// `force` and `arm_i`: the row's first four words.
     #[inline(always)]
-    fn force_and_arm_i(&self) -> [f64; 4] {
-        [self.force[0], self.force[1], self.force[2], self.arm_i]
+    fn force_and_arm_i(&self) -> &[f64; 4] {
+        &self.words()[0]
     }
 
-    /// `n_cross_f` and `arm_j` as four lanes.
+    /// `n_cross_f` and `arm_j`: the row's last four words.
     #[inline(always)]
-    fn n_cross_f_and_arm_j(&self) -> [f64; 4] {
-        [
-            self.n_cross_f[0],
-            self.n_cross_f[1],
-            self.n_cross_f[2],
-            self.arm_j,
-        ]
+    fn n_cross_f_and_arm_j(&self) -> &[f64; 4] {
+        &self.words()[1]
+    }
+
+    /// `arm_i` (side 0) or `arm_j` (side 1), read without a branch.
+    #[inline(always)]
+    fn arm(&self, side: usize) -> f64 {
+        self.words()[side & 1][3]
+    }
+
+    /// The row as two halves of four words.
+    #[inline(always)]
+    fn words(&self) -> &[[f64; 4]; 2] {
+        // SAFETY: `ContactOut` is `repr(C)`, eight f64 and no padding (the
+        // assertion below), so it is two `[f64; 4]` with a stricter
+        // alignment.
+        unsafe { &*(self as *const ContactOut).cast::<[[f64; 4]; 2]>() }
     }
 }
+
+const _: () = assert!(std::mem::size_of::<ContactOut>() == 64);
 
 impl CpuStepper {
     /// A stepper at rest in the reference configuration (or with the
@@ -456,20 +468,25 @@ fn contact_law<const SHEAR: bool, const K: usize>(
     step_contact_with::<SHEAR, K>(law, geom, st, &inc);
 }
 
-/// Cundall's local damping of one component: `F − α·|F|·sign(v)`.
+/// Cundall's local damping of one component: `F − α·|F|·sign(v)`, `F`
+/// unchanged where `v` is zero or NaN.
+///
+/// Branch-free: the sign of `v` is a coin flip to the branch predictor
+/// (the branching form cost ~2 mispredictions a particle, cachegrind
+/// `--branch-sim`). The same bits as the branches: for `v > 0` it is
+/// `F − α|F|`; for `v < 0`, `F − (−α|F|)`, which IEEE 754 defines as
+/// `F + α|F|`; otherwise `F − (+0)`, which is `F` for every `F`, −0
+/// included.
 #[inline(always)]
 fn damp(f: f64, v: f64, alpha: f64) -> f64 {
-    if v > 0.0 {
-        f - alpha * f.abs()
-    } else if v < 0.0 {
-        f + alpha * f.abs()
-    } else {
-        f
-    }
+    const SIGN: u64 = 1 << 63;
+    let term = (alpha * f.abs()).to_bits() ^ (v.to_bits() & SIGN);
+    let moving = ((v > 0.0) | (v < 0.0)) as u64;
+    f - f64::from_bits(term & moving.wrapping_neg())
 }
 
 /// [`particle_kernel`] compiled for the contact pass's SIMD level (AVX2
-/// sums the three components in one instruction; the same bits). Never
+/// sums a row's four words in one instruction; the same bits). Never
 /// inlined, so a profile names the particle pass on every level. (The three
 /// share their argument list on purpose: bundled into one struct, the
 /// slices lose their no-alias guarantee and the pass ran 73.1 → 75.5
@@ -493,7 +510,7 @@ fn particle_chunk<const ROT: bool>(
         return;
     }
     let _ = level;
-    particle_kernel::<ROT>(m, out, wall, x, v, w, base)
+    particle_kernel::<ROT, [f64; 4]>(m, out, wall, x, v, w, base)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -508,13 +525,95 @@ unsafe fn particle_kernel_avx2<const ROT: bool>(
     w: &mut [[f64; 3]],
     base: usize,
 ) {
-    particle_kernel::<ROT>(m, out, wall, x, v, w, base)
+    particle_kernel::<ROT, sum4::Avx2>(m, out, wall, x, v, w, base)
+}
+
+/// The sign bits a side XORs into a contact's force: none for `i`, all four
+/// for `j` (`−0.0` is the sign bit alone).
+static SIDE_SIGN: [[f64; 4]; 2] = [[0.0; 4], [-0.0; 4]];
+
+/// Four running sums over half-rows of [`ContactOut`] (`force`, `arm_i`)
+/// or (`n_cross_f`, `arm_j`): each lane the same sequence of scalar adds on
+/// every implementation.
+trait Sum4: Copy {
+    fn zero() -> Self;
+    /// `self + w` on side 0, `self − w` on side 1: `w`'s sign bits XORed
+    /// with [`SIDE_SIGN`]`[side]`, the same bits as `×(±1)`, and `a + (−b)`
+    /// is `a − b`.
+    fn add_signed(self, w: &[f64; 4], side: usize) -> Self;
+    /// `self + w·s`.
+    fn add_scaled(self, w: &[f64; 4], s: f64) -> Self;
+    fn lanes(self) -> [f64; 4];
+}
+
+impl Sum4 for [f64; 4] {
+    #[inline(always)]
+    fn zero() -> Self {
+        [0.0; 4]
+    }
+    #[inline(always)]
+    fn add_signed(self, w: &[f64; 4], side: usize) -> Self {
+        let flip = &SIDE_SIGN[side & 1];
+        std::array::from_fn(|q| self[q] + f64::from_bits(w[q].to_bits() ^ flip[q].to_bits()))
+    }
+    #[inline(always)]
+    fn add_scaled(self, w: &[f64; 4], s: f64) -> Self {
+        std::array::from_fn(|q| self[q] + w[q] * s)
+    }
+    #[inline(always)]
+    fn lanes(self) -> [f64; 4] {
+        self
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod sum4 {
+    use std::arch::x86_64::*;
+
+    /// Four sums in one register (only where AVX2 is enabled: built only in
+    /// [`super::particle_kernel_avx2`]).
+    #[derive(Clone, Copy)]
+    pub(super) struct Avx2(__m256d);
+
+    impl super::Sum4 for Avx2 {
+        #[inline(always)]
+        fn zero() -> Self {
+            // SAFETY: AVX2 is enabled wherever this type is built.
+            Avx2(unsafe { _mm256_setzero_pd() })
+        }
+        #[inline(always)]
+        fn add_signed(self, w: &[f64; 4], side: usize) -> Self {
+            // SAFETY: as above; `w` and the sign row are four readable words.
+            unsafe {
+                let m = _mm256_loadu_pd(super::SIDE_SIGN[side & 1].as_ptr());
+                Avx2(_mm256_add_pd(
+                    self.0,
+                    _mm256_xor_pd(_mm256_loadu_pd(w.as_ptr()), m),
+                ))
+            }
+        }
+        #[inline(always)]
+        fn add_scaled(self, w: &[f64; 4], s: f64) -> Self {
+            // SAFETY: as above.
+            unsafe {
+                let p = _mm256_mul_pd(_mm256_loadu_pd(w.as_ptr()), _mm256_set1_pd(s));
+                Avx2(_mm256_add_pd(self.0, p))
+            }
+        }
+        #[inline(always)]
+        fn lanes(self) -> [f64; 4] {
+            let mut a = [0.0; 4];
+            // SAFETY: as above; `a` is four writable words.
+            unsafe { _mm256_storeu_pd(a.as_mut_ptr(), self.0) };
+            a
+        }
+    }
 }
 
 /// Gather, walls, damping and integration of particles `base..base + x.len()`.
 #[inline(always)]
 #[allow(clippy::needless_range_loop, clippy::too_many_arguments)] // mirrors the WGSL
-fn particle_kernel<const ROT: bool>(
+fn particle_kernel<const ROT: bool, S: Sum4>(
     m: &Model,
     out: &[ContactOut],
     wall: f64,
@@ -531,28 +630,21 @@ fn particle_kernel<const ROT: bool>(
         // Four lanes a sum (the fourth adds the arms, unread): each
         // component is the same sequence of scalar adds, one packed
         // instruction for the three.
-        let mut f4 = [0.0; 4];
-        let mut t4 = [0.0; 4];
+        let mut f4 = S::zero();
+        let mut t4 = S::zero();
         for &e in &m.csr[a..b] {
-            let c = (e & !SIDE_J) as usize;
-            let o = &out[c];
-            // Branch-free (the side is a coin flip to the predictor): a
-            // sign of ±1 and a selected arm give the same bits as the two
-            // branches (x·(−1) is exact and a + (−b) is a − b).
-            let side_j = e & SIDE_J != 0;
-            let sign = if side_j { -1.0 } else { 1.0 };
-            let force = o.force_and_arm_i();
-            for q in 0..4 {
-                f4[q] += sign * force[q];
-            }
+            let o = &out[(e & !SIDE_J) as usize];
+            // Branch-free (the side is a coin flip to the predictor; as
+            // branches, LLVM's code mispredicted about twice a particle,
+            // cachegrind `--branch-sim`): j's force is i's with the sign
+            // bit flipped, and the arm is the word the side selects.
+            let side_j = (e >> 31) as usize;
+            f4 = f4.add_signed(o.force_and_arm_i(), side_j);
             if ROT {
-                let arm = if side_j { o.arm_j } else { o.arm_i };
-                let nxf = o.n_cross_f_and_arm_j();
-                for q in 0..4 {
-                    t4[q] += nxf[q] * arm;
-                }
+                t4 = t4.add_scaled(o.n_cross_f_and_arm_j(), o.arm(side_j));
             }
         }
+        let (f4, t4) = (f4.lanes(), t4.lanes());
         let mut f = [f4[0], f4[1], f4[2]];
         let mut t = [t4[0], t4[1], t4[2]];
         // Glued wall springs act along the loading axis only (zero shear).
@@ -578,6 +670,110 @@ fn particle_kernel<const ROT: bool>(
             for q in 0..3 {
                 w[k][q] += t[q] * ii * dt;
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Cundall's damping as written in SPEC §7, with branches.
+    fn damp_branches(f: f64, v: f64, alpha: f64) -> f64 {
+        if v > 0.0 {
+            f - alpha * f.abs()
+        } else if v < 0.0 {
+            f + alpha * f.abs()
+        } else {
+            f
+        }
+    }
+
+    const AWKWARD: [f64; 12] = [
+        0.0,
+        -0.0,
+        1.0,
+        -2.5,
+        f64::MIN_POSITIVE / 4.0,
+        -f64::MIN_POSITIVE / 4.0,
+        1e300,
+        -1e-300,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NAN,
+        -f64::NAN,
+    ];
+
+    #[test]
+    fn branch_free_damping_gives_the_branches_bits() {
+        for alpha in [0.0, 0.7, 0.999] {
+            for &f in &AWKWARD {
+                for &v in &AWKWARD {
+                    let (a, b) = (damp(f, v, alpha), damp_branches(f, v, alpha));
+                    assert!(
+                        a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+                        "damp({f:e}, {v:e}, {alpha}) = {a:e}, branches give {b:e}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// A row of four words as a contact's first half (`force`, `arm_i`).
+    fn row(w: [f64; 4]) -> ContactOut {
+        ContactOut {
+            force: [w[0], w[1], w[2]],
+            arm_i: w[3],
+            ..ContactOut::default()
+        }
+    }
+
+    /// The sums a particle takes from `start` and one contact `o`, both
+    /// sides, on the sum type `S`, as bits.
+    #[inline(always)]
+    fn sums<S: Sum4>(start: [f64; 4], o: &ContactOut) -> [[u64; 4]; 4] {
+        let s = S::zero().add_signed(row(start).force_and_arm_i(), 0);
+        [
+            s.lanes(),
+            s.add_signed(o.force_and_arm_i(), 0).lanes(),
+            s.add_signed(o.force_and_arm_i(), 1).lanes(),
+            s.add_scaled(o.n_cross_f_and_arm_j(), o.arm(1)).lanes(),
+        ]
+        .map(|a| a.map(f64::to_bits))
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn sums_avx2(start: [f64; 4], o: &ContactOut) -> [[u64; 4]; 4] {
+        sums::<sum4::Avx2>(start, o)
+    }
+
+    /// Side `j` subtracts exactly what side `i` adds, and both sum types
+    /// give the same bits (signed zeros and subnormals included).
+    #[test]
+    fn signed_sums_match_subtraction_on_every_sum_type() {
+        let mut o = row([3.0, -0.0, 1e-310, 7.0]);
+        o.n_cross_f = [0.5, -1.5, -0.0];
+        o.arm_j = 2.0;
+        let start = [1.0, 0.0, -1e-310, f64::MIN_POSITIVE];
+        let got = sums::<[f64; 4]>(start, &o);
+        let w = o.force_and_arm_i();
+        let t = o.n_cross_f_and_arm_j();
+        for q in 0..4 {
+            let s = f64::from_bits(got[0][q]);
+            assert_eq!(got[1][q], (s + w[q]).to_bits(), "lane {q}, side i");
+            assert_eq!(got[2][q], (s - w[q]).to_bits(), "lane {q}, side j");
+            assert_eq!(
+                got[3][q],
+                (s + t[q] * o.arm_j).to_bits(),
+                "lane {q}, torque"
+            );
+        }
+        assert_eq!((o.arm(0), o.arm(1)), (o.arm_i, o.arm_j));
+        #[cfg(target_arch = "x86_64")]
+        if SimdLevel::available().contains(&SimdLevel::Avx2) {
+            // SAFETY: AVX2 was detected.
+            assert_eq!(unsafe { sums_avx2(start, &o) }, got);
         }
     }
 }

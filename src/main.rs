@@ -236,9 +236,14 @@ struct BenchArgs {
     /// GPU state precision.
     #[arg(long, value_enum, default_value_t = Precision::Auto)]
     pub precision: Precision,
-    /// Steps to time (after a short warm-up).
+    /// Steps to time (after a short warm-up), each round.
     #[arg(long, default_value_t = 2000, value_parser = clap::value_parser!(u64).range(1..))]
     pub steps: u64,
+    /// Timed rounds of `--steps` each, one continuing run: each round's
+    /// rate is printed and `contact_updates_per_s` is their median (a
+    /// shared machine's neighbours slow some rounds down).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1000))]
+    pub rounds: u32,
     /// Also write bench.json into this folder.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -453,12 +458,13 @@ fn cmd_bench(args: BenchArgs) -> anyhow::Result<()> {
         backend,
         precision,
         steps,
+        rounds,
         out,
         set,
         quiet,
     } = args;
     let sc = gkdem::scene::load(&scene, &set)?;
-    let b = gkdem::run::bench::run(&sc, steps, backend, precision)?;
+    let b = gkdem::run::bench::run(&sc, steps, rounds, backend, precision)?;
     if let Some(dir) = out {
         gkdem::output::create_dir(&dir)?;
         gkdem::output::write_json(&dir.join("bench.json"), &b)?;
@@ -479,6 +485,23 @@ fn cmd_bench(args: BenchArgs) -> anyhow::Result<()> {
         b.wall_s,
         b.steps as f64 / b.wall_s
     );
+    if b.round_contact_updates_per_s.len() > 1 {
+        let each: Vec<String> = b
+            .round_contact_updates_per_s
+            .iter()
+            .map(|r| format!("{r:.4e}"))
+            .collect();
+        let best = b
+            .round_contact_updates_per_s
+            .iter()
+            .fold(0.0_f64, |a, &r| a.max(r));
+        println!(
+            "rounds: {} of {} steps: {} (best {best:.4e}; the last line is the median)",
+            each.len(),
+            b.steps / each.len() as u64,
+            each.join(", ")
+        );
+    }
     if let (Some(bytes), Some(projected)) = (
         b.bytes_per_contact_step,
         b.projected_h100_contact_updates_per_s,

@@ -301,6 +301,54 @@ fn bench_prints_contact_updates_per_second_last() {
     assert!(v > 0.0);
 }
 
+/// `--rounds 3` prints each round's rate and ends with their median; bench.json
+/// holds the rounds too.
+#[test]
+fn bench_rounds_report_their_median() {
+    let out = tempfile::tempdir().expect("tempdir");
+    let o = gkdem()
+        .args([
+            "bench",
+            "--backend",
+            "cpu",
+            "--steps",
+            "10",
+            "--rounds",
+            "3",
+            "--out",
+        ])
+        .arg(out.path())
+        .arg(root().join("scenarios/paper/mastic/reduced_gk_brittle.toml"))
+        .args(small_specimen_args())
+        .output()
+        .expect("spawn");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.path().join("bench.json")).unwrap())
+            .unwrap();
+    let mut rounds: Vec<f64> = json["round_contact_updates_per_s"]
+        .as_array()
+        .expect("rounds")
+        .iter()
+        .map(|r| r.as_f64().unwrap())
+        .collect();
+    assert_eq!(rounds.len(), 3, "{json}");
+    assert_eq!(json["steps"], 30, "{json}");
+    rounds.sort_by(f64::total_cmp);
+    assert_eq!(json["contact_updates_per_s"].as_f64(), Some(rounds[1]));
+    assert!(text.contains("rounds: 3 of 10 steps: "), "{text}");
+    let last = text.lines().last().expect("output");
+    assert_eq!(last, format!("contact_updates_per_s: {:.4e}", rounds[1]));
+    let o = gkdem()
+        .args(["bench", "--backend", "cpu", "--rounds", "0"])
+        .arg(root().join("scenarios/paper/mastic/reduced_gk_brittle.toml"))
+        .output()
+        .expect("spawn");
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--rounds"));
+}
+
 /// Ctrl-C writes a checkpoint and the outputs, exits 130, and `gkdem resume`
 /// finishes the run.
 #[cfg(unix)]

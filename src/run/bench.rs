@@ -34,11 +34,15 @@ pub struct BenchResult {
     pub shear: bool,
     /// Rotations integrated.
     pub rotation: bool,
-    /// Timed steps.
+    /// Timed steps, all rounds.
     pub steps: u64,
-    /// Wall time of the timed steps, s.
+    /// Wall time of the timed steps, all rounds, s.
     pub wall_s: f64,
-    /// Contacts × steps / wall time.
+    /// Contacts × steps / wall time of each round, in the order run.
+    pub round_contact_updates_per_s: Vec<f64>,
+    /// The median of the rounds (one round: contacts × steps / wall time).
+    /// On a shared machine a neighbour's load lowers some rounds: the
+    /// median is the typical rate, the best round the quiet machine's.
     pub contact_updates_per_s: f64,
     /// GPU: device-memory bytes a step moves per contact (the traffic
     /// model of the bound buffers).
@@ -69,13 +73,20 @@ fn timestamps_asked() -> bool {
     std::env::var("GKDEM_GPU_TIMESTAMPS").as_deref() == Ok("1")
 }
 
-/// Benchmark `steps` steps of a specimen scene on `backend`.
+/// Benchmark `rounds` rounds of `steps` steps each of a specimen scene on
+/// `backend` (the rounds continue one run).
 pub fn run(
     scene: &Scene,
     steps: u64,
+    rounds: u32,
     backend: Backend,
     precision: Precision,
 ) -> Result<BenchResult> {
+    if steps == 0 || rounds == 0 {
+        return Err(Error::Usage(format!(
+            "bench: steps ({steps}) and rounds ({rounds}) must be at least 1"
+        )));
+    }
     let SceneKind::Specimen(spec) = &scene.kind else {
         return Err(Error::Usage(format!(
             "bench: {} is a two-particle scene; benchmarks time specimen scenes",
@@ -93,9 +104,16 @@ pub fn run(
     let mut forces = Vec::new();
     let mut st = engine(gpu.as_ref(), CpuStepper::new(model), precision)?;
     st.advance(WARM_UP_STEPS, &mut forces)?;
-    let t0 = Instant::now();
-    st.advance(steps, &mut forces)?;
-    let wall_s = t0.elapsed().as_secs_f64();
+    let contacts = st.model().contacts() as f64;
+    let mut wall_s = 0.0;
+    let mut rates = Vec::with_capacity(rounds as usize);
+    for _ in 0..rounds {
+        let t0 = Instant::now();
+        st.advance(steps, &mut forces)?;
+        let round_s = t0.elapsed().as_secs_f64();
+        wall_s += round_s;
+        rates.push(contacts * steps as f64 / round_s.max(1e-12));
+    }
     let pass_times_s = if timestamps_asked() {
         st.pass_times(TIMED_STEPS)?
     } else {
@@ -111,9 +129,10 @@ pub fn run(
         contacts: m.contacts(),
         shear: m.shear,
         rotation: m.dynamics.rotation,
-        steps,
+        steps: steps * u64::from(rounds),
         wall_s,
-        contact_updates_per_s: m.contacts() as f64 * steps as f64 / wall_s.max(1e-12),
+        contact_updates_per_s: median(&rates),
+        round_contact_updates_per_s: rates,
         bytes_per_contact_step: st.bytes_per_contact_step(),
         traffic_by_buffer: st.traffic_by_buffer().map(|mut rows| {
             rows.retain(|r| r.2 > 0.0);
@@ -129,4 +148,30 @@ pub fn run(
             .map(|b| (b, crate::gpu::stepper::h100_projection(b))),
         pass_times_s,
     })
+}
+
+/// The median of `x` (the mean of the middle two for an even count).
+fn median(x: &[f64]) -> f64 {
+    let mut v = x.to_vec();
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n == 0 {
+        f64::NAN
+    } else if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::median;
+
+    #[test]
+    fn median_of_odd_and_even_counts() {
+        assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(&[4.0, 1.0, 3.0, 2.0]), 2.5);
+        assert_eq!(median(&[5.0]), 5.0);
+    }
 }

@@ -37,7 +37,12 @@ fn main() {
             println!("shear: {}, rotation: {}", b.shear, b.rotation);
             println!("steps: {} in {:.3} s", b.steps, b.wall_s);
             if b.round_contact_updates_per_s.len() > 1 {
-                println!("rounds: {:?}", b.round_contact_updates_per_s);
+                let each: Vec<String> = b
+                    .round_contact_updates_per_s
+                    .iter()
+                    .map(|r| format!("{r:.4e}"))
+                    .collect();
+                println!("rounds: {}", each.join(", "));
             }
             println!("contact_updates_per_s: {:.4e}", b.contact_updates_per_s);
         }

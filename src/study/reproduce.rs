@@ -2445,6 +2445,21 @@ fn mean_sd(x: &[f64]) -> (f64, f64) {
     (mean, var.sqrt())
 }
 
+/// The fraction of the peak below which the scatter runs stop
+/// ([`TO_THE_SOFTENING_PEAK`]; the brittle ones stop lower, at 0.8).
+const SCATTER_PEAK_FOUND: f64 = 0.99;
+
+/// Whether the last sample's gross stress is below `fraction` of the
+/// highest before it (a run past its peak).
+fn past_peak(rows: &[Row], fraction: f64) -> bool {
+    let peak = rows
+        .iter()
+        .map(|r| r.stress_gross_pa)
+        .fold(f64::NAN, f64::max);
+    rows.last()
+        .is_some_and(|last| peak > 0.0 && last.stress_gross_pa < fraction * peak)
+}
+
 /// The packing-scatter table: mean ± standard deviation over the seeds
 /// run, and seed 1 at the faster setting against the paper-settings run.
 fn scatter_section(md: &mut String, root: &Path) {
@@ -2477,14 +2492,18 @@ fn scatter_section(md: &mut String, root: &Path) {
                 format!("{m:.3} (one seed)")
             }
         };
-        // Only a finished paper-settings run has its peak in its summary: a
-        // run in progress has the highest stress so far, which before the
-        // peak is not one.
+        // A finished paper-settings run has its peak in its summary; a run
+        // in progress has the highest stress so far, which is its peak once
+        // the stress has fallen below the fraction of it at which the
+        // scatter runs themselves stop (the same test, so the two peaks
+        // compared are found alike).
         let reference_done = CASES.iter().find(|c| c.id == *reference).is_some_and(|c| {
-            matches!(
-                published_state(c, &root.join(reference)),
-                CaseState::Finished { .. }
-            )
+            let dir = root.join(reference);
+            match published_state(c, &dir) {
+                CaseState::Finished { .. } => true,
+                CaseState::InProgress { .. } => past_peak(&read_rows(&dir), SCATTER_PEAK_FOUND),
+                _ => false,
+            }
         });
         let check = match (
             summary_of(&root.join(format!("{group}_seed1"))),
@@ -2693,6 +2712,28 @@ mod tests {
                 ..Row::default()
             })
             .collect()
+    }
+
+    /// A run in progress counts as past its peak only once its last sample
+    /// is below the fraction of the highest one.
+    #[test]
+    fn past_peak_needs_the_stress_to_fall_below_the_fraction() {
+        let rows = |s: &[f64]| -> Vec<Row> {
+            s.iter()
+                .map(|&x| Row {
+                    stress_gross_pa: x,
+                    ..Row::default()
+                })
+                .collect()
+        };
+        assert!(!past_peak(&rows(&[]), 0.99));
+        assert!(!past_peak(&rows(&[1.0, 2.0, 3.0]), 0.99), "still rising");
+        assert!(
+            !past_peak(&rows(&[1.0, 3.0, 2.98]), 0.99),
+            "within 1 % of the peak"
+        );
+        assert!(past_peak(&rows(&[1.0, 3.0, 2.9]), 0.99));
+        assert!(!past_peak(&rows(&[0.0, 0.0]), 0.99), "no load");
     }
 
     #[test]

@@ -36,13 +36,8 @@ fn main() {
             println!("adapter: {}", b.adapter);
             println!("shear: {}, rotation: {}", b.shear, b.rotation);
             println!("steps: {} in {:.3} s", b.steps, b.wall_s);
-            if b.round_contact_updates_per_s.len() > 1 {
-                let each: Vec<String> = b
-                    .round_contact_updates_per_s
-                    .iter()
-                    .map(|r| format!("{r:.4e}"))
-                    .collect();
-                println!("rounds: {}", each.join(", "));
+            if let Some(rounds) = b.rounds_text() {
+                println!("rounds: {rounds}");
             }
             println!("contact_updates_per_s: {:.4e}", b.contact_updates_per_s);
         }

@@ -485,21 +485,12 @@ fn cmd_bench(args: BenchArgs) -> anyhow::Result<()> {
         b.wall_s,
         b.steps as f64 / b.wall_s
     );
-    if b.round_contact_updates_per_s.len() > 1 {
-        let each: Vec<String> = b
-            .round_contact_updates_per_s
-            .iter()
-            .map(|r| format!("{r:.4e}"))
-            .collect();
-        let best = b
-            .round_contact_updates_per_s
-            .iter()
-            .fold(0.0_f64, |a, &r| a.max(r));
+    if let Some(rounds) = b.rounds_text() {
         println!(
-            "rounds: {} of {} steps: {} (best {best:.4e}; the last line is the median)",
-            each.len(),
-            b.steps / each.len() as u64,
-            each.join(", ")
+            "rounds: {} of {} steps: {rounds} (best {:.4e}; the last line is the median)",
+            b.round_contact_updates_per_s.len(),
+            b.steps / b.round_contact_updates_per_s.len() as u64,
+            b.best_round()
         );
     }
     if let (Some(bytes), Some(projected)) = (

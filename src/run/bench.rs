@@ -65,6 +65,26 @@ pub struct BenchResult {
     pub pass_times_s: Option<Vec<(String, f64)>>,
 }
 
+impl BenchResult {
+    /// Each round's rate, `a, b, c` (None for a single round).
+    pub fn rounds_text(&self) -> Option<String> {
+        let r = &self.round_contact_updates_per_s;
+        (r.len() > 1).then(|| {
+            r.iter()
+                .map(|x| format!("{x:.4e}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        })
+    }
+
+    /// The fastest round's rate.
+    pub fn best_round(&self) -> f64 {
+        self.round_contact_updates_per_s
+            .iter()
+            .fold(0.0_f64, |a, &r| a.max(r))
+    }
+}
+
 /// Steps whose passes are timed with GPU timestamps.
 pub const TIMED_STEPS: u64 = 200;
 

@@ -108,11 +108,11 @@ impl Book {
     /// oscillation, which a heavy mass scaling makes deep, not a post-peak).
     pub fn post_peak_stop_holds(&self, frac: f64) -> bool {
         self.samples.last().is_some_and(|s| {
-            frac > 0.0
-                && self.peak_gross > 0.0
-                && s.stress_gross_pa < frac * self.peak_gross
-                && s.strain > POST_PEAK_STRAIN_FACTOR * self.strain_at_peak
-                && s.damage[dem::DAMAGE_ALL] > 0.0
+            post_peak_stop(
+                frac,
+                (self.peak_gross, self.strain_at_peak),
+                (s.stress_gross_pa, s.strain, s.damage[dem::DAMAGE_ALL]),
+            )
         })
     }
 
@@ -128,6 +128,24 @@ impl Book {
             })
             .collect()
     }
+}
+
+/// The post-peak stop rule on one sample `(gross stress Pa, strain, damage
+/// of all contacts)` against the `(peak gross stress Pa, strain at it)` so
+/// far: below `frac` of the peak, past [`POST_PEAK_STRAIN_FACTOR`] × the
+/// peak's strain, and damaged (the report applies the same rule to a run
+/// in progress, `gkdem reproduce`).
+pub fn post_peak_stop(
+    frac: f64,
+    (peak, strain_at_peak): (f64, f64),
+    sample: (f64, f64, f64),
+) -> bool {
+    let (stress, strain, damage) = sample;
+    frac > 0.0
+        && peak > 0.0
+        && stress < frac * peak
+        && strain > POST_PEAK_STRAIN_FACTOR * strain_at_peak
+        && damage > 0.0
 }
 
 fn take_sample(m: &Model, ms: &Measures, f: WallForces) -> SpecimenSample {

@@ -3,6 +3,7 @@
 pub mod backend;
 pub mod bench;
 mod book;
+pub use book::post_peak_stop;
 pub mod budget;
 pub mod engine;
 mod progress;

@@ -2445,19 +2445,33 @@ fn mean_sd(x: &[f64]) -> (f64, f64) {
     (mean, var.sqrt())
 }
 
-/// The fraction of the peak below which the scatter runs stop
-/// ([`TO_THE_SOFTENING_PEAK`]; the brittle ones stop lower, at 0.8).
-const SCATTER_PEAK_FOUND: f64 = 0.99;
-
-/// Whether the last sample's gross stress is below `fraction` of the
-/// highest before it (a run past its peak).
-fn past_peak(rows: &[Row], fraction: f64) -> bool {
-    let peak = rows
+/// The post-peak stop fraction a case runs with (its
+/// `time.stop_below_peak_fraction` override), if it sets one.
+fn stop_fraction(case: &Case) -> Option<f64> {
+    case.set
         .iter()
-        .map(|r| r.stress_gross_pa)
-        .fold(f64::NAN, f64::max);
-    rows.last()
-        .is_some_and(|last| peak > 0.0 && last.stress_gross_pa < fraction * peak)
+        .find_map(|kv| kv.strip_prefix("time.stop_below_peak_fraction="))
+        .and_then(|v| v.trim().parse().ok())
+}
+
+/// Whether a run's curve so far passes the run's own post-peak stop
+/// ([`crate::run::post_peak_stop`]) at `fraction` on its last sample.
+fn past_peak(rows: &[Row], fraction: f64) -> bool {
+    let Some(last) = rows.last() else {
+        return false;
+    };
+    let top = rows
+        .iter()
+        .fold(None::<&Row>, |best, r| match best {
+            Some(b) if b.stress_gross_pa >= r.stress_gross_pa => Some(b),
+            _ => Some(r),
+        })
+        .expect("rows is not empty");
+    crate::run::post_peak_stop(
+        fraction,
+        (top.stress_gross_pa, top.strain),
+        (last.stress_gross_pa, last.strain, last.damage_all),
+    )
 }
 
 /// The packing-scatter table: mean ± standard deviation over the seeds
@@ -2494,14 +2508,15 @@ fn scatter_section(md: &mut String, root: &Path) {
         };
         // A finished paper-settings run has its peak in its summary; a run
         // in progress has the highest stress so far, which is its peak once
-        // the stress has fallen below the fraction of it at which the
-        // scatter runs themselves stop (the same test, so the two peaks
-        // compared are found alike).
+        // its curve passes the stop the group's seed-1 run stopped at (the
+        // same rule and fraction, so the two peaks compared are found alike).
+        let seed1 = format!("{group}_seed1");
+        let fraction = CASES.iter().find(|c| c.id == seed1).and_then(stop_fraction);
         let reference_done = CASES.iter().find(|c| c.id == *reference).is_some_and(|c| {
             let dir = root.join(reference);
-            match published_state(c, &dir) {
-                CaseState::Finished { .. } => true,
-                CaseState::InProgress { .. } => past_peak(&read_rows(&dir), SCATTER_PEAK_FOUND),
+            match (published_state(c, &dir), fraction) {
+                (CaseState::Finished { .. }, _) => true,
+                (CaseState::InProgress { .. }, Some(f)) => past_peak(&read_rows(&dir), f),
                 _ => false,
             }
         });
@@ -2718,10 +2733,14 @@ mod tests {
     /// is below the fraction of the highest one.
     #[test]
     fn past_peak_needs_the_stress_to_fall_below_the_fraction() {
+        // Strain rising by 1 a sample, every sample damaged.
         let rows = |s: &[f64]| -> Vec<Row> {
             s.iter()
-                .map(|&x| Row {
+                .enumerate()
+                .map(|(k, &x)| Row {
                     stress_gross_pa: x,
+                    strain: k as f64,
+                    damage_all: 0.1,
                     ..Row::default()
                 })
                 .collect()
@@ -2734,6 +2753,21 @@ mod tests {
         );
         assert!(past_peak(&rows(&[1.0, 3.0, 2.9]), 0.99));
         assert!(!past_peak(&rows(&[0.0, 0.0]), 0.99), "no load");
+        let mut undamaged = rows(&[1.0, 3.0, 2.9]);
+        undamaged.iter_mut().for_each(|r| r.damage_all = 0.0);
+        assert!(!past_peak(&undamaged, 0.99), "a drop without damage");
+        assert!(
+            !past_peak(
+                &rows(&[1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 3.0, 2.9]),
+                0.99
+            ),
+            "within 1.2 × the peak's strain"
+        );
+        let seed1 = CASES
+            .iter()
+            .find(|c| c.id == "scatter_bilinear_seed1")
+            .unwrap();
+        assert_eq!(stop_fraction(seed1), Some(0.99));
     }
 
     #[test]

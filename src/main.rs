@@ -897,7 +897,13 @@ fn cmd_reproduce(args: ReproduceArgs) -> anyhow::Result<()> {
             "{:<32} {:<36} {:>22}  status",
             "case", "figures", "steps, updates (est.)"
         );
-        for (c, st, published) in rp::list(&opts)? {
+        // A fresh checkout has no run folders but ships the published
+        // results: list those too, or every case would read "not run".
+        let mut listed = opts.clone();
+        if listed.publish.is_none() {
+            listed.publish = rp::checkout_publish_dir(&listed.scenarios);
+        }
+        for (c, st, published) in rp::list(&listed)? {
             if !chosen.iter().any(|x| x.id == c.id) {
                 continue;
             }

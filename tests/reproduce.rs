@@ -249,7 +249,14 @@ fn the_two_particle_cases_run_through_reproduce_and_show_the_papers_section_4_tr
     let o = reproduce(&scenarios, &out, None, &["--list", "two_particle"]);
     assert!(o.status.success());
     let listing = text(&o);
-    assert_eq!(listing.matches("finished").count(), 7, "{listing}");
+    // The run folders' own states (the checkout's published ones follow
+    // "; published:" on each line).
+    let own: String = listing
+        .lines()
+        .map(|l| l.split("; published:").next().unwrap_or(""))
+        .collect::<Vec<_>>()
+        .join("\n");
+    assert_eq!(own.matches("finished").count(), 7, "{listing}");
     let mut again = gkdem();
     again
         .args(["reproduce", "fig09", "--backend", "cpu", "--scenarios"])
@@ -281,6 +288,41 @@ fn scenarios_copy(to: &Path) -> PathBuf {
     let dir = to.join("scenarios");
     copy(&root().join("scenarios"), &dir);
     dir
+}
+
+#[test]
+fn list_shows_the_checkouts_published_cases_without_run_folders() {
+    // A fresh checkout: published results in docs/ beside the scenarios,
+    // no run folders. The listing says both, without --publish.
+    let tmp = tempfile::tempdir().unwrap();
+    let scen = scenarios_copy(tmp.path());
+    let docs = tmp.path().join("docs");
+    let o = reproduce(&scen, &tmp.path().join("first"), Some(&docs), &["fig09"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = reproduce(
+        &scen,
+        &tmp.path().join("fresh"),
+        None,
+        &["--list", "fig09", "fig10"],
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let listing = text(&o);
+    let line = |id: &str| {
+        listing
+            .lines()
+            .find(|l| l.starts_with(id))
+            .unwrap_or_else(|| panic!("no {id} line in {listing}"))
+            .to_string()
+    };
+    assert!(
+        line("fig09").contains("not run; published: finished"),
+        "{listing}"
+    );
+    assert!(line("fig10").contains("published: not run"), "{listing}");
+    // Without a docs/results beside the scenarios there is no such column.
+    std::fs::remove_dir_all(&docs).unwrap();
+    let o = reproduce(&scen, &tmp.path().join("fresh"), None, &["--list", "fig09"]);
+    assert!(!text(&o).contains("published"), "{}", text(&o));
 }
 
 #[test]

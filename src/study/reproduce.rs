@@ -242,6 +242,11 @@ const TO_THE_SOFTENING_PEAK: &str = "time.stop_below_peak_fraction=0.99";
 /// against `case1`, `case4_fast` against `case4`); on the reduced mastic it
 /// cost 0.33 % of the peak (the scatter table).
 const FAST_MIXTURE: &[&str] = &["time.dt=\"7.92e-7 s\"", "time.mass_scaling=16"];
+/// 8Δt with 64× mass: the same Δt/Δt_c again, half the steps of 4Δt. On the
+/// reduced mastic it cost 2.1e-4 of the peak beyond the start-up
+/// (`reduced_gk_bilinear_8dt`); the mixture's stiffer aggregate contacts
+/// are checked by `case4_8dt` against `case4_fast`.
+const EIGHT_DT_MIXTURE: &[&str] = &["time.dt=\"1.584e-6 s\"", "time.mass_scaling=64"];
 
 /// The scatter groups: (group, the case at the paper's settings that seed 1
 /// is checked against). Their runs use 4Δt with 16× mass (Δt/Δt_c as at the
@@ -976,6 +981,16 @@ pub const CASES: &[Case] = &[
         figures: "Figs. 20b, 22b, 24d–f, Table 10",
         file: "paper/mixture/case4_gk_bilinear_bsm.toml",
         set: FAST_MIXTURE,
+        paper_run_time: None,
+        kind: Kind::Specimen(CASE4),
+    },
+    Case {
+        id: "case4_8dt",
+        group: "mixture",
+        title: "mixture Case 4: GK-Bilinear, BSM, at 8Δt with 64× mass (against 4Δt over the strain both reached)",
+        figures: "Figs. 20b, 22b, 24d–f, Table 10; the setting of the long mixture runs",
+        file: "paper/mixture/case4_gk_bilinear_bsm.toml",
+        set: EIGHT_DT_MIXTURE,
         paper_run_time: None,
         kind: Kind::Specimen(CASE4),
     },
@@ -2170,6 +2185,7 @@ const FAST_PAIRS: &[(&str, &str)] = &[
     ("reduced_gk_bilinear_8dt", "reduced_gk_bilinear_fast"),
     ("case1_fast", "case1"),
     ("case4_fast", "case4"),
+    ("case4_8dt", "case4_fast"),
 ];
 
 /// Stress at `strain` on a curve sampled at rising strains (linear between
@@ -2577,6 +2593,19 @@ pub fn list(opts: &ReproduceOptions) -> Result<Vec<(&'static Case, CaseState, Op
         out.push((c, st, published));
     }
     Ok(out)
+}
+
+/// The checkout's publish folder (`docs/` beside the scenarios folder),
+/// when it holds published results; `--list` reads it without `--publish`.
+pub fn checkout_publish_dir(scenarios: &Path) -> Option<PathBuf> {
+    let root = scenarios.parent().unwrap_or(Path::new("."));
+    let root = if root.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        root
+    };
+    let docs = root.join("docs");
+    docs.join("results").is_dir().then_some(docs)
 }
 
 /// The report's path and the folder its cases are read from.

@@ -245,18 +245,16 @@ const FAST_MIXTURE: &[&str] = &["time.dt=\"7.92e-7 s\"", "time.mass_scaling=16"]
 /// 8Δt with 64× mass: the same Δt/Δt_c again, half the steps of 4Δt. On the
 /// reduced mastic it cost 2.1e-4 of the peak beyond the start-up
 /// (`reduced_gk_bilinear_8dt`); on the mixture (Case 4, `case4_8dt`
-/// against `case4_fast`, 0–0.27 %, past the peak) 3.3e-5 of the peak beyond
-/// ε = 0.05 % and +0.001 % on the peak. So the GK-Bilinear mixture cases
-/// not yet run (3, 4a, 4b) run at this setting.
+/// against `case4_fast`, 0.05–0.4 %, through the peak) 7.8e-5 of the peak
+/// and +0.001 % on the peak. `case4_8dt` carries Case 4 to its end.
 const EIGHT_DT_MIXTURE: &[&str] = &["time.dt=\"1.584e-6 s\"", "time.mass_scaling=64"];
-/// 16Δt with 256× mass, Case 4 to ε = 0.4 % only: what doubling again
-/// costs against 8Δt (`case4_16dt` against `case4_8dt`), before any long
-/// run uses it.
-const SIXTEEN_DT_CHECK: &[&str] = &[
-    "time.dt=\"3.168e-6 s\"",
-    "time.mass_scaling=256",
-    "time.end_strain=0.004",
-];
+/// 16Δt with 256× mass, the same Δt/Δt_c once more. Case 4 at 16Δt
+/// (`case4_16dt`) against `case4_8dt`, 0.05–0.4 %: 3.2e-4 of the peak
+/// (the start-up transient's tail; 1.8e-4 beyond 0.1 %), +0.006 % on the
+/// peak. The GK-Bilinear mixture cases not yet run (3, 4a, 4b) run at this
+/// setting, and `case4_16dt` runs to Case 4's end beside `case4_8dt`, so the
+/// two are compared through the whole softening.
+const SIXTEEN_DT_MIXTURE: &[&str] = &["time.dt=\"3.168e-6 s\"", "time.mass_scaling=256"];
 
 /// The scatter groups: (group, the case at the paper's settings that seed 1
 /// is checked against). Their runs use 4Δt with 16× mass (Δt/Δt_c as at the
@@ -433,8 +431,6 @@ const CASE2: &[Compare] = &[
 /// Case 2 to its peak: the peaks only (its damage is not the end's), the
 /// first three of [`CASE2`].
 const CASE2_PEAK: &[Compare] = CASE2.split_at(3).0;
-/// Case 4's peak alone (a check run to a short strain).
-const CASE4_PEAK: &[Compare] = CASE4.split_at(1).0;
 
 const CASE3: &[Compare] = &[
     Compare {
@@ -969,10 +965,10 @@ pub const CASES: &[Case] = &[
     Case {
         id: "case3",
         group: "mixture",
-        title: "mixture Case 3: GK-Bilinear, BRM-NT, at 8Δt with 64× mass",
+        title: "mixture Case 3: GK-Bilinear, BRM-NT, at 16Δt with 256× mass",
         figures: "Figs. 20b, 22a, 24a–c, Table 10",
         file: "paper/mixture/case3_gk_bilinear_brmnt.toml",
-        set: EIGHT_DT_MIXTURE,
+        set: SIXTEEN_DT_MIXTURE,
         paper_run_time: None,
         kind: Kind::Specimen(CASE3),
     },
@@ -1009,12 +1005,12 @@ pub const CASES: &[Case] = &[
     Case {
         id: "case4_16dt",
         group: "mixture",
-        title: "mixture Case 4 at 16Δt with 256× mass, to ε = 0.4 % (what 16Δt costs against 8Δt)",
-        figures: "Fig. 20b; a candidate setting for the long softening runs",
+        title: "mixture Case 4: GK-Bilinear, BSM, at 16Δt with 256× mass (against 8Δt over the strain both reached)",
+        figures: "Fig. 20b; the setting of Cases 3, 4a, 4b",
         file: "paper/mixture/case4_gk_bilinear_bsm.toml",
-        set: SIXTEEN_DT_CHECK,
+        set: SIXTEEN_DT_MIXTURE,
         paper_run_time: None,
-        kind: Kind::Specimen(CASE4_PEAK),
+        kind: Kind::Specimen(CASE4),
     },
     scatter(
         "scatter_case4_seed1",
@@ -1064,20 +1060,20 @@ pub const CASES: &[Case] = &[
     Case {
         id: "case4a",
         group: "fine_tuned",
-        title: "mixture Case 4a (fine-tuned Case 4), at 8Δt with 64× mass",
+        title: "mixture Case 4a (fine-tuned Case 4), at 16Δt with 256× mass",
         figures: "Fig. 25b",
         file: "paper/mixture/case4a_gk_bilinear_bsm.toml",
-        set: EIGHT_DT_MIXTURE,
+        set: SIXTEEN_DT_MIXTURE,
         paper_run_time: None,
         kind: Kind::Specimen(EXPERIMENT),
     },
     Case {
         id: "case4b",
         group: "fine_tuned",
-        title: "mixture Case 4b (Case 4a, G_I −25 % in the mastic too), at 8Δt with 64× mass",
+        title: "mixture Case 4b (Case 4a, G_I −25 % in the mastic too), at 16Δt with 256× mass",
         figures: "Fig. 25b",
         file: "paper/mixture/case4b_gk_bilinear_bsm.toml",
-        set: EIGHT_DT_MIXTURE,
+        set: SIXTEEN_DT_MIXTURE,
         paper_run_time: None,
         kind: Kind::Specimen(EXPERIMENT),
     },

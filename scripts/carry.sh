@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
-# Carry unfinished long runs from one machine to the next through git.
+# Carry unfinished long runs from one session to the next.
 #
-# A session's machine, with its untracked out/ folder, may not be the next
-# session's: only committed files are sure to come back. A run folder
-# resumes from three files (checkpoint.bin, damage_at_peak.bin,
+# A session's work tree is laid anew for the next session, so out/ is lost;
+# the machine itself may be handed on as it was (not guaranteed). A run
+# folder resumes from three files (checkpoint.bin, damage_at_peak.bin,
 # scene.resolved.toml: `gkdem resume` rebuilds the CSV, plots and MCAP from
 # the checkpoint's samples; VTK snapshots written before the checkpoint are
-# not carried), so `save` packs those, gzipped, under runs/carry/<case>/,
-# and `restore` unpacks them into out/reproduce/<case>/ on the next machine.
+# not carried), so `save` packs those, gzipped, under CARRY/<case>/ outside
+# the work tree, and `restore` unpacks them into out/reproduce/<case>/.
+# Checkpoints are generated data (tens of MB): they are never committed.
 #
 #   scripts/carry.sh save CASE...      pack these cases' run folders (after
 #                                      stopping the runs: SIGTERM writes a
@@ -18,16 +19,16 @@
 #   scripts/carry.sh drop CASE...      forget a carried case (run finished)
 #   scripts/carry.sh list              what is carried, at which step
 #
-# OUT (default out/reproduce) and CARRY (default runs/carry) can be set in
-# the environment. Exit 2 on bad use, 1 when a file is missing.
+# OUT (default out/reproduce) and CARRY (default /var/tmp/gkdem-carry) can
+# be set in the environment. Exit 2 on bad use, 1 when a file is missing.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT="${OUT:-out/reproduce}"
-CARRY="${CARRY:-runs/carry}"
+CARRY="${CARRY:-/var/tmp/gkdem-carry}"
 FILES=(checkpoint.bin damage_at_peak.bin scene.resolved.toml)
 
 usage() {
-    sed -n '2,22p' "$0" | sed 's/^# \{0,1\}//' >&2
+    sed -n '2,23p' "$0" | sed 's/^# \{0,1\}//' >&2
     exit 2
 }
 

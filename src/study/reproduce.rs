@@ -256,6 +256,14 @@ const EIGHT_DT_MIXTURE: &[&str] = &["time.dt=\"1.584e-6 s\"", "time.mass_scaling
 /// two are compared through the whole softening.
 const SIXTEEN_DT_MIXTURE: &[&str] = &["time.dt=\"3.168e-6 s\"", "time.mass_scaling=256"];
 
+/// 16Δt with 256× mass on the mastic (Δt_c is the reduced and the full
+/// specimen's alike: the same particles and law). The full mastic
+/// GK-Bilinear at the paper's Δt is 6.4e6 steps of 4.2e5 contacts, about
+/// 3 days on one core; at this setting 4.0e5 steps. What it costs is
+/// measured on the reduced mastic, `reduced_gk_bilinear_16dt` against
+/// `reduced_gk_bilinear_8dt` (the faster-settings table).
+const SIXTEEN_DT_MASTIC: &[&str] = &["time.dt=\"6.032e-6 s\"", "time.mass_scaling=256"];
+
 /// The scatter groups: (group, the case at the paper's settings that seed 1
 /// is checked against). Their runs use 4Δt with 16× mass (Δt/Δt_c as at the
 /// paper's Δt) so five seeds fit in a session; seed 1 against the paper
@@ -355,6 +363,22 @@ const FULL_BILINEAR: &[Compare] = &[
         metric: Metric::PeakAgainst("reduced_gk_bilinear"),
         paper: PaperValue::Range(-2.0, 0.0),
         source: "§6.2: the full specimen's peak less than 2 % below the reduced one's",
+    },
+];
+
+/// The full mastic GK-Bilinear at 16Δt against the reduced one at the same
+/// setting (`reduced_gk_bilinear_16dt`), so the §6.2 check compares like
+/// with like.
+const FULL_BILINEAR_16DT: &[Compare] = &[
+    Compare {
+        metric: Metric::PeakGross,
+        paper: PaperValue::Figure("Fig. 18b"),
+        source: "§6.2, Fig. 18b",
+    },
+    Compare {
+        metric: Metric::PeakAgainst("reduced_gk_bilinear_16dt"),
+        paper: PaperValue::Range(-2.0, 0.0),
+        source: "§6.2: the full specimen's peak less than 2 % below the reduced one's (here both at 16Δt with 256× mass)",
     },
 ];
 
@@ -852,6 +876,20 @@ pub const CASES: &[Case] = &[
         paper_run_time: None,
         kind: Kind::Specimen(MASTIC_BILINEAR_PEAK),
     },
+    Case {
+        id: "reduced_gk_bilinear_16dt",
+        group: "mastic",
+        title: "reduced mastic, GK-Bilinear, at 16Δt with 256× mass, to ε = 1.2 % (what 16Δt costs against 8Δt)",
+        figures: "Fig. 15b; the setting of `full_gk_bilinear_16dt`",
+        file: "paper/mastic/reduced_gk_bilinear.toml",
+        set: &[
+            "time.dt=\"6.032e-6 s\"",
+            "time.mass_scaling=256",
+            "time.end_strain=0.012",
+        ],
+        paper_run_time: None,
+        kind: Kind::Specimen(MASTIC_BILINEAR_PEAK),
+    },
     scatter(
         "scatter_bilinear_seed1",
         "scatter_bilinear",
@@ -1098,6 +1136,16 @@ pub const CASES: &[Case] = &[
         kind: Kind::Specimen(FULL_BRITTLE_FAST_PEAK),
     },
     Case {
+        id: "full_gk_brittle_fast",
+        group: "mastic_full",
+        title: "full mastic, GK-Brittle, at 4Δt with 16× mass, to the reduced run's end strain",
+        figures: "Fig. 18a, 19",
+        file: "paper/mastic/full_gk_brittle.toml",
+        set: &["time.dt=\"1.508e-6 s\"", "time.mass_scaling=16"],
+        paper_run_time: None,
+        kind: Kind::Specimen(FULL_BRITTLE_FAST_PEAK),
+    },
+    Case {
         id: "full_gk_bilinear",
         group: "mastic_full",
         title: "full mastic, GK-Bilinear",
@@ -1106,6 +1154,16 @@ pub const CASES: &[Case] = &[
         set: &[],
         paper_run_time: None,
         kind: Kind::Specimen(FULL_BILINEAR),
+    },
+    Case {
+        id: "full_gk_bilinear_16dt",
+        group: "mastic_full",
+        title: "full mastic, GK-Bilinear, at 16Δt with 256× mass",
+        figures: "Fig. 18b, 19",
+        file: "paper/mastic/full_gk_bilinear.toml",
+        set: SIXTEEN_DT_MASTIC,
+        paper_run_time: None,
+        kind: Kind::Specimen(FULL_BILINEAR_16DT),
     },
 ];
 
@@ -1941,10 +1999,21 @@ const LAYOUTS: &[Layout] = &[
         "fig18",
         "Figure 18: full against reduced mastic",
         &[
-            ("(a) GK-Brittle", &["reduced_gk_brittle", "full_gk_brittle"]),
+            (
+                "(a) GK-Brittle",
+                &[
+                    "reduced_gk_brittle",
+                    "full_gk_brittle",
+                    "full_gk_brittle_fast",
+                ],
+            ),
             (
                 "(b) GK-Bilinear",
-                &["reduced_gk_bilinear", "full_gk_bilinear"],
+                &[
+                    "reduced_gk_bilinear",
+                    "full_gk_bilinear",
+                    "full_gk_bilinear_16dt",
+                ],
             ),
         ],
     ),
@@ -2204,11 +2273,16 @@ const FAST_PAIRS: &[(&str, &str)] = &[
     ("scatter_brittle_seed1", "reduced_gk_brittle"),
     ("reduced_gk_bilinear_fast", "reduced_gk_bilinear"),
     ("reduced_gk_bilinear_8dt", "reduced_gk_bilinear_fast"),
+    ("reduced_gk_bilinear_16dt", "reduced_gk_bilinear_8dt"),
     ("case1_fast", "case1"),
     ("case4_fast", "case4"),
     ("case4_8dt", "case4_fast"),
     ("case4_16dt", "case4_8dt"),
 ];
+
+/// Where the start-up ends, as a fraction of the reference run's strain at
+/// its peak (see [`fast_section`]).
+const STARTUP_FRACTION_OF_PEAK_STRAIN: f64 = 0.25;
 
 /// Stress at `strain` on a curve sampled at rising strains (linear between
 /// samples; `None` outside it).
@@ -2234,7 +2308,7 @@ fn fast_section(md: &mut String, root: &Path) {
         }
         let (Some(f_end), Some(p_end)) = (f.last().map(|r| r.strain), p.last().map(|r| r.strain))
         else {
-            lines.push(format!("| `{fast}` | `{paper}` not run yet | | | | |"));
+            lines.push(format!("| `{fast}` | `{paper}` not run yet | | | | | |"));
             continue;
         };
         let upto = f_end.min(p_end);
@@ -2254,19 +2328,25 @@ fn fast_section(md: &mut String, root: &Path) {
             .iter()
             .find(|r| r.stress_gross_pa == p_peak)
             .map_or(upto, |r| r.strain);
-        let err = |to: f64| {
+        let err_between = |from: f64, to: f64| {
             common
                 .iter()
-                .filter(|r| r.strain <= to)
+                .filter(|r| r.strain >= from && r.strain <= to)
                 .filter_map(|r| stress_at(&f, r.strain).map(|s| (s - r.stress_gross_pa).abs()))
                 .fold(0.0, f64::max)
                 / p_peak
         };
+        // The start-up: the wall starts at full speed, so the first samples
+        // carry an inertial transient that grows with the mass scaling and
+        // dies out long before the peak; a quarter of the reference run's
+        // strain at its peak leaves it out on every pair measured.
+        let startup = STARTUP_FRACTION_OF_PEAK_STRAIN * p_peak_strain;
         lines.push(format!(
-            "| `{fast}` | `{paper}` | 0–{:.3} % | {:.2e} | {:.2e} | {:.4} / {:.4} MPa ({:+.2} %) |",
+            "| `{fast}` | `{paper}` | 0–{:.3} % | {:.2e} | {:.2e} | {:.2e} | {:.4} / {:.4} MPa ({:+.2} %) |",
             100.0 * upto,
-            err(p_peak_strain),
-            err(upto),
+            err_between(0.0, p_peak_strain),
+            err_between(0.0, upto),
+            err_between(startup, upto),
             f_peak / MPA,
             p_peak / MPA,
             100.0 * (f_peak - p_peak) / p_peak
@@ -2279,12 +2359,15 @@ fn fast_section(md: &mut String, root: &Path) {
         md,
         "\n## What the faster settings cost\n\n\
          Cases run at 4Δt with 16× mass (the same Δt/Δt_c) next to the same case at the paper's \
-         Δt, and at 8Δt with 64× mass next to 4Δt, compared on their sampled curves over the strain \
+         Δt, and each further doubling of Δt with 4× the mass (8Δt with 64×, 16Δt with 256×) next to the \
+         setting before it, compared on their sampled curves over the strain \
          both have reached: the largest stress difference (of the reference run's highest stress \
          there) and the highest stress of each in that range (the peaks once both have passed \
-         theirs).\n\n\
-         | faster | reference (slower setting) | strains compared | max \\|Δσ\\| / σ_max to the peak | over the range | highest stress, faster / reference |\n\
-         |---|---|---|---:|---:|---|"
+         theirs). The start-up (the first quarter of the reference run's strain at its peak) \
+         holds an inertial transient of the wall starting at full speed, larger with more mass; \
+         the column beyond it is the difference in the curve a reader compares.\n\n\
+         | faster | reference (slower setting) | strains compared | max \\|Δσ\\| / σ_max to the peak | over the range | over the range beyond the start-up | highest stress, faster / reference |\n\
+         |---|---|---|---:|---:|---:|---|"
     );
     for l in lines {
         let _ = writeln!(md, "{l}");
@@ -2319,6 +2402,8 @@ const SPECIMEN_COUNTS: &[SpecimenCounts] = &[
             "full_gk_brittle",
             "full_gk_bilinear",
             "full_gk_brittle_fast_peak",
+            "full_gk_brittle_fast",
+            "full_gk_bilinear_16dt",
         ],
         70596.0,
         447670.0,
@@ -2830,6 +2915,44 @@ mod tests {
         assert_eq!(stress_at(&rows, 2.0), Some(5.0));
         assert_eq!(stress_at(&rows, 2.5), None);
         assert_eq!(stress_at(&rows, -1.0), None);
+    }
+
+    /// The faster-settings table gives the gap with and without the
+    /// start-up: a transient in the first samples shows in the whole-range
+    /// columns and not in the one beyond the start-up.
+    #[test]
+    fn the_faster_settings_table_leaves_the_start_up_out_of_its_last_gap() {
+        let tmp = tempfile::tempdir().expect("temp dir");
+        let root = tmp.path();
+        let write = |case: &str, points: &[(f64, f64)]| {
+            let dir = root.join(case);
+            std::fs::create_dir_all(&dir).expect("dir");
+            let mut csv = String::from("step,strain,stress_gross_pa\n");
+            for (k, (e, s)) in points.iter().enumerate() {
+                csv.push_str(&format!("{k},{e},{s}\n"));
+            }
+            std::fs::write(dir.join("stress_strain.csv"), csv).expect("csv");
+        };
+        // The reference rises to 10 Pa at ε = 1.0 and falls to 0 at 2.0.
+        let reference: Vec<(f64, f64)> = (0..=20)
+            .map(|k| (0.1 * k as f64, if k <= 10 { k } else { 20 - k } as f64))
+            .collect();
+        let mut faster = reference.clone();
+        faster[1].1 += 0.5; // the start-up (ε = 0.1 < 0.25 × 1.0)
+        faster[15].1 += 0.01; // past the peak
+        write("case4_fast", &reference);
+        write("case4_8dt", &faster);
+        let mut md = String::new();
+        fast_section(&mut md, root);
+        let line = md
+            .lines()
+            .find(|l| l.starts_with("| `case4_8dt`"))
+            .unwrap_or_else(|| panic!("no case4_8dt line in {md}"));
+        assert!(
+            line.contains("| 0–200.000 % | 5.00e-2 | 5.00e-2 | 1.00e-3 |"),
+            "{line}"
+        );
+        assert!(md.contains("beyond the start-up"), "{md}");
     }
 
     /// Seed 1 of a scatter group is compared with the paper-settings run

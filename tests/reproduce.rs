@@ -574,3 +574,68 @@ fn a_case_whose_end_strain_was_raised_is_unfinished_and_resumes_to_the_new_end()
     let o = reproduce(&scen, &out, None, &["--list", "reduced_gk_brittle"]);
     assert!(text(&o).contains("finished"), "{}", text(&o));
 }
+
+#[test]
+fn a_resumed_case_killed_before_its_new_end_is_resumable_not_finished() {
+    // Run to an early end, raise the case's end, and kill (SIGKILL, no
+    // summary written) the run that goes on once it has checkpointed past
+    // the first end: the folder must read as a run under way, and the next
+    // `reproduce` go on from the newer checkpoint, not call it finished at
+    // the old end.
+    let tmp = tempfile::tempdir().unwrap();
+    let (scen, scene, mut doc) = small_reduced_brittle(tmp.path());
+    doc["time"]["end_strain"] = toml::Value::Float(0.0004);
+    std::fs::write(&scene, toml::to_string(&doc).unwrap()).unwrap();
+    let out = tmp.path().join("runs");
+    let args = ["reduced_gk_brittle", "--checkpoint-every", "50"];
+    let o = reproduce(&scen, &out, None, &args);
+    assert!(o.status.success(), "{}", text(&o));
+    let run = out.join("reduced_gk_brittle");
+    let step_of = || gkdem::dem::checkpoint::read(&run.join("checkpoint.bin")).map(|(_, s)| s.step);
+    let first = step_of().expect("checkpoint at the first end");
+
+    doc["time"]["end_strain"] = toml::Value::Float(0.004);
+    std::fs::write(&scene, toml::to_string(&doc).unwrap()).unwrap();
+    let mut child = gkdem()
+        .args(["reproduce", "--backend", "cpu", "--quiet", "--scenarios"])
+        .arg(&scen)
+        .arg("--out")
+        .arg(&out)
+        .args(args)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("spawn gkdem");
+    let t0 = std::time::Instant::now();
+    let killed_at = loop {
+        if let Ok(step) = step_of() {
+            if step > first {
+                child.kill().expect("kill");
+                break step;
+            }
+        }
+        if let Some(status) = child.try_wait().unwrap() {
+            panic!("the run ended ({status}) before it was killed");
+        }
+        assert!(t0.elapsed().as_secs() < 120, "no new checkpoint in 120 s");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    child.wait().unwrap();
+    let o = reproduce(&scen, &out, None, &["--list", "reduced_gk_brittle"]);
+    let list = text(&o);
+    assert!(
+        list.contains("in progress") && list.contains("resumable") && !list.contains("finished"),
+        "{list}"
+    );
+    let o = reproduce(&scen, &out, None, &args);
+    assert!(o.status.success(), "{}", text(&o));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
+    let reason = summary["end_reason"].as_str().unwrap();
+    assert!(
+        reason.starts_with("reached time.end_strain = 0.004")
+            || reason.starts_with("stress fell below"),
+        "{reason}"
+    );
+    assert!(summary["steps"].as_u64().unwrap() > killed_at);
+}

@@ -76,6 +76,13 @@ pub fn resume_with(
     if let Some(done) = nothing_to_do(dir, &meta, &state, &scene, &model, overrides, opts)? {
         return Ok(done);
     }
+    // The run goes on, so the summary of where it last stopped no longer
+    // holds: left in place, a kill before this segment writes its own would
+    // leave a folder that reads as finished at the old end strain (its
+    // scene already saying the new one), and the steps since would never
+    // be resumed. Without it the folder reads as a run under way, as in
+    // its first segment.
+    remove_stale_summary(dir)?;
     let mut cpu = CpuStepper::new(model);
     cpu.set_state(state);
     let mut book = meta.book;
@@ -280,6 +287,15 @@ fn nothing_to_do(
         )));
     }
     Ok(None)
+}
+
+fn remove_stale_summary(dir: &Path) -> Result<()> {
+    let path = dir.join("summary.json");
+    match std::fs::remove_file(&path) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(Error::io(&path, e)),
+    }
 }
 
 fn read_summary(dir: &Path) -> Result<Summary> {

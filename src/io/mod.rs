@@ -9,3 +9,12 @@ mod lock;
 
 pub use atomic::{create_dir, remove_stale_temporaries, write_atomic, write_json, TempFile};
 pub use lock::{held_by, DirLock};
+
+/// Remove the file at `path`; one that is not there is no error.
+pub fn remove_if_present(path: &std::path::Path) -> crate::error::Result<()> {
+    match std::fs::remove_file(path) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(crate::error::Error::io(path, e)),
+    }
+}

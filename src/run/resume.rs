@@ -82,7 +82,7 @@ pub fn resume_with(
     // scene already saying the new one), and the steps since would never
     // be resumed. Without it the folder reads as a run under way, as in
     // its first segment.
-    remove_stale_summary(dir)?;
+    crate::io::remove_if_present(&dir.join("summary.json"))?;
     let mut cpu = CpuStepper::new(model);
     cpu.set_state(state);
     let mut book = meta.book;
@@ -287,15 +287,6 @@ fn nothing_to_do(
         )));
     }
     Ok(None)
-}
-
-fn remove_stale_summary(dir: &Path) -> Result<()> {
-    let path = dir.join("summary.json");
-    match std::fs::remove_file(&path) {
-        Ok(()) => Ok(()),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
-        Err(e) => Err(Error::io(&path, e)),
-    }
 }
 
 fn read_summary(dir: &Path) -> Result<Summary> {

@@ -132,12 +132,7 @@ const RUN_FILES: [&str; 11] = [
 /// Remove an earlier run's outputs from `dir` (the caller holds its lock).
 pub fn clear_run_folder(dir: &Path) -> Result<()> {
     for f in RUN_FILES {
-        let p = dir.join(f);
-        match std::fs::remove_file(&p) {
-            Ok(()) => {}
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-            Err(e) => return Err(Error::io(&p, e)),
-        }
+        crate::io::remove_if_present(&dir.join(f))?;
     }
     let vtk_dir = dir.join("vtk");
     if vtk_dir.is_dir() {

@@ -11,7 +11,9 @@ from `scene.resolved.toml`. For each reading it prints the contacts in the
 zone, the damage-capable ones among them (those that can carry damage: a law
 without cohesion, such as BRM-NT's aggregate-aggregate, has D = 0 throughout
 and is left out, as SPEC section 6 does), the mean D over those (the paper's
-percentage) and the contacts with D = 1 and D > 0.75 by type.
+percentage) and the contacts with D = 1 and D > 0.75 by type (Table 10's
+two counts), with the last row the whole specimen, so that each reading's
+share of the specimen's damaged contacts can be read against the paper's.
 
 gkdem's own zone takes the centroid of the contact's Laguerre face (from the
 specimen file, not in the snapshots); the first reading here, the radical
@@ -82,6 +84,8 @@ def main():
         ("either sphere reaching into the band", in_band(xi, ri) | in_band(xj, rj)),
         ("radical point within +-5 mm", in_band(radical, half_height=5e-3)),
         ("radical point within +-6 mm", in_band(radical, half_height=6e-3)),
+        ("radical point within +-7 mm", in_band(radical, half_height=7e-3)),
+        ("whole specimen", np.ones_like(damage, dtype=bool)),
     ]
     # A law without cohesion (BRM-NT, "no tension") never takes damage: its
     # contacts are not damage-capable and stay out of the percentage.
@@ -96,14 +100,15 @@ def main():
           f"laws without cohesion (left out of the percentage): "
           f"{', '.join(names[t] for t in sorted(no_cohesion)) or 'none'}")
     print(f"{'reading':40s} {'contacts':>9s} {'capable':>8s} {'mean D %':>9s} "
-          + " ".join(f"{'D=1 ' + n[:6]:>12s}" for n in names) + f" {'D>0.75':>7s}")
+          + " ".join(f"{'D=1 ' + n[:6]:>12s}" for n in names)
+          + " ".join(f"{'D>.75 ' + n[:6]:>13s}" for n in names))
     for name, zone in readings:
         z = zone & capable
         mean = 100.0 * damage[z].mean() if z.any() else float("nan")
         broken = [int(np.sum(zone & (kind == t) & (damage >= 1.0))) for t in range(3)]
-        over = int(np.sum(zone & (damage > 0.75)))
+        over = [int(np.sum(zone & (kind == t) & (damage > 0.75))) for t in range(3)]
         print(f"{name:40s} {int(zone.sum()):9d} {int(z.sum()):8d} {mean:9.2f} "
-              + " ".join(f"{b:12d}" for b in broken) + f" {over:7d}")
+              + " ".join(f"{b:12d}" for b in broken) + " ".join(f"{o:13d}" for o in over))
     csv = run / "stress_strain.csv"
     if csv.exists():
         rows = [line.split(",") for line in csv.read_text().splitlines()]

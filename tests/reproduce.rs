@@ -482,6 +482,55 @@ fn bad_cases_and_folders_are_refused_with_exit_2() {
 }
 
 #[test]
+fn a_case_that_ended_by_the_post_peak_drop_stays_at_its_end_when_its_end_strain_moves() {
+    // The shrunken reduced GK-Brittle case, stopped by the post-peak drop
+    // well before its end strain. Moving the end strain (up, or down but
+    // not below where it stopped) changes nothing the run did: it is the
+    // case's run, finished, neither stale nor short. An end below where it
+    // stopped is another run (the case would have stopped sooner): stale.
+    let tmp = tempfile::tempdir().unwrap();
+    let (scen, scene, mut doc) = small_reduced_brittle(tmp.path());
+    doc["time"]["end_strain"] = toml::Value::Float(0.05);
+    doc["time"]
+        .as_table_mut()
+        .unwrap()
+        .insert("stop_below_peak_fraction".into(), toml::Value::Float(0.8));
+    std::fs::write(&scene, toml::to_string(&doc).unwrap()).unwrap();
+    let (out, publish) = (tmp.path().join("runs"), tmp.path().join("pub"));
+    let o = reproduce(&scen, &out, Some(&publish), &["reduced_gk_brittle"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(out.join("reduced_gk_brittle/summary.json")).unwrap(),
+    )
+    .unwrap();
+    let reason = summary["end_reason"].as_str().unwrap();
+    assert!(reason.starts_with("stress fell below 0.8"), "{reason}");
+    let stopped_at = summary["final_strain"].as_f64().unwrap();
+    assert!(stopped_at < 0.02, "stopped at {stopped_at}");
+    let case = publish.join("results/reduced_gk_brittle");
+    for end in [0.08, 0.02, stopped_at * 1.01] {
+        doc["time"]["end_strain"] = toml::Value::Float(end);
+        std::fs::write(&scene, toml::to_string(&doc).unwrap()).unwrap();
+        let o = reproduce(&scen, &out, None, &["--list", "reduced_gk_brittle"]);
+        let list = text(&o);
+        assert!(
+            list.contains("finished") && !list.contains("stale") && !list.contains("in progress"),
+            "end {end}: {list}"
+        );
+        let o = reproduce(&scen, &out, Some(&publish), &["--report-only"]);
+        assert!(o.status.success(), "{}", text(&o));
+        assert!(
+            !case.join("stale.txt").exists() && !case.join("short.txt").exists(),
+            "end {end}: the published run was marked"
+        );
+    }
+    doc["time"]["end_strain"] = toml::Value::Float(stopped_at * 0.5);
+    std::fs::write(&scene, toml::to_string(&doc).unwrap()).unwrap();
+    let o = reproduce(&scen, &out, None, &["--list", "reduced_gk_brittle"]);
+    assert!(text(&o).contains("stale"), "{}", text(&o));
+}
+
+#[test]
 fn a_case_whose_end_strain_was_raised_is_unfinished_and_resumes_to_the_new_end() {
     // The shrunken reduced GK-Brittle case, first to an early end strain
     // (well before its peak), then the case's end raised: the run is the

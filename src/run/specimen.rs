@@ -22,6 +22,10 @@ pub use crate::record::{SpecimenSample, SpecimenSummary, Table10Row};
 use crate::scene::Scene;
 use crate::specimen::{ContactType, Specimen, SpecimenSpec};
 
+/// How the end reason of a run stopped by the post-peak drop starts (the
+/// report tells such a run from one that reached its end strain by it).
+pub const POST_PEAK_DROP: &str = "stress fell below";
+
 pub use super::resume::{load_checkpoint, resume, resume_with, RESUME_KEYS};
 
 /// About this many VTK/MCAP snapshots over a run when the scene sets no
@@ -395,7 +399,7 @@ impl Loop<'_> {
         }
         Ok(if post_peak {
             Some(End::Reached(format!(
-                "stress fell below {frac} of the peak ({:.4} MPa) after the peak",
+                "{POST_PEAK_DROP} {frac} of the peak ({:.4} MPa) after the peak",
                 book.peak_gross / 1e6
             )))
         } else if at_end {

@@ -1339,7 +1339,10 @@ fn same_scene(dir: &Path, sc: &scene::Scene) -> std::result::Result<(), String> 
     };
     let have: toml::Value =
         toml::from_str(&text).map_err(|e| format!("{} is not TOML ({e})", path.display()))?;
-    if contained(&sc.document, &have) || shorter_end(dir, sc).is_some() {
+    if contained(&sc.document, &have)
+        || shorter_end(dir, sc).is_some()
+        || ended_short_of_either_end(dir, &have, sc)
+    {
         Ok(())
     } else {
         Err(format!(
@@ -1389,12 +1392,45 @@ fn shorter_end(dir: &Path, sc: &scene::Scene) -> Option<(f64, f64)> {
             return None;
         }
     }
+    same_but_end_strain(&have, sc).then_some((ran_to, case_end))
+}
+
+/// Whether the resolved scene `have` is the case's scene `sc` but for
+/// `time.end_strain`.
+fn same_but_end_strain(have: &toml::Value, sc: &scene::Scene) -> bool {
     let mut want = sc.document.clone();
-    let have_end = have.get("time")?.get("end_strain")?.clone();
-    want.get_mut("time")?
-        .as_table_mut()?
-        .insert("end_strain".into(), have_end);
-    contained(&want, &have).then_some((ran_to, case_end))
+    let (Some(have_end), Some(time)) = (
+        have.get("time").and_then(|t| t.get("end_strain")),
+        want.get_mut("time").and_then(|t| t.as_table_mut()),
+    ) else {
+        return false;
+    };
+    time.insert("end_strain".into(), have_end.clone());
+    contained(&want, have)
+}
+
+/// Whether the run in `dir` (resolved scene `have`) is the case's scene
+/// `sc` but for `time.end_strain`, and ended by the post-peak drop at a
+/// strain short of the case's end strain: the end strain never acted, the
+/// case would have run the same steps, so the run is the case's and at its
+/// end (not stale) whichever way the end strain moved.
+fn ended_short_of_either_end(dir: &Path, have: &toml::Value, sc: &scene::Scene) -> bool {
+    let Some(case_end) = end_strain_of(&sc.document) else {
+        return false;
+    };
+    let Some(summary) = std::fs::read_to_string(dir.join("summary.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+    else {
+        return false;
+    };
+    let dropped = summary["end_reason"]
+        .as_str()
+        .is_some_and(|r| r.starts_with(crate::run::specimen::POST_PEAK_DROP));
+    let short = summary["final_strain"]
+        .as_f64()
+        .is_some_and(|e| e < case_end);
+    dropped && short && same_but_end_strain(have, sc)
 }
 
 /// The marker of a published case folder whose run ended at an earlier,

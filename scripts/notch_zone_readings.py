@@ -21,43 +21,18 @@ point on the centre line, is the nearest the snapshots allow, and the script
 prints the run's own `damage_notch_zone` at the nearest sample beside it.
 Needs numpy.
 """
-import re
 import sys
 import tomllib
-from pathlib import Path
 
 import numpy as np
 
-
-def arrays(path):
-    """The ASCII DataArrays of a VTU file, by name."""
-    text = Path(path).read_text()
-    out = {}
-    for m in re.finditer(r'<DataArray type="(\w+)" Name="(\w+)"[^>]*>(.*?)</DataArray>', text, re.S):
-        kind, name, body = m.groups()
-        dtype = np.float64 if kind.startswith("Float") else np.int64
-        out[name] = np.array(body.split(), dtype=dtype)
-    return out
-
-
-def mm(value):
-    """'8 mm' -> metres."""
-    number, unit = value.split()
-    return float(number) * {"mm": 1e-3, "m": 1.0, "cm": 1e-2}[unit]
+from vtu_snapshots import arrays, mm, run_and_snapshot  # beside this script
 
 
 def main():
-    if len(sys.argv) < 2:
-        sys.exit(__doc__)
-    run = Path(sys.argv[1])
-    scene = tomllib.loads((run / "scene.resolved.toml").read_text())["specimen"]
+    run, scene, snap, step = run_and_snapshot(sys.argv, __doc__)
     width, height = mm(scene["width"]), mm(scene["height"])
     notch_depth, notch_height = mm(scene["notch_depth"]), mm(scene["notch_height"])
-    snaps = sorted((run / "vtk").glob("contacts_*.vtu"))
-    if len(sys.argv) > 2:
-        snaps = [run / "vtk" / f"contacts_{int(sys.argv[2]):09d}.vtu"]
-    snap = snaps[-1]
-    step = int(snap.stem.split("_")[1])
     ref = arrays(run / "vtk" / "particles_000000000.vtu")
     centres = ref["Points"].reshape(-1, 3)
     radius = ref["radius"]

@@ -1096,6 +1096,16 @@ pub const CASES: &[Case] = &[
         kind: Kind::Specimen(EXPERIMENT),
     },
     Case {
+        id: "case4a_8dt",
+        group: "fine_tuned",
+        title: "mixture Case 4a at 8Δt with 64× mass, to 0.4 % (the check of 16Δt at Case 4a's Δt/Δt_c = 0.820)",
+        figures: "Fig. 25b; the setting of `case4a` and `case4b`",
+        file: "paper/mixture/case4a_gk_bilinear_bsm.toml",
+        set: &["time.dt=\"1.584e-6 s\"", "time.mass_scaling=64", "time.end_strain=0.004"],
+        paper_run_time: None,
+        kind: Kind::Specimen(EXPERIMENT),
+    },
+    Case {
         id: "case4a",
         group: "fine_tuned",
         title: "mixture Case 4a (fine-tuned Case 4), at 16Δt with 256× mass",
@@ -2314,6 +2324,7 @@ const FAST_PAIRS: &[(&str, &str)] = &[
     ("case4_fast", "case4"),
     ("case4_8dt", "case4_fast"),
     ("case4_16dt", "case4_8dt"),
+    ("case4a", "case4a_8dt"),
 ];
 
 /// Where the start-up ends, as a fraction of the reference run's strain at

@@ -264,6 +264,12 @@ const SIXTEEN_DT_MIXTURE: &[&str] = &["time.dt=\"3.168e-6 s\"", "time.mass_scali
 /// `reduced_gk_bilinear_8dt` (the faster-settings table).
 const SIXTEEN_DT_MASTIC: &[&str] = &["time.dt=\"6.032e-6 s\"", "time.mass_scaling=256"];
 
+/// The lower local damping of the `damping` group. The paper states no
+/// damping; SPEC §7 chose Cundall's α = 0.7 (the usual quasi-static value),
+/// and 0.2 is Yade's `NewtonIntegrator` default, the other common choice.
+/// Δt/Δt_c falls with α (the bound's `1 + α`), so the scenes' Δt stays safe.
+const LOW_DAMPING: &str = "dynamics.damping=0.2";
+
 /// The scatter groups: (group, the case at the paper's settings that seed 1
 /// is checked against). Their runs use 4Δt with 16× mass (Δt/Δt_c as at the
 /// paper's Δt) so five seeds fit in a session; seed 1 against the paper
@@ -1124,6 +1130,34 @@ pub const CASES: &[Case] = &[
         set: SIXTEEN_DT_MIXTURE,
         paper_run_time: None,
         kind: Kind::Specimen(EXPERIMENT),
+    },
+    Case {
+        id: "reduced_gk_bilinear_damping",
+        group: "damping",
+        title: "reduced mastic, GK-Bilinear, local damping α = 0.2 (the scenes' 0.7 is SPEC §7's choice), at 16Δt with 256× mass",
+        figures: "beyond the paper: what α does to Fig. 15b and the 2,655",
+        file: "paper/mastic/reduced_gk_bilinear.toml",
+        set: &[
+            "time.dt=\"6.032e-6 s\"",
+            "time.mass_scaling=256",
+            LOW_DAMPING,
+        ],
+        paper_run_time: None,
+        kind: Kind::Specimen(MASTIC_BILINEAR),
+    },
+    Case {
+        id: "case4_damping",
+        group: "damping",
+        title: "mixture Case 4, local damping α = 0.2 (the scenes' 0.7 is SPEC §7's choice), at 16Δt with 256× mass",
+        figures: "beyond the paper: what α does to Fig. 20b and Table 10",
+        file: "paper/mixture/case4_gk_bilinear_bsm.toml",
+        set: &[
+            "time.dt=\"3.168e-6 s\"",
+            "time.mass_scaling=256",
+            LOW_DAMPING,
+        ],
+        paper_run_time: None,
+        kind: Kind::Specimen(CASE4),
     },
     Case {
         id: "full_gk_brittle",
@@ -2179,6 +2213,7 @@ pub fn write_report(root: &Path, report: &Path) -> Result<()> {
     counts_section(&mut md, root);
     fast_section(&mut md, root);
     area_section(&mut md, root);
+    damping_section(&mut md, root);
     scatter_section(&mut md, root);
     for c in CASES {
         let dir = root.join(c.id);
@@ -2597,6 +2632,103 @@ fn area_section(md: &mut String, root: &Path) {
          contact areas (this code's default; about 2.7× smaller on these packings). Each \
          specimen run both ways, to the peak:\n\n\
          | specimen | | A_c = Laguerre face | A_c = sphere cross-section | paper |\n|---|---|---:|---:|---:|"
+    );
+    for r in rows {
+        let _ = writeln!(md, "{r}");
+    }
+}
+
+/// Local damping α = 0.7 (the scenes') against 0.2: (specimen, the α = 0.7
+/// case, the α = 0.2 case, the paper's count of contacts with D > 0.75 at
+/// the end over the damage-capable types).
+const DAMPING_PAIRS: &[(&str, &str, &str, f64)] = &[
+    (
+        "reduced mastic GK-Bilinear (α = 0.7 at 4Δt, 16× mass; α = 0.2 at 16Δt, 256× mass)",
+        "reduced_gk_bilinear_fast",
+        "reduced_gk_bilinear_damping",
+        2655.0,
+    ),
+    (
+        "mixture Case 4 (16Δt, 256× mass)",
+        "case4_16dt",
+        "case4_damping",
+        // Table 10, whole specimen: 390 + 2,169 + 2,317.
+        4876.0,
+    ),
+];
+
+/// What SPEC §7's damping choice does to the peak and to the counts the
+/// paper gives, on the cases run at both values.
+fn damping_section(md: &mut String, root: &Path) {
+    let mut rows = Vec::new();
+    for (what, high, low, paper_over) in DAMPING_PAIRS {
+        let (h, l) = (root.join(high), root.join(low));
+        if summary_of(&l).is_none() && read_rows(&l).is_empty() {
+            continue;
+        }
+        let status = |d: &Path| {
+            if summary_of(d).is_some() {
+                String::new()
+            } else {
+                read_rows(d).last().map_or(" (not run)".into(), |r| {
+                    format!(" (in progress, at ε = {:.3} %)", 100.0 * r.strain)
+                })
+            }
+        };
+        let end = |d: &Path| {
+            read_rows(d)
+                .last()
+                .map_or("—".into(), |r| format!("{:.3}", 100.0 * r.strain))
+        };
+        rows.push(format!(
+            "| {what} | end strain (%) | {}{} | {}{} | |",
+            end(&h),
+            status(&h),
+            end(&l),
+            status(&l)
+        ));
+        for (m, unit, paper) in [
+            (
+                Metric::PeakGross,
+                "peak, gross (MPa)",
+                "figure only".to_string(),
+            ),
+            (
+                Metric::StrainAtPeak,
+                "strain at peak (%)",
+                "figure only".to_string(),
+            ),
+            (
+                Metric::Over075AtEnd,
+                "contacts with D > 0.75 at the end",
+                format!("{paper_over:.0}"),
+            ),
+            (
+                Metric::NotchZoneDamageAtEndPct,
+                "notch-zone damage at the end (%)",
+                String::new(),
+            ),
+        ] {
+            let cell = |d: &Path| metric_value(m, d, root).map_or("—".into(), shown);
+            rows.push(format!(
+                "| {what} | {unit} | {} | {} | {paper} |",
+                cell(&h),
+                cell(&l)
+            ));
+        }
+    }
+    if rows.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        md,
+        "\n## What the local damping does\n\n\
+         The paper states no damping; the scenes use Cundall's local damping α = 0.7 (SPEC §7's \
+         choice). The same cases at α = 0.2 (Yade's default), each read at its own end (a run \
+         under way: its last sample); on the reduced mastic the two settings differ in Δt and \
+         mass as well, which moves none of these counts (the 4Δt, 8Δt and 16Δt runs have the \
+         same contacts with D > 0.75 at 0.8, 1.0 and 1.2 %):\n\n\
+         | specimen | | α = 0.7 | α = 0.2 | paper |\n|---|---|---:|---:|---:|"
     );
     for r in rows {
         let _ = writeln!(md, "{r}");

@@ -3176,6 +3176,63 @@ mod tests {
         assert!(md.contains("peak +1.58 %"), "{md}");
     }
 
+    /// The damping table appears once an α = 0.2 case has a curve, reads
+    /// each run at its own last sample, and gives an end count only for a
+    /// finished run (a run under way is marked as such, with no count).
+    #[test]
+    fn the_damping_table_gives_end_counts_of_finished_runs_only() {
+        let tmp = tempfile::tempdir().expect("temp dir");
+        let root = tmp.path();
+        let write = |case: &str, over: u32, finished: bool| {
+            let dir = root.join(case);
+            std::fs::create_dir_all(&dir).expect("dir");
+            let csv = format!(
+                "step,strain,stress_gross_pa,damaged_over_075,damage_notch_zone\n\
+                 0,0.0,0.0,0,0.0\n1,0.005,2.2e6,0,0.04\n2,0.012,2.0e6,{over},0.14\n"
+            );
+            std::fs::write(dir.join("stress_strain.csv"), csv).expect("csv");
+            if finished {
+                let summary = serde_json::json!({
+                    "end_reason": "reached time.end_strain = 0.012",
+                    "final_strain": 0.012,
+                    "peak_stress_pa": 2.2e6,
+                    "peak_stress_net_pa": 3.3e6,
+                    "strain_at_peak": 0.005,
+                });
+                std::fs::write(dir.join("summary.json"), summary.to_string()).expect("summary");
+            }
+        };
+        write("reduced_gk_bilinear_fast", 100, true);
+        let mut md = String::new();
+        damping_section(&mut md, root);
+        assert!(md.is_empty(), "no α = 0.2 run yet: {md}");
+        write("reduced_gk_bilinear_damping", 90, false);
+        damping_section(&mut md, root);
+        let row = |md: &str, what: &str| {
+            md.lines()
+                .find(|l| l.starts_with("| reduced mastic") && l.contains(what))
+                .unwrap_or_else(|| panic!("no {what} row in {md}"))
+                .to_string()
+        };
+        assert!(
+            row(&md, "end strain").contains("| 1.200 | 1.200 (in progress, at ε = 1.200 %) |"),
+            "{md}"
+        );
+        assert!(row(&md, "D > 0.75").contains("| 100 | — | 2655 |"), "{md}");
+        write("reduced_gk_bilinear_damping", 90, true);
+        let mut md = String::new();
+        damping_section(&mut md, root);
+        assert!(row(&md, "D > 0.75").contains("| 100 | 90 | 2655 |"), "{md}");
+        assert!(
+            row(&md, "notch-zone").contains("| 14.000 | 14.000 |"),
+            "{md}"
+        );
+        assert!(
+            !md.contains("mixture Case 4"),
+            "Case 4 at α = 0.2 not run: {md}"
+        );
+    }
+
     /// The to-the-peak lists are prefixes of the full ones (`split_at`):
     /// a reorder of the full list must not slip an end-of-test comparison
     /// into a run that stops at its peak.

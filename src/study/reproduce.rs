@@ -227,6 +227,11 @@ const MPA: f64 = 1e6;
 /// fallen to 80 % of the peak): enough for the peak and the strain at it.
 const TO_THE_PEAK: &str = "time.stop_below_peak_fraction=0.8";
 
+/// Run a GK-Brittle specimen until its crack is through: the stress below
+/// 30 % of the peak (the notch-to-notch crack takes the reduced mastic from
+/// about 90 % to 50 % of its peak in one sample interval).
+const PAST_THE_CRACK: &str = "time.stop_below_peak_fraction=0.3";
+
 /// The same for a softening (GK-Bilinear) case: stop once the stress has
 /// fallen 1 % below the peak. Its peak is broad — on the reduced mastic at
 /// 4Δt with 16× mass the stress took 1.21e6 steps after the peak at 3.2e5
@@ -1130,6 +1135,36 @@ pub const CASES: &[Case] = &[
         set: SIXTEEN_DT_MIXTURE,
         paper_run_time: None,
         kind: Kind::Specimen(EXPERIMENT),
+    },
+    Case {
+        id: "thickness_12_5mm",
+        group: "thickness",
+        title: "reduced mastic GK-Brittle at 12.5 mm thick (2× the reduced), 4Δt with 16× mass, past the crack",
+        figures: "beyond the paper: §6.2's full against reduced, between the two",
+        file: "paper/mastic/reduced_gk_brittle.toml",
+        set: &[
+            "specimen.thickness=\"12.5 mm\"",
+            "time.dt=\"1.508e-6 s\"",
+            "time.mass_scaling=16",
+            PAST_THE_CRACK,
+        ],
+        paper_run_time: None,
+        kind: Kind::Specimen(PEAK_ONLY),
+    },
+    Case {
+        id: "thickness_25mm",
+        group: "thickness",
+        title: "reduced mastic GK-Brittle at 25 mm thick (4× the reduced), 4Δt with 16× mass, past the crack",
+        figures: "beyond the paper: §6.2's full against reduced, between the two",
+        file: "paper/mastic/reduced_gk_brittle.toml",
+        set: &[
+            "specimen.thickness=\"25 mm\"",
+            "time.dt=\"1.508e-6 s\"",
+            "time.mass_scaling=16",
+            PAST_THE_CRACK,
+        ],
+        paper_run_time: None,
+        kind: Kind::Specimen(PEAK_ONLY),
     },
     Case {
         id: "reduced_gk_bilinear_damping",
@@ -2214,6 +2249,7 @@ pub fn write_report(root: &Path, report: &Path) -> Result<()> {
     fast_section(&mut md, root);
     area_section(&mut md, root);
     damping_section(&mut md, root);
+    thickness_section(&mut md, root);
     scatter_section(&mut md, root);
     for c in CASES {
         let dir = root.join(c.id);
@@ -2632,6 +2668,98 @@ fn area_section(md: &mut String, root: &Path) {
          contact areas (this code's default; about 2.7× smaller on these packings). Each \
          specimen run both ways, to the peak:\n\n\
          | specimen | | A_c = Laguerre face | A_c = sphere cross-section | paper |\n|---|---|---:|---:|---:|"
+    );
+    for r in rows {
+        let _ = writeln!(md, "{r}");
+    }
+}
+
+/// The GK-Brittle mastic at four thicknesses, the rest of the specimen the
+/// same: (thickness in mm, case).
+const THICKNESS_SERIES: &[(f64, &str)] = &[
+    (6.25, "reduced_gk_brittle"),
+    (12.5, "thickness_12_5mm"),
+    (25.0, "thickness_25mm"),
+    (50.0, "full_gk_brittle_fast"),
+];
+
+/// The crack of a GK-Brittle curve: the largest fall of the stress between
+/// two samples after the peak, as (strain after it, stress before, stress
+/// after, broken before, broken after).
+fn crack_through(rows: &[Row]) -> Option<(f64, f64, f64, u64, u64)> {
+    let peak_at = rows
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.stress_gross_pa.total_cmp(&b.1.stress_gross_pa))?
+        .0;
+    rows.windows(2)
+        .skip(peak_at)
+        .max_by(|a, b| {
+            (a[0].stress_gross_pa - a[1].stress_gross_pa)
+                .total_cmp(&(b[0].stress_gross_pa - b[1].stress_gross_pa))
+        })
+        .map(|w| {
+            (
+                w[1].strain,
+                w[0].stress_gross_pa,
+                w[1].stress_gross_pa,
+                w[0].broken,
+                w[1].broken,
+            )
+        })
+}
+
+/// §6.2's full against reduced mastic with the thicknesses between: the
+/// peak, and where and how the notch-to-notch crack goes through.
+fn thickness_section(md: &mut String, root: &Path) {
+    let mut rows = Vec::new();
+    let mut run = 0;
+    for (mm, case) in THICKNESS_SERIES {
+        let dir = root.join(case);
+        let curve = read_rows(&dir);
+        if curve.is_empty() {
+            rows.push(format!("| {mm} | `{case}` | not run | | | | | |"));
+            continue;
+        }
+        run += 1;
+        let contacts = summary_of(&dir)
+            .and_then(|s| s["table10_whole"]["all"]["contacts"].as_f64())
+            .map_or("—".into(), shown);
+        let m = |m: Metric| metric_value(m, &dir, root).map_or("—".into(), shown);
+        let crack = crack_through(&curve).map_or("—".into(), |(e, a, b, na, nb)| {
+            format!(
+                "{:.3} % ({:.3} → {:.3} MPa, {na} → {nb} broken)",
+                100.0 * e,
+                a / MPA,
+                b / MPA
+            )
+        });
+        let state = if summary_of(&dir).is_some() {
+            String::new()
+        } else {
+            " (in progress)".into()
+        };
+        rows.push(format!(
+            "| {mm} | `{case}`{state} | {contacts} | {} | {} | {crack} | {:.3} |",
+            m(Metric::PeakGross),
+            m(Metric::StrainAtPeak),
+            100.0 * curve.last().map_or(0.0, |r| r.strain)
+        ));
+    }
+    if run < 2 {
+        return;
+    }
+    let _ = writeln!(
+        md,
+        "\n## What the specimen's thickness does (GK-Brittle)\n\n\
+         §6.2 runs the mastic at its full 50 mm thickness against the reduced 6.25 mm and finds \
+         the peak less than 2 % lower and a slightly larger deformation in GK-Brittle. The same \
+         scene at the thicknesses between (one packing each, seed 1); the crack is the largest \
+         fall of the stress between two samples after the peak. The reduced one runs at the \
+         paper's Δt, the others at 4Δt with 16× mass (on the reduced mastic 4Δt moves the peak \
+         by 0.36 %):\n\n\
+         | thickness (mm) | case | contacts | peak, gross (MPa) | strain at peak (%) | the crack: strain after it | last strain (%) |\n\
+         |---:|---|---:|---:|---:|---|---:|"
     );
     for r in rows {
         let _ = writeln!(md, "{r}");
@@ -3174,6 +3302,26 @@ mod tests {
         let mut md = String::new();
         scatter_section(&mut md, root);
         assert!(md.contains("peak +1.58 %"), "{md}");
+    }
+
+    /// The crack is the largest fall after the peak, not a larger wobble
+    /// before it, and is read with the broken counts on both sides.
+    #[test]
+    fn the_crack_is_the_largest_fall_after_the_peak() {
+        let mut r = rows(&[
+            (0.1, 1.0e6),
+            (0.2, 0.2e6), // a fall before the peak: not the crack
+            (0.3, 1.6e6),
+            (0.4, 1.5e6),
+            (0.5, 0.6e6),
+            (0.6, 0.5e6),
+        ]);
+        for (k, row) in r.iter_mut().enumerate() {
+            row.broken = 10 * k as u64;
+        }
+        assert_eq!(crack_through(&r), Some((0.5, 1.5e6, 0.6e6, 30, 40)));
+        assert_eq!(crack_through(&r[..3]), None, "nothing after the peak");
+        assert_eq!(crack_through(&[]), None);
     }
 
     /// The damping table appears once an α = 0.2 case has a curve, reads

@@ -2718,7 +2718,7 @@ fn thickness_section(md: &mut String, root: &Path) {
         let dir = root.join(case);
         let curve = read_rows(&dir);
         if curve.is_empty() {
-            rows.push(format!("| {mm} | `{case}` | not run | | | | | |"));
+            rows.push(format!("| {mm} | `{case}` | not run | | | | | | |"));
             continue;
         }
         run += 1;
@@ -2734,13 +2734,25 @@ fn thickness_section(md: &mut String, root: &Path) {
                 b / MPA
             )
         });
+        // Where the stress is first below half the peak after it: the
+        // crack through, however many sample intervals it takes.
+        let half = curve
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.stress_gross_pa.total_cmp(&b.1.stress_gross_pa))
+            .and_then(|(k, top)| {
+                curve[k..]
+                    .iter()
+                    .find(|r| r.stress_gross_pa < 0.5 * top.stress_gross_pa)
+            })
+            .map_or("—".into(), |r| format!("{:.3}", 100.0 * r.strain));
         let state = if summary_of(&dir).is_some() {
             String::new()
         } else {
             " (in progress)".into()
         };
         rows.push(format!(
-            "| {mm} | `{case}`{state} | {contacts} | {} | {} | {crack} | {:.3} |",
+            "| {mm} | `{case}`{state} | {contacts} | {} | {} | {half} | {crack} | {:.3} |",
             m(Metric::PeakGross),
             m(Metric::StrainAtPeak),
             100.0 * curve.last().map_or(0.0, |r| r.strain)
@@ -2754,12 +2766,13 @@ fn thickness_section(md: &mut String, root: &Path) {
         "\n## What the specimen's thickness does (GK-Brittle)\n\n\
          §6.2 runs the mastic at its full 50 mm thickness against the reduced 6.25 mm and finds \
          the peak less than 2 % lower and a slightly larger deformation in GK-Brittle. The same \
-         scene at the thicknesses between (one packing each, seed 1); the crack is the largest \
-         fall of the stress between two samples after the peak. The reduced one runs at the \
+         scene at the thicknesses between (one packing each, seed 1): where the stress is first \
+         below half the peak after it (the crack through), and the largest fall of the stress \
+         between two samples after the peak. The reduced one runs at the \
          paper's Δt, the others at 4Δt with 16× mass (on the reduced mastic 4Δt moves the peak \
          by 0.36 %):\n\n\
-         | thickness (mm) | case | contacts | peak, gross (MPa) | strain at peak (%) | the crack: strain after it | last strain (%) |\n\
-         |---:|---|---:|---:|---:|---|---:|"
+         | thickness (mm) | case | contacts | peak, gross (MPa) | strain at peak (%) | below half the peak at (%) | the largest fall: strain after it | last strain (%) |\n\
+         |---:|---|---:|---:|---:|---:|---|---:|"
     );
     for r in rows {
         let _ = writeln!(md, "{r}");

@@ -2596,14 +2596,24 @@ fn counts_section(md: &mut String, root: &Path) {
             );
         }
     }
-    let _ = writeln!(
+    write_table(
         md,
         "\n## The specimens against the paper's counts\n\n\
          Particles and contacts of the packings the cases ran on (seed 1), against §5.2 and \
          Table 6; beyond the target in bold. Why the particle counts and the aggregate rows \
          differ, measured: docs/DECISIONS.md, \"Specimen counts against the paper\".\n\n\
-         | specimen | count | gkdem | paper | difference | target |\n|---|---|---:|---:|---:|---:|"
+         | specimen | count | gkdem | paper | difference | target |\n|---|---|---:|---:|---:|---:|",
+        &rows,
     );
+}
+
+/// A report section: its heading, text and table head, then the rows;
+/// nothing at all without rows.
+fn write_table(md: &mut String, head: &str, rows: &[String]) {
+    if rows.is_empty() {
+        return;
+    }
+    let _ = writeln!(md, "{head}");
     for r in rows {
         let _ = writeln!(md, "{r}");
     }
@@ -2657,21 +2667,16 @@ fn area_section(md: &mut String, root: &Path) {
             ));
         }
     }
-    if rows.is_empty() {
-        return;
-    }
-    let _ = writeln!(
+    write_table(
         md,
         "\n## What the contact-area reading does\n\n\
          A_c enters every contact's stiffness and strength (eqs. 19–20). The paper's equations \
          say \"the cross-sectional area of the spheres\" (π·min(r_i, r_j)²), §5.2.1 the Laguerre \
          contact areas (this code's default; about 2.7× smaller on these packings). Each \
          specimen run both ways, to the peak:\n\n\
-         | specimen | | A_c = Laguerre face | A_c = sphere cross-section | paper |\n|---|---|---:|---:|---:|"
+         | specimen | | A_c = Laguerre face | A_c = sphere cross-section | paper |\n|---|---|---:|---:|---:|",
+        &rows,
     );
-    for r in rows {
-        let _ = writeln!(md, "{r}");
-    }
 }
 
 /// The GK-Brittle mastic at four thicknesses, the rest of the specimen the
@@ -2761,7 +2766,7 @@ fn thickness_section(md: &mut String, root: &Path) {
     if run < 2 {
         return;
     }
-    let _ = writeln!(
+    write_table(
         md,
         "\n## What the specimen's thickness does (GK-Brittle)\n\n\
          §6.2 runs the mastic at its full 50 mm thickness against the reduced 6.25 mm and finds \
@@ -2772,11 +2777,9 @@ fn thickness_section(md: &mut String, root: &Path) {
          paper's Δt, the others at 4Δt with 16× mass (on the reduced mastic 4Δt moves the peak \
          by 0.36 %):\n\n\
          | thickness (mm) | case | contacts | peak, gross (MPa) | strain at peak (%) | below half the peak at (%) | the largest fall: strain after it | last strain (%) |\n\
-         |---:|---|---:|---:|---:|---:|---|---:|"
+         |---:|---|---:|---:|---:|---:|---|---:|",
+        &rows,
     );
-    for r in rows {
-        let _ = writeln!(md, "{r}");
-    }
 }
 
 /// Local damping α = 0.7 (the scenes') against 0.2: (specimen, the α = 0.7
@@ -2858,10 +2861,7 @@ fn damping_section(md: &mut String, root: &Path) {
             ));
         }
     }
-    if rows.is_empty() {
-        return;
-    }
-    let _ = writeln!(
+    write_table(
         md,
         "\n## What the local damping does\n\n\
          The paper states no damping; the scenes use Cundall's local damping α = 0.7 (SPEC §7's \
@@ -2869,11 +2869,9 @@ fn damping_section(md: &mut String, root: &Path) {
          under way: its last sample); on the reduced mastic the two settings differ in Δt and \
          mass as well, which moves none of these counts (the 4Δt, 8Δt and 16Δt runs have the \
          same contacts with D > 0.75 at 0.8, 1.0 and 1.2 %):\n\n\
-         | specimen | | α = 0.7 | α = 0.2 | paper |\n|---|---|---:|---:|---:|"
+         | specimen | | α = 0.7 | α = 0.2 | paper |\n|---|---|---:|---:|---:|",
+        &rows,
     );
-    for r in rows {
-        let _ = writeln!(md, "{r}");
-    }
 }
 
 /// Mean and sample standard deviation.

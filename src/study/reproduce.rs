@@ -2688,15 +2688,20 @@ const THICKNESS_SERIES: &[(f64, &str)] = &[
     (50.0, "full_gk_brittle_fast"),
 ];
 
+/// The sample of a curve's highest gross stress (the first of equals).
+fn peak_index(rows: &[Row]) -> Option<usize> {
+    rows.iter()
+        .enumerate()
+        .rev()
+        .max_by(|a, b| a.1.stress_gross_pa.total_cmp(&b.1.stress_gross_pa))
+        .map(|(k, _)| k)
+}
+
 /// The crack of a GK-Brittle curve: the largest fall of the stress between
 /// two samples after the peak, as (strain after it, stress before, stress
 /// after, broken before, broken after).
 fn crack_through(rows: &[Row]) -> Option<(f64, f64, f64, u64, u64)> {
-    let peak_at = rows
-        .iter()
-        .enumerate()
-        .max_by(|a, b| a.1.stress_gross_pa.total_cmp(&b.1.stress_gross_pa))?
-        .0;
+    let peak_at = peak_index(rows)?;
     rows.windows(2)
         .skip(peak_at)
         .max_by(|a, b| {
@@ -2741,14 +2746,10 @@ fn thickness_section(md: &mut String, root: &Path) {
         });
         // Where the stress is first below half the peak after it: the
         // crack through, however many sample intervals it takes.
-        let half = curve
-            .iter()
-            .enumerate()
-            .max_by(|a, b| a.1.stress_gross_pa.total_cmp(&b.1.stress_gross_pa))
-            .and_then(|(k, top)| {
-                curve[k..]
-                    .iter()
-                    .find(|r| r.stress_gross_pa < 0.5 * top.stress_gross_pa)
+        let half = peak_index(&curve)
+            .and_then(|k| {
+                let top = curve[k].stress_gross_pa;
+                curve[k..].iter().find(|r| r.stress_gross_pa < 0.5 * top)
             })
             .map_or("—".into(), |r| format!("{:.3}", 100.0 * r.strain));
         let state = if summary_of(&dir).is_some() {

@@ -920,7 +920,10 @@ fn cmd_reproduce(args: ReproduceArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     if report_only {
-        let report = rp::refresh_report(&chosen, &opts)?;
+        let (report, kept) = rp::refresh_report(&chosen, &opts)?;
+        for (id, why) in kept {
+            eprintln!("{id:<32} {why}");
+        }
         println!("report: {}", report.display());
         return Ok(());
     }

@@ -688,3 +688,51 @@ fn a_resumed_case_killed_before_its_new_end_is_resumable_not_finished() {
     );
     assert!(summary["steps"].as_u64().unwrap() > killed_at);
 }
+
+#[test]
+fn a_rerun_started_over_does_not_replace_a_published_run_that_reached_further() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (scen, _, _) = small_reduced_brittle(tmp.path());
+    let (out, publish) = (tmp.path().join("runs"), tmp.path().join("pub"));
+    let o = reproduce(&scen, &out, Some(&publish), &["reduced_gk_brittle"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let (here, there) = (
+        out.join("reduced_gk_brittle"),
+        publish.join("results/reduced_gk_brittle"),
+    );
+    let published_csv = std::fs::read_to_string(there.join("stress_strain.csv")).unwrap();
+    // The run here starts over (its checkpoint lost): no summary, and the
+    // first half of the curve written so far.
+    std::fs::remove_file(here.join("summary.json")).unwrap();
+    let lines: Vec<&str> = published_csv.lines().collect();
+    assert!(lines.len() > 4, "too short a curve to halve");
+    let half = lines[..lines.len() / 2].join("\n") + "\n";
+    std::fs::write(here.join("stress_strain.csv"), &half).unwrap();
+    let o = reproduce(&scen, &out, Some(&publish), &["--report-only"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("kept the published run"), "{}", text(&o));
+    assert!(
+        there.join("summary.json").is_file(),
+        "the finished run was replaced"
+    );
+    assert_eq!(
+        std::fs::read_to_string(there.join("stress_strain.csv")).unwrap(),
+        published_csv
+    );
+    let report = std::fs::read_to_string(publish.join("RESULTS.md")).unwrap();
+    let status = report
+        .lines()
+        .find(|l| l.starts_with("| [reduced_gk_brittle](#reduced_gk_brittle)"))
+        .expect("status row");
+    assert!(status.contains("finished"), "{status}");
+    // With the published run removed, the one here is published as it is.
+    std::fs::remove_dir_all(&there).unwrap();
+    let o = reproduce(&scen, &out, Some(&publish), &["--report-only"]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(!text(&o).contains("kept the published run"), "{}", text(&o));
+    assert_eq!(
+        std::fs::read_to_string(there.join("stress_strain.csv")).unwrap(),
+        half
+    );
+    assert!(!there.join("summary.json").exists());
+}

@@ -1767,18 +1767,64 @@ fn copy_published(from: &Path, to: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Copy `case`'s small outputs from its run folder into `publish/results/<case>/`.
-pub fn publish_case(case: &Case, opts: &ReproduceOptions, publish: &Path) -> Result<bool> {
+/// What publishing one case did.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Published {
+    /// Its outputs were copied.
+    Copied,
+    /// Nothing to publish here (no run folder, or a run of another scene).
+    Nothing,
+    /// The published run is further along than an unfinished run here (a
+    /// rerun started over) and was kept; the message says both strains.
+    KeptFurther(String),
+}
+
+/// Whether the published run `there` is further along than the unfinished
+/// run `here`: a rerun of a case started over (its checkpoint lost, or
+/// `--fresh`) must not replace a result that reached further until it has
+/// passed it. A finished run here always replaces; a stale published run
+/// never holds its place.
+fn published_is_further(here: &CaseState, there: &CaseState) -> Option<(f64, f64)> {
+    let at_here = match here {
+        CaseState::InProgress { strain, .. } | CaseState::Running { strain, .. } => *strain,
+        _ => return None,
+    };
+    let at_there = match there {
+        CaseState::InProgress { strain, .. } | CaseState::Finished { strain, .. } => *strain,
+        _ => return None,
+    };
+    (at_there.is_finite() && at_there > at_here).then_some((at_here, at_there))
+}
+
+/// Copy `case`'s small outputs from its run folder into
+/// `publish/results/<case>/`, unless the published run is further along
+/// than an unfinished one here ([`published_is_further`]).
+pub fn publish_case(case: &Case, opts: &ReproduceOptions, publish: &Path) -> Result<Published> {
     let from = opts.out.join(case.id);
     if !from.join("scene.resolved.toml").is_file() && !from.join("sweep.json").is_file() {
-        return Ok(false);
+        return Ok(Published::Nothing);
     }
     // A run of another scene is never published as this case.
-    if matches!(state(case, opts)?, CaseState::Stale(_)) {
-        return Ok(false);
+    let here = state(case, opts)?;
+    if matches!(here, CaseState::Stale(_)) {
+        return Ok(Published::Nothing);
     }
-    copy_published(&from, &publish.join("results").join(case.id))?;
-    Ok(true)
+    let to = publish.join("results").join(case.id);
+    let further = match case.kind {
+        Kind::Specimen(_) => published_is_further(&here, &published_state(case, &to)),
+        Kind::Study(_) => None,
+    };
+    if let Some((at_here, at_there)) = further {
+        return Ok(Published::KeptFurther(format!(
+            "kept the published run (at ε = {:.3} %): the run here is at ε = {:.3} % and unfinished; \
+             it replaces the published one once it has passed it (or remove {} to publish it now)",
+            at_there * 100.0,
+            at_here * 100.0,
+            to.display()
+        )));
+    }
+    copy_published(&from, &to)?;
+    Ok(Published::Copied)
 }
 
 /// One row of a specimen run's stress_strain.csv (the columns the report uses).
@@ -3090,18 +3136,25 @@ fn mark_stale_published(opts: &ReproduceOptions, publish: &Path) -> Result<()> {
     Ok(())
 }
 
-/// Publish (when asked) and rewrite the report.
-pub fn refresh_report(cases: &[&Case], opts: &ReproduceOptions) -> Result<PathBuf> {
+/// Publish (when asked) and rewrite the report. Returns the report's path
+/// and, for each case whose published run was kept, why.
+pub fn refresh_report(
+    cases: &[&Case],
+    opts: &ReproduceOptions,
+) -> Result<(PathBuf, Vec<(&'static str, String)>)> {
+    let mut kept = Vec::new();
     if let Some(p) = &opts.publish {
         for c in cases {
-            publish_case(c, opts, p)?;
+            if let Published::KeptFurther(why) = publish_case(c, opts, p)? {
+                kept.push((c.id, why));
+            }
         }
         mark_stale_published(opts, p)?;
     }
     let (root, report) = report_paths(opts);
     crate::io::create_dir(&root)?;
     write_report(&root, &report)?;
-    Ok(report)
+    Ok((report, kept))
 }
 
 /// Run `cases` in order (each resumed or skipped as its folder says),
@@ -3144,7 +3197,9 @@ pub fn run(
         match run_case(c, opts) {
             Ok(what) => progress(c, what),
             Err(Error::Interrupted(why)) => {
-                refresh_report(&[c], opts)?;
+                for (_, kept) in refresh_report(&[c], opts)?.1 {
+                    progress(c, &kept);
+                }
                 return Err(Error::Interrupted(format!(
                     "case {}: {why}; `gkdem reproduce` with the same cases goes on from there",
                     c.id
@@ -3155,7 +3210,9 @@ pub fn run(
                 failures.insert(c.id, e.to_string());
             }
         }
-        refresh_report(&[c], opts)?;
+        for (_, kept) in refresh_report(&[c], opts)?.1 {
+            progress(c, &kept);
+        }
         if run::signal::interrupted() {
             return Err(Error::Interrupted(format!(
                 "interrupted after case {}; run `gkdem reproduce` again to go on",
@@ -3163,7 +3220,7 @@ pub fn run(
             )));
         }
     }
-    let report = refresh_report(&[], opts)?;
+    let (report, _) = refresh_report(&[], opts)?;
     Ok((report, failures))
 }
 

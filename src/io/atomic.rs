@@ -99,7 +99,30 @@ pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
 
 /// Create a directory and its parents.
 pub fn create_dir(path: &Path) -> Result<()> {
-    std::fs::create_dir_all(path).map_err(|e| Error::io(path, e))
+    use std::io::ErrorKind as K;
+    std::fs::create_dir_all(path).map_err(|e| {
+        // A file where the folder should be, or a place no folder can be
+        // made, is the user's path to fix (exit 2), not a failed run.
+        let in_the_way = path
+            .ancestors()
+            .find(|a| a.exists())
+            .filter(|a| !a.is_dir());
+        match (in_the_way, e.kind()) {
+            (Some(file), _) => Error::Usage(format!(
+                "{}: cannot be a folder: {} is a file",
+                path.display(),
+                file.display()
+            )),
+            (None, K::PermissionDenied | K::ReadOnlyFilesystem | K::NotFound) => {
+                Error::Usage(format!(
+                    "{}: cannot create this folder: {}",
+                    path.display(),
+                    crate::error::describe_io(&e)
+                ))
+            }
+            _ => Error::io(path, e),
+        }
+    })
 }
 
 /// Remove the temporary files a killed process left in `dir` (only call
@@ -133,6 +156,22 @@ pub fn remove_stale_temporaries(dir: &Path) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_folder_in_place_of_a_file_is_the_users_path_to_fix() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("afile");
+        std::fs::write(&file, b"x").unwrap();
+        for want in [file.clone(), file.join("below")] {
+            let e = create_dir(&want).unwrap_err();
+            assert_eq!(e.exit_code(), 2, "{e}");
+            let text = e.to_string();
+            assert!(text.contains("afile is a file"), "{text}");
+        }
+        let fine = dir.path().join("a/b");
+        create_dir(&fine).unwrap();
+        assert!(fine.is_dir());
+    }
 
     #[test]
     fn a_failed_write_leaves_no_temporary() {

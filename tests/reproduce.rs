@@ -701,6 +701,8 @@ fn a_rerun_started_over_does_not_replace_a_published_run_that_reached_further() 
         publish.join("results/reduced_gk_brittle"),
     );
     let published_csv = std::fs::read_to_string(there.join("stress_strain.csv")).unwrap();
+    let finished_summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(here.join("summary.json")).unwrap()).unwrap();
     // The run here starts over (its checkpoint lost): no summary, and the
     // first half of the curve written so far.
     std::fs::remove_file(here.join("summary.json")).unwrap();
@@ -735,4 +737,25 @@ fn a_rerun_started_over_does_not_replace_a_published_run_that_reached_further() 
         half
     );
     assert!(!there.join("summary.json").exists());
+    // The same unfinished run published again is no further along than
+    // itself (its summary, written on interruption, ends past its last sample).
+    let mut summary = finished_summary;
+    let last: f64 = half
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .nth(2)
+        .unwrap()
+        .parse()
+        .unwrap();
+    summary["final_strain"] = serde_json::json!(last + 1e-6);
+    summary["end_reason"] = serde_json::json!("interrupted by a signal at step 12345");
+    std::fs::write(here.join("summary.json"), summary.to_string()).unwrap();
+    for _ in 0..2 {
+        let o = reproduce(&scen, &out, Some(&publish), &["--report-only"]);
+        assert!(o.status.success(), "{}", text(&o));
+        assert!(!text(&o).contains("kept the published run"), "{}", text(&o));
+    }
+    assert!(there.join("summary.json").is_file());
 }

@@ -1779,20 +1779,31 @@ pub enum Published {
     KeptFurther(String),
 }
 
-/// Whether the published run `there` is further along than the unfinished
-/// run `here`: a rerun of a case started over (its checkpoint lost, or
-/// `--fresh`) must not replace a result that reached further until it has
-/// passed it. A finished run here always replaces; a stale published run
-/// never holds its place.
-fn published_is_further(here: &CaseState, there: &CaseState) -> Option<(f64, f64)> {
-    let at_here = match here {
-        CaseState::InProgress { strain, .. } | CaseState::Running { strain, .. } => *strain,
-        _ => return None,
-    };
-    let at_there = match there {
-        CaseState::InProgress { strain, .. } | CaseState::Finished { strain, .. } => *strain,
-        _ => return None,
-    };
+/// Whether the published run in `to` is further along than the unfinished
+/// run in `from` (`here` its state): a rerun of a case started over (its
+/// checkpoint lost, or `--fresh`) must not replace a result that reached
+/// further until it has passed it. A finished run here always replaces; a
+/// stale published run never holds its place. Both are measured by the
+/// last sample of their curves (a summary's final strain is a few steps
+/// past it, so the same run would read as further along).
+fn published_is_further(
+    here: &CaseState,
+    there: &CaseState,
+    from: &Path,
+    to: &Path,
+) -> Option<(f64, f64)> {
+    let unfinished_here = matches!(
+        here,
+        CaseState::InProgress { .. } | CaseState::Running { .. }
+    );
+    let counts_there = matches!(
+        there,
+        CaseState::InProgress { .. } | CaseState::Finished { .. }
+    );
+    if !unfinished_here || !counts_there {
+        return None;
+    }
+    let (at_here, at_there) = (last_strain(from), last_strain(to));
     (at_there.is_finite() && at_there > at_here).then_some((at_here, at_there))
 }
 
@@ -1811,7 +1822,7 @@ pub fn publish_case(case: &Case, opts: &ReproduceOptions, publish: &Path) -> Res
     }
     let to = publish.join("results").join(case.id);
     let further = match case.kind {
-        Kind::Specimen(_) => published_is_further(&here, &published_state(case, &to)),
+        Kind::Specimen(_) => published_is_further(&here, &published_state(case, &to), &from, &to),
         Kind::Study(_) => None,
     };
     if let Some((at_here, at_there)) = further {

@@ -1767,18 +1767,6 @@ fn copy_published(from: &Path, to: &Path) -> Result<()> {
     Ok(())
 }
 
-/// What publishing one case did.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Published {
-    /// Its outputs were copied.
-    Copied,
-    /// Nothing to publish here (no run folder, or a run of another scene).
-    Nothing,
-    /// The published run is further along than an unfinished run here (a
-    /// rerun started over) and was kept; the message says both strains.
-    KeptFurther(String),
-}
-
 /// Whether the published run in `to` is further along than the unfinished
 /// run in `from` (`here` its state): a rerun of a case started over (its
 /// checkpoint lost, or `--fresh`) must not replace a result that reached
@@ -1809,16 +1797,21 @@ fn published_is_further(
 
 /// Copy `case`'s small outputs from its run folder into
 /// `publish/results/<case>/`, unless the published run is further along
-/// than an unfinished one here ([`published_is_further`]).
-pub fn publish_case(case: &Case, opts: &ReproduceOptions, publish: &Path) -> Result<Published> {
+/// than an unfinished one here ([`published_is_further`]); then it returns
+/// why it kept that one.
+pub fn publish_case(
+    case: &Case,
+    opts: &ReproduceOptions,
+    publish: &Path,
+) -> Result<Option<String>> {
     let from = opts.out.join(case.id);
     if !from.join("scene.resolved.toml").is_file() && !from.join("sweep.json").is_file() {
-        return Ok(Published::Nothing);
+        return Ok(None);
     }
     // A run of another scene is never published as this case.
     let here = state(case, opts)?;
     if matches!(here, CaseState::Stale(_)) {
-        return Ok(Published::Nothing);
+        return Ok(None);
     }
     let to = publish.join("results").join(case.id);
     let further = match case.kind {
@@ -1826,7 +1819,7 @@ pub fn publish_case(case: &Case, opts: &ReproduceOptions, publish: &Path) -> Res
         Kind::Study(_) => None,
     };
     if let Some((at_here, at_there)) = further {
-        return Ok(Published::KeptFurther(format!(
+        return Ok(Some(format!(
             "kept the published run (at ε = {:.3} %): the run here is at ε = {:.3} % and unfinished; \
              it replaces the published one once it has passed it (or remove {} to publish it now)",
             at_there * 100.0,
@@ -1835,7 +1828,7 @@ pub fn publish_case(case: &Case, opts: &ReproduceOptions, publish: &Path) -> Res
         )));
     }
     copy_published(&from, &to)?;
-    Ok(Published::Copied)
+    Ok(None)
 }
 
 /// One row of a specimen run's stress_strain.csv (the columns the report uses).
@@ -3156,7 +3149,7 @@ pub fn refresh_report(
     let mut kept = Vec::new();
     if let Some(p) = &opts.publish {
         for c in cases {
-            if let Published::KeptFurther(why) = publish_case(c, opts, p)? {
+            if let Some(why) = publish_case(c, opts, p)? {
                 kept.push((c.id, why));
             }
         }

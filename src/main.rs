@@ -927,10 +927,10 @@ fn cmd_reproduce(args: ReproduceArgs) -> anyhow::Result<()> {
         println!("report: {}", report.display());
         return Ok(());
     }
-    let (report, failures) = rp::run(&chosen, &opts, |c, what| {
-        if !quiet {
-            eprintln!("{:<32} {what}", c.id);
-        }
+    let (report, failures) = rp::run(&chosen, &opts, |c, notice| match notice {
+        rp::Notice::Progress(what) if !quiet => eprintln!("{:<32} {what}", c.id),
+        rp::Notice::Progress(_) => {}
+        rp::Notice::Warning(what) => eprintln!("{:<32} {what}", c.id),
     })?;
     println!("report: {}", report.display());
     if !failures.is_empty() {

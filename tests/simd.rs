@@ -80,7 +80,17 @@ fn at_caps(model: &Model, s: &State) -> (usize, usize) {
     (normal, shear)
 }
 
-fn same_on_every_level(what: &str, model: &Model, steps: u64, must_break: bool) {
+/// Broken contacts open at the end (`u_n ≥ 0`): the lanes step these
+/// themselves (zero forces and history), the closed ones go scalar.
+fn open_broken(s: &State) -> usize {
+    s.contacts
+        .iter()
+        .filter(|c| c.broken && c.opening >= 0.0)
+        .count()
+}
+
+/// The scalar reference's final state, after checking every level against it.
+fn same_on_every_level(what: &str, model: &Model, steps: u64, must_break: bool) -> State {
     let reference = run(model, SimdLevel::Scalar, steps);
     if model
         .laws
@@ -120,6 +130,7 @@ fn same_on_every_level(what: &str, model: &Model, steps: u64, must_break: bool) 
         let diff = bits(&got).iter().zip(&want).filter(|(a, b)| a != b).count();
         assert_eq!(diff, 0, "{what}: {} words differ at {level:?}", diff);
     }
+    reference
 }
 
 #[test]
@@ -132,7 +143,21 @@ fn bilinear_mastic_with_shear_and_rotation_is_bit_identical_on_every_level() {
 #[test]
 fn brittle_mastic_is_bit_identical_on_every_level() {
     let m = model("scenarios/paper/mastic/reduced_gk_brittle.toml", &[]);
-    same_on_every_level("GK-Brittle", &m, 400, true);
+    let end = same_on_every_level("GK-Brittle", &m, 400, true);
+    assert!(open_broken(&end) > 0, "no open broken contact on the lanes");
+}
+
+#[test]
+fn bilinear_mastic_past_its_breaks_is_bit_identical_on_every_level() {
+    // Four times the pull of the test above: contacts reach D = 1, break and
+    // open, so the lanes' broken-and-open path of a softening law runs
+    // (its largest displacements and damage must stay as they were).
+    let m = model(
+        "scenarios/studies/small_notched_gk_bilinear.toml",
+        &["loading.velocity=\"2.0 m/s\""],
+    );
+    let end = same_on_every_level("GK-Bilinear, broken", &m, 1500, true);
+    assert!(open_broken(&end) > 0, "no open broken contact on the lanes");
 }
 
 #[test]

@@ -19,11 +19,14 @@
 //! auto-vectoriser: its intermediates lived in stack memory and it ran
 //! 1.35× slower.)
 //!
-//! **Rare events** — a lane whose contact is broken, is past its damage
-//! onset, hits a strength cap or breaks this step, or needs the exact
-//! rotation of a shear vector turned by more than ~1e-3 rad — are
-//! detected as a lane mask while the block is computed; such lanes are
-//! then recomputed by the scalar reference from their unchanged state. A
+//! **Rare events** — a lane whose contact breaks this step (the brittle
+//! strength reached, the bilinear damage reaching 1), is broken and
+//! closed (the frictional law), or needs the exact rotation of a shear
+//! vector turned by more than ~1e-3 rad — are detected as a lane mask
+//! while the block is computed; such lanes are then recomputed by the
+//! scalar reference from their unchanged state. A broken contact that is
+//! open stays on the lanes (zero forces and history, SPEC §5.4): past a
+//! crack most broken contacts are, and each was a scalar redo every step. A
 //! block whose contacts mix laws, or whose law has no cohesion or differs
 //! from the model in shear, goes through the scalar path whole.
 //!
@@ -616,7 +619,7 @@ impl<L: Lanes, const K: usize> Regs<L, K> {
     /// `K ≤ f.k` and `blk` holds `f.count()` fields ([`block`] checks it
     /// once for its loads and stores).
     #[inline(always)]
-    unsafe fn load<const SHEAR: bool>(blk: &[f64], f: Fields) -> Self {
+    unsafe fn load<const SHEAR: bool>(blk: &[f64], f: Fields, history: bool) -> Self {
         let z = L::splat(0.0);
         // SAFETY (every `field_at` below): every field named is below
         // `f.count()` when K ≤ f.k, and the caller guarantees both.
@@ -644,9 +647,21 @@ impl<L: Lanes, const K: usize> Regs<L, K> {
                 ks,
                 opening: field_at::<L>(blk, f.opening()),
                 sd,
-                max_opening: field_at::<L>(blk, f.max_opening()),
-                max_shear: field_at::<L>(blk, f.max_shear()),
-                damage: field_at::<L>(blk, f.damage()),
+                max_opening: if history {
+                    field_at::<L>(blk, f.max_opening())
+                } else {
+                    z
+                },
+                max_shear: if history {
+                    field_at::<L>(blk, f.max_shear())
+                } else {
+                    z
+                },
+                damage: if history {
+                    field_at::<L>(blk, f.damage())
+                } else {
+                    z
+                },
                 broken: field_at::<L>(blk, f.broken()),
             }
         }
@@ -720,8 +735,17 @@ fn block<const SHEAR: bool, const ROT: bool, L: Wide, const K: usize>(
         "a block of {K} units"
     );
     // SAFETY: checked above.
-    let mut st = unsafe { Regs::<L, K>::load::<SHEAR>(blk, f) };
-    let mut bad = st.broken.ne(zero);
+    // Only the softening law reads or changes the largest displacements and
+    // the damage on the lane path (the others change them, and `broken`,
+    // only in the scalar redo of a rare lane): other laws leave those four
+    // fields' cache lines unread and unwritten, an eighth of a block's
+    // memory traffic on a brittle specimen too large for the cache.
+    let history = matches!(law.damage, Damage::Bilinear(..));
+    let mut st = unsafe { Regs::<L, K>::load::<SHEAR>(blk, f, history) };
+    let broken = st.broken.ne(zero);
+    // Lanes the lane path cannot step: an inexact rotation here, a broken
+    // contact that stays closed and the law's rare events below.
+    let mut bad = zero.ne(zero);
     if SHEAR {
         rotate_vector(&mut st.fs, &n, &mut bad);
         for i in 0..K {
@@ -759,14 +783,16 @@ fn block<const SHEAR: bool, const ROT: bool, L: Wide, const K: usize>(
     let mut fnt = st.f_n + df_n;
     let mut trial_s = [st.fs[0] + df_s[0], st.fs[1] + df_s[1], st.fs[2] + df_s[2]];
     let trial_len2 = trial_s[0] * trial_s[0] + trial_s[1] * trial_s[1] + trial_s[2] * trial_s[2];
-    // The damage rule on the intact path: any event is a bad lane.
+    // The damage rule on the intact path: any event of an intact lane is a
+    // bad lane (a broken lane's trial values are not its forces).
+    let mut event = zero.ne(zero);
     match law.damage {
         Damage::None | Damage::NoCohesion => {}
         Damage::Brittle(strength) => {
-            bad = bad | fnt.ge(c(strength.tensile) * area);
+            event = event | fnt.ge(c(strength.tensile) * area);
             if SHEAR {
                 let norm = trial_len2.sqrt();
-                bad = bad | norm.ge(shear_limit(&strength, area, c(1.0), fnt));
+                event = event | norm.ge(shear_limit(&strength, area, c(1.0), fnt));
             }
         }
         Damage::Bilinear(strength, energy) => {
@@ -777,11 +803,15 @@ fn block<const SHEAR: bool, const ROT: bool, L: Wide, const K: usize>(
             // specimen past its peak has thousands of damaged contacts.
             // Every branch of the scalar step is a per-lane select here
             // (both sides computed, one kept: the same bits).
-            st.max_opening = st.max_opening.max(st.opening);
+            // A broken contact's largest displacements and damage stay as
+            // they are (SPEC §5.4's frictional step does not touch them).
+            let grown = L::select(broken, st.max_opening, st.max_opening.max(st.opening));
+            st.max_opening = grown;
             if SHEAR {
                 let len2 = st.sd[0] * st.sd[0] + st.sd[1] * st.sd[1] + st.sd[2] * st.sd[2];
                 let len = len2.sqrt();
-                st.max_shear = L::select(len2.gt(st.max_shear * st.max_shear), len, st.max_shear);
+                let past = len2.gt(st.max_shear * st.max_shear) & !broken;
+                st.max_shear = L::select(past, len, st.max_shear);
             }
             let f_n_max = c(strength.tensile) * area;
             // GkCoefficients::maxwell_stiffness.
@@ -807,8 +837,8 @@ fn block<const SHEAR: bool, const ROT: bool, L: Wide, const K: usize>(
                     dmg = dmg + L::select(onset_s, d_s, zero);
                 }
             }
-            st.damage = st.damage.max(dmg.min(c(1.0)));
-            bad = bad | st.damage.ge(c(1.0));
+            st.damage = L::select(broken, st.damage, st.damage.max(dmg.min(c(1.0))));
+            event = event | st.damage.ge(c(1.0));
             let intact = c(1.0) - st.damage;
             let f_n_cap = intact * f_n_max;
             let capped = f_n_cap - st.f_n;
@@ -829,6 +859,12 @@ fn block<const SHEAR: bool, const ROT: bool, L: Wide, const K: usize>(
             }
         }
     }
+    // A broken contact open after this step's increment carries nothing
+    // and keeps no history (SPEC §5.4, `frictional_step`'s open branch):
+    // the lane path zeroes its forces and histories below. A closed one
+    // runs the frictional law on the scalar path.
+    let open = broken & st.opening.ge(zero);
+    let bad = bad | (broken & !open) | (event & !broken);
     // `bad` is final here. The fields are now stored as soon as each is
     // final (shorter live ranges, fewer spills), so the rare lanes' unchanged
     // words are read first.
@@ -841,10 +877,11 @@ fn block<const SHEAR: bool, const ROT: bool, L: Wide, const K: usize>(
     // `blk` and `f` unchanged since.
     unsafe {
         set_field(blk, f.opening(), st.opening);
-        set_field(blk, f.max_opening(), st.max_opening);
-        set_field(blk, f.max_shear(), st.max_shear);
-        set_field(blk, f.damage(), st.damage);
-        set_field(blk, f.broken(), st.broken);
+        if history {
+            set_field(blk, f.max_opening(), st.max_opening);
+            set_field(blk, f.max_shear(), st.max_shear);
+            set_field(blk, f.damage(), st.damage);
+        }
         if SHEAR {
             for q in 0..3 {
                 set_field(blk, f.sd(q), st.sd[q]);
@@ -868,6 +905,30 @@ fn block<const SHEAR: bool, const ROT: bool, L: Wide, const K: usize>(
                     set_field(blk, f.ks(i, q), ks);
                 }
                 set_field(blk, f.fs(q), trial_s[q]);
+            }
+        }
+    }
+    if open.any() {
+        // Past a crack: the open broken lanes' forces and histories to +0,
+        // as `clear()` leaves them; the forces below then have the scalar
+        // reference's bits (`n·0 + 0`).
+        fnt = L::select(open, zero, fnt);
+        // SAFETY: as for the stores above.
+        unsafe {
+            set_field(blk, Fields::F_N, fnt);
+            for i in 0..K {
+                let kn = field_at::<L>(blk, f.kn(i));
+                set_field(blk, f.kn(i), L::select(open, zero, kn));
+            }
+            if SHEAR {
+                for q in 0..3 {
+                    trial_s[q] = L::select(open, zero, trial_s[q]);
+                    set_field(blk, f.fs(q), trial_s[q]);
+                    for i in 0..K {
+                        let ks = field_at::<L>(blk, f.ks(i, q));
+                        set_field(blk, f.ks(i, q), L::select(open, zero, ks));
+                    }
+                }
             }
         }
     }

@@ -3161,13 +3161,24 @@ pub fn refresh_report(
     Ok((report, kept))
 }
 
+/// What [`run`] tells its caller as it goes.
+#[derive(Clone, Copy, Debug)]
+pub enum Notice<'a> {
+    /// Where a case stands (`--quiet` hides these).
+    Progress(&'a str),
+    /// What the user must read even with `--quiet`: a case failed, or its
+    /// published run was kept in place of the run here.
+    Warning(&'a str),
+}
+
 /// Run `cases` in order (each resumed or skipped as its folder says),
 /// refreshing the report after each; stops at the first interrupted case.
-/// Returns the report's path and the failures (case id, error).
+/// Returns the report's path and the failures (case id, error); `notify`
+/// hears each case's progress and warnings as they happen.
 pub fn run(
     cases: &[&'static Case],
     opts: &ReproduceOptions,
-    mut progress: impl FnMut(&Case, &str),
+    mut notify: impl FnMut(&Case, Notice),
 ) -> Result<(PathBuf, BTreeMap<&'static str, String>)> {
     // Refuse up front what would stop half-way: a missing scene, a folder
     // of another scene, a failed case (without --fresh), one running now.
@@ -3193,16 +3204,16 @@ pub fn run(
     let mut failures = BTreeMap::new();
     for c in cases {
         if matches!(c.kind, Kind::Specimen(_)) {
-            progress(
+            notify(
                 c,
-                "running (Ctrl-C writes a checkpoint; run again to go on)",
+                Notice::Progress("running (Ctrl-C writes a checkpoint; run again to go on)"),
             );
         }
         match run_case(c, opts) {
-            Ok(what) => progress(c, what),
+            Ok(what) => notify(c, Notice::Progress(what)),
             Err(Error::Interrupted(why)) => {
                 for (_, kept) in refresh_report(&[c], opts)?.1 {
-                    progress(c, &kept);
+                    notify(c, Notice::Warning(&kept));
                 }
                 return Err(Error::Interrupted(format!(
                     "case {}: {why}; `gkdem reproduce` with the same cases goes on from there",
@@ -3210,12 +3221,12 @@ pub fn run(
                 )));
             }
             Err(e) => {
-                progress(c, &format!("failed: {e}"));
+                notify(c, Notice::Warning(&format!("failed: {e}")));
                 failures.insert(c.id, e.to_string());
             }
         }
         for (_, kept) in refresh_report(&[c], opts)?.1 {
-            progress(c, &kept);
+            notify(c, Notice::Warning(&kept));
         }
         if run::signal::interrupted() {
             return Err(Error::Interrupted(format!(

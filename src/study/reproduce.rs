@@ -987,6 +987,22 @@ pub const CASES: &[Case] = &[
         kind: Kind::Specimen(CASE1_PEAK),
     },
     Case {
+        id: "case4_sphere_area",
+        group: "area",
+        title: "mixture Case 4, A_c = sphere cross-section, to its end (16Δt, mass × 512)",
+        figures: "Fig. 20b, Table 10; eqs. 19–20 against §5.2.1",
+        file: "paper/mixture/case4_gk_bilinear_bsm.toml",
+        set: &[
+            "specimen.contact_area=\"sphere_cross_section\"",
+            "time.dt=\"3.168e-6 s\"",
+            // 2× the face run's 256×: the sphere reading's ~2.7× stiffer
+            // contacts, at 16Δt, at the Δt/Δt_c of `case1_sphere_area`.
+            "time.mass_scaling=512",
+        ],
+        paper_run_time: None,
+        kind: Kind::Specimen(CASE4),
+    },
+    Case {
         id: "case2_centre_distance",
         group: "length",
         title: "mixture Case 2 with L = the centres' distance (not the paper's), to the peak (4Δt, mass × 16)",
@@ -2669,49 +2685,77 @@ fn write_table(md: &mut String, head: &str, rows: &[String]) {
     }
 }
 
-/// The two readings of A_c side by side: (specimen, face case, sphere
-/// case, the paper's peak in MPa where it gives one).
-const AREA_PAIRS: &[(&str, &str, &str, Option<f64>)] = &[
-    (
-        "reduced mastic GK-Brittle (the paper's Δt; 2× mass for the sphere reading)",
-        "reduced_gk_brittle",
-        "reduced_gk_brittle_sphere_area",
-        None,
-    ),
-    (
-        "mixture Case 1 (4Δt; 16× mass for the face, 32× for the sphere reading)",
-        "case1_face_peak",
-        "case1_sphere_area",
-        Some(2.41),
-    ),
+/// The two readings of A_c side by side, each pair run to the same end.
+struct AreaPair {
+    /// The specimen and the settings of the two runs.
+    what: &'static str,
+    face: &'static str,
+    sphere: &'static str,
+    /// The paper's peak, MPa, where it states one.
+    paper_peak: Option<f64>,
+    /// The paper's contacts with D > 0.75 at the end (Table 10, every
+    /// type) for a pair run to its end, not only to the peak.
+    paper_over_075: Option<f64>,
+}
+
+const AREA_PAIRS: &[AreaPair] = &[
+    AreaPair {
+        what: "reduced mastic GK-Brittle (the paper's Δt; 2× mass for the sphere reading)",
+        face: "reduced_gk_brittle",
+        sphere: "reduced_gk_brittle_sphere_area",
+        paper_peak: None,
+        paper_over_075: None,
+    },
+    AreaPair {
+        what: "mixture Case 1 (4Δt; 16× mass for the face, 32× for the sphere reading)",
+        face: "case1_face_peak",
+        sphere: "case1_sphere_area",
+        paper_peak: Some(2.41),
+        paper_over_075: None,
+    },
+    AreaPair {
+        what:
+            "mixture Case 4 to its end (16Δt; 256× mass for the face, 512× for the sphere reading)",
+        face: "case4_16dt",
+        sphere: "case4_sphere_area",
+        paper_peak: None,
+        // Table 10, whole specimen: 390 + 2,169 + 2,317.
+        paper_over_075: Some(4876.0),
+    },
 ];
 
 /// Eqs. 19–20's "cross-sectional area of the spheres" against §5.2.1's
 /// Laguerre contact areas, on the cases run both ways.
 fn area_section(md: &mut String, root: &Path) {
     let mut rows = Vec::new();
-    for (what, face, sphere, paper) in AREA_PAIRS {
-        let (f, sp) = (root.join(face), root.join(sphere));
+    for pair in AREA_PAIRS {
+        let (f, sp) = (root.join(pair.face), root.join(pair.sphere));
         if summary_of(&f).is_none() && summary_of(&sp).is_none() {
             continue;
         }
-        for (m, unit) in [
-            (Metric::PeakGross, "peak, gross (MPa)"),
-            (Metric::PeakNet, "peak, net (MPa)"),
-            (Metric::StrainAtPeak, "strain at peak (%)"),
-        ] {
+        let mut metrics = vec![
+            (Metric::PeakGross, "peak, gross (MPa)", pair.paper_peak),
+            (Metric::PeakNet, "peak, net (MPa)", pair.paper_peak),
+            (Metric::StrainAtPeak, "strain at peak (%)", None),
+        ];
+        if let Some(n) = pair.paper_over_075 {
+            metrics.push((
+                Metric::Over075AtEnd,
+                "contacts with D > 0.75 at the end",
+                Some(n),
+            ));
+        }
+        for (m, unit, paper) in metrics {
             // Finished runs only (a run's summary is written at its end).
             let cell = |d: &Path| {
                 summary_of(d)
                     .and(metric_value(m, d, root))
                     .map_or("—".into(), shown)
             };
-            let p = match (m, paper) {
-                (Metric::StrainAtPeak, _) | (_, None) => "figure only".to_string(),
-                (_, Some(x)) => shown(*x),
-            };
+            let p = paper.map_or("figure only".to_string(), shown);
             rows.push(format!(
-                "| {what} | {unit} | {} | {} | {p} |",
+                "| {} | {unit} | {} | {} | {p} |",
+                pair.what,
                 cell(&f),
                 cell(&sp)
             ));
@@ -2723,7 +2767,7 @@ fn area_section(md: &mut String, root: &Path) {
          A_c enters every contact's stiffness and strength (eqs. 19–20). The paper's equations \
          say \"the cross-sectional area of the spheres\" (π·min(r_i, r_j)²), §5.2.1 the Laguerre \
          contact areas (this code's default; about 2.7× smaller on these packings). Each \
-         specimen run both ways, to the peak:\n\n\
+         specimen run both ways, to the peak (Case 4 to its end):\n\n\
          | specimen | | A_c = Laguerre face | A_c = sphere cross-section | paper |\n|---|---|---:|---:|---:|",
         &rows,
     );
@@ -3462,6 +3506,58 @@ mod tests {
         assert!(
             !md.contains("mixture Case 4"),
             "Case 4 at α = 0.2 not run: {md}"
+        );
+    }
+
+    #[test]
+    fn the_area_table_gives_an_end_count_only_for_the_pair_run_to_its_end() {
+        let tmp = tempfile::tempdir().expect("temp dir");
+        let root = tmp.path();
+        let write = |case: &str, over: u32, peak: f64| {
+            let dir = root.join(case);
+            std::fs::create_dir_all(&dir).expect("dir");
+            let csv = format!(
+                "step,strain,stress_gross_pa,damaged_over_075,damage_notch_zone\n\
+                 0,0.0,0.0,0,0.0\n1,0.0025,{peak},0,0.04\n2,0.0147,{},{over},0.40\n",
+                peak * 0.1
+            );
+            std::fs::write(dir.join("stress_strain.csv"), csv).expect("csv");
+            let summary = serde_json::json!({
+                "end_reason": "stress fell below 0.1 of the peak",
+                "final_strain": 0.0147,
+                "peak_stress_pa": peak,
+                "peak_stress_net_pa": 1.47 * peak,
+                "strain_at_peak": 0.0025,
+            });
+            std::fs::write(dir.join("summary.json"), summary.to_string()).expect("summary");
+        };
+        write("case4_16dt", 4041, 3.546e6);
+        write("case1_face_peak", 12, 1.618e6);
+        let mut md = String::new();
+        area_section(&mut md, root);
+        let rows = |md: &str, what: &str| -> Vec<String> {
+            md.lines()
+                .filter(|l| l.starts_with(what))
+                .map(str::to_string)
+                .collect()
+        };
+        let case4 = rows(&md, "| mixture Case 4");
+        assert_eq!(case4.len(), 4, "{md}");
+        assert!(case4[0].contains("| 3.546 | — | figure only |"), "{md}");
+        assert!(
+            case4[3].contains("D > 0.75 at the end | 4041 | — | 4876 |"),
+            "{md}"
+        );
+        // A pair run to the peak has no end count: its end is a peak stop.
+        let case1 = rows(&md, "| mixture Case 1");
+        assert_eq!(case1.len(), 3, "{md}");
+        assert!(!case1.iter().any(|r| r.contains("D > 0.75")), "{md}");
+        write("case4_sphere_area", 4500, 5.1e6);
+        let mut md = String::new();
+        area_section(&mut md, root);
+        assert!(
+            rows(&md, "| mixture Case 4")[3].contains("| 4041 | 4500 | 4876 |"),
+            "{md}"
         );
     }
 

@@ -805,8 +805,7 @@ fn block<const SHEAR: bool, const ROT: bool, L: Wide, const K: usize>(
             // (both sides computed, one kept: the same bits).
             // A broken contact's largest displacements and damage stay as
             // they are (SPEC §5.4's frictional step does not touch them).
-            let grown = L::select(broken, st.max_opening, st.max_opening.max(st.opening));
-            st.max_opening = grown;
+            st.max_opening = L::select(broken, st.max_opening, st.max_opening.max(st.opening));
             if SHEAR {
                 let len2 = st.sd[0] * st.sd[0] + st.sd[1] * st.sd[1] + st.sd[2] * st.sd[2];
                 let len = len2.sqrt();

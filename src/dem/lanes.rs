@@ -401,8 +401,12 @@ fn chunk_generic<const SHEAR: bool, const ROT: bool, L: Wide>(
 ) {
     let f = Fields { k: p.fields_k };
     let bw = f.count() * LANES;
+    let (wp, wn) = (words.as_ptr(), words.len());
     for (b, blk) in words.chunks_exact_mut(bw).enumerate() {
         let c0 = base + b * LANES;
+        prefetch(wp, wn, (b + PREFETCH_BLOCKS) * bw, bw);
+        let g0 = (c0 / LANES + PREFETCH_BLOCKS) * GEOMETRY_WORDS;
+        prefetch(p.geometry.as_ptr(), p.geometry.len(), g0, GEOMETRY_WORDS);
         let lanes = (p.m.contacts() - c0.min(p.m.contacts())).min(LANES);
         let out = &mut out[b * LANES..b * LANES + lanes];
         if lanes < LANES || !uniform_law(p.m, c0) {
@@ -423,6 +427,38 @@ fn chunk_generic<const SHEAR: bool, const ROT: bool, L: Wide>(
             _ => block::<SHEAR, ROT, L, 4>(p, f, law, blk, out, c0),
         }
     }
+}
+
+/// Blocks ahead of the one being computed whose state and geometry are
+/// requested from the cache. A block's state is 1.5 KB at three Kelvin
+/// units, so the hardware's stream prefetchers, which stop at 4 KB page
+/// edges, lose the stream every two or three blocks; asking for the block
+/// after next hides that miss. Measured (2026-12-22, `gkdem bench
+/// scenarios/paper/mastic/reduced_gk_bilinear.toml`, alternated rounds on
+/// a noisy machine): medians of 1.97 → 2.50e7 contact updates/s on one
+/// thread (10 rounds; 4 blocks ahead 2.49e7, 8 ahead 2.41e7) and 3.77 →
+/// 4.32e7 on two (12 rounds); mixture Case 1 on two threads 2.99 →
+/// 3.74e7 (5 rounds). Prefetching the output rows as well gained nothing
+/// measurable. A prefetch never changes a result.
+const PREFETCH_BLOCKS: usize = 2;
+
+/// Ask the cache for `len` f64 from `from` of the `n` at `ptr`, one request
+/// a line; nothing where that runs past the end.
+#[inline(always)]
+fn prefetch(ptr: *const f64, n: usize, from: usize, len: usize) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let end = (from + len).min(n);
+        let mut i = from;
+        while i < end {
+            // SAFETY: `i < n`, inside the slice; a prefetch never faults.
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(ptr.add(i) as *const i8) };
+            i += 8;
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (ptr, n, from, len);
 }
 
 /// The scalar reference over a chunk of blocks (`GKDEM_SIMD=scalar`).

@@ -17,7 +17,7 @@ mod two_particle;
 use std::path::{Path, PathBuf};
 
 pub use crate::record::{Sample, Summary};
-pub use progress::Progress;
+pub use progress::{Progress, PROGRESS_FILE};
 
 use crate::error::Result;
 use crate::law::Scheme;

@@ -2,9 +2,12 @@
 //! ETA; otherwise — a batch job, a Slurm task — one line every
 //! `GKDEM_LOG_EVERY` seconds (default 60) with the step, strain, gross
 //! stress, damage, steps/s and ETA. Nothing with `--quiet`, nothing for
-//! work shorter than a second.
+//! work shorter than a second. A run folder's `progress.json` (written
+//! with `--quiet` too, removed when the run ends) holds the same figures
+//! for `gkdem reproduce --list` and for a look from another terminal.
 
 use std::io::IsTerminal;
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -16,6 +19,13 @@ const SHOW_AFTER: Duration = Duration::from_secs(1);
 /// often enough to see a stuck job within a minute, rarely enough that a
 /// day-long run logs ~1,400 lines.
 const DEFAULT_LOG_EVERY_S: f64 = 60.0;
+
+/// Seconds between two writes of the progress file: a fresh figure for a
+/// reader, and a negligible cost beside the stepping (one small file).
+const STATUS_EVERY: Duration = Duration::from_secs(10);
+
+/// The progress file of a run folder.
+pub const PROGRESS_FILE: &str = "progress.json";
 
 /// The latest state of the run, for the log lines.
 #[derive(Clone, Copy, Debug, Default)]
@@ -38,6 +48,8 @@ pub struct Progress {
     status: Status,
     start: Instant,
     shown: bool,
+    /// The progress file, its interval and the time of its last write.
+    file: Option<(PathBuf, Duration, Instant)>,
 }
 
 /// The log interval from `GKDEM_LOG_EVERY` (seconds), if it is a positive number.
@@ -87,7 +99,45 @@ impl Progress {
             status: Status::default(),
             start: Instant::now(),
             shown: false,
+            file: None,
         }
+    }
+
+    /// Also keep `path` (a run folder's [`PROGRESS_FILE`]) up to date,
+    /// every [`STATUS_EVERY`], whatever `quiet` says; it is removed when
+    /// the progress is finished.
+    pub fn with_file(mut self, path: PathBuf) -> Self {
+        self.file = Some((path, STATUS_EVERY, Instant::now()));
+        self
+    }
+
+    #[cfg(test)]
+    fn with_file_every(mut self, path: PathBuf, every: Duration) -> Self {
+        self.file = Some((path, every, Instant::now()));
+        self
+    }
+
+    /// The figures of the progress file: step, total, share done, steps/s
+    /// since this process started, seconds left at that rate (absent
+    /// until a step has been timed), the latest sample and the log line.
+    fn figures(&self) -> serde_json::Value {
+        let rate = self.rate();
+        let left = self.total.saturating_sub(self.done) as f64 / rate;
+        let mut v = serde_json::json!({
+            "step": self.done,
+            "total_steps": self.total,
+            "fraction_done": self.done as f64 / self.total.max(1) as f64,
+            "steps_per_s": if rate.is_finite() { rate } else { 0.0 },
+            "line": self.line(),
+        });
+        if rate > 0.0 && left.is_finite() {
+            v["seconds_left"] = serde_json::json!(left);
+        }
+        if self.status.known {
+            v["strain"] = serde_json::json!(self.status.strain);
+            v["stress_gross_pa"] = serde_json::json!(self.status.stress_pa);
+        }
+        v
     }
 
     /// Where the work starts (a resumed run): rates count from here.
@@ -127,6 +177,15 @@ impl Progress {
                 self.log = Some((every, Instant::now()));
             }
         }
+        if let Some((path, every, last)) = &self.file {
+            if last.elapsed() >= *every {
+                // A reader's convenience: a failed write costs the run nothing.
+                let text = self.figures().to_string();
+                let _ = crate::io::write_atomic(path, text.as_bytes());
+                let (path, every) = (path.clone(), *every);
+                self.file = Some((path, every, Instant::now()));
+            }
+        }
     }
 
     /// One log line: step, strain, stress, damage, steps/s, ETA.
@@ -153,10 +212,13 @@ impl Progress {
         )
     }
 
-    /// Remove the bar.
+    /// Remove the bar and the progress file.
     pub fn finish(&mut self) {
         if let Some(b) = self.bar.take() {
             b.finish_and_clear();
+        }
+        if let Some((path, ..)) = self.file.take() {
+            let _ = std::fs::remove_file(path);
         }
     }
 }
@@ -164,5 +226,36 @@ impl Progress {
 impl Drop for Progress {
     fn drop(&mut self) {
         self.finish();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_progress_file_is_kept_while_running_and_removed_at_the_end() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join(PROGRESS_FILE);
+        let mut p = Progress::new(400, "case", true).with_file_every(path.clone(), Duration::ZERO);
+        p.start_at(100);
+        std::thread::sleep(Duration::from_millis(20));
+        p.status(0.0125, 2.0e6, 0.1);
+        p.set(300);
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        assert_eq!(v["step"], 300);
+        assert_eq!(v["total_steps"], 400);
+        assert_eq!(v["fraction_done"], 0.75);
+        assert_eq!(v["strain"], 0.0125);
+        // 200 steps in this process, 100 left: half the time it has run.
+        let (rate, left) = (
+            v["steps_per_s"].as_f64().unwrap(),
+            v["seconds_left"].as_f64().unwrap(),
+        );
+        assert!(rate > 0.0 && (left * rate - 100.0).abs() < 1e-6, "{v}");
+        assert!(v["line"].as_str().unwrap().contains("step 300/400"), "{v}");
+        p.finish();
+        assert!(!path.exists());
     }
 }

@@ -119,8 +119,9 @@ pub fn prepare_in(
 /// The files a specimen run writes into its folder: a new run removes any
 /// left by an earlier one first, so no stale checkpoint can be resumed over
 /// it and no old snapshot mixes with its own.
-const RUN_FILES: [&str; 11] = [
+const RUN_FILES: [&str; 12] = [
     "scene.resolved.toml",
+    super::progress::PROGRESS_FILE,
     "outputs.md",
     "checkpoint.bin",
     "damage_at_peak.bin",
@@ -238,7 +239,8 @@ pub(super) fn drive(
         book.samples.first().map_or(0.0, |s| s.kinetic_energy_j)
     };
     let start_step = st.steps_done();
-    let mut progress = Progress::new(plan.total_steps, &scene.name, opts.quiet);
+    let mut progress = Progress::new(plan.total_steps, &scene.name, opts.quiet)
+        .with_file(out_dir.join(super::progress::PROGRESS_FILE));
     progress.start_at(start_step);
     if let Some(last) = book.samples.last() {
         progress.status(

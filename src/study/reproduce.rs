@@ -1314,6 +1314,9 @@ pub enum CaseState {
         pid: String,
         /// Strain of the last written sample.
         strain: f64,
+        /// Its `progress.json`: steps/s in this process and seconds left
+        /// at that rate, where it has written one.
+        pace: Option<(f64, Option<f64>)>,
     },
     /// Run to its end.
     Finished {
@@ -1349,10 +1352,19 @@ impl CaseState {
                     " (no checkpoint in this folder)"
                 }
             ),
-            CaseState::Running { pid, strain } => format!(
-                "running now (process {pid}), at ε = {:.3} %",
-                strain * 100.0
-            ),
+            CaseState::Running { pid, strain, pace } => {
+                let pace = match pace {
+                    Some((rate, Some(left))) => {
+                        format!(", {rate:.0} steps/s, {} left", hms(*left))
+                    }
+                    Some((rate, None)) => format!(", {rate:.0} steps/s"),
+                    None => String::new(),
+                };
+                format!(
+                    "running now (process {pid}), at ε = {:.3} %{pace}",
+                    strain * 100.0
+                )
+            }
             CaseState::Finished { strain, reason } if strain.is_nan() => {
                 format!("finished ({reason})")
             }
@@ -1565,6 +1577,16 @@ fn last_strain(dir: &Path) -> f64 {
     read_rows(dir).last().map_or(0.0, |r| r.strain)
 }
 
+/// Steps/s and seconds left from a running case's `progress.json`.
+fn pace_of(dir: &Path) -> Option<(f64, Option<f64>)> {
+    let t = std::fs::read_to_string(dir.join(crate::run::PROGRESS_FILE)).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&t).ok()?;
+    let rate = v["steps_per_s"]
+        .as_f64()
+        .filter(|r| r.is_finite() && *r > 0.0)?;
+    Some((rate, v["seconds_left"].as_f64().filter(|s| s.is_finite())))
+}
+
 fn summary_of(dir: &Path) -> Option<serde_json::Value> {
     if marked_stale(dir).is_some() {
         return None;
@@ -1584,6 +1606,7 @@ fn specimen_state(dir: &Path, sc: &scene::Scene) -> CaseState {
         return CaseState::Running {
             pid,
             strain: last_strain(dir),
+            pace: pace_of(dir),
         };
     }
     let summary = summary_of(dir);
@@ -3298,6 +3321,36 @@ mod tests {
                 ..Row::default()
             })
             .collect()
+    }
+
+    /// A running case's line gives its pace and time left from its
+    /// `progress.json`, and says nothing of them when the file is absent
+    /// or unreadable.
+    #[test]
+    fn a_running_case_shows_its_pace_from_its_progress_file() {
+        let dir = tempfile::tempdir().unwrap();
+        assert_eq!(pace_of(dir.path()), None);
+        let file = dir.path().join(crate::run::PROGRESS_FILE);
+        std::fs::write(&file, "{not json").unwrap();
+        assert_eq!(pace_of(dir.path()), None);
+        std::fs::write(&file, r#"{"steps_per_s": 770.4, "seconds_left": 3725.0}"#).unwrap();
+        let pace = pace_of(dir.path());
+        assert_eq!(pace, Some((770.4, Some(3725.0))));
+        let running = |pace| CaseState::Running {
+            pid: "42".into(),
+            strain: 0.0132,
+            pace,
+        };
+        assert_eq!(
+            running(pace).text(),
+            "running now (process 42), at ε = 1.320 %, 770 steps/s, 1 h 02 min left"
+        );
+        std::fs::write(&file, r#"{"steps_per_s": 0.0}"#).unwrap();
+        assert_eq!(pace_of(dir.path()), None);
+        assert_eq!(
+            running(None).text(),
+            "running now (process 42), at ε = 1.320 %"
+        );
     }
 
     /// A run in progress counts as past its peak only once its last sample

@@ -100,8 +100,9 @@ drop)
 list)
     [ -d "$CARRY" ] || exit 0
     for d in "$CARRY"/*/; do
+        [ -d "$d" ] || continue # no carried case: the glob stays unexpanded
         c="$(basename "$d")"
-        echo "$c: $(cat "$d/where.txt" 2>/dev/null || echo '?') ($(du -h "$d/checkpoint.bin.gz" | cut -f1))"
+        echo "$c: $(cat "$d/where.txt" 2>/dev/null || echo '?') ($(du -h "$d/checkpoint.bin.gz" 2>/dev/null | cut -f1))"
     done
     ;;
 *)

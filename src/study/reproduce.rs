@@ -1123,6 +1123,18 @@ pub const CASES: &[Case] = &[
         kind: Kind::Specimen(EXPERIMENT),
     },
     Case {
+        id: "case1a_8dt",
+        group: "fine_tuned",
+        // Carries Case 1a to its end at half the steps of `case1a`; its
+        // error is `case1a`'s curve against it over the strain both reached.
+        title: "mixture Case 1a at 8Δt with 64× mass, to its end (against `case1a`, 4Δt, over the strain both reached)",
+        figures: "Fig. 25a",
+        file: "paper/mixture/case1a_gk_brittle_brm.toml",
+        set: EIGHT_DT_MIXTURE,
+        paper_run_time: None,
+        kind: Kind::Specimen(EXPERIMENT),
+    },
+    Case {
         id: "case4a_8dt",
         group: "fine_tuned",
         title: "mixture Case 4a at 8Δt with 64× mass, to 0.4 % (the check of 16Δt at Case 4a's Δt/Δt_c = 0.820)",
@@ -2236,7 +2248,10 @@ const LAYOUTS: &[Layout] = &[
         "fig25",
         "Figure 25: fine-tuned mixture",
         &[
-            ("(a) GK-Brittle", &["case1", "case1_fast", "case1a"]),
+            (
+                "(a) GK-Brittle",
+                &["case1", "case1_fast", "case1a", "case1a_8dt"],
+            ),
             (
                 "(b) GK-Bilinear",
                 &["case4", "case4_fast", "case4_8dt", "case4a", "case4b"],
@@ -2485,6 +2500,7 @@ const FAST_PAIRS: &[(&str, &str)] = &[
     ("case4_8dt", "case4_fast"),
     ("case4_16dt", "case4_8dt"),
     ("case4a", "case4a_8dt"),
+    ("case1a_8dt", "case1a"),
 ];
 
 /// Where the start-up ends, as a fraction of the reference run's strain at
@@ -2626,6 +2642,7 @@ const SPECIMEN_COUNTS: &[SpecimenCounts] = &[
             "case4",
             "case4_fast",
             "case1a",
+            "case1a_8dt",
             "case4a",
             "case4b",
             "case1_face_peak",

@@ -1115,10 +1115,13 @@ pub const CASES: &[Case] = &[
     Case {
         id: "case1a",
         group: "fine_tuned",
-        title: "mixture Case 1a (fine-tuned Case 1), at 4Δt with 16× mass",
+        // The check of `case1a_8dt` over the rise, the peak and the first
+        // drop; the case's end (0.8 %) is `case1a_8dt`'s, so this one stops
+        // at 0.4 % rather than listing as unfinished.
+        title: "mixture Case 1a (fine-tuned Case 1), at 4Δt with 16× mass, to 0.4 % (the check of `case1a_8dt`)",
         figures: "Fig. 25a",
         file: "paper/mixture/case1a_gk_brittle_brm.toml",
-        set: FAST_MIXTURE,
+        set: &["time.dt=\"7.92e-7 s\"", "time.mass_scaling=16", "time.end_strain=0.004"],
         paper_run_time: None,
         kind: Kind::Specimen(EXPERIMENT),
     },

@@ -242,10 +242,11 @@ const PAST_THE_CRACK: &str = "time.stop_below_peak_fraction=0.3";
 const TO_THE_SOFTENING_PEAK: &str = "time.stop_below_peak_fraction=0.99";
 
 /// The mixture cases' faster setting: 4Δt with 16× mass (Δt/Δt_c as at the
-/// paper's Δt). Cases 1 and 4 also run at the paper's settings, so this
-/// setting's error on the mixture is measured case by case (`case1_fast`
-/// against `case1`, `case4_fast` against `case4`); on the reduced mastic it
-/// cost 0.33 % of the peak (the scatter table).
+/// paper's Δt). Case 1 also runs at the paper's settings, so this setting's
+/// error on the mixture is measured there (`case1_fast` against `case1`:
+/// 1.9e-2 of the peak up to it, −0.9 % on the peak); `case4` at the paper's
+/// settings (1.0e7 steps, ~14 h on two cores) is listed and not run. On the
+/// reduced mastic it cost 0.33 % of the peak (the scatter table).
 const FAST_MIXTURE: &[&str] = &["time.dt=\"7.92e-7 s\"", "time.mass_scaling=16"];
 /// 8Δt with 64× mass: the same Δt/Δt_c again, half the steps of 4Δt. On the
 /// reduced mastic it cost 2.1e-4 of the peak beyond the start-up
@@ -1050,10 +1051,14 @@ pub const CASES: &[Case] = &[
     Case {
         id: "case4_fast",
         group: "mixture",
-        title: "mixture Case 4: GK-Bilinear, BSM, at 4Δt with 16× mass",
+        // The check of `case4_8dt` over the rise, the peak and the start of
+        // the softening; Case 4's end (the 10 % stop at ε ≈ 1.47 %) is
+        // `case4_8dt`'s and `case4_16dt`'s, so this one stops at 0.4 %
+        // rather than listing as unfinished (2.0e6 more steps at 4Δt).
+        title: "mixture Case 4: GK-Bilinear, BSM, at 4Δt with 16× mass, to 0.4 % (the check of `case4_8dt`)",
         figures: "Figs. 20b, 22b, 24d–f, Table 10",
         file: "paper/mixture/case4_gk_bilinear_bsm.toml",
-        set: FAST_MIXTURE,
+        set: &["time.dt=\"7.92e-7 s\"", "time.mass_scaling=16", "time.end_strain=0.004"],
         paper_run_time: None,
         kind: Kind::Specimen(CASE4),
     },

@@ -254,6 +254,21 @@ const FAST_MIXTURE: &[&str] = &["time.dt=\"7.92e-7 s\"", "time.mass_scaling=16"]
 /// against `case4_fast`, 0.05–0.4 %, through the peak) 7.8e-5 of the peak
 /// and +0.001 % on the peak. `case4_8dt` carries Case 4 to its end.
 const EIGHT_DT_MIXTURE: &[&str] = &["time.dt=\"1.584e-6 s\"", "time.mass_scaling=64"];
+/// [`FAST_MIXTURE`] and [`EIGHT_DT_MIXTURE`] stopped at ε = 0.4 %: the
+/// cases that are the check of a longer run at the next setting over
+/// 0–0.4 % (`case1a`, `case4_fast`, `case4a_8dt`) rather than runs to the
+/// case's end. A `const` slice cannot be joined, so a test pins each to its
+/// base list plus the end strain.
+const FAST_MIXTURE_TO_0_4: &[&str] = &[
+    "time.dt=\"7.92e-7 s\"",
+    "time.mass_scaling=16",
+    "time.end_strain=0.004",
+];
+const EIGHT_DT_MIXTURE_TO_0_4: &[&str] = &[
+    "time.dt=\"1.584e-6 s\"",
+    "time.mass_scaling=64",
+    "time.end_strain=0.004",
+];
 /// 16Δt with 256× mass, the same Δt/Δt_c once more. Case 4 at 16Δt
 /// (`case4_16dt`) against `case4_8dt`, 0.05–0.4 %: 3.2e-4 of the peak
 /// (the start-up transient's tail; 1.8e-4 beyond 0.1 %), +0.006 % on the
@@ -1058,7 +1073,7 @@ pub const CASES: &[Case] = &[
         title: "mixture Case 4: GK-Bilinear, BSM, at 4Δt with 16× mass, to 0.4 % (the check of `case4_8dt`)",
         figures: "Figs. 20b, 22b, 24d–f, Table 10",
         file: "paper/mixture/case4_gk_bilinear_bsm.toml",
-        set: &["time.dt=\"7.92e-7 s\"", "time.mass_scaling=16", "time.end_strain=0.004"],
+        set: FAST_MIXTURE_TO_0_4,
         paper_run_time: None,
         kind: Kind::Specimen(CASE4),
     },
@@ -1126,7 +1141,7 @@ pub const CASES: &[Case] = &[
         title: "mixture Case 1a (fine-tuned Case 1), at 4Δt with 16× mass, to 0.4 % (the check of `case1a_8dt`)",
         figures: "Fig. 25a",
         file: "paper/mixture/case1a_gk_brittle_brm.toml",
-        set: &["time.dt=\"7.92e-7 s\"", "time.mass_scaling=16", "time.end_strain=0.004"],
+        set: FAST_MIXTURE_TO_0_4,
         paper_run_time: None,
         kind: Kind::Specimen(EXPERIMENT),
     },
@@ -1148,7 +1163,7 @@ pub const CASES: &[Case] = &[
         title: "mixture Case 4a at 8Δt with 64× mass, to 0.4 % (the check of 16Δt at Case 4a's Δt/Δt_c = 0.820)",
         figures: "Fig. 25b; the setting of `case4a` and `case4b`",
         file: "paper/mixture/case4a_gk_bilinear_bsm.toml",
-        set: &["time.dt=\"1.584e-6 s\"", "time.mass_scaling=64", "time.end_strain=0.004"],
+        set: EIGHT_DT_MIXTURE_TO_0_4,
         paper_run_time: None,
         kind: Kind::Specimen(EXPERIMENT),
     },
@@ -3346,6 +3361,23 @@ mod tests {
                 ..Row::default()
             })
             .collect()
+    }
+
+    /// The cases that stop at 0.4 % run their base setting and nothing
+    /// else, and every case using them ends at that strain.
+    #[test]
+    fn the_lists_to_0_4_are_their_base_setting_and_the_end_strain() {
+        for (short, base) in [
+            (FAST_MIXTURE_TO_0_4, FAST_MIXTURE),
+            (EIGHT_DT_MIXTURE_TO_0_4, EIGHT_DT_MIXTURE),
+        ] {
+            assert_eq!(&short[..base.len()], base);
+            assert_eq!(&short[base.len()..], ["time.end_strain=0.004"]);
+        }
+        for id in ["case1a", "case4_fast", "case4a_8dt"] {
+            let case = CASES.iter().find(|c| c.id == id).expect(id);
+            assert!(case.set.contains(&"time.end_strain=0.004"), "{id}");
+        }
     }
 
     /// A running case's line gives its pace and time left from its

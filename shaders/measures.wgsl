@@ -9,20 +9,20 @@
 @group(0) @binding(1) var<storage, read> laws: array<LawRow>;
 @group(0) @binding(2) var<storage, read> contact_pair: array<vec2<u32>>;
 @group(0) @binding(3) var<storage, read> contact_geometry: array<vec2<real>>;
-@group(0) @binding(4) var<storage, read> reference_separation: array<vec4<real>>;
-@group(0) @binding(5) var<storage, read> contact_normal: array<vec2<acc>>;
-@group(0) @binding(6) var<storage, read> shear_history: array<acc>;
-@group(0) @binding(7) var<storage, read> displacement: array<vec4<acc>>;
-@group(0) @binding(8) var<storage, read> displacement_c: array<vec4<real>>;
+@group(0) @binding(4) var<storage, read> contact_normal: array<vec2<acc>>;
+@group(0) @binding(5) var<storage, read> shear_history: array<acc>;
+// 3 words a particle.
+@group(0) @binding(6) var<storage, read> displacement: array<acc>;
+@group(0) @binding(7) var<storage, read> displacement_c: array<vec4<real>>;
 // (v, ω_x) and (ω_y, ω_z): see particle.wgsl.
-@group(0) @binding(9) var<storage, read> velocity: array<vec4<real>>;
-@group(0) @binding(10) var<storage, read> angular_velocity: array<vec2<real>>;
-@group(0) @binding(11) var<storage, read> particle_springs: array<vec4<real>>;
-@group(0) @binding(12) var<storage, read> clock: array<u32>;
-// Per contact (max u_n, max |u_s|, D).
-@group(0) @binding(13) var<storage, read> contact_damage: array<real>;
-@group(0) @binding(14) var<storage, read_write> measure_reals: array<acc>;
-@group(0) @binding(15) var<storage, read_write> measure_counts: array<u32>;
+@group(0) @binding(8) var<storage, read> velocity: array<vec4<real>>;
+@group(0) @binding(9) var<storage, read> angular_velocity: array<vec2<real>>;
+@group(0) @binding(10) var<storage, read> particle_springs: array<vec4<real>>;
+@group(0) @binding(11) var<storage, read> clock: array<u32>;
+// Per contact (max u_n with the broken mark, max |u_s|): contact.wgsl.
+@group(0) @binding(12) var<storage, read> contact_damage: array<real>;
+@group(0) @binding(13) var<storage, read_write> measure_reals: array<acc>;
+@group(0) @binding(14) var<storage, read_write> measure_counts: array<u32>;
 
 var<private> sums: array<acc, MEASURE_REALS>;
 var<private> counts: array<u32, MEASURE_COUNTS>;
@@ -59,16 +59,18 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         let law = load_law(law_index);
         let a = contact_normal[c];
         let f_n_acc = a.x;
-        var f_s_acc = vec3<acc>(0.0);
+        // F_s's two components in the contact's tangent basis (contact.wgsl):
+        // every measure reads only its length.
+        var f_s_acc = vec2<acc>(0.0);
         if (SHEAR) {
-            let b = c * 3u * (K + 2u);
-            f_s_acc = vec3<acc>(shear_history[b], shear_history[b + 1u], shear_history[b + 2u]);
+            let b = c * 2u * (K + 2u);
+            f_s_acc = vec2<acc>(shear_history[b], shear_history[b + 1u]);
         }
-        magnitude += abs(f_n_acc) + abs(f_s_acc.x) + abs(f_s_acc.y) + abs(f_s_acc.z);
+        magnitude += abs(f_n_acc) + sqrt(dot(f_s_acc, f_s_acc));
         let f_n = real(f_n_acc);
-        let f_s = vec3<real>(f_s_acc);
+        let f_s = vec2<real>(f_s_acc);
         let geo = contact_geometry[c];
-        let inv_scale = reference_separation[c].w;
+        let inv_scale = 1.0 / geo.x;
         // ½F²/κ with κ = s/(1/E_m) (and α·κ in shear): a lower bound.
         sums[M_STORED] += acc(0.5 * f_n * f_n * law.inv_em * inv_scale);
         if (law.alpha > 0.0) {
@@ -77,7 +79,15 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         if (law.damage == DAMAGE_BRITTLE || law.damage == DAMAGE_BILINEAR) {
             let f = sqrt(f_n * f_n + dot(f_s, f_s));
             ratio = max(ratio, f / (max(law.tensile, law.cohesion) * geo.y));
-            let d = contact_damage[c * 3u + 2u];
+            let w0 = contact_damage[c * 2u];
+            var d: real = 1.0;
+            if (w0 >= 0.0) {
+                d = 0.0;
+                if (law.damage == DAMAGE_BILINEAR) {
+                    let shear = SHEAR && law.alpha > 0.0;
+                    d = min(softening_damage(law, geo.x, geo.y, w0, contact_damage[c * 2u + 1u], shear), 1.0);
+                }
+            }
             tally(law_index, d);
             tally(3u, d);
             if ((pl.x & PAIR_NOTCH_ZONE) != 0u) {
@@ -91,7 +101,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     let wall = params.velocity * acc(clock[0] + 1u) * params.dt;
     let p_end = min((g + 1u) * MEASURE_CHUNK, params.n_particles);
     for (var p = g * MEASURE_CHUNK; p < p_end; p++) {
-        var u = displacement[p].xyz;
+        var u = vec3<acc>(displacement[3u * p], displacement[3u * p + 1u], displacement[3u * p + 2u]);
         if (SINGLE) {
             u -= vec3<acc>(displacement_c[p].xyz);
         }

@@ -9,11 +9,13 @@
 @group(0) @binding(1) var<storage, read> clock: array<u32>;
 @group(0) @binding(2) var<storage, read> csr_start: array<u32>;
 @group(0) @binding(3) var<storage, read> csr: array<u32>;
-@group(0) @binding(4) var<storage, read> contact_force: array<vec4<real>>;
-@group(0) @binding(5) var<storage, read> contact_moment: array<vec4<real>>;
+// The contact pass's records: the force on i and the base side's torque
+// (see contact.wgsl), and the other side's arm ratio.
+@group(0) @binding(4) var<storage, read> contact_force: array<real>;
+@group(0) @binding(5) var<storage, read> contact_arm_ratio: array<real>;
 @group(0) @binding(6) var<storage, read> particle_springs: array<vec4<real>>;
-// `acc` (f64 at mixed precision).
-@group(0) @binding(7) var<storage, read_write> displacement: array<vec4<acc>>;
+// 3 words a particle, `acc` (f64 at mixed precision).
+@group(0) @binding(7) var<storage, read_write> displacement: array<acc>;
 // The angular velocity rides in the velocity's unused lane: velocity holds
 // (v, ω_x), angular_velocity (ω_y, ω_z) — 24 bytes a particle where two
 // vec4 took 32, at both ends of every contact. Without rotation ω_x is 0
@@ -26,11 +28,12 @@
 // paper's rate moves a particle ~1e-10 m a step) do not drift it.
 @group(0) @binding(11) var<storage, read_write> displacement_c: array<vec4<real>>;
 // Mixed precision only (a stub otherwise): the displacements rounded to
-// `real`, with the radius in .w, for the contact pass (its geometry is
+// `real`, 3 words a particle, for the contact pass (its geometry is
 // `real`; reading these instead of the f64 words halves its gather).
-@group(0) @binding(12) var<storage, read_write> displacement_r: array<vec4<real>>;
+@group(0) @binding(12) var<storage, read_write> displacement_r: array<real>;
 
 const SIDE_J: u32 = 0x80000000u;
+const CSR_CONTACT: u32 = 0x3fffffffu;
 
 fn damp(f: acc, v: real, alpha: acc) -> acc {
     if (v > 0.0) {
@@ -54,27 +57,26 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var t = vec3<acc>(0.0);
     for (var e = csr_start[p]; e < csr_start[p + 1u]; e++) {
         let entry = csr[e];
-        let c = entry & ~SIDE_J;
-        let o = contact_force[c];
+        let c = entry & CSR_CONTACT;
+        let b = c * force_words();
+        let o = vec3<acc>(vec3<real>(contact_force[b], contact_force[b + 1u], contact_force[b + 2u]));
         if ((entry & SIDE_J) != 0u) {
-            f -= vec3<acc>(o.xyz);
-            if (ROTATION) {
-                let m = contact_moment[c];
-                t += vec3<acc>(m.xyz * m.w);
-            }
+            f -= o;
         } else {
-            f += vec3<acc>(o.xyz);
-            if (ROTATION) {
-                t += vec3<acc>(contact_moment[c].xyz * o.w);
+            f += o;
+        }
+        if (ROTATION) {
+            var m = vec3<real>(contact_force[b + 3u], contact_force[b + 4u], contact_force[b + 5u]);
+            if ((entry & CSR_ARM_RATIO) != 0u) {
+                m *= contact_arm_ratio[c];
             }
+            t += vec3<acc>(m);
         }
     }
     let b = particle_springs[p];
     let dt = real(params.dt);
     let wall = params.velocity * acc(clock[0]) * params.dt;
-    // .w is the radius (read by the contact pass), kept as it is.
-    let u0 = displacement[p];
-    var u = u0.xyz;
+    var u = vec3<acc>(displacement[3u * p], displacement[3u * p + 1u], displacement[3u * p + 2u]);
     // The plates' pull at the step's start: the load cell's terms (the
     // stretch wall − u_z in `acc`: it is a small difference of two
     // displacements).
@@ -100,9 +102,13 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     } else {
         u += vec3<acc>(v * dt);
     }
-    displacement[p] = vec4<acc>(u, u0.w);
+    displacement[3u * p] = u.x;
+    displacement[3u * p + 1u] = u.y;
+    displacement[3u * p + 2u] = u.z;
     if (MIXED) {
-        displacement_r[p] = vec4<real>(vec4<acc>(u, u0.w));
+        displacement_r[3u * p] = real(u.x);
+        displacement_r[3u * p + 1u] = real(u.y);
+        displacement_r[3u * p + 2u] = real(u.z);
     }
     var w_x: real = 0.0;
     if (ROTATION) {

@@ -1008,11 +1008,33 @@ fn a_gpu_run_samples_the_measures_of_its_state() {
     assert_eq!(col("broken") as u64, d.whole[all].broken);
 }
 
+/// The CPU law's D of a softening contact with largest displacements
+/// `max_opening` and `max_shear` (0 for any other law).
+fn softening_d(model: &gkdem::dem::Model, c: usize, max_opening: f64, max_shear: f64) -> f64 {
+    let law = model.law(c);
+    match law.damage {
+        Damage::Bilinear(s, e) => gkdem::law::softening_damage(
+            law,
+            &model.geom[c],
+            s,
+            e,
+            max_opening,
+            max_shear,
+            model.shear && law.has_shear(),
+        )
+        .min(1.0),
+        _ => 0.0,
+    }
+}
+
 /// A state uploaded and read straight back is the state: every word at
 /// f64, at mixed the accumulating words exact and the rest (velocities,
 /// spins, the largest opening and shear displacement, D) rounded once to
-/// f32, at f32 everything rounded once. Each field gets a distinct value,
-/// so a word stored in the wrong slot of the packed layout shows.
+/// f32, at f32 everything rounded once. The shear vectors, which the GPU
+/// keeps as two components in a tangent basis of the plane they lie in,
+/// come back to the rounding of that change of basis (`acc`'s precision).
+/// Each field gets a distinct value, so a word stored in the wrong slot of
+/// the packed layout shows.
 #[test]
 fn a_state_survives_upload_and_read_back_at_every_precision() {
     let model = small_model_of("gk_bilinear", &[]);
@@ -1034,7 +1056,9 @@ fn a_state_survives_upload_and_read_back_at_every_precision() {
             x[q] += val(1e-6, i, 6 + q);
         }
     }
+    let state_xv = state.clone();
     for (c, s) in state.contacts.iter_mut().enumerate() {
+        let state = &state_xv;
         s.normal.force[0] = val(1.0, c, 0);
         for u in 0..k {
             s.normal.kelvin[u][0] = val(1e-7, c, 1 + u);
@@ -1046,6 +1070,23 @@ fn a_state_survives_upload_and_read_back_at_every_precision() {
                 s.shear.kelvin[u][q] = val(1e-8, c, 11 + 3 * u + q);
             }
         }
+        // The shear vectors lie in the contact plane of the last contact
+        // pass: the normal at x − v·Δt (the pass runs before the update).
+        let [i, j] = model.pair[c].map(|p| p as usize);
+        let before = |p: usize, q: usize| state.x[p][q] - state.v[p][q] * model.dt;
+        let d: [f64; 3] = std::array::from_fn(|q| before(j, q) - before(i, q));
+        let n = gkdem::gpu::layout::unit(d);
+        let in_plane = |v: &mut [f64; 3]| {
+            let dn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
+            for q in 0..3 {
+                v[q] -= dn * n[q];
+            }
+        };
+        in_plane(&mut s.shear.force);
+        in_plane(&mut s.shear_displacement);
+        for u in 0..k {
+            in_plane(&mut s.shear.kelvin[u]);
+        }
         s.opening = val(2e-6, c, 20);
         s.max_opening = val(3e-6, c, 21);
         s.max_shear = val(4e-6, c, 22);
@@ -1053,9 +1094,17 @@ fn a_state_survives_upload_and_read_back_at_every_precision() {
         s.damage = if s.broken {
             1.0
         } else {
-            0.3 + 1e-4 * (c % 1000) as f64 / 7.0
+            softening_d(&model, c, s.max_opening, s.max_shear)
         };
     }
+    // The maxima must reach into the softening branches, so D (which the
+    // GPU derives from them) is exercised between 0 and 1.
+    let softening = state
+        .contacts
+        .iter()
+        .filter(|s| !s.broken && s.damage > 0.0 && s.damage < 1.0)
+        .count();
+    assert!(softening > 100, "{softening} contacts with 0 < D < 1");
     let f32r = |x: f64| x as f32 as f64;
     for p in [Precision::F64, Precision::Mixed, Precision::F32] {
         let Some(g) = open(p) else {
@@ -1092,14 +1141,36 @@ fn a_state_survives_upload_and_read_back_at_every_precision() {
                 (a.opening, b.opening),
             ]
             .into_iter()
-            .chain((0..k).map(|u| (a.normal.kelvin[u][0], b.normal.kelvin[u][0])))
-            .chain((0..3).map(|q| (a.shear.force[q], b.shear.force[q])))
-            .chain((0..3).map(|q| (a.shear_displacement[q], b.shear_displacement[q])))
-            .chain(
-                (0..3 * k).map(|e| (a.shear.kelvin[e / 3][e % 3], b.shear.kelvin[e / 3][e % 3])),
-            );
+            .chain((0..k).map(|u| (a.normal.kelvin[u][0], b.normal.kelvin[u][0])));
             for (slot, (x, y)) in exact.enumerate() {
                 assert_eq!(x, acc(y), "{p:?} contact {c}, accumulating word {slot}");
+            }
+            // Through the tangent basis: within a few ulps of `acc` of the
+            // vector's length, each vector in its own slot (at f64 the
+            // normal itself, from absolute coordinates ~1e-2 m apart by
+            // ~2e-3 m, is good to ~1e-15: the part of the vector out of
+            // the host's plane is lost).
+            let ulp = if p == Precision::F32 {
+                4.0 * f64::from(f32::EPSILON)
+            } else {
+                64.0 * f64::EPSILON
+            };
+            let vectors = [
+                (a.shear.force, b.shear.force),
+                (a.shear_displacement, b.shear_displacement),
+            ]
+            .into_iter()
+            .chain((0..k).map(|u| (a.shear.kelvin[u], b.shear.kelvin[u])));
+            for (slot, (x, y)) in vectors.enumerate() {
+                let len = (y[0] * y[0] + y[1] * y[1] + y[2] * y[2]).sqrt();
+                for q in 0..3 {
+                    assert!(
+                        (x[q] - y[q]).abs() <= ulp * len,
+                        "{p:?} contact {c}, shear vector {slot}[{q}]: {} vs {}",
+                        x[q],
+                        y[q]
+                    );
+                }
             }
             assert_eq!(
                 a.max_opening,
@@ -1111,7 +1182,13 @@ fn a_state_survives_upload_and_read_back_at_every_precision() {
                 real(b.max_shear),
                 "{p:?} contact {c} max |u_s|"
             );
-            assert_eq!(a.damage, real(b.damage), "{p:?} contact {c} D");
+            // D: the softening law's of the maxima as stored.
+            let d = if b.broken {
+                1.0
+            } else {
+                softening_d(&model, c, real(b.max_opening), real(b.max_shear))
+            };
+            assert_eq!(a.damage, d, "{p:?} contact {c} D");
             assert_eq!(a.broken, b.broken, "{p:?} contact {c} broken");
         }
     }

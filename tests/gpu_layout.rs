@@ -206,8 +206,8 @@ fn the_measures_layout_matches_the_wgsl_constants() {
 }
 
 /// The pair word's constants are the WGSL's, and a word keeps i, j, the law
-/// and the notch-zone flag apart at the fields' limits; a model beyond them
-/// is refused, not truncated.
+/// and the flags (notch zone, torque base, tangent axis) apart at the
+/// fields' limits; a model beyond them is refused, not truncated.
 #[test]
 fn the_pair_word_matches_the_wgsl_and_refuses_what_it_cannot_hold() {
     use gkdem::gpu::layout::*;
@@ -217,20 +217,77 @@ fn the_pair_word_matches_the_wgsl_and_refuses_what_it_cannot_hold() {
         assert_eq!(got, u64::from(want), "{name}: WGSL {got}, host {want}");
     }
     let last = PAIR_INDEX_MASK;
-    let [x, y] = pair_word(last, u32::MAX, 15, true).expect("fits");
-    assert_eq!((x & PAIR_INDEX_MASK, y), (last, u32::MAX));
+    let all = PairFlags {
+        notch_zone: true,
+        base_j: true,
+        axis: 2,
+    };
+    let [x, y] = pair_word(last, last, 15, all).expect("fits");
+    assert_eq!((x & PAIR_INDEX_MASK, y & PAIR_INDEX_MASK), (last, last));
     assert_eq!((x >> PAIR_LAW_SHIFT) & PAIR_LAW_MASK, 15);
     assert_ne!(x & PAIR_NOTCH_ZONE, 0);
-    let [x, _] = pair_word(7, 8, 2, false).expect("fits");
+    assert_ne!(x & PAIR_BASE_J, 0);
+    assert_eq!(y >> PAIR_AXIS_SHIFT, 2);
+    let [x, y] = pair_word(7, 8, 2, PairFlags::default()).expect("fits");
     assert_eq!(
         (x & PAIR_INDEX_MASK, (x >> PAIR_LAW_SHIFT) & PAIR_LAW_MASK),
         (7, 2)
     );
-    assert_eq!(x & PAIR_NOTCH_ZONE, 0);
-    assert!(pair_word(last + 1, 0, 0, false)
+    assert_eq!((x & (PAIR_NOTCH_ZONE | PAIR_BASE_J), y), (0, 8));
+    let none = PairFlags::default();
+    assert!(pair_word(last + 1, 0, 0, none)
         .unwrap_err()
         .contains("particle"));
-    assert!(pair_word(0, 0, 16, false).unwrap_err().contains("law 16"));
+    assert!(pair_word(0, last + 1, 0, none)
+        .unwrap_err()
+        .contains("particle"));
+    assert!(pair_word(0, 0, 16, none).unwrap_err().contains("law 16"));
+    let bad_axis = PairFlags { axis: 3, ..none };
+    assert!(pair_word(0, 0, 0, bad_axis).unwrap_err().contains("axis 3"));
+}
+
+/// The tangent basis is orthonormal and right-handed with the normal, its
+/// axis the one least aligned with the separation; a vector in the plane
+/// comes back from its two components.
+#[test]
+fn the_tangent_basis_spans_the_contact_plane() {
+    use gkdem::gpu::layout::*;
+    assert_eq!(tangent_axis([0.1, -0.2, 0.3]), 0);
+    assert_eq!(tangent_axis([-0.3, 0.1, 0.2]), 1);
+    assert_eq!(tangent_axis([0.3, 0.2, -0.1]), 2);
+    assert_eq!(tangent_axis([0.2, 0.2, 0.3]), 0);
+    for d in [
+        [1.0, 2.0, 3.0],
+        [-0.3, 0.1, 0.2],
+        [0.0, 0.0, 1.0],
+        [5.0, -1e-3, 2.0],
+    ] {
+        let n = unit(d);
+        let [t1, t2] = tangent_basis(n, tangent_axis(d));
+        let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        for (a, b, want) in [
+            (t1, t1, 1.0),
+            (t2, t2, 1.0),
+            (t1, t2, 0.0),
+            (t1, n, 0.0),
+            (t2, n, 0.0),
+        ] {
+            assert!((dot(a, b) - want).abs() < 1e-15, "{d:?}");
+        }
+        // t1 × t2 = n.
+        let c = [
+            t1[1] * t2[2] - t1[2] * t2[1],
+            t1[2] * t2[0] - t1[0] * t2[2],
+            t1[0] * t2[1] - t1[1] * t2[0],
+        ];
+        assert!((dot(c, n) - 1.0).abs() < 1e-15, "{d:?}");
+        let v = [
+            0.3 * t1[0] - 0.7 * t2[0],
+            0.3 * t1[1] - 0.7 * t2[1],
+            0.3 * t1[2] - 0.7 * t2[2],
+        ];
+        assert!((dot(v, t1) - 0.3).abs() < 1e-15 && (dot(v, t2) + 0.7).abs() < 1e-15);
+    }
 }
 
 /// The default precision is mixed where the adapter has SHADER_F64 and f32

@@ -29,9 +29,12 @@ pub struct Measures {
     /// The largest `|F| / (max(σ_t, τ)·A_c)` over the contacts whose law
     /// has a strength (0 if none).
     pub max_strength_ratio: f64,
-    /// Σ of the magnitudes of every displacement, velocity, angular
-    /// velocity and contact force component: finite exactly when each of
-    /// them is (a sum, so no compiler's finite-math assumption can drop it).
+    /// Σ of the magnitudes of every displacement, velocity and angular
+    /// velocity component, every normal force and every shear force's
+    /// length (the GPU stores F_s in a basis of its own, and the length is
+    /// the same in any): finite exactly when each of them is, shear forces
+    /// below 1e154 N (a sum, so no compiler's finite-math assumption can
+    /// drop it).
     pub magnitude_sum: f64,
     /// Work done by the top wall, J.
     pub wall_work: f64,
@@ -45,9 +48,10 @@ impl Measures {
         for (c, cs) in s.contacts.iter().enumerate() {
             let f = cs.normal.force[0];
             let fs = cs.shear.force;
-            sum += f.abs() + fs[0].abs() + fs[1].abs() + fs[2].abs();
+            let fs2 = fs[0] * fs[0] + fs[1] * fs[1] + fs[2] * fs[2];
+            sum += f.abs() + fs2.sqrt();
             if let Some(st) = m.law(c).strength() {
-                let fmag = (f * f + fs[0] * fs[0] + fs[1] * fs[1] + fs[2] * fs[2]).sqrt();
+                let fmag = (f * f + fs2).sqrt();
                 max_ratio = max_ratio.max(fmag / (st.tensile.max(st.cohesion) * m.geom[c].area));
             }
         }

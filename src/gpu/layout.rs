@@ -77,24 +77,106 @@ pub const PAIR_LAW_MASK: u32 = 15;
 pub const PAIR_INDEX_MASK: u32 = (1 << PAIR_LAW_SHIFT) - 1;
 /// The pair-word flag of a contact in the notch zone.
 pub const PAIR_NOTCH_ZONE: u32 = 1 << 30;
+/// The pair-word flag of a contact whose torque record is j's (the longer
+/// arm, so the other side's arm ratio stays below about 1; see
+/// `contact_force` in shaders/contact.wgsl).
+pub const PAIR_BASE_J: u32 = 1 << 31;
+/// The bit of the tangent axis in the pair word's second half (particle
+/// `j` keeps the 26 bits below it): the world axis the contact's 2-D shear
+/// basis is built from ([`tangent_basis`]).
+pub const PAIR_AXIS_SHIFT: u32 = 26;
+/// The GPU CSR flag of the entry that scales the contact's torque record
+/// by its arm ratio (the side that is not the record's base); the host's
+/// `dem::model::SIDE_J` is bit 31.
+pub const CSR_ARM_RATIO: u32 = 1 << 30;
 
 /// Every pair-word constant the host mirrors of shaders/common/params.wgsl
 /// (`tests/gpu_layout.rs` checks them).
-pub const PAIR_WGSL_MIRROR: [(&str, u32); 4] = [
+pub const PAIR_WGSL_MIRROR: [(&str, u32); 7] = [
     ("PAIR_LAW_SHIFT", PAIR_LAW_SHIFT),
     ("PAIR_LAW_MASK", PAIR_LAW_MASK),
     ("PAIR_INDEX_MASK", PAIR_INDEX_MASK),
     ("PAIR_NOTCH_ZONE", PAIR_NOTCH_ZONE),
+    ("PAIR_BASE_J", PAIR_BASE_J),
+    ("PAIR_AXIS_SHIFT", PAIR_AXIS_SHIFT),
+    ("CSR_ARM_RATIO", CSR_ARM_RATIO),
 ];
 
-/// A contact's pair word `(i | law << 26 | flags, j)`, or why the model
-/// does not fit it (a particle index beyond 26 bits, a law beyond 4).
-pub fn pair_word(i: u32, j: u32, law: u8, notch_zone: bool) -> Result<[u32; 2], String> {
-    if i > PAIR_INDEX_MASK {
-        return Err(format!(
-            "particle {i}: the GPU pair word holds particle indices below {}",
-            PAIR_INDEX_MASK + 1
-        ));
+/// A broken contact's mark in its first damage word (WGSL twin:
+/// `BROKEN_MARK` in shaders/common/params.wgsl): the word holds
+/// `−(max u_n) − BROKEN_MARK`, below zero exactly when broken, as
+/// `max u_n ≥ 0` (it starts at 0 and only grows).
+pub const BROKEN_MARK: f64 = 1e-30;
+
+/// A contact's two damage words `(max u_n with the broken mark, max |u_s|)`.
+pub fn damage_words(max_opening: f64, max_shear: f64, broken: bool) -> [f64; 2] {
+    let w0 = if broken {
+        -max_opening - BROKEN_MARK
+    } else {
+        max_opening
+    };
+    [w0, max_shear]
+}
+
+/// `(max u_n, max |u_s|, broken)` of a contact's damage words.
+pub fn of_damage_words(w: [f64; 2]) -> (f64, f64, bool) {
+    if w[0] < 0.0 {
+        (-w[0] - BROKEN_MARK, w[1], true)
+    } else {
+        (w[0], w[1], false)
+    }
+}
+
+/// A contact's D from its damage words, as the GPU derives it: 1 broken,
+/// else the softening law's D of the largest displacements (capped at 1;
+/// [`crate::law::softening_damage`]) or 0 for every other law.
+pub fn damage_of_words(
+    law: &ContactLaw,
+    geom: &crate::law::ContactGeometry,
+    shear: bool,
+    w: [f64; 2],
+) -> f64 {
+    let (max_opening, max_shear, broken) = of_damage_words(w);
+    if broken {
+        return 1.0;
+    }
+    match law.damage {
+        Damage::Bilinear(s, e) => crate::law::softening_damage(
+            law,
+            geom,
+            s,
+            e,
+            max_opening,
+            max_shear,
+            shear && law.has_shear(),
+        )
+        .min(1.0),
+        _ => 0.0,
+    }
+}
+
+/// What a contact's pair word holds besides its particles and law.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PairFlags {
+    /// In the notch zone.
+    pub notch_zone: bool,
+    /// The torque record is j's ([`PAIR_BASE_J`]).
+    pub base_j: bool,
+    /// The tangent axis, 0–2 ([`tangent_axis`]).
+    pub axis: u32,
+}
+
+/// A contact's pair word `(i | law << 26 | flags, j | axis << 26)`, or why
+/// the model does not fit it (a particle index beyond 26 bits, a law
+/// beyond 4, an axis beyond 2).
+pub fn pair_word(i: u32, j: u32, law: u8, flags: PairFlags) -> Result<[u32; 2], String> {
+    for p in [i, j] {
+        if p > PAIR_INDEX_MASK {
+            return Err(format!(
+                "particle {p}: the GPU pair word holds particle indices below {}",
+                PAIR_INDEX_MASK + 1
+            ));
+        }
     }
     if u32::from(law) > PAIR_LAW_MASK {
         return Err(format!(
@@ -102,8 +184,60 @@ pub fn pair_word(i: u32, j: u32, law: u8, notch_zone: bool) -> Result<[u32; 2], 
             PAIR_LAW_MASK + 1
         ));
     }
-    let flags = if notch_zone { PAIR_NOTCH_ZONE } else { 0 };
-    Ok([i | u32::from(law) << PAIR_LAW_SHIFT | flags, j])
+    if flags.axis > 2 {
+        return Err(format!("tangent axis {}: one of 0, 1, 2", flags.axis));
+    }
+    let mut x = i | u32::from(law) << PAIR_LAW_SHIFT;
+    if flags.notch_zone {
+        x |= PAIR_NOTCH_ZONE;
+    }
+    if flags.base_j {
+        x |= PAIR_BASE_J;
+    }
+    Ok([x, j | flags.axis << PAIR_AXIS_SHIFT])
+}
+
+/// The world axis a contact's tangent basis is built from: the one least
+/// aligned with its reference separation `rs` (ties to the lower axis), so
+/// the basis stays well away from degenerate (|e·n| ≤ 1/√3 at the start).
+/// Chosen once on the host in f64 and stored in the pair word, so the GPU
+/// never re-decides it from rounded geometry.
+pub fn tangent_axis(rs: [f64; 3]) -> u32 {
+    let a = rs.map(f64::abs);
+    if a[0] <= a[1] && a[0] <= a[2] {
+        0
+    } else if a[1] <= a[2] {
+        1
+    } else {
+        2
+    }
+}
+
+/// The GPU's tangent basis `(t1, t2)` of the contact plane with unit
+/// normal `n`: `t1` the world axis `axis` projected into the plane and
+/// normalised, `t2 = n × t1` (WGSL twin: `tangent_basis` in
+/// shaders/contact.wgsl). The GPU stores the shear history as its two
+/// components in this basis (2 words a vector where 3 took 3): the
+/// rotation into the next plane then turns the components by the basis's
+/// twist (shaders/contact.wgsl), the same first-order turn as the CPU's
+/// `rotate_into_plane`.
+pub fn tangent_basis(n: [f64; 3], axis: u32) -> [[f64; 3]; 2] {
+    let en = n[axis as usize];
+    let inv_c = 1.0 / (1.0 - en * en).sqrt();
+    let mut t1 = [-en * n[0] * inv_c, -en * n[1] * inv_c, -en * n[2] * inv_c];
+    t1[axis as usize] += inv_c;
+    let t2 = [
+        n[1] * t1[2] - n[2] * t1[1],
+        n[2] * t1[0] - n[0] * t1[2],
+        n[0] * t1[1] - n[1] * t1[0],
+    ];
+    [t1, t2]
+}
+
+/// The unit normal of a contact whose separation is `d`.
+pub fn unit(d: [f64; 3]) -> [f64; 3] {
+    let l = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+    [d[0] / l, d[1] / l, d[2] / l]
 }
 
 /// The run constants of every pass.

@@ -293,10 +293,8 @@ pub fn shader_source(precision: Precision, entry: &str) -> String {
     if matches!(entry, "measures" | "measures_sum") {
         s.push_str(include_str!("../../shaders/common/measures.wgsl"));
     }
-    if entry == "measures" {
-        s.push_str(include_str!("../../shaders/law/table.wgsl"));
-    }
-    if matches!(entry, "contact" | "law_test" | "two_particle") {
+    // The measures derive D with the softening law's own function.
+    if matches!(entry, "contact" | "law_test" | "two_particle" | "measures") {
         // The laws in the order of src/law/: table, GK, contact, brittle, bilinear.
         for part in [
             include_str!("../../shaders/law/table.wgsl"),

@@ -7,9 +7,13 @@
 
 use wgpu::util::DeviceExt as _;
 
-use super::layout::{law_table, PackedContact, Params};
+use super::layout::{
+    damage_of_words, damage_words, law_table, of_damage_words, tangent_axis, tangent_basis, unit,
+    PackedContact, PairFlags, Params, CSR_ARM_RATIO,
+};
 use super::measures::MeasurePasses;
 use super::{pack, shader_source, unpack, Gpu, Precision};
+use crate::dem::model::SIDE_J;
 use crate::dem::{Model, State, WallForces};
 use crate::error::{Error, Result};
 
@@ -177,6 +181,46 @@ fn vec4s(count: usize, precision: Precision, f: impl Fn(usize) -> [f64; 4]) -> V
     pack(&v, precision)
 }
 
+/// A contact's reference separation `x_j − x_i`, m.
+fn reference_separation(model: &Model, c: usize) -> [f64; 3] {
+    let [i, j] = model.pair[c];
+    let (a, b) = (model.reference[i as usize], model.reference[j as usize]);
+    [b[0] - a[0], b[1] - a[1], b[2] - a[2]]
+}
+
+/// Whether a contact's torque record is j's: the longer arm (a_j > a_i
+/// exactly when r_j > r_i), so the arm ratio a_other/a_base stays below
+/// about 1 and never divides by a short arm.
+fn base_j(model: &Model, c: usize) -> bool {
+    let [i, j] = model.pair[c];
+    model.radius[j as usize] > model.radius[i as usize]
+}
+
+/// Per contact the tangent basis its GPU shear history is stored in for
+/// `state`: that of the normal the last contact pass used, at the
+/// positions before the last particle update (`x − v·Δt`, the pass runs
+/// contacts first), so the components are the ones the GPU's next step
+/// turns from.
+fn plane_bases(model: &Model, x: &[[f64; 3]], v: &[[f64; 3]]) -> Vec<[[f64; 3]; 2]> {
+    (0..model.contacts())
+        .map(|c| {
+            let [i, j] = model.pair[c].map(|p| p as usize);
+            let rs = reference_separation(model, c);
+            let dt = model.dt;
+            let d: [f64; 3] = std::array::from_fn(|q| {
+                let ui = x[i][q] - model.reference[i][q] - v[i][q] * dt;
+                let uj = x[j][q] - model.reference[j][q] - v[j][q] * dt;
+                rs[q] + (uj - ui)
+            });
+            tangent_basis(unit(d), tangent_axis(rs))
+        })
+        .collect()
+}
+
+fn dot3(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
 /// What the passes read and never write: the model on the GPU.
 struct ModelBuffers {
     /// The `Params` uniform.
@@ -189,11 +233,14 @@ struct ModelBuffers {
     /// Per contact `(s, A_c)`.
     contact_geometry: wgpu::Buffer,
     /// Per contact the reference separation `x_j − x_i` (no large
-    /// absolute coordinates in f32) and `1/s` in `.w`.
+    /// absolute coordinates in f32) and `r_i² − r_j²` in `.w` (the contact
+    /// point's term, so the contact pass gathers no radii).
     reference_separation: wgpu::Buffer,
     /// Per particle `(1/m, 1/I, k_bottom, k_top)`.
     particle_springs: wgpu::Buffer,
-    /// CSR row starts and entries (`SIDE_J` marks the contact's `j`).
+    /// CSR row starts and entries (`SIDE_J` marks the contact's `j`,
+    /// [`CSR_ARM_RATIO`] the side whose torque is the record's times the
+    /// arm ratio).
     csr_start: wgpu::Buffer,
     csr: wgpu::Buffer,
     /// Particles glued to the top and to the bottom wall.
@@ -209,10 +256,35 @@ impl ModelBuffers {
         let mut pair: Vec<u32> = Vec::with_capacity(2 * m);
         for c in 0..m {
             let [a, b] = model.pair[c];
-            let word = super::layout::pair_word(a, b, model.law_of[c], model.notch_zone[c])
+            let flags = PairFlags {
+                notch_zone: model.notch_zone[c],
+                base_j: base_j(model, c),
+                axis: tangent_axis(reference_separation(model, c)),
+            };
+            let word = super::layout::pair_word(a, b, model.law_of[c], flags)
                 .map_err(|e| Error::Usage(format!("{e}; use --backend cpu")))?;
             pair.extend_from_slice(&word);
         }
+        if m >= CSR_ARM_RATIO as usize {
+            return Err(Error::Usage(format!(
+                "{m} contacts: the GPU CSR holds contact indices below {CSR_ARM_RATIO}; use --backend cpu"
+            )));
+        }
+        // The gather's entries, flagged where the side scales the torque
+        // record by its arm ratio (the side that is not the record's base).
+        let csr: Vec<u32> = model
+            .csr
+            .iter()
+            .map(|&e| {
+                let c = (e & !SIDE_J) as usize;
+                let side_j = e & SIDE_J != 0;
+                if side_j == base_j(model, c) {
+                    e
+                } else {
+                    e | CSR_ARM_RATIO
+                }
+            })
+            .collect();
         let params = Params {
             dt: model.dt,
             damping: model.dynamics.damping,
@@ -249,14 +321,10 @@ impl ModelBuffers {
                 gpu,
                 "reference_separation",
                 &vec4s(m, p, |c| {
-                    let [i, j] = model.pair[c];
-                    let (a, b) = (model.reference[i as usize], model.reference[j as usize]);
-                    [
-                        b[0] - a[0],
-                        b[1] - a[1],
-                        b[2] - a[2],
-                        model.geom[c].inv_scale,
-                    ]
+                    let [i, j] = model.pair[c].map(|p| p as usize);
+                    let rs = reference_separation(model, c);
+                    let (ri, rj) = (model.radius[i], model.radius[j]);
+                    [rs[0], rs[1], rs[2], ri * ri - rj * rj]
                 }),
             ),
             particle_springs: storage(
@@ -272,7 +340,7 @@ impl ModelBuffers {
                 }),
             ),
             csr_start: storage(gpu, "csr_start", bytemuck::cast_slice(&model.csr_start)),
-            csr: storage(gpu, "csr", bytemuck::cast_slice(&model.csr)),
+            csr: storage(gpu, "csr", bytemuck::cast_slice(&csr)),
             top: storage(gpu, "top", bytemuck::cast_slice(&model.top_particles)),
             bottom: storage(gpu, "bottom", bytemuck::cast_slice(&model.bottom_particles)),
         })
@@ -282,15 +350,14 @@ impl ModelBuffers {
 /// What the passes write: the state on the GPU. Buffers a scene does not
 /// need (no rotation, no shear, no Kelvin units) are 16-byte stubs.
 struct StateBuffers {
-    /// Per particle the displacement from the reference centre, and the
-    /// radius in `.w` (fixed; the contact pass reads it with the displacement).
+    /// Per particle the displacement from the reference centre (3 words).
     displacement: wgpu::Buffer,
     /// f32: per particle the Kahan compensation of the displacement, kept
     /// across steps (the true displacement is `u − c`); a stub at f64.
     displacement_c: wgpu::Buffer,
-    /// Mixed: the displacements (and radii) rounded to f32, which the
-    /// particle pass writes and the contact pass reads (its geometry is f32;
-    /// 16 instead of 32 bytes at each end of a contact); a stub otherwise,
+    /// Mixed: the displacements rounded to f32, which the particle pass
+    /// writes and the contact pass reads (its geometry is f32; 12 instead
+    /// of 24 bytes at each end of a contact); a stub otherwise,
     /// where the contact pass reads `displacement` itself.
     displacement_r: wgpu::Buffer,
     /// Per particle the half-step velocity and, in `.w`, the angular
@@ -301,18 +368,22 @@ struct StateBuffers {
     angular_velocity: wgpu::Buffer,
     /// Per contact `(F_n, u_n)` (`acc`).
     contact_normal: wgpu::Buffer,
-    /// Per contact `(max u_n, max |u_s|, D)` (`real`: they bound and read
-    /// the damage, and accumulate nothing).
+    /// Per contact `(max u_n with the broken mark, max |u_s|)` (`real`:
+    /// they bound and read the damage, and accumulate nothing; D is derived
+    /// from them, [`super::layout::damage_of_words`]).
     contact_damage: wgpu::Buffer,
     /// Per contact the K normal Kelvin displacements (K reals).
     kelvin_normal: wgpu::Buffer,
     /// Per contact `F_s`, the shear displacement, then the K shear Kelvin
-    /// displacements: 3·(K + 2) reals (no unused lanes).
+    /// displacements, each as its two components in the contact's tangent
+    /// basis ([`super::layout::tangent_basis`]): 2·(K + 2) reals.
     shear_history: wgpu::Buffer,
-    /// Per contact the force on i and the arm to i (the gather's input).
+    /// Per contact the gather's record: the force on i and, with rotation,
+    /// the torque on the base side (i, or j with `PAIR_BASE_J`).
     contact_force: wgpu::Buffer,
-    /// Per contact `n × F` and the arm to j (torques).
-    contact_moment: wgpu::Buffer,
+    /// Per contact the other side's arm over the base side's (its torque
+    /// is the record's times this).
+    contact_arm_ratio: wgpu::Buffer,
     /// The wall forces of the last `MAX_STEPS_PER_SUBMIT` steps.
     wall_force_ring: wgpu::Buffer,
     /// Per particle the top and bottom plates' spring forces at the last
@@ -348,31 +419,38 @@ impl StateBuffers {
         let words: Vec<PackedContact> = state.contacts.iter().map(PackedContact::of).collect();
         let stub = |label: &str| storage(gpu, label, &[]);
         let shear_history = if shear {
-            let mut hs = Vec::with_capacity(m * (k + 2) * 3);
-            for w in &words {
-                hs.extend_from_slice(&w.shear[0][..3]);
-                hs.extend_from_slice(&w.shear_displacement[..3]);
-                for h in &w.shear[1..=k] {
-                    hs.extend_from_slice(&h[..3]);
+            // Each shear vector as its components in the contact's tangent
+            // basis (contact.wgsl).
+            let bases = plane_bases(model, &state.x, &state.v);
+            let mut hs = Vec::with_capacity(m * (k + 2) * 2);
+            for (w, [t1, t2]) in words.iter().zip(&bases) {
+                let vectors = std::iter::once(&w.shear[0])
+                    .chain(std::iter::once(&w.shear_displacement))
+                    .chain(&w.shear[1..=k]);
+                for v in vectors {
+                    let v = [v[0], v[1], v[2]];
+                    hs.extend_from_slice(&[dot3(v, *t1), dot3(v, *t2)]);
                 }
             }
             storage(gpu, "shear_history", &pack(&hs, a))
         } else {
             stub("shear_history")
         };
-        let out_len = m * 4 * p.size();
+        // The gather's record: the force, and the base side's torque.
+        let force_words = if rotation { 6 } else { 3 };
         let clock = u32::try_from(state.step)
             .map_err(|_| Error::Run("GPU clock: more than 2^32 steps".into()))?
             .wrapping_sub(1);
-        let displacement = |i: usize| {
-            let (x, x0) = (state.x[i], model.reference[i]);
-            // .w: the radius, for the contact pass.
-            [x[0] - x0[0], x[1] - x0[1], x[2] - x0[2], model.radius[i]]
-        };
+        let displacement: Vec<f64> = (0..n)
+            .flat_map(|i| {
+                let (x, x0) = (state.x[i], model.reference[i]);
+                [x[0] - x0[0], x[1] - x0[1], x[2] - x0[2]]
+            })
+            .collect();
         Ok(Self {
-            displacement: storage(gpu, "displacement", &vec4s(n, a, displacement)),
+            displacement: storage(gpu, "displacement", &pack(&displacement, a)),
             displacement_r: if precision.split() {
-                storage(gpu, "displacement_r", &vec4s(n, p, displacement))
+                storage(gpu, "displacement_r", &pack(&displacement, p))
             } else {
                 stub("displacement_r")
             },
@@ -422,9 +500,10 @@ impl StateBuffers {
                 gpu,
                 "contact_damage",
                 &pack(
-                    &words
+                    &state
+                        .contacts
                         .iter()
-                        .flat_map(|w| [w.normal[2], w.shear_displacement[3], w.normal[3]])
+                        .flat_map(|c| damage_words(c.max_opening, c.max_shear, c.broken))
                         .collect::<Vec<f64>>(),
                     p,
                 ),
@@ -445,11 +524,11 @@ impl StateBuffers {
                 stub("kelvin_normal")
             },
             shear_history,
-            contact_force: storage(gpu, "contact_force", &vec![0u8; out_len]),
-            contact_moment: if rotation {
-                storage(gpu, "contact_moment", &vec![0u8; out_len])
+            contact_force: storage(gpu, "contact_force", &vec![0u8; m * force_words * p.size()]),
+            contact_arm_ratio: if rotation {
+                storage(gpu, "contact_arm_ratio", &vec![0u8; m * p.size()])
             } else {
-                stub("contact_moment")
+                stub("contact_arm_ratio")
             },
             wall_force_ring: storage(
                 gpu,
@@ -503,13 +582,15 @@ fn access(pass: &str, name: &str) -> Option<Access> {
         ("contact", "kelvin_normal" | "shear_history" | "contact_normal" | "contact_damage") => {
             ReadWrite
         }
-        ("contact", "contact_force" | "contact_moment") => Write,
+        ("contact", "contact_force" | "contact_arm_ratio") => Write,
         // The wall sum in the contact pass's workgroup 0 (and the wall pass).
         ("contact" | "wall", "top" | "bottom") => Read,
         ("contact" | "wall", "wall_part") => WallParticles,
         ("contact" | "wall", "wall_force_ring") => Cached,
         ("particle", "csr_start" | "csr" | "particle_springs") => Read,
-        ("particle", "contact_force" | "contact_moment") => PerCsrEntry,
+        // Both sides read the record; the ratio side also its ratio.
+        ("particle", "contact_force") => PerCsrEntry,
+        ("particle", "contact_arm_ratio") => Read,
         ("particle", "displacement" | "velocity" | "angular_velocity") => ReadWrite,
         ("particle", "wall_part") => WallParticles,
         ("particle", "displacement_c") => ReadWrite,
@@ -592,7 +673,7 @@ impl StepPasses {
                     ("contact_normal", &sb.contact_normal),
                     ("contact_damage", &sb.contact_damage),
                     ("contact_force", &sb.contact_force),
-                    ("contact_moment", &sb.contact_moment),
+                    ("contact_arm_ratio", &sb.contact_arm_ratio),
                     ("clock", &sb.clock),
                     ("top", &mb.top),
                     ("bottom", &mb.bottom),
@@ -609,7 +690,7 @@ impl StepPasses {
                     ("csr_start", &mb.csr_start),
                     ("csr", &mb.csr),
                     ("contact_force", &sb.contact_force),
-                    ("contact_moment", &sb.contact_moment),
+                    ("contact_arm_ratio", &sb.contact_arm_ratio),
                     ("particle_springs", &mb.particle_springs),
                     ("displacement", &sb.displacement),
                     ("velocity", &sb.velocity),
@@ -717,7 +798,6 @@ impl<'g> GpuStepper<'g> {
                 ("laws", &mb.laws),
                 ("contact_pair", &mb.contact_pair),
                 ("contact_geometry", &mb.contact_geometry),
-                ("reference_separation", &mb.reference_separation),
                 ("contact_normal", &sb.contact_normal),
                 ("shear_history", &sb.shear_history),
                 ("displacement", &sb.displacement),
@@ -732,8 +812,10 @@ impl<'g> GpuStepper<'g> {
         )?;
         // One staging buffer for every read-back: the largest buffer.
         let largest = [
-            m * 3 * (k + 2) * p.acc().size(),
-            n * 4 * p.acc().size(),
+            m * 2 * (k + 2) * p.acc().size(),
+            m * 6 * p.real().size(),
+            n * 4 * p.real().size(),
+            n * 3 * p.acc().size(),
             m * 4 * p.acc().size(),
             MAX_STEPS_PER_SUBMIT as usize * 2 * p.real().size(),
         ]
@@ -855,6 +937,28 @@ impl<'g> GpuStepper<'g> {
             .collect())
     }
 
+    /// Every contact's damage words `(max u_n with the broken mark,
+    /// max |u_s|)`.
+    fn damage_words(&self) -> Result<Vec<[f64; 2]>> {
+        let m = self.model.contacts();
+        let w = self.read_reals(
+            &self.state_buffers.contact_damage,
+            2 * m,
+            self.precision.real(),
+        )?;
+        Ok(w.chunks_exact(2).map(|w| [w[0], w[1]]).collect())
+    }
+
+    /// Contact `c`'s D from its damage words (as the GPU derives it).
+    fn damage_of(&self, c: usize, words: [f64; 2]) -> f64 {
+        damage_of_words(
+            self.model.law(c),
+            &self.model.geom[c],
+            self.model.shear,
+            words,
+        )
+    }
+
     /// The whole state, in the CPU reference's form.
     pub fn read_state(&self) -> Result<State> {
         let n = self.model.particles();
@@ -862,7 +966,11 @@ impl<'g> GpuStepper<'g> {
         let (shear, rotation, k) = (self.model.shear, self.model.dynamics.rotation, self.k);
         let sb = &self.state_buffers;
         let (a, r) = (self.precision.acc(), self.precision.real());
-        let mut displacement = self.read_vec4(&sb.displacement, n, a)?;
+        let mut displacement: Vec<[f64; 3]> = self
+            .read_reals(&sb.displacement, 3 * n, a)?
+            .chunks_exact(3)
+            .map(|u| [u[0], u[1], u[2]])
+            .collect();
         if self.precision == Precision::F32 {
             // The compensated sum is u − c.
             let c = self.read_vec4(&sb.displacement_c, n, r)?;
@@ -885,7 +993,7 @@ impl<'g> GpuStepper<'g> {
             vec![[0.0; 3]; n]
         };
         let normal = self.read_reals(&sb.contact_normal, 2 * m, a)?;
-        let damage = self.read_reals(&sb.contact_damage, 3 * m, r)?;
+        let damage = self.damage_words()?;
         let kelvin_normal: Vec<[f64; 4]> = if k > 0 {
             let flat = self.read_reals(&sb.kelvin_normal, m * k, a)?;
             flat.chunks_exact(k)
@@ -898,27 +1006,42 @@ impl<'g> GpuStepper<'g> {
         } else {
             vec![[0.0; 4]; m]
         };
-        let shear_history = if shear {
-            self.read_reals(&sb.shear_history, m * 3 * (k + 2), a)?
-                .chunks_exact(3)
-                .map(|v| [v[0], v[1], v[2], 0.0])
-                .collect::<Vec<[f64; 4]>>()
-        } else {
-            Vec::new()
-        };
-        let x = (0..n)
+        let x: Vec<[f64; 3]> = (0..n)
             .map(|i| {
                 let (x0, u) = (self.model.reference[i], displacement[i]);
                 [x0[0] + u[0], x0[1] + u[1], x0[2] + u[2]]
             })
             .collect();
+        let v: Vec<[f64; 3]> = velocity.iter().map(|v| [v[0], v[1], v[2]]).collect();
+        let shear_history = if shear {
+            // Back from each contact's tangent basis (the one `upload` and
+            // the contact pass use).
+            let bases = plane_bases(&self.model, &x, &v);
+            self.read_reals(&sb.shear_history, m * 2 * (k + 2), a)?
+                .chunks_exact(2 * (k + 2))
+                .zip(&bases)
+                .flat_map(|(h, [t1, t2])| {
+                    h.chunks_exact(2)
+                        .map(|ab| {
+                            let w: [f64; 3] =
+                                std::array::from_fn(|q| ab[0] * t1[q] + ab[1] * t2[q]);
+                            [w[0], w[1], w[2], 0.0]
+                        })
+                        .collect::<Vec<_>>()
+                })
+                .collect::<Vec<[f64; 4]>>()
+        } else {
+            Vec::new()
+        };
         let contacts = (0..m)
             .map(|c| {
-                let (f, d) = (&normal[2 * c..2 * c + 2], &damage[3 * c..3 * c + 3]);
+                let f = &normal[2 * c..2 * c + 2];
+                let (max_opening, max_shear, _) = of_damage_words(damage[c]);
+                let d = self.damage_of(c, damage[c]);
                 let mut w = PackedContact {
-                    normal: [f[0], f[1], d[0], d[2]],
+                    normal: [f[0], f[1], max_opening, d],
                     kelvin_normal: kelvin_normal[c],
-                    shear_displacement: [0.0, 0.0, 0.0, d[1]],
+                    shear_displacement: [0.0, 0.0, 0.0, max_shear],
                     ..Default::default()
                 };
                 if shear {
@@ -934,7 +1057,7 @@ impl<'g> GpuStepper<'g> {
         Ok(State {
             step: self.step,
             x,
-            v: velocity.iter().map(|v| [v[0], v[1], v[2]]).collect(),
+            v,
             w: angular_velocity,
             contacts,
             wall_work: self.wall_work,
@@ -1128,12 +1251,12 @@ impl crate::dem::Stepper for GpuStepper<'_> {
         if let Some(s) = &self.cache {
             return Ok(s.contacts.iter().map(|c| c.damage as f32).collect());
         }
-        let damage = self.read_reals(
-            &self.state_buffers.contact_damage,
-            3 * self.model.contacts(),
-            self.precision.real(),
-        )?;
-        Ok(damage.chunks_exact(3).map(|w| w[2] as f32).collect())
+        let words = self.damage_words()?;
+        Ok(words
+            .into_iter()
+            .enumerate()
+            .map(|(c, w)| self.damage_of(c, w) as f32)
+            .collect())
     }
     fn backend(&self) -> &'static str {
         "gpu"

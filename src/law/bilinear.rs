@@ -45,6 +45,44 @@ impl SofteningBranch {
     }
 }
 
+/// The damage a softening contact's largest displacements reached give
+/// (eq. 11, both directions summed, not yet capped at 1): `shear` with the
+/// shear direction. D is this, capped, for every intact softening contact
+/// (both maxima only grow and each branch is monotone, so the largest D
+/// reached is the current one); the GPU stores the maxima and derives D.
+#[inline(always)]
+pub fn softening_damage(
+    law: &ContactLaw,
+    geom: &ContactGeometry,
+    strength: Strength,
+    energy: FractureEnergy,
+    max_opening: f64,
+    max_shear: f64,
+    shear: bool,
+) -> f64 {
+    let (s_n, s_s) = scales(law, geom);
+    let gk = &law.gk;
+    let area = geom.area;
+    let f_n_max = strength.tensile * area;
+    let k_n = gk.maxwell_stiffness(s_n);
+    // Below u^max (= F^max/k) a direction adds no damage: test it with a
+    // product, and build the branch (two divisions) only past it.
+    let mut d = 0.0;
+    if max_opening * k_n >= f_n_max {
+        d = SofteningBranch::new(f_n_max, k_n, energy.mode_i, area).damage(max_opening);
+    }
+    if shear {
+        let c_max = strength.cohesion * area;
+        if c_max > 0.0 {
+            let k_s = gk.maxwell_stiffness(s_s);
+            if max_shear * k_s >= c_max {
+                d += SofteningBranch::new(c_max, k_s, energy.mode_ii, area).damage(max_shear);
+            }
+        }
+    }
+    d
+}
+
 /// One step of a softening contact: damage from the largest displacements
 /// reached, the force-consistent cap `(1 − D)·F^max` on the normal force,
 /// the shear increment capped by eq. 15, or the break at D = 1.
@@ -59,34 +97,27 @@ pub(super) fn bilinear_step<const SHEAR: bool, const K: usize>(
     mut df_s: [f64; 3],
 ) -> StepEvent {
     let shear = SHEAR;
-    let (s_n, s_s) = scales(law, geom);
-    let gk = &law.gk;
     let area = geom.area;
     // Damage from the largest displacement reached in each direction;
     // compression never damages (max_opening starts at 0).
     st.max_opening = st.max_opening.max(st.opening);
     let f_n_max = strength.tensile * area;
-    let k_n = gk.maxwell_stiffness(s_n);
-    // Below u^max (= F^max/k) a direction adds no damage: test it with a
-    // product, and build the branch (two divisions) only past it.
-    let mut d = 0.0;
-    if st.max_opening * k_n >= f_n_max {
-        d = SofteningBranch::new(f_n_max, k_n, energy.mode_i, area).damage(st.max_opening);
-    }
     if shear {
         let sd = st.shear_displacement;
         let len2 = sd[0] * sd[0] + sd[1] * sd[1] + sd[2] * sd[2];
         if len2 > st.max_shear * st.max_shear {
             st.max_shear = len2.sqrt();
         }
-        let c_max = strength.cohesion * area;
-        if c_max > 0.0 {
-            let k_s = gk.maxwell_stiffness(s_s);
-            if st.max_shear * k_s >= c_max {
-                d += SofteningBranch::new(c_max, k_s, energy.mode_ii, area).damage(st.max_shear);
-            }
-        }
     }
+    let d = softening_damage(
+        law,
+        geom,
+        strength,
+        energy,
+        st.max_opening,
+        st.max_shear,
+        shear,
+    );
     // D never decreases.
     st.damage = st.damage.max(d.min(1.0));
     if st.damage >= 1.0 {

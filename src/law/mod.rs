@@ -6,7 +6,7 @@ mod brittle;
 mod contact;
 mod gk;
 
-pub use bilinear::SofteningBranch;
+pub use bilinear::{softening_damage, SofteningBranch};
 pub use brittle::breaks;
 pub use contact::{
     rotate_into_plane, step as step_contact, step_with as step_contact_with, ContactGeometry,

@@ -294,23 +294,19 @@ fn max_force_diff(a: &gkdem::dem::State, b: &gkdem::dem::State) -> (f64, f64) {
     gkdem::study::shared_state::force_difference(a, b)
 }
 
-/// GPU against CPU on a small notched specimen: forces after one step and
-/// after 100 steps from the same loaded state, and the peak stress of a run.
-fn specimen_cross_check(precision: Precision, tol_1: f64, tol_100: f64, tol_peak: f64) {
-    let Some(g) = open(Precision::F32) else {
-        return;
-    };
-    if precision.needs_f64() && !g.has_f64 {
-        eprintln!("skipped: no SHADER_F64");
-        return;
-    }
+/// The 1- and 100-step force checks of [`specimen_cross_check`] on the
+/// small specimen with `extra` overrides: forces compared before anything
+/// breaks and without local damping.
+fn force_cross_check(g: &Gpu, precision: Precision, extra: &[&str], tol_1: f64, tol_100: f64) {
     // Forces are compared before anything breaks and without local damping:
     // both are discontinuous (a break decided within rounding of the
     // strength; α·|F|·sign(v) jumps by 2α|F| when rounding flips the sign
     // of a velocity near zero), so they amplify rounding differences to
     // O(F) within a few steps. The peak is compared after a full damped run
     // to failure.
-    let slow = small_model(&["loading.velocity=\"0.05 m/s\"", "dynamics.damping=0.0"]);
+    let mut overrides = vec!["loading.velocity=\"0.05 m/s\"", "dynamics.damping=0.0"];
+    overrides.extend_from_slice(extra);
+    let slow = small_model(&overrides);
     assert!(
         (1000..2000).contains(&slow.particles()),
         "{} particles",
@@ -322,7 +318,7 @@ fn specimen_cross_check(precision: Precision, tol_1: f64, tol_100: f64, tol_peak
         cpu.step();
     }
     let start = cpu.state().clone();
-    let mut gpu = gkdem::gpu::GpuStepper::new(&g, slow, &start, precision).expect("upload");
+    let mut gpu = gkdem::gpu::GpuStepper::new(g, slow, &start, precision).expect("upload");
     cpu.step();
     gpu.advance(1).expect("step");
     let (d1, f1) = max_force_diff(cpu.state(), &gpu.read_state().expect("read"));
@@ -349,6 +345,19 @@ fn specimen_cross_check(precision: Precision, tol_1: f64, tol_100: f64, tol_peak
         !cpu.state().contacts.iter().any(|c| c.broken),
         "nothing may break yet"
     );
+}
+
+/// GPU against CPU on a small notched specimen: forces after one step and
+/// after 100 steps from the same loaded state, and the peak stress of a run.
+fn specimen_cross_check(precision: Precision, tol_1: f64, tol_100: f64, tol_peak: f64) {
+    let Some(g) = open(Precision::F32) else {
+        return;
+    };
+    if precision.needs_f64() && !g.has_f64 {
+        eprintln!("skipped: no SHADER_F64");
+        return;
+    }
+    force_cross_check(&g, precision, &[], tol_1, tol_100);
     // A whole damped run from rest to past the peak. GK-Bilinear: a brittle
     // cascade is chaotic (its peak moves by 1–2 % between any two roundings,
     // f64 included), softening is not.
@@ -394,6 +403,27 @@ fn small_specimen_gpu_mixed_matches_the_cpu() {
     // Measured on lavapipe: 1.1e-8 after one step, 2.0e-7 after 100, the
     // damped peak 2.7e-5.
     specimen_cross_check(Precision::Mixed, 1e-6, 1e-5, 1e-2);
+}
+
+/// Without rotation the gather record is the force alone (3 words a
+/// contact) and no arm ratio is bound: the same force checks at every
+/// precision.
+#[test]
+fn small_specimen_without_rotation_matches_the_cpu() {
+    let Some(g) = open(Precision::F32) else {
+        return;
+    };
+    for (precision, tol_1, tol_100) in [
+        (Precision::F32, 1e-5, 1e-4),
+        (Precision::Mixed, 1e-6, 1e-5),
+        (Precision::F64, 1e-12, 1e-9),
+    ] {
+        if precision.needs_f64() && !g.has_f64 {
+            eprintln!("skipped {}: no SHADER_F64", precision.name());
+            continue;
+        }
+        force_cross_check(&g, precision, &["dynamics.rotation=false"], tol_1, tol_100);
+    }
 }
 
 #[test]

@@ -621,11 +621,13 @@ fn bytes_per_contact_step_follow_the_bound_buffers() {
         }
         let s = gkdem::gpu::GpuStepper::new(&g, model.clone(), &start, p).expect("upload");
         let b = s.bytes_per_contact_step();
-        // Floor: the contact state (F_n, u_n, max u_n, D; K = 3 normal
-        // Kelvin; F_s and 3 shear Kelvin vectors; shear displacement) read
-        // and written, the output force and moment written and gathered
-        // twice, two particles' x, v, ω read: in words of this precision.
-        let words = 2.0 * (4.0 + 3.0 + 4.0 * 3.0 + 3.0) + 3.0 * 2.0 * 3.0 + 2.0 * 9.0;
+        // Floor: the contact state (F_n, u_n, max u_n, max |u_s|; K = 3
+        // normal Kelvin; F_s, the shear displacement and 3 shear Kelvin
+        // vectors, 2 components each in the contact plane) read and
+        // written, the gather record (force, one side's torque, the arm
+        // ratio) written once and read from both ends (6 + 7 words), two
+        // particles' x, v, ω read: in words of this precision.
+        let words = 2.0 * (4.0 + 3.0 + 5.0 * 2.0) + (7.0 + 13.0) + 2.0 * 9.0;
         let floor = words * p.size() as f64;
         assert!(b > floor, "{p:?}: {b} B under the floor {floor} B");
         assert!(b < 4.0 * floor, "{p:?}: {b} B implausibly above {floor} B");
@@ -755,8 +757,8 @@ fn paper_rate_errors(precision: Precision, steps: u64) -> Option<(f64, f64)> {
 fn gpu_matches_the_cpu_at_the_papers_loading_rate() {
     for (p, tol) in [
         (Precision::F32, 1e-4),
-        // Measured on lavapipe at 5,000 steps: f32 1.4e-5 / 2.0e-5, mixed
-        // 4.0e-7 / 7.8e-7: mixed's bound is one f32 would not meet.
+        // Measured on lavapipe at 5,000 steps: f32 1.2e-5 / 1.4e-5, mixed
+        // 4.5e-7 / 8.1e-7: mixed's bound is one f32 would not meet.
         (Precision::Mixed, 1e-5),
         (Precision::F64, 1e-8),
     ] {

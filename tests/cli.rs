@@ -483,6 +483,12 @@ fn a_batch_run_logs_progress_lines() {
             "time.end_strain=0.15",
             "--set",
             "time.stop_below_peak_fraction=0.0",
+            // The log starts after the run's first second (SHOW_AFTER in
+            // run/progress.rs): at the small specimen's 0.5 m/s the run was
+            // 0.74 s of stepping on a quiet machine and logged nothing;
+            // 0.1 m/s makes it 5× longer.
+            "--set",
+            "loading.velocity=\"0.1 m/s\"",
         ])
         .output()
         .expect("spawn");

@@ -398,9 +398,10 @@ pub fn law_table(laws: &[Option<ContactLaw>]) -> Vec<f64> {
 /// A contact's state in the GPU's vec4 words. WGSL twin: `PackedContact`
 /// in shaders/law/contact.wgsl (the law kernel's case layout; offsets
 /// checked by tests/gpu_layout.rs) with `unpack_contact_state`,
-/// `packed_aux` and `packed_kelvin_n`; the stepper keeps the same words in
-/// one buffer per member (`contact_normal`, `kelvin_normal`,
-/// `shear_displacement`, `shear_history`).
+/// `packed_aux` and `packed_kelvin_n`, and the host's staging form of a
+/// contact; the stepper keeps its own layout (`contact_normal`,
+/// `kelvin_normal`, the 2-D `shear_history` in the tangent basis, the
+/// damage words with D derived: [`damage_words`], [`tangent_basis`]).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PackedContact {

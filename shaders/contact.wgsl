@@ -1,8 +1,9 @@
 // The contact pass: one invocation per contact. Geometry from the reference
 // separation plus the displacements, increments from the relative velocity
-// at the contact point (SPEC §2), the shear history rotated into the new
-// plane, the contact law, and the force on i (and its moment arms) stored
-// for the gather. CPU mirror: dem::cpu::contact_kernel. Its workgroup 0
+// at the contact point (SPEC §2), the shear history (2-D components in the
+// contact's tangent basis) carried into the new plane by the CPU's rotation
+// map, the contact law, and the gather record (the force on i, the base
+// side's torque, the other side's arm ratio) stored. CPU mirror: dem::cpu::contact_kernel. Its workgroup 0
 // also sums the previous step's wall forces and advances the clock
 // (common/wall_sum.wgsl), so a step is two dispatches: this and the
 // particle pass.

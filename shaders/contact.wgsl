@@ -245,7 +245,8 @@ fn main(
     var du_s = vec3<real>(0.0);
     var basis: Basis;
     if (SHEAR) {
-        basis = tangent_basis(n, (pl.y >> PAIR_AXIS_SHIFT) & 3u);
+        let axis = (pl.y >> PAIR_AXIS_SHIFT) & 3u;
+        basis = tangent_basis(n, axis);
         let base = c * 2u * (K + 2u);
         st.f_s = load2(base);
         st.sd = load2(base + 2u);
@@ -256,7 +257,6 @@ fn main(
         if (shear) {
             let du = (vrel - vn * n) * dt;
             du_s = vec3<real>(dot(du, basis.t1), dot(du, basis.t2), 0.0);
-            let axis = (pl.y >> PAIR_AXIS_SHIFT) & 3u;
             carry_shear(&st, carry_of(n, d, dist, dist2, (vj.xyz - vi.xyz) * dt, axis, basis));
         }
     }

@@ -245,8 +245,10 @@ const TO_THE_SOFTENING_PEAK: &str = "time.stop_below_peak_fraction=0.99";
 /// paper's Δt). Case 1 also runs at the paper's settings, so this setting's
 /// error on the mixture is measured there (`case1_fast` against `case1`:
 /// 1.9e-2 of the peak up to it, −0.9 % on the peak); `case4` at the paper's
-/// settings (1.0e7 steps, ~14 h on two cores) is listed and not run. On the
-/// reduced mastic it cost 0.33 % of the peak (the scatter table).
+/// settings (1.0e7 steps to its end, ~8 h on two cores) was run past its
+/// peak (`case4_fast` against it: 2.2e-5 of the peak beyond the start-up,
+/// the same peak). On the reduced mastic it cost 0.33 % of the peak (the
+/// scatter table).
 const FAST_MIXTURE: &[&str] = &["time.dt=\"7.92e-7 s\"", "time.mass_scaling=16"];
 /// 8Δt with 64× mass: the same Δt/Δt_c again, half the steps of 4Δt. On the
 /// reduced mastic it cost 2.1e-4 of the peak beyond the start-up
@@ -1001,6 +1003,22 @@ pub const CASES: &[Case] = &[
         ],
         paper_run_time: None,
         kind: Kind::Specimen(CASE1_PEAK),
+    },
+    Case {
+        id: "case1_sphere_area_end",
+        group: "area",
+        title: "mixture Case 1, A_c = sphere cross-section, to the end strain ε = 0.4 % (4Δt, mass × 32)",
+        figures: "Fig. 20a, Table 10; eqs. 19–20 against §5.2.1",
+        file: "paper/mixture/case1_gk_brittle_brm.toml",
+        // Table 10's broken contacts by type under the sphere reading, read
+        // at the same end as `case1` and `case1_fast` (the scene's 0.4 %).
+        set: &[
+            "specimen.contact_area=\"sphere_cross_section\"",
+            "time.dt=\"7.92e-7 s\"",
+            "time.mass_scaling=32",
+        ],
+        paper_run_time: None,
+        kind: Kind::Specimen(CASE1),
     },
     Case {
         id: "case4_sphere_area",
@@ -2135,7 +2153,17 @@ fn compare_cells(c: &Compare, v: Option<f64>) -> (String, String, String) {
         }
         _ => "read from the figure".into(),
     };
-    (paper_text(c.paper), shown(v), diff)
+    // A count reads as a whole number at any size ("4", not "4.000").
+    let is_count = matches!(
+        c.metric,
+        Metric::BrokenAtEnd | Metric::Over075AtEnd | Metric::Table10 { .. }
+    );
+    let value = if is_count && v.fract() == 0.0 {
+        format!("{v:.0}")
+    } else {
+        shown(v)
+    };
+    (paper_text(c.paper), value, diff)
 }
 
 fn paper_text(p: PaperValue) -> String {
@@ -2778,6 +2806,15 @@ const AREA_PAIRS: &[AreaPair] = &[
     },
     AreaPair {
         what:
+            "mixture Case 1 to ε = 0.4 % (4Δt; 16× mass for the face, 32× for the sphere reading)",
+        face: "case1_fast",
+        sphere: "case1_sphere_area_end",
+        paper_peak: Some(2.41),
+        // Table 10, whole specimen, D = 1: 1,559 + 1,534 + 1,293.
+        paper_over_075: Some(4386.0),
+    },
+    AreaPair {
+        what:
             "mixture Case 4 to its end (16Δt; 256× mass for the face, 512× for the sphere reading)",
         face: "case4_16dt",
         sphere: "case4_sphere_area",
@@ -3408,6 +3445,21 @@ mod tests {
             running(None).text(),
             "running now (process 42), at ε = 1.320 %"
         );
+    }
+
+    #[test]
+    fn contact_counts_read_as_whole_numbers_and_percentages_keep_decimals() {
+        let (_, g, d) = compare_cells(&cell(2, true, false, 2297.0), Some(4.0));
+        assert_eq!(g, "4");
+        assert_eq!(d, "**-99.8 %**");
+        let (_, g, _) = compare_cells(&cell(2, false, false, 2317.0), Some(1205.0));
+        assert_eq!(g, "1205");
+        let pct = Compare {
+            metric: Metric::NotchZoneDamageAtEndPct,
+            paper: PaperValue::Number(22.5),
+            source: "",
+        };
+        assert_eq!(compare_cells(&pct, Some(6.0)).1, "6.000");
     }
 
     /// A run in progress counts as past its peak only once its last sample

@@ -1074,7 +1074,7 @@ pub const CASES: &[Case] = &[
     Case {
         id: "case4",
         group: "mixture",
-        title: "mixture Case 4: GK-Bilinear, BSM",
+        title: "mixture Case 4: GK-Bilinear, BSM, at the paper's settings (its end, 7.4e6 steps, is for a GPU; to its end: `case4_8dt`)",
         figures: "Figs. 20b, 22b, 24d–f, Table 10",
         file: "paper/mixture/case4_gk_bilinear_bsm.toml",
         set: &[],
@@ -1266,7 +1266,7 @@ pub const CASES: &[Case] = &[
     Case {
         id: "full_gk_brittle",
         group: "mastic_full",
-        title: "full mastic, GK-Brittle",
+        title: "full mastic, GK-Brittle, at the paper's Δt (to its end: `full_gk_brittle_fast`)",
         figures: "Fig. 18a, 19",
         file: "paper/mastic/full_gk_brittle.toml",
         set: &[],
@@ -1296,7 +1296,7 @@ pub const CASES: &[Case] = &[
     Case {
         id: "full_gk_bilinear",
         group: "mastic_full",
-        title: "full mastic, GK-Bilinear",
+        title: "full mastic, GK-Bilinear, at the paper's Δt (6.4e6 steps, for a GPU; to its end: `full_gk_bilinear_16dt`)",
         figures: "Fig. 18b, 19",
         file: "paper/mastic/full_gk_bilinear.toml",
         set: &[],
@@ -2867,7 +2867,9 @@ fn area_section(md: &mut String, root: &Path) {
          A_c enters every contact's stiffness and strength (eqs. 19–20). The paper's equations \
          say \"the cross-sectional area of the spheres\" (π·min(r_i, r_j)²), §5.2.1 the Laguerre \
          contact areas (this code's default; about 2.7× smaller on these packings). Each \
-         specimen run both ways, to the peak (Case 4 to its end):\n\n\
+         specimen run both ways, to the peak (Case 1 also to its end strain, Case 4 to its \
+         end; for a GK-Brittle case the contacts with D > 0.75 are the broken ones, Table 10's \
+         D = 1):\n\n\
          | specimen | | A_c = Laguerre face | A_c = sphere cross-section | paper |\n|---|---|---:|---:|---:|",
         &rows,
     );

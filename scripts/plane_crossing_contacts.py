@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from vtu_snapshots import arrays, mm  # noqa: E402
+from vtu_snapshots import arrays, mm, run_and_snapshot  # noqa: E402
 
 NAMES = {0: "aggregate-aggregate", 1: "aggregate-mastic", 2: "mastic-mastic"}
 
@@ -60,11 +60,8 @@ def main():
     for t, name in NAMES.items():
         print(f"{name:20s} crossing the plane: {counts[t]:6d}  ({counts[t] / (ligament * 1e6):.2f} per mm^2)")
     if len(sys.argv) > 3:
-        run = Path(sys.argv[3])
         band = float(sys.argv[4]) * 1e-3 if len(sys.argv) > 4 else 8e-3
-        snap = sorted((run / "vtk").glob("contacts_*.vtu"))[-1]
-        if len(sys.argv) > 5:
-            snap = run / "vtk" / f"contacts_{int(sys.argv[5]):09d}.vtu"
+        run, _, snap, _ = run_and_snapshot([sys.argv[0], *sys.argv[3:4], *sys.argv[5:6]], __doc__)
         ref = arrays(run / "vtk" / "particles_000000000.vtu")
         rc = ref["Points"].reshape(-1, 3)
         con = arrays(snap)
@@ -72,6 +69,12 @@ def main():
         z_mid = 0.5 * (rc[rp[:, 0], 2] + rc[rp[:, 1], 2])
         in_band = np.abs(z_mid - plane) <= band
         run_cross = crossing(rc, rp, plane, lo, hi)
+        # The ratios below set the run's breaks against SPEC_DIR's crossing
+        # counts: they mean something only if SPEC_DIR is the run's specimen.
+        run_counts = {t: int(np.sum(run_cross & (rkind == t))) for t in NAMES}
+        if len(rc) != len(centres) or run_counts != counts:
+            sys.exit(f"{spec}: not the specimen of {run} ({len(centres)} particles and "
+                     f"{counts} plane-crossing contacts against {len(rc)} and {run_counts})")
         broken = damage >= 1.0
         print(f"{run}: {snap.name}, band +-{band * 1e3:g} mm")
         for t, name in NAMES.items():

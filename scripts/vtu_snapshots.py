@@ -1,5 +1,6 @@
 """Shared by the snapshot scripts (notch_zone_readings.py,
-mid_plane_forces.py): gkdem's ASCII VTU snapshots and the scene's lengths."""
+mid_plane_forces.py, plane_crossing_contacts.py): gkdem's ASCII VTU
+snapshots and the scene's lengths."""
 import re
 import sys
 import tomllib

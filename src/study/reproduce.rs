@@ -2120,6 +2120,22 @@ fn metric_name(m: Metric) -> String {
     }
 }
 
+impl Metric {
+    /// A value of this metric as a table shows it: a count as a whole
+    /// number at any size ("4", not "4.000"), anything else by [`shown`].
+    fn shown(self, v: f64) -> String {
+        let count = matches!(
+            self,
+            Metric::BrokenAtEnd | Metric::Over075AtEnd | Metric::Table10 { .. }
+        );
+        if count && v.fract() == 0.0 {
+            format!("{v:.0}")
+        } else {
+            shown(v)
+        }
+    }
+}
+
 fn shown(v: f64) -> String {
     if v.fract() == 0.0 && v.abs() >= 10.0 {
         format!("{v:.0}")
@@ -2153,17 +2169,7 @@ fn compare_cells(c: &Compare, v: Option<f64>) -> (String, String, String) {
         }
         _ => "read from the figure".into(),
     };
-    // A count reads as a whole number at any size ("4", not "4.000").
-    let is_count = matches!(
-        c.metric,
-        Metric::BrokenAtEnd | Metric::Over075AtEnd | Metric::Table10 { .. }
-    );
-    let value = if is_count && v.fract() == 0.0 {
-        format!("{v:.0}")
-    } else {
-        shown(v)
-    };
-    (paper_text(c.paper), value, diff)
+    (paper_text(c.paper), c.metric.shown(v), diff)
 }
 
 fn paper_text(p: PaperValue) -> String {
@@ -2850,7 +2856,7 @@ fn area_section(md: &mut String, root: &Path) {
             let cell = |d: &Path| {
                 summary_of(d)
                     .and(metric_value(m, d, root))
-                    .map_or("—".into(), shown)
+                    .map_or("—".into(), |v| m.shown(v))
             };
             let p = paper.map_or("figure only".to_string(), shown);
             rows.push(format!(
@@ -2931,7 +2937,7 @@ fn thickness_section(md: &mut String, root: &Path) {
         let contacts = summary_of(&dir)
             .and_then(|s| s["table10_whole"]["all"]["contacts"].as_f64())
             .map_or("—".into(), shown);
-        let m = |m: Metric| metric_value(m, &dir, root).map_or("—".into(), shown);
+        let m = |m: Metric| metric_value(m, &dir, root).map_or("—".into(), |v| m.shown(v));
         let crack = crack_through(&curve).map_or("—".into(), |(e, a, b, na, nb)| {
             format!(
                 "{:.3} % ({:.3} → {:.3} MPa, {na} → {nb} broken)",
@@ -3050,7 +3056,7 @@ fn damping_section(md: &mut String, root: &Path) {
                 String::new(),
             ),
         ] {
-            let cell = |d: &Path| metric_value(m, d, root).map_or("—".into(), shown);
+            let cell = |d: &Path| metric_value(m, d, root).map_or("—".into(), |v| m.shown(v));
             rows.push(format!(
                 "| {what} | {unit} | {} | {} | {paper} |",
                 cell(&h),
@@ -3462,6 +3468,10 @@ mod tests {
             source: "",
         };
         assert_eq!(compare_cells(&pct, Some(6.0)).1, "6.000");
+        // The same rule in the tables that show a metric without a paper
+        // value (contact-area and damping sections).
+        assert_eq!(Metric::Over075AtEnd.shown(4.0), "4");
+        assert_eq!(Metric::PeakGross.shown(1.5), "1.500");
     }
 
     /// A run in progress counts as past its peak only once its last sample

@@ -89,10 +89,11 @@ fn grid_search_finds_the_same_cells_as_checking_every_particle() {
     // Aggregates larger than every grid particle exercise the non-monotone
     // plane-distance bound.
     let spec = small_mixture();
+    let quiet = specimen::Progress::silent();
     let mut p = packing::Packing::default();
     let mut rng = packing::rng(spec.seed);
     for &(d, n) in &spec.aggregates {
-        packing::place_aggregates(&mut p, &mut rng, spec.size, 0.5 * d, n, 20_000, 0.2)
+        packing::place_aggregates(&mut p, &mut rng, spec.size, 0.5 * d, n, 20_000, 0.2, &quiet)
             .expect("place");
     }
     packing::add_mastic(
@@ -103,10 +104,14 @@ fn grid_search_finds_the_same_cells_as_checking_every_particle() {
         2.0e-3,
         1.8e-3,
         spec.mastic_volume,
-    );
-    packing::relax(&mut p, spec.size, 30);
-    let grid = laguerre::tessellate(&p.centres, &p.radii, [0.0; 3], spec.size, 2.0e-3);
-    let brute = laguerre::tessellate(&p.centres, &p.radii, [0.0; 3], spec.size, 0.0);
+        &quiet,
+    )
+    .expect("mastic");
+    packing::relax(&mut p, spec.size, 30, &quiet).expect("relax");
+    let grid = laguerre::tessellate(&p.centres, &p.radii, [0.0; 3], spec.size, 2.0e-3, &quiet)
+        .expect("tessellate");
+    let brute = laguerre::tessellate(&p.centres, &p.radii, [0.0; 3], spec.size, 0.0, &quiet)
+        .expect("tessellate");
     for i in 0..p.centres.len() {
         let mut a: Vec<_> = grid.faces[i].iter().filter(|f| f.area > 1e-18).collect();
         let mut b: Vec<_> = brute.faces[i].iter().filter(|f| f.area > 1e-18).collect();

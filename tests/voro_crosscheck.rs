@@ -8,14 +8,20 @@ use voro_rs::prelude::*;
 #[test]
 fn laguerre_cells_match_voro_plus_plus_radical_tessellation() {
     let size = [16e-3, 12e-3, 20e-3];
+    let quiet = gkdem::specimen::Progress::silent();
     let mut p = packing::Packing::default();
     let mut rng = packing::rng(21);
     for (d, n) in [(8e-3, 2usize), (5e-3, 4), (2.8e-3, 20)] {
-        packing::place_aggregates(&mut p, &mut rng, size, 0.5 * d, n, 20_000, 0.2).expect("place");
+        packing::place_aggregates(&mut p, &mut rng, size, 0.5 * d, n, 20_000, 0.2, &quiet)
+            .expect("place");
     }
-    packing::add_mastic(&mut p, &mut rng, size, 1.5e-3, 2.0e-3, 1.8e-3, 2.2e-6);
-    packing::relax(&mut p, size, 30);
-    let ours = laguerre::tessellate(&p.centres, &p.radii, [0.0; 3], size, 2.0e-3);
+    packing::add_mastic(
+        &mut p, &mut rng, size, 1.5e-3, 2.0e-3, 1.8e-3, 2.2e-6, &quiet,
+    )
+    .expect("mastic");
+    packing::relax(&mut p, size, 30, &quiet).expect("relax");
+    let ours =
+        laguerre::tessellate(&p.centres, &p.radii, [0.0; 3], size, 2.0e-3, &quiet).expect("cells");
 
     // voro++ works best in units near 1: millimetres.
     let mm: Vec<[f64; 3]> = p

@@ -76,7 +76,7 @@ pub fn write_specimen(path: &Path, s: &Specimen) -> Result<()> {
 
 /// Read a specimen file.
 pub fn read_specimen(path: &Path) -> Result<Specimen> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = crate::io::read_bounded(path, crate::io::MAX_BINARY_BYTES)?;
     parse(&bytes).map_err(|m| {
         Error::Run(format!(
             "{}: not a valid specimen file: {m}",

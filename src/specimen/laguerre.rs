@@ -16,6 +16,9 @@
 
 use rayon::prelude::*;
 
+use super::progress::Progress;
+use crate::error::Result;
+
 /// A face of a Laguerre cell.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Face {
@@ -322,15 +325,22 @@ impl Grid {
     }
 }
 
+/// Cells computed between two looks at the signal flag and the progress.
+const TESSELLATION_BLOCK: usize = 16_384;
+
 /// Tessellate `centres` with weights `radii` in the box [lo, hi]. Particles
-/// with radius above `grid_radius` go in the list every cell checks.
+/// with radius above `grid_radius` go in the list every cell checks. The
+/// cells are computed in blocks of [`TESSELLATION_BLOCK`] (each cell on its
+/// own, so the blocks change nothing), `progress` ticked between blocks:
+/// `Err(Interrupted)` once a signal has arrived.
 pub fn tessellate(
     centres: &[[f64; 3]],
     radii: &[f64],
     lo: [f64; 3],
     hi: [f64; 3],
     grid_radius: f64,
-) -> Tessellation {
+    progress: &Progress,
+) -> Result<Tessellation> {
     let n = centres.len();
     let (small, big): (Vec<u32>, Vec<u32>) =
         (0..n as u32).partition(|&i| radii[i as usize] <= grid_radius);
@@ -344,14 +354,22 @@ pub fn tessellate(
     };
     let grid = Grid::new(lo, hi, cell, centres, &small);
     let eps = 1e-13 * size[0].max(size[1]).max(size[2]);
-    let results: Vec<(f64, Vec<Face>)> = (0..n)
-        .into_par_iter()
-        .map_init(Scratch::default, |scratch, i| {
-            cell_of(i, centres, radii, lo, hi, &grid, &big, r_grid, eps, scratch)
-        })
-        .collect();
+    let mut results: Vec<(f64, Vec<Face>)> = Vec::with_capacity(n);
+    let mut done = 0;
+    while done < n {
+        progress.tick("tessellating (cells)", done, n)?;
+        let end = (done + TESSELLATION_BLOCK).min(n);
+        results.par_extend(
+            (done..end)
+                .into_par_iter()
+                .map_init(Scratch::default, |scratch, i| {
+                    cell_of(i, centres, radii, lo, hi, &grid, &big, r_grid, eps, scratch)
+                }),
+        );
+        done = end;
+    }
     let (volumes, faces) = results.into_iter().unzip();
-    Tessellation { faces, volumes }
+    Ok(Tessellation { faces, volumes })
 }
 
 #[allow(clippy::too_many_arguments)]

@@ -9,6 +9,7 @@
 pub(crate) mod file;
 pub mod laguerre;
 pub mod packing;
+pub mod progress;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -18,8 +19,9 @@ use serde::{Deserialize, Serialize};
 pub use crate::scene::SpecimenSpec;
 pub use file::{read_specimen, write_specimen, FORMAT_VERSION};
 pub use packing::Phase;
+pub use progress::{set_quiet, Progress};
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 
 impl SpecimenSpec {
     /// Cache key: a hash of the generation parameters and the format version.
@@ -222,8 +224,16 @@ pub struct SpecimenStats {
 /// Faces smaller than this fraction of the mean face area are slivers.
 pub const SLIVER_REL_AREA: f64 = 1e-9;
 
-/// Generate a specimen (no cache).
+/// Generate a specimen (no cache), with progress lines on stderr once it
+/// has run a couple of seconds unless [`set_quiet`] was called.
 pub fn generate(spec: &SpecimenSpec) -> Result<Specimen> {
+    generate_with(spec, &Progress::new(progress::quiet()))
+}
+
+/// [`generate`] reporting to `progress`. Every long loop (placement, mastic,
+/// relaxation sweeps, tessellation, contact assembly) ticks it, so a signal
+/// ends the generation within a block of work with `Err(Interrupted)`.
+pub fn generate_with(spec: &SpecimenSpec, progress: &Progress) -> Result<Specimen> {
     let t0 = Instant::now();
     let mut p = packing::Packing::default();
     if let Some(d) = spec.lattice_spacing {
@@ -241,14 +251,15 @@ pub fn generate(spec: &SpecimenSpec) -> Result<Specimen> {
         }
         let generation_s = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
-        let tess = laguerre::tessellate(&p.centres, &p.radii, [0.0; 3], spec.size, d);
-        return Ok(assemble(
+        let tess = laguerre::tessellate(&p.centres, &p.radii, [0.0; 3], spec.size, d, progress)?;
+        return assemble(
             spec,
             p,
             &tess,
             generation_s,
             t1.elapsed().as_secs_f64(),
-        ));
+            progress,
+        );
     }
     let mut rng = packing::rng(spec.seed);
     for &(d, n) in &spec.aggregates {
@@ -260,8 +271,8 @@ pub fn generate(spec: &SpecimenSpec) -> Result<Specimen> {
             n,
             20_000,
             spec.aggregate_overlap_max,
-        )
-        .map_err(|m| Error::scene("specimen", "specimen.aggregate", m))?;
+            progress,
+        )?;
     }
     packing::add_mastic(
         &mut p,
@@ -271,15 +282,23 @@ pub fn generate(spec: &SpecimenSpec) -> Result<Specimen> {
         spec.mastic_diameter[1],
         spec.mastic_diameter_mean,
         spec.mastic_volume,
-    );
-    packing::relax(&mut p, spec.size, spec.relax_sweeps);
+        progress,
+    )?;
+    packing::relax(&mut p, spec.size, spec.relax_sweeps, progress)?;
     let generation_s = t0.elapsed().as_secs_f64();
 
     let t1 = Instant::now();
     let grid_radius = spec.mastic_diameter[1];
-    let tess = laguerre::tessellate(&p.centres, &p.radii, [0.0; 3], spec.size, grid_radius);
+    let tess = laguerre::tessellate(
+        &p.centres,
+        &p.radii,
+        [0.0; 3],
+        spec.size,
+        grid_radius,
+        progress,
+    )?;
     let tessellation_s = t1.elapsed().as_secs_f64();
-    Ok(assemble(spec, p, &tess, generation_s, tessellation_s))
+    assemble(spec, p, &tess, generation_s, tessellation_s, progress)
 }
 
 fn assemble(
@@ -288,14 +307,16 @@ fn assemble(
     tess: &laguerre::Tessellation,
     generation_s: f64,
     tessellation_s: f64,
-) -> Specimen {
+    progress: &Progress,
+) -> Result<Specimen> {
     let n = p.centres.len();
     let vbox = spec.size[0] * spec.size[1] * spec.size[2];
     let vsum: f64 = tess.volumes.iter().sum();
-    let faces = shared_faces(tess);
+    let faces = shared_faces(tess, progress)?;
     let (new_index, keep, empty) = kept_particles(spec, &p, tess);
     let removed = n - keep.len() - empty;
-    let (contacts, overlap_sum, overlap_max) = contact_list(spec, &p, &faces.faces, &new_index);
+    let (contacts, overlap_sum, overlap_max) =
+        contact_list(spec, &p, &faces.faces, &new_index, progress)?;
     let walls = wall_contacts(spec, &p, tess, &keep, &new_index);
     let centres: Vec<[f64; 3]> = keep.iter().map(|&i| p.centres[i]).collect();
     let radii: Vec<f64> = keep.iter().map(|&i| p.radii[i]).collect();
@@ -330,7 +351,7 @@ fn assemble(
         generation_s,
         tessellation_s,
     };
-    Specimen {
+    Ok(Specimen {
         spec: spec.clone(),
         centres,
         radii,
@@ -338,8 +359,11 @@ fn assemble(
         contacts,
         wall_contacts: walls,
         stats,
-    }
+    })
 }
+
+/// Items of the contact assembly between two ticks of the progress.
+const ASSEMBLY_TICK: usize = 65_536;
 
 /// The faces between two cells, each once, with the two-sided checks made
 /// before the notches remove anything.
@@ -357,7 +381,7 @@ struct SharedFaces {
     slivers: usize,
 }
 
-fn shared_faces(tess: &laguerre::Tessellation) -> SharedFaces {
+fn shared_faces(tess: &laguerre::Tessellation, progress: &Progress) -> Result<SharedFaces> {
     // Faces below 1e-9 of the mean face area are round-off slivers (where
     // four or more cells nearly meet): dropped from both sides, counted.
     let (sum_a, count_a) = tess
@@ -376,10 +400,18 @@ fn shared_faces(tess: &laguerre::Tessellation) -> SharedFaces {
     let mut one_sided_max: f64 = 0.0;
     let mut slivers = 0;
     let mut shared: Vec<(usize, usize, f64, [f64; 3])> = Vec::with_capacity(count_a / 2 + 1);
+    // A cell's face towards i: the first in its list (a scan), or through
+    // the sorted index of a cell with many faces (an aggregate among small
+    // particles has thousands: scanning them from every neighbour was
+    // quadratic in them).
+    let index = FaceIndex::new(tess);
     for (i, faces) in tess.faces.iter().enumerate() {
+        if i.is_multiple_of(ASSEMBLY_TICK) {
+            progress.tick("pairing the faces (cells)", i, tess.faces.len())?;
+        }
         for f in faces.iter().filter(|f| f.neighbour >= 0) {
             let j = f.neighbour as usize;
-            let other = tess.faces[j].iter().find(|g| g.neighbour == i as i64);
+            let other = index.face_towards(tess, j, i as i64);
             if j < i && other.is_some() {
                 continue; // taken from the lower index
             }
@@ -409,13 +441,65 @@ fn shared_faces(tess: &laguerre::Tessellation) -> SharedFaces {
             shared.push((i.min(j), i.max(j), area, point));
         }
     }
-    SharedFaces {
+    Ok(SharedFaces {
         faces: shared,
         asymmetry: asym,
         centroid_mismatch: mismatch,
         one_sided,
         one_sided_max_area: one_sided_max,
         slivers,
+    })
+}
+
+/// Cells with more faces than this get a sorted index of their neighbours.
+const INDEXED_FACES: usize = 48;
+
+/// For each cell with more than [`INDEXED_FACES`] faces, its faces as
+/// (neighbour, position) sorted: the first face towards a neighbour found
+/// by a binary search instead of a scan.
+struct FaceIndex {
+    sorted: Vec<Option<Vec<(i64, u32)>>>,
+}
+
+impl FaceIndex {
+    fn new(tess: &laguerre::Tessellation) -> Self {
+        let sorted = tess
+            .faces
+            .iter()
+            .map(|faces| {
+                (faces.len() > INDEXED_FACES).then(|| {
+                    let mut v: Vec<(i64, u32)> = faces
+                        .iter()
+                        .enumerate()
+                        .map(|(k, f)| (f.neighbour, k as u32))
+                        .collect();
+                    v.sort_unstable();
+                    v
+                })
+            })
+            .collect();
+        Self { sorted }
+    }
+
+    /// The first face of cell `j` whose neighbour is `i`, as
+    /// `faces[j].iter().find(..)` gives it.
+    fn face_towards<'a>(
+        &self,
+        tess: &'a laguerre::Tessellation,
+        j: usize,
+        i: i64,
+    ) -> Option<&'a laguerre::Face> {
+        match &self.sorted[j] {
+            None => tess.faces[j].iter().find(|g| g.neighbour == i),
+            Some(v) => {
+                // (neighbour, position) sorted: the first entry ≥ (i, 0) is
+                // the lowest position towards i, if any.
+                let k = v.partition_point(|&(nb, _)| nb < i);
+                v.get(k)
+                    .filter(|&&(nb, _)| nb == i)
+                    .map(|&(_, pos)| &tess.faces[j][pos as usize])
+            }
+        }
     }
 }
 
@@ -453,11 +537,15 @@ fn contact_list(
     p: &packing::Packing,
     shared: &[(usize, usize, f64, [f64; 3])],
     new_index: &[u32],
-) -> (Vec<Contact>, f64, f64) {
+    progress: &Progress,
+) -> Result<(Vec<Contact>, f64, f64)> {
     let mut contacts = Vec::new();
     let mut overlap_sum = 0.0;
     let mut overlap_max: f64 = 0.0;
-    for &(i, j, area, point) in shared {
+    for (k, &(i, j, area, point)) in shared.iter().enumerate() {
+        if k.is_multiple_of(ASSEMBLY_TICK) {
+            progress.tick("assembling the contacts (faces)", k, shared.len())?;
+        }
         if new_index[i] == u32::MAX || new_index[j] == u32::MAX {
             continue;
         }
@@ -478,7 +566,7 @@ fn contact_list(
             notch_zone: spec.in_notch_zone(point),
         });
     }
-    (contacts, overlap_sum, overlap_max)
+    Ok((contacts, overlap_sum, overlap_max))
 }
 
 /// The faces of kept particles on the bottom and top planes (glued walls).
@@ -555,9 +643,30 @@ pub fn cache_dir_beside(out_dir: Option<&Path>) -> PathBuf {
 }
 
 /// Load the specimen from the cache, or generate and cache it. Returns the
-/// specimen and whether it came from the cache.
+/// specimen and whether it came from the cache. Progress lines as
+/// [`generate`].
 pub fn load_or_generate(spec: &SpecimenSpec, cache: &Path) -> Result<(Specimen, bool)> {
+    load_or_generate_with(spec, cache, &Progress::new(progress::quiet()))
+}
+
+/// [`load_or_generate`] reporting to `progress`. The cache entry is written
+/// (atomically: a temporary file renamed) only after a generation that
+/// returned `Ok`: an interrupted one (`Err(Interrupted)`) writes nothing.
+pub fn load_or_generate_with(
+    spec: &SpecimenSpec,
+    cache: &Path,
+    progress: &Progress,
+) -> Result<(Specimen, bool)> {
     let path = cache.join(format!("{}.gkspec", spec.cache_key()));
+    // Something other than a file where the entry goes (a folder, a
+    // device) is the user's set-up: said before minutes of generation,
+    // which could not be cached there anyway.
+    if path.exists() && !path.is_file() {
+        return Err(crate::error::Error::Usage(format!(
+            "{}: the specimen cache entry is not a file; remove it, or choose another cache with --cache DIR or GKDEM_CACHE",
+            path.display()
+        )));
+    }
     if path.is_file() {
         match read_specimen(&path) {
             Ok(s) if s.spec == *spec => return Ok((s, true)),
@@ -565,8 +674,23 @@ pub fn load_or_generate(spec: &SpecimenSpec, cache: &Path) -> Result<(Specimen, 
             _ => {}
         }
     }
-    let s = generate(spec)?;
-    crate::io::create_dir(cache)?;
-    write_specimen(&path, &s)?;
+    // The cache folder must be there and writable before the generation.
+    crate::io::create_dir(cache).map_err(|e| cache_refusal(cache, e))?;
+    let s = generate_with(spec, progress)?;
+    write_specimen(&path, &s).map_err(|e| cache_refusal(cache, e))?;
     Ok((s, false))
+}
+
+/// A cache that cannot be written, as the user's set-up (exit 2) with the
+/// way out; other errors unchanged.
+fn cache_refusal(cache: &Path, e: crate::error::Error) -> crate::error::Error {
+    match e {
+        crate::error::Error::Io { path, cause } => crate::error::Error::Usage(format!(
+            "{}: {} — the specimen cache {} cannot be written; fix its permissions, or choose another cache with --cache DIR or GKDEM_CACHE",
+            path.display(),
+            crate::error::describe_io(&cause),
+            cache.display()
+        )),
+        other => other,
+    }
 }

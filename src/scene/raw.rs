@@ -55,6 +55,11 @@ pub struct RawMeta {
     /// What the scene reproduces.
     #[serde(default)]
     pub description: String,
+    /// Keys (or key prefixes, e.g. `contacts.mastic_mastic`) whose values
+    /// may lie outside their plausible range (`crate::scene::ranges`):
+    /// such a value is then a warning, not a refusal.
+    #[serde(default)]
+    pub allow_out_of_range: Vec<String>,
 }
 
 /// How the contact area of the two-particle test is taken.

@@ -1,7 +1,9 @@
 //! From the file as written to a [`Scene`] of checked SI values.
 
+use std::cell::RefCell;
 use std::path::PathBuf;
 
+use super::ranges::{self, AllowList, PlausibleRange};
 use super::raw::{
     AreaModel, RawContactModel, RawLaw, RawScene, RawSpecimen, RawSpringDashpot, SpecimenKind,
 };
@@ -121,6 +123,10 @@ pub struct Scene {
     pub contact_area: super::raw::SpecimenArea,
     /// Specimen scenes: how contact lengths are taken.
     pub contact_length: super::raw::SpecimenLength,
+    /// Values outside their plausible range that `scene.allow_out_of_range`
+    /// lets through, as warnings (`key: value is not a plausible …`), for
+    /// `gkdem check` and `summary.json` (`crate::run::scene_warnings`).
+    pub out_of_range: Vec<String>,
 }
 
 /// The test set-ups.
@@ -221,11 +227,47 @@ impl ContactModel {
 
 struct Ctx<'a> {
     file: &'a str,
+    /// Values outside their plausible range so far: (key, why), judged
+    /// once every other check has passed ([`Ctx::out_of_range`]).
+    implausible: RefCell<Vec<(String, String)>>,
 }
 
 impl Ctx<'_> {
     fn err(&self, key: impl Into<String>, msg: impl Into<String>) -> Error {
         Error::scene(self.file, key, msg)
+    }
+    /// Note `v` at `key` if it lies outside `range` (`crate::scene::ranges`).
+    fn plausible(&self, key: &str, range: &PlausibleRange, v: f64) {
+        if !range.contains(v) {
+            self.implausible
+                .borrow_mut()
+                .push((key.to_string(), range.complaint(v)));
+        }
+    }
+    /// [`Ctx::plausible`], where 0 means "none" (no notch, at rest).
+    fn plausible_or_zero(&self, key: &str, range: &PlausibleRange, v: f64) {
+        if v != 0.0 {
+            self.plausible(key, range, v);
+        }
+    }
+    /// The noted out-of-range values: the first one `allow` does not list
+    /// is refused; the listed ones come back as warnings.
+    fn out_of_range(&self, allow: &AllowList) -> Result<Vec<String>> {
+        let mut warnings = Vec::new();
+        for (key, why) in self.implausible.take() {
+            if allow.allows(&key) {
+                warnings.push(format!("{key}: {why}; allowed by scene.allow_out_of_range"));
+            } else {
+                return Err(self.err(
+                    &key,
+                    format!(
+                        "{why}; if you mean it, allow it: scene.allow_out_of_range = [\"{key}\"] \
+                         (or --set 'scene.allow_out_of_range=[\"{key}\"]')"
+                    ),
+                ));
+            }
+        }
+        Ok(warnings)
     }
     fn positive(&self, key: &str, v: f64) -> Result<f64> {
         if v > 0.0 && v.is_finite() {
@@ -283,10 +325,25 @@ pub fn check_folder_name(file: &str, key: &str, name: &str) -> Result<()> {
 }
 
 pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Scene> {
-    let cx = Ctx { file };
+    let cx = Ctx {
+        file,
+        implausible: RefCell::new(Vec::new()),
+    };
     let dynamics_given = raw.dynamics_given();
     let name = raw.scene.name.trim().to_string();
     check_folder_name(file, "scene.name", &name)?;
+    if let Some(i) = raw
+        .scene
+        .allow_out_of_range
+        .iter()
+        .position(|k| k.trim().is_empty())
+    {
+        return Err(cx.err(
+            format!("scene.allow_out_of_range[{i}]"),
+            "an empty key would allow every value: name the keys (or a section, e.g. \"contacts.mastic_mastic\")",
+        ));
+    }
+    let allow = AllowList::new(&raw.scene.allow_out_of_range);
     let contact_area = raw
         .specimen
         .as_ref()
@@ -324,6 +381,9 @@ pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Sce
         ));
     }
     let contacts = contact_types(&cx, raw.contacts, &kind)?;
+    // Last: a more specific refusal above (a run of too many steps, say)
+    // says more than the range.
+    let out_of_range = cx.out_of_range(&allow)?;
     Ok(Scene {
         name,
         description: raw.scene.description,
@@ -342,6 +402,7 @@ pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Sce
         contacts,
         contact_area,
         contact_length,
+        out_of_range,
     })
 }
 
@@ -354,6 +415,7 @@ fn test_setup(
     Ok(match (two_particle, specimen) {
         (Some(tp), None) => {
             let d = cx.positive("two_particle.diameter", tp.diameter.si)?;
+            cx.plausible("two_particle.diameter", &ranges::PARTICLE_SIZE, d);
             SceneKind::TwoParticle(TwoParticle {
                 radius: 0.5 * d,
                 area_model: tp.contact_area,
@@ -391,6 +453,7 @@ fn run_length(
     kind: &SceneKind,
 ) -> Result<RunLength> {
     let dt = cx.positive("time.dt", time.dt.si)?;
+    cx.plausible("time.dt", &ranges::TIME_STEP, dt);
     let steps = match time.steps {
         None => None,
         Some(n) if n >= 1 => Some(n as u64),
@@ -425,6 +488,7 @@ fn run_length(
     } else {
         cx.positive("loading.velocity", loading.velocity.si)?
     };
+    cx.plausible_or_zero("loading.velocity", &ranges::VELOCITY, velocity);
     let length = match kind {
         SceneKind::TwoParticle(tp) => tp.contact_length(),
         SceneKind::Specimen(s) => s.size[2],
@@ -539,6 +603,22 @@ fn dynamics(
         watchdog_every: step_count(cx, "dynamics.watchdog_every", d.watchdog_every)?
             .unwrap_or(DEFAULT_WATCHDOG_EVERY),
     };
+    cx.plausible("time.mass_scaling", &ranges::MASS_SCALING, mass_scaling);
+    cx.plausible(
+        "dynamics.mastic_density",
+        &ranges::DENSITY,
+        dynamics.mastic_density,
+    );
+    cx.plausible(
+        "dynamics.aggregate_density",
+        &ranges::DENSITY,
+        dynamics.aggregate_density,
+    );
+    cx.plausible_or_zero(
+        "dynamics.initial_speed",
+        &ranges::VELOCITY,
+        dynamics.initial_speed,
+    );
     if let SceneKind::Specimen(sp) = kind {
         // A random start faster than 1 % of the smallest radius per step is
         // a typo, and would blow the packing apart in the first steps.
@@ -607,6 +687,9 @@ fn specimen_spec(cx: &Ctx, sp: RawSpecimen) -> Result<SpecimenSpec> {
         cx.positive("specimen.thickness", sp.thickness.si)?,
         cx.positive("specimen.height", sp.height.si)?,
     ];
+    for (axis, &len) in ["width", "thickness", "height"].iter().zip(&size) {
+        cx.plausible(&format!("specimen.{axis}"), &ranges::SPECIMEN_SIZE, len);
+    }
     let dmin = cx.positive_or(
         "specimen.mastic_diameter_min",
         sp.mastic_diameter_min,
@@ -645,6 +728,13 @@ fn specimen_spec(cx: &Ctx, sp: RawSpecimen) -> Result<SpecimenSpec> {
         ));
     }
     let dmean = if dmin == dmax { dmin } else { dmean };
+    for (key, d) in [
+        ("specimen.mastic_diameter_min", dmin),
+        ("specimen.mastic_diameter_max", dmax),
+        ("specimen.mastic_diameter_mean", dmean),
+    ] {
+        cx.plausible(key, &ranges::PARTICLE_SIZE, d);
+    }
     let vbox = size[0] * size[1] * size[2];
     let lattice_spacing = lattice_spacing(cx, &sp, &size)?;
     let mastic_volume = match (sp.kind, sp.mastic_volume) {
@@ -657,6 +747,7 @@ fn specimen_spec(cx: &Ctx, sp: RawSpecimen) -> Result<SpecimenSpec> {
             ))
         }
     };
+    cx.plausible("specimen.mastic_volume", &ranges::VOLUME, mastic_volume);
     let aggregates = aggregate_classes(cx, &sp)?;
     // A lattice is a verification set-up: no notches unless asked.
     let default_notch = if sp.kind == SpecimenKind::Lattice {
@@ -667,6 +758,11 @@ fn specimen_spec(cx: &Ctx, sp: RawSpecimen) -> Result<SpecimenSpec> {
     let notch_depth = cx.non_negative_or("specimen.notch_depth", sp.notch_depth, default_notch)?;
     let notch_height =
         cx.non_negative_or("specimen.notch_height", sp.notch_height, default_notch)?;
+    cx.plausible_or_zero("specimen.notch_depth", &ranges::NOTCH_SIZE, notch_depth);
+    if notch_depth > 0.0 {
+        // Without a depth the height cuts nothing.
+        cx.plausible_or_zero("specimen.notch_height", &ranges::NOTCH_SIZE, notch_height);
+    }
     let seed = match sp.seed {
         Some(s) if s >= 0 => s as u64,
         Some(s) => {
@@ -732,6 +828,7 @@ fn lattice_spacing(cx: &Ctx, sp: &RawSpecimen, size: &[f64; 3]) -> Result<Option
     Ok(match (sp.kind, sp.lattice_spacing) {
         (SpecimenKind::Lattice, Some(d)) => {
             let d = cx.positive("specimen.lattice_spacing", d.si)?;
+            cx.plausible("specimen.lattice_spacing", &ranges::PARTICLE_SIZE, d);
             for (axis, &len) in ["width", "thickness", "height"].iter().zip(size) {
                 let n = len / d;
                 if n < 0.999 || (n - n.round()).abs() > 1e-6 * n {
@@ -771,10 +868,25 @@ fn aggregate_classes(cx: &Ctx, sp: &RawSpecimen) -> Result<Vec<(f64, usize)>> {
                 format!("must be at least 1, got {}", a.count),
             ));
         }
-        cx.positive(&format!("{key}.sieve"), a.sieve.si)?;
-        let v = cx.positive(&format!("{key}.volume"), a.volume.si)? / a.count as f64;
+        let sieve = cx.positive(&format!("{key}.sieve"), a.sieve.si)?;
+        cx.plausible(&format!("{key}.sieve"), &ranges::PARTICLE_SIZE, sieve);
+        let total = cx.positive(&format!("{key}.volume"), a.volume.si)?;
+        cx.plausible(&format!("{key}.volume"), &ranges::VOLUME, total);
         // The diameter of a sphere of the class's mean volume.
-        aggregates.push(((6.0 * v / std::f64::consts::PI).cbrt(), a.count as usize));
+        // As before the ranges: v first, so the diameters (and every cache
+        // key and packing) keep their bits.
+        let v = total / a.count as f64;
+        let d = (6.0 * v / std::f64::consts::PI).cbrt();
+        if !ranges::PARTICLE_SIZE.contains(d) {
+            cx.implausible.borrow_mut().push((
+                format!("{key}.volume"),
+                format!(
+                    "the class's mean particle (volume / count) is {}",
+                    ranges::PARTICLE_SIZE.complaint(d)
+                ),
+            ));
+        }
+        aggregates.push((d, a.count as usize));
     }
     if sp.kind == SpecimenKind::Mixture && aggregates.is_empty() {
         return Err(cx.err(
@@ -799,8 +911,13 @@ fn spring_dashpot(
     need_viscosity: bool,
 ) -> Result<(f64, Option<f64>)> {
     let e = cx.positive(&format!("{key}.modulus"), sd.modulus.si)?;
+    cx.plausible(&format!("{key}.modulus"), &ranges::MODULUS, e);
     let c = match sd.viscosity {
-        Some(v) => Some(cx.positive(&format!("{key}.viscosity"), v.si)?),
+        Some(v) => {
+            let c = cx.positive(&format!("{key}.viscosity"), v.si)?;
+            cx.plausible(&format!("{key}.viscosity"), &ranges::VISCOSITY, c);
+            Some(c)
+        }
         None if need_viscosity => {
             return Err(cx.err(
                 format!("{key}.viscosity"),
@@ -816,6 +933,7 @@ fn contact_model(cx: &Ctx, key: &str, m: RawContactModel) -> Result<ContactModel
     let kind: LawKind = m.law.into();
     let k = |field: &str| format!("{key}.{field}");
     let adjustment = cx.positive(&k("adjustment"), m.adjustment.map_or(1.0, |a| a.0))?;
+    cx.plausible(&k("adjustment"), &ranges::ADJUSTMENT, adjustment);
     let default_alpha = if kind == LawKind::Wall {
         0.0
     } else {
@@ -832,6 +950,8 @@ fn contact_model(cx: &Ctx, key: &str, m: RawContactModel) -> Result<ContactModel
         ));
     }
     let friction = cx.non_negative(&k("friction"), m.friction.map_or(DEFAULT_FRICTION, |f| f.0))?;
+    cx.plausible(&k("shear_ratio"), &ranges::SHEAR_RATIO, shear_ratio);
+    cx.plausible(&k("friction"), &ranges::FRICTION, friction);
     let gk = viscoelastic(cx, key, &m, kind)?;
     let strength = strength(cx, key, &m, kind, shear_ratio, friction)?;
     let energy = fracture_energy(cx, key, &m, kind, shear_ratio)?;
@@ -896,7 +1016,11 @@ fn viscoelastic(cx: &Ctx, key: &str, m: &RawContactModel, kind: LawKind) -> Resu
             ));
         }
         match m.modulus {
-            Some(e) => GkParameters::elastic(cx.positive(&k("modulus"), e.si)?),
+            Some(e) => {
+                let e = cx.positive(&k("modulus"), e.si)?;
+                cx.plausible(&k("modulus"), &ranges::MODULUS, e);
+                GkParameters::elastic(e)
+            }
             // SPEC §7: E_w defaults to δ·E_m of the touching mastic (E_a for
             // an aggregate), which only the stepper knows per contact.
             None if kind == LawKind::Wall => GkParameters::elastic(f64::NAN),
@@ -932,8 +1056,13 @@ fn strength(
             )
         })?;
         let t = cx.positive(&k("tensile_strength"), t.si)?;
+        cx.plausible(&k("tensile_strength"), &ranges::STRENGTH, t);
         let c = match m.cohesion {
-            Some(c) => cx.positive(&k("cohesion"), c.si)?,
+            Some(c) => {
+                let c = cx.positive(&k("cohesion"), c.si)?;
+                cx.plausible(&k("cohesion"), &ranges::STRENGTH, c);
+                c
+            }
             None if shear_ratio > 0.0 => {
                 return Err(cx.err(
                     k("cohesion"),
@@ -984,8 +1113,13 @@ fn fracture_energy(
             )
         })?;
         let gi = cx.positive(&k("fracture_energy_mode_i"), gi.si)?;
+        cx.plausible(&k("fracture_energy_mode_i"), &ranges::FRACTURE_ENERGY, gi);
         let gii = match m.fracture_energy_mode_ii {
-            Some(g) => cx.positive(&k("fracture_energy_mode_ii"), g.si)?,
+            Some(g) => {
+                let g = cx.positive(&k("fracture_energy_mode_ii"), g.si)?;
+                cx.plausible(&k("fracture_energy_mode_ii"), &ranges::FRACTURE_ENERGY, g);
+                g
+            }
             None if shear_ratio > 0.0 => {
                 return Err(cx.err(
                     k("fracture_energy_mode_ii"),

@@ -3,8 +3,8 @@
 #
 # A session's work tree is laid anew for the next session, so out/ is lost;
 # the machine itself may be handed on as it was (not guaranteed). A run
-# folder resumes from three files (checkpoint.bin, damage_at_peak.bin,
-# scene.resolved.toml: `gkdem resume` rebuilds the CSV, plots and MCAP from
+# folder resumes from two files (checkpoint.bin, which holds the damage map
+# at the peak too, and scene.resolved.toml, which it is bound to: `gkdem resume` rebuilds the CSV, plots and MCAP from
 # the checkpoint's samples; VTK snapshots written before the checkpoint are
 # not carried), so `save` packs those, gzipped, under CARRY/<case>/ outside
 # the work tree, and `restore` unpacks them into out/reproduce/<case>/.
@@ -25,7 +25,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 OUT="${OUT:-out/reproduce}"
 CARRY="${CARRY:-/var/tmp/gkdem-carry}"
-FILES=(checkpoint.bin damage_at_peak.bin scene.resolved.toml)
+FILES=(checkpoint.bin scene.resolved.toml)
 
 usage() {
     sed -n '2,23p' "$0" | sed 's/^# \{0,1\}//' >&2
@@ -61,9 +61,7 @@ save)
         mkdir -p "$dst"
         cp "$src/scene.resolved.toml" "$dst/"
         gzip -n -6 -c "$src/checkpoint.bin" > "$dst/checkpoint.bin.gz.tmp"
-        gzip -n -6 -c "$src/damage_at_peak.bin" > "$dst/damage_at_peak.bin.gz.tmp"
         mv "$dst/checkpoint.bin.gz.tmp" "$dst/checkpoint.bin.gz"
-        mv "$dst/damage_at_peak.bin.gz.tmp" "$dst/damage_at_peak.bin.gz"
         step_of "$src" > "$dst/where.txt"
         echo "$c: carried ($(du -h "$dst/checkpoint.bin.gz" | cut -f1); $(cat "$dst/where.txt"))"
     done
@@ -83,7 +81,6 @@ restore)
         fi
         mkdir -p "$dst"
         cp "$src/scene.resolved.toml" "$dst/"
-        gzip -d -c "$src/damage_at_peak.bin.gz" > "$dst/damage_at_peak.bin"
         # Last: a folder with a checkpoint is resumable, so it comes whole.
         gzip -d -c "$src/checkpoint.bin.gz" > "$dst/checkpoint.bin.tmp"
         mv "$dst/checkpoint.bin.tmp" "$dst/checkpoint.bin"

@@ -49,6 +49,9 @@ impl Error {
     pub fn exit_code(&self) -> i32 {
         match self {
             Error::Scene { .. } | Error::Usage(_) => 2,
+            // A folder that cannot be written, a file where a folder should
+            // be (or the reverse): the user's set-up, not a failed run.
+            Error::Io { cause, .. } if is_setup_error(cause) => 2,
             // The shell's convention for SIGINT.
             Error::Interrupted(_) => 130,
             _ => 1,
@@ -88,6 +91,16 @@ impl Error {
             cause: source,
         }
     }
+}
+
+/// Whether an I/O error is the user's set-up (permissions, a read-only
+/// file system, a file or folder where the other is expected).
+fn is_setup_error(e: &std::io::Error) -> bool {
+    use std::io::ErrorKind as K;
+    matches!(
+        e.kind(),
+        K::PermissionDenied | K::ReadOnlyFilesystem | K::IsADirectory | K::NotADirectory
+    )
 }
 
 /// The OS error without Rust's `(os error N)` suffix.

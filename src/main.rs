@@ -358,12 +358,23 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
+    // First thing: a signal at any later moment (parsing, packing,
+    // tessellation, upload, stepping, writing) is seen and ends the
+    // command with exit 130, never lost to the default action or a reset.
+    gkdem::io::signal::install();
     let cli = Cli::parse();
     if let Err(m) = thread_pool() {
         eprintln!("error: {m}");
         return ExitCode::from(2);
     }
     match run(cli) {
+        // A signal that came too late to stop the work (while the last
+        // outputs were written) still ends in 130: the scheduler asked the
+        // job to stop, and the outputs on disk are complete.
+        Ok(()) if gkdem::io::signal::interrupted() => {
+            eprintln!("interrupted by a signal as the command finished; its outputs are complete");
+            ExitCode::from(130)
+        }
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             let code = e
@@ -383,6 +394,18 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     if let Some(dir) = cli.cache {
         gkdem::specimen::set_cache_dir(dir);
     }
+    // Specimen generation prints progress on stderr after 2 s unless --quiet.
+    gkdem::specimen::set_quiet(match &cli.command {
+        Command::Run(a) => a.quiet,
+        Command::Resume(a) => a.quiet,
+        Command::Bench(a) => a.quiet,
+        Command::ErrorVsTime(a) => a.quiet,
+        Command::Check(a) => a.quiet,
+        Command::Specimen(a) => a.quiet,
+        Command::Study(a) | Command::Sweep(a) => a.quiet,
+        Command::Reproduce(a) => a.quiet,
+        Command::Info | Command::Collect(_) => false,
+    });
     match cli.command {
         Command::Run(args) => cmd_run(args),
         Command::Resume(args) => cmd_resume(args),
@@ -648,6 +671,12 @@ fn cmd_check(args: CheckArgs) -> anyhow::Result<()> {
         }
     }
     let est = gkdem::run::budget::preflight(&sc, gkdem::run::budget::memory_limit(max_memory))?;
+    if !quiet {
+        // The estimate before the (possibly long) specimen generation.
+        if let Some(s) = est.specimen_summary() {
+            eprintln!("{}: {s}", scene.display());
+        }
+    }
     let mut extra = String::new();
     if let gkdem::scene::SceneKind::Specimen(spec) = &sc.kind {
         // The specimen (from the cache) and the Δt_c refusal, as `run`.
@@ -705,9 +734,13 @@ fn cmd_specimen(args: SpecimenArgs) -> anyhow::Result<()> {
     };
     gkdem::run::budget::preflight(&sc, gkdem::run::budget::memory_limit(None))?;
     let dir = out.unwrap_or_else(|| gkdem::run::default_out_dir(&sc));
+    // The report goes into the folder only while no run writes there.
+    let lock = gkdem::io::DirLock::acquire(&dir)?;
     let cache = gkdem::specimen::cache_dir_beside(Some(&dir));
     let (s, cached) = gkdem::specimen::load_or_generate(spec, &cache)?;
+    gkdem::io::signal::check("the specimen report")?;
     gkdem::output::specimen_report::write_report(&dir, &s, cached, vtk)?;
+    drop(lock);
     let st = &s.stats;
     if quiet {
         return Ok(());

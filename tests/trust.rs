@@ -195,13 +195,14 @@ fn resume(dir: &Path, more: &[&str]) -> Output {
 }
 
 /// Truncations, bit flips at several offsets and trailing bytes of a
-/// checkpoint and of `damage_at_peak.bin`: every one refused with exit 2
-/// naming the file, and nothing of the run folder changed.
+/// checkpoint (which holds the damage map at the peak too since version
+/// 3): every one refused with exit 2 naming the file, and nothing of the
+/// run folder changed.
 #[test]
 fn a_damaged_checkpoint_is_refused_never_used() {
     let base = tempfile::tempdir().expect("tempdir");
     checkpointed(base.path());
-    for file in ["checkpoint.bin", "damage_at_peak.bin"] {
+    for file in ["checkpoint.bin"] {
         let good = std::fs::read(base.path().join(file)).expect("read");
         let n = good.len();
         let mut damages: Vec<(String, Vec<u8>)> = Vec::new();
@@ -713,9 +714,16 @@ fn resource_bombs_and_endless_runs_are_refused_by_check_and_run() {
             ],
             "specimen",
         ),
+        // 2e-33 m is no particle size (the plausible ranges refuse it at
+        // its key); 2 µm is one, but 7e10 of them do not fit.
         (
             scene("scenarios/verify/lattice_affine.toml"),
             vec!["specimen.lattice_spacing=\"2e-30 mm\""],
+            "specimen.lattice_spacing",
+        ),
+        (
+            scene("scenarios/verify/lattice_affine.toml"),
+            vec!["specimen.lattice_spacing=\"2e-3 mm\""],
             "specimen",
         ),
         (tp.clone(), vec!["time.dt=\"5.69e-300 s\""], "time.dt"),

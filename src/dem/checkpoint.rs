@@ -5,8 +5,12 @@
 //! Layout: a [`crate::io::binary`] frame (magic `GKCKPT\0\0`, version,
 //! length, SHA-256) around the metadata JSON (length-prefixed), step (u64),
 //! wall work (f64), particle count (u64), x, v, ω (3 f64 each), contact
-//! count (u64), each contact's state words. Written atomically; a damaged
-//! checkpoint is refused (exit 2, naming the file), never used.
+//! count (u64), each contact's state words, then the damage of every
+//! contact at the run's highest sample (count u64, f32 each; the damage
+//! map "at the peak"). One file, written atomically, so the state and the
+//! map it is drawn beside cannot come from two moments or two runs (they
+//! were two files up to version 2). A damaged checkpoint is refused (exit
+//! 2, naming the file), never used.
 
 use std::path::Path;
 
@@ -17,12 +21,19 @@ use crate::law::{ContactState, CONTACT_STATE_WORDS};
 
 const MAGIC: &[u8; 8] = b"GKCKPT\0\0";
 /// Bumped when the layout changes.
-pub const CHECKPOINT_VERSION: u32 = 2;
+pub const CHECKPOINT_VERSION: u32 = 3;
 
-/// Write a checkpoint with `meta` (any JSON) to `path`, atomically.
-pub fn write(path: &Path, meta: &serde_json::Value, state: &State) -> Result<()> {
+/// Write a checkpoint with `meta` (any JSON), `state` and the damage map
+/// at the peak (`peak_damage`, one value a contact, or empty before the
+/// first sample) to `path`, atomically.
+pub fn write(
+    path: &Path,
+    meta: &serde_json::Value,
+    state: &State,
+    peak_damage: &[f32],
+) -> Result<()> {
     let mut w = W(Vec::with_capacity(
-        64 + state.x.len() * 72 + state.contacts.len() * CONTACT_STATE_WORDS * 8,
+        64 + state.x.len() * 72 + state.contacts.len() * (CONTACT_STATE_WORDS * 8 + 4),
     ));
     let text = serde_json::to_vec(meta).map_err(|e| Error::Output {
         path: path.to_path_buf(),
@@ -45,12 +56,22 @@ pub fn write(path: &Path, meta: &serde_json::Value, state: &State) -> Result<()>
             w.f64(v);
         }
     }
+    w.u64(peak_damage.len() as u64);
+    for &d in peak_damage {
+        w.f32(d);
+    }
     crate::io::write_atomic(path, &binary::frame(MAGIC, CHECKPOINT_VERSION, &w.0))
 }
 
 /// Read a checkpoint: its metadata and state.
 pub fn read(path: &Path) -> Result<(serde_json::Value, State)> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    read_full(path).map(|(meta, state, _)| (meta, state))
+}
+
+/// Read a checkpoint: its metadata, state and damage map at the peak
+/// (empty, or one value a contact of the state: checked).
+pub fn read_full(path: &Path) -> Result<(serde_json::Value, State, Vec<f32>)> {
+    let bytes = crate::io::read_bounded(path, crate::io::MAX_BINARY_BYTES)?;
     parse(&bytes).map_err(|m| {
         Error::Usage(format!(
             "{}: not a usable checkpoint ({m}); it is not used: rerun the scene, or restore the file",
@@ -59,7 +80,7 @@ pub fn read(path: &Path) -> Result<(serde_json::Value, State)> {
     })
 }
 
-fn parse(bytes: &[u8]) -> std::result::Result<(serde_json::Value, State), String> {
+fn parse(bytes: &[u8]) -> std::result::Result<(serde_json::Value, State, Vec<f32>), String> {
     let payload = binary::unframe(bytes, MAGIC, CHECKPOINT_VERSION).map_err(|e| match e {
         binary::FrameError::Version(v) => {
             format!("checkpoint version {v}, this build reads {CHECKPOINT_VERSION}")
@@ -89,6 +110,15 @@ fn parse(bytes: &[u8]) -> std::result::Result<(serde_json::Value, State), String
         }
         contacts.push(ContactState::from_words(&words));
     }
+    let k = r.count(4)?;
+    if k != 0 && k != m {
+        return Err(format!(
+            "a damage map at the peak of {k} contacts beside a state of {m}"
+        ));
+    }
+    let peak_damage = (0..k)
+        .map(|_| r.f32())
+        .collect::<std::result::Result<Vec<_>, _>>()?;
     r.finish()?;
     let [x, v, w] = arrays;
     Ok((
@@ -101,5 +131,6 @@ fn parse(bytes: &[u8]) -> std::result::Result<(serde_json::Value, State), String
             contacts,
             wall_work,
         },
+        peak_damage,
     ))
 }

@@ -25,6 +25,39 @@ impl DirLock {
     pub fn acquire(dir: &Path) -> Result<Self> {
         super::create_dir(dir)?;
         let path = dir.join(LOCK_FILE);
+        // A holder removes the file as it lets go: a lock taken on the file
+        // it had just removed is no lock, so take it again on the new one.
+        for _ in 0..8 {
+            let lock = Self::try_acquire(dir, &path)?;
+            if lock.still_linked() {
+                return Ok(lock);
+            }
+            std::mem::forget(lock);
+        }
+        Err(Error::Usage(format!(
+            "{}: the folder's lock file keeps being replaced; is another gkdem starting and stopping here?",
+            dir.display()
+        )))
+    }
+
+    /// Whether the lock file at the path is still the one this lock holds.
+    fn still_linked(&self) -> bool {
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::MetadataExt as _;
+            match (self._file.metadata(), std::fs::metadata(&self.path)) {
+                (Ok(a), Ok(b)) => a.dev() == b.dev() && a.ino() == b.ino(),
+                _ => false,
+            }
+        }
+        #[cfg(not(unix))]
+        {
+            true
+        }
+    }
+
+    fn try_acquire(dir: &Path, path: &Path) -> Result<Self> {
+        let path = path.to_path_buf();
         let mut file = OpenOptions::new()
             .read(true)
             .write(true)
@@ -61,6 +94,14 @@ impl DirLock {
     /// The lock file.
     pub fn path(&self) -> &Path {
         &self.path
+    }
+}
+
+/// A finished or failed run leaves no lock file behind: it is removed
+/// while still locked, then the lock goes with the handle.
+impl Drop for DirLock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.path);
     }
 }
 

@@ -6,9 +6,12 @@
 mod atomic;
 pub mod binary;
 mod lock;
+mod read;
+pub mod signal;
 
 pub use atomic::{create_dir, remove_stale_temporaries, write_atomic, write_json, TempFile};
 pub use lock::{held_by, DirLock};
+pub use read::{read_bounded, read_text_bounded, MAX_BINARY_BYTES, MAX_TEXT_BYTES};
 
 /// Remove the file at `path`; one that is not there is no error.
 pub fn remove_if_present(path: &std::path::Path) -> crate::error::Result<()> {

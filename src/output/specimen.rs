@@ -241,7 +241,7 @@ wall at z = 0 is fixed, the top wall moves up at the loading velocity).
 | `vtk/contacts_<step>.vtu` | contacts as line cells between the current centres with `damage` (D), `type` (0 aggregate–aggregate, 1 aggregate–mastic, 2 mastic–mastic) and `normal_force` (N, tension positive); the same field data |
 | `vtk/particles.vtu.series`, `vtk/contacts.vtu.series` | ParaView file series: open one to get the snapshots on a time axis in seconds of the test |
 | `vtk/cloud_<step>.bin` | the point cloud of each snapshot (x, y, z, damage as f32, RGBA as u8), from which `run.mcap` is built at the end of every run and resume |
-| `checkpoint.bin`, `damage_at_peak.bin` | the state for `gkdem resume` (checksummed; only with `--checkpoint-every` or after a signal) |
+| `checkpoint.bin` | the state and the damage map at the peak for `gkdem resume` (checksummed; bound to this folder's `scene.resolved.toml` by its SHA-256; only with `--checkpoint-every` or after a signal) |
 
 `stress_strain.csv` columns: `step`; `time_s` (s); `strain` (top-wall
 displacement / height); `stress_gross_pa`, `stress_net_pa` (top-wall force

@@ -17,26 +17,64 @@ pub enum Workload {
     Specimen,
 }
 
+/// Refuse (exit 2) a request no backend can honour, before any work: a
+/// reduced precision on the CPU reference, which steps in f64 only.
+pub fn check_request(opts: &RunOptions) -> Result<()> {
+    use crate::gpu::Precision;
+    if opts.backend == Backend::Cpu && matches!(opts.precision, Precision::F32 | Precision::Mixed) {
+        return Err(crate::error::Error::Usage(format!(
+            "--precision {}: the CPU reference runs f64 only; leave --precision out, give `f64`, or use --backend gpu",
+            opts.precision.name()
+        )));
+    }
+    Ok(())
+}
+
 /// The GPU a run gets (none: the CPU reference) and the reason when the
 /// choice differs from what `auto` suggests or from the request.
 pub fn choose(opts: &RunOptions, workload: Workload) -> Result<(Option<Gpu>, Option<String>)> {
+    // The CPU reference steps in f64 only: a precision it cannot give is
+    // refused, never run as f64 without a word.
+    check_request(opts)?;
     match (opts.backend, workload) {
         (Backend::Cpu, _) => Ok((None, None)),
         (Backend::Gpu, _) => Ok((Some(crate::gpu::open(opts.precision)?), None)),
         (Backend::Auto, Workload::TwoParticle) => Ok((
             None,
-            Some("the two-particle test (one contact, kinematic) runs on the CPU reference".into()),
+            Some(format!(
+                "the two-particle test (one contact, kinematic) runs on the CPU reference{}",
+                cpu_precision_note(opts.precision)
+            )),
         )),
         (Backend::Auto, Workload::Specimen) => match crate::gpu::open(opts.precision) {
             Ok(g) if g.info.device_type == wgpu::DeviceType::Cpu => Ok((
                 None,
                 Some(format!(
-                    "the only GPU adapter is the software one ({}); ran on the CPU reference (use --backend gpu to force it)",
-                    g.info.name
+                    "the only GPU adapter is the software one ({}); ran on the CPU reference (use --backend gpu to force it){}",
+                    g.info.name,
+                    cpu_precision_note(opts.precision)
                 )),
             )),
             Ok(g) => Ok((Some(g), None)),
-            Err(e) => Ok((None, Some(format!("{e}; ran on the CPU reference")))),
+            Err(e) => Ok((
+                None,
+                Some(format!(
+                    "{e}; ran on the CPU reference{}",
+                    cpu_precision_note(opts.precision)
+                )),
+            )),
         },
+    }
+}
+
+/// What a run that fell back to the CPU reference says of a reduced
+/// `--precision` it could not honour (empty when none was asked for).
+fn cpu_precision_note(p: crate::gpu::Precision) -> String {
+    use crate::gpu::Precision;
+    match p {
+        Precision::F32 | Precision::Mixed => {
+            format!(" in f64: --precision {} applies to the GPU only", p.name())
+        }
+        _ => String::new(),
     }
 }

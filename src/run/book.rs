@@ -31,7 +31,10 @@ pub struct Book {
     /// Damage of every contact at the sample of the highest stress (maps).
     #[serde(skip)]
     pub damage_at_peak: Vec<f32>,
-    /// The highest sampled gross stress, Pa.
+    /// The highest sampled gross stress, Pa (−∞ before the first sample:
+    /// stored as JSON `null`, which JSON has instead of infinities, and
+    /// read back as −∞, so a checkpoint at step 0 resumes).
+    #[serde(with = "neg_infinity_as_null")]
     pub peak_sample_gross: f64,
     /// Steps of the snapshots written.
     pub snapshots: Vec<u64>,
@@ -168,6 +171,24 @@ fn take_sample(m: &Model, ms: &Measures, f: WallForces) -> SpecimenSample {
     }
 }
 
+/// An f64 that may be −∞ in JSON: `null` for any non-finite value, read
+/// back as −∞ (the only non-finite value the book holds).
+mod neg_infinity_as_null {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if v.is_finite() {
+            s.serialize_f64(*v)
+        } else {
+            s.serialize_none()
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NEG_INFINITY))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -187,6 +208,21 @@ mod tests {
             kinetic_energy_j: 0.0,
             wall_work_j: 0.0,
         }
+    }
+
+    /// The book of a run stopped at step 0 (no sample yet, the highest
+    /// sample −∞) goes through the checkpoint's JSON and back unchanged.
+    #[test]
+    fn a_book_before_its_first_sample_reads_back() {
+        let b = Book::new();
+        let text = serde_json::to_string(&b).unwrap();
+        assert!(text.contains("\"peak_sample_gross\":null"), "{text}");
+        let back: Book = serde_json::from_str(&text).unwrap();
+        assert_eq!(back.peak_sample_gross, f64::NEG_INFINITY);
+        let mut c = b.clone();
+        c.peak_sample_gross = 2.5e6;
+        let back: Book = serde_json::from_str(&serde_json::to_string(&c).unwrap()).unwrap();
+        assert_eq!(back.peak_sample_gross, 2.5e6);
     }
 
     #[test]

@@ -109,7 +109,8 @@ pub struct RunReport {
 /// Warnings a scene deserves before it runs (SPEC §4: the paper scheme at
 /// Δt/τ_i ≥ 1 drops the Kelvin unit's compliance).
 pub fn scene_warnings(scene: &Scene) -> Vec<String> {
-    let mut w = Vec::new();
+    // Values outside their plausible range that the scene allows.
+    let mut w = scene.out_of_range.clone();
     let types = [
         ("mastic_mastic", &scene.contacts.mastic_mastic),
         ("aggregate_mastic", &scene.contacts.aggregate_mastic),
@@ -142,7 +143,8 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport> {
         .clone()
         .unwrap_or_else(|| default_out_dir(scene));
     signal::install();
-    signal::reset();
+    signal::check("set-up (reading the scene)")?;
+    backend::check_request(opts)?;
     budget::preflight(scene, budget::memory_limit(opts.max_memory_gib))?;
     match &scene.kind {
         SceneKind::Specimen(spec) => specimen::run(scene, spec, opts, out_dir),

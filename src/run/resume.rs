@@ -13,7 +13,7 @@ use super::specimen::{drive, prepare_in, Plan};
 use super::{RunOptions, RunReport, Summary};
 use crate::dem::{checkpoint, CpuStepper, Model, State};
 use crate::error::{Error, Result};
-use crate::io::{binary, DirLock};
+use crate::io::DirLock;
 use crate::scene::Scene;
 
 /// The checkpoint's description of the run it belongs to.
@@ -31,6 +31,23 @@ struct Meta {
     /// Why the run ended, once it has (a resume without a new end changes nothing).
     #[serde(default)]
     finished: Option<String>,
+    /// SHA-256 of the `scene.resolved.toml` written beside this checkpoint:
+    /// binds the folder's files to the run (a checkpoint copied from
+    /// another run, or a hand-edited resolved scene, is refused).
+    resolved_sha256: String,
+    /// The run's `--set` overrides so far (the first run's, then each
+    /// resume's), kept in `summary.json` across resumes.
+    #[serde(default)]
+    overrides: Vec<String>,
+}
+
+/// The hex SHA-256 of a resolved scene's text.
+pub(super) fn resolved_sha256(text: &str) -> String {
+    use sha2::Digest;
+    sha2::Sha256::digest(text.as_bytes())
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
 }
 
 /// Scene keys a resume may change: when and how the run ends and what it
@@ -59,6 +76,7 @@ pub fn resume_with(
     overrides: &[String],
 ) -> Result<RunReport> {
     check_resume_keys(overrides)?;
+    backend::check_request(opts)?;
     if !dir.is_dir() {
         return Err(Error::Usage(format!(
             "{}: no such run folder",
@@ -69,10 +87,12 @@ pub fn resume_with(
     let Resumed {
         meta,
         state,
+        peak_damage,
         scene,
         scene_toml,
     } = open_checkpoint(dir, overrides, opts)?;
     let (specimen, model) = checkpoint_model(dir, &meta, &state, &scene, opts.quiet)?;
+    super::signal::check("the resume's set-up (the specimen was ready)")?;
     if let Some(done) = nothing_to_do(dir, &meta, &state, &scene, &model, overrides, opts)? {
         return Ok(done);
     }
@@ -86,13 +106,22 @@ pub fn resume_with(
     let mut cpu = CpuStepper::new(model);
     cpu.set_state(state);
     let mut book = meta.book;
-    book.damage_at_peak = read_peak_damage(dir, cpu.model.contacts())?;
+    book.damage_at_peak = peak_damage;
     let (gpu, note) = backend::choose(opts, Workload::Specimen)?;
+    super::signal::check("the resume's set-up (opening the backend)")?;
     let stepper = engine(gpu.as_ref(), cpu, opts.precision)?;
+    super::signal::check("the resume's set-up (uploading the state)")?;
     let run_opts = RunOptions {
         checkpoint_every: meta.checkpoint_every,
         scene_toml,
         stop_after,
+        // The run's overrides, then this resume's.
+        overrides: meta
+            .overrides
+            .iter()
+            .chain(&opts.overrides)
+            .cloned()
+            .collect(),
         ..opts.clone()
     };
     let report = drive(
@@ -180,6 +209,8 @@ fn check_resume_keys(overrides: &[String]) -> Result<()> {
 struct Resumed {
     meta: Meta,
     state: State,
+    /// The damage map at the highest sample, as checkpointed.
+    peak_damage: Vec<f32>,
     scene: Scene,
     scene_toml: String,
 }
@@ -194,10 +225,16 @@ fn open_checkpoint(dir: &Path, overrides: &[String], opts: &RunOptions) -> Resul
             dir.display()
         )));
     }
-    let (meta, state) = checkpoint::read(&path)?;
+    let (meta, state, peak_damage) = checkpoint::read_full(&path)?;
     let refuse = |m: String| Error::Usage(format!("{}: {m}", path.display()));
+    if meta.get("resolved_sha256").is_none() {
+        return Err(refuse(
+            "written by an older gkdem, before checkpoints were bound to their run folder; it is not used: rerun the scene".into(),
+        ));
+    }
     let meta: Meta =
         serde_json::from_value(meta).map_err(|e| refuse(format!("checkpoint metadata: {e}")))?;
+    check_binding(dir, &meta)?;
     let file = PathBuf::from(&meta.scene_file);
     let mut value = crate::scene::parse_toml(&meta.scene_file, &meta.scene_toml)?;
     for o in overrides {
@@ -225,9 +262,37 @@ fn open_checkpoint(dir: &Path, overrides: &[String], opts: &RunOptions) -> Resul
     Ok(Resumed {
         meta,
         state,
+        peak_damage,
         scene,
         scene_toml,
     })
+}
+
+/// The folder's `scene.resolved.toml` is the one the checkpoint was
+/// written beside: else the folder mixes two runs (a checkpoint copied in
+/// from another) or its scene was edited by hand, and resuming would
+/// relabel one run's snapshots with another's physics. Refused, naming both.
+fn check_binding(dir: &Path, meta: &Meta) -> Result<()> {
+    let path = dir.join("scene.resolved.toml");
+    let text = crate::io::read_text_bounded(&path).map_err(|e| {
+        Error::Usage(format!(
+            "{e}; the checkpoint needs the resolved scene it was written beside"
+        ))
+    })?;
+    let here = resolved_sha256(&text);
+    if here != meta.resolved_sha256 {
+        return Err(Error::Usage(format!(
+            "{}: not the scene checkpoint.bin was written with (sha256 {} here, {} in the checkpoint of `{}`): \
+             the folder holds files of two runs, or the resolved scene was edited by hand. Nothing was changed. \
+             A resume continues the checkpoint's own scene and may change only {} (with --set); to run other physics, run the scene into a new folder",
+            path.display(),
+            &here[..16],
+            meta.resolved_sha256.chars().take(16).collect::<String>(),
+            meta.scene_file,
+            RESUME_KEYS.join(", ")
+        )));
+    }
+    Ok(())
 }
 
 /// A finished run resumed without a new end: its report, unchanged
@@ -291,64 +356,15 @@ fn nothing_to_do(
 
 fn read_summary(dir: &Path) -> Result<Summary> {
     let path = dir.join("summary.json");
-    let text = std::fs::read_to_string(&path).map_err(|e| {
-        Error::Usage(format!(
-            "{}: {}; the run folder is incomplete",
-            path.display(),
-            crate::error::describe_io(&e)
-        ))
-    })?;
+    let text = crate::io::read_text_bounded(&path)
+        .map_err(|e| Error::Usage(format!("{e}; the run folder is incomplete")))?;
     serde_json::from_str(&text).map_err(|e| Error::Usage(format!("{}: {e}", path.display())))
 }
 
-const PEAK_DAMAGE_MAGIC: &[u8; 8] = b"GKDPEAK\0";
-const PEAK_DAMAGE_VERSION: u32 = 1;
-
-pub(super) fn write_peak_damage(dir: &Path, damage: &[f32]) -> Result<()> {
-    let mut w = binary::W::default();
-    w.u64(damage.len() as u64);
-    for &d in damage {
-        w.f32(d);
-    }
-    crate::io::write_atomic(
-        &dir.join("damage_at_peak.bin"),
-        &binary::frame(PEAK_DAMAGE_MAGIC, PEAK_DAMAGE_VERSION, &w.0),
-    )
-}
-
-/// The damage of every contact at the peak sample, written beside every
-/// checkpoint; a damaged or mismatched file refuses the resume.
-fn read_peak_damage(dir: &Path, contacts: usize) -> Result<Vec<f32>> {
-    let path = dir.join("damage_at_peak.bin");
-    let bytes = std::fs::read(&path).map_err(|e| {
-        Error::Usage(format!(
-            "{}: {e}; it is written with every checkpoint and the resume needs it",
-            path.display()
-        ))
-    })?;
-    let parse = || -> std::result::Result<Vec<f32>, String> {
-        let payload = binary::unframe(&bytes, PEAK_DAMAGE_MAGIC, PEAK_DAMAGE_VERSION)
-            .map_err(|e| e.to_string())?;
-        let mut r = binary::R::new(payload);
-        let n = r.count(4)?;
-        if n != 0 && n != contacts {
-            return Err(format!("{n} contacts, the specimen has {contacts}"));
-        }
-        let d = (0..n)
-            .map(|_| r.f32())
-            .collect::<std::result::Result<Vec<_>, _>>()?;
-        r.finish()?;
-        Ok(d)
-    };
-    parse().map_err(|m| {
-        Error::Usage(format!(
-            "{}: not usable ({m}); it is not used: rerun the scene",
-            path.display()
-        ))
-    })
-}
-
-/// Write the checkpoint of `state` and `book` (and `damage_at_peak.bin`).
+/// Write the checkpoint of `state` and `book` (its damage map at the peak
+/// inside), bound to the `scene.resolved.toml` whose SHA-256 is
+/// `resolved_sha256`. The metadata is read back before the file is
+/// written: every checkpoint written can be resumed, at any step.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn write_checkpoint(
     dir: &Path,
@@ -359,6 +375,7 @@ pub(super) fn write_checkpoint(
     book: &Book,
     t0: Instant,
     finished: Option<String>,
+    resolved_sha256: &str,
 ) -> Result<()> {
     let crate::scene::SceneKind::Specimen(spec) = &scene.kind else {
         return Ok(());
@@ -376,11 +393,25 @@ pub(super) fn write_checkpoint(
         checkpoint_every: opts.checkpoint_every,
         book: b,
         finished,
+        resolved_sha256: resolved_sha256.to_string(),
+        overrides: opts.overrides.clone(),
     };
+    let path = dir.join("checkpoint.bin");
     let value = serde_json::to_value(&meta).map_err(|e| Error::Output {
-        path: dir.join("checkpoint.bin"),
+        path: path.clone(),
         message: e.to_string(),
     })?;
-    write_peak_damage(dir, &book.damage_at_peak)?;
-    checkpoint::write(&dir.join("checkpoint.bin"), &value, state)
+    // JSON has no infinities or NaN: a value that does not read back would
+    // make a checkpoint that `resume` refuses. Found here, not on resume.
+    let text = serde_json::to_vec(&value).map_err(|e| Error::Output {
+        path: path.clone(),
+        message: e.to_string(),
+    })?;
+    serde_json::from_slice::<Meta>(&text).map_err(|e| Error::Output {
+        path: path.clone(),
+        message: format!(
+            "the checkpoint's metadata would not read back ({e}); no checkpoint written"
+        ),
+    })?;
+    checkpoint::write(&path, &value, state, &book.damage_at_peak)
 }

@@ -82,8 +82,11 @@ pub fn prepare_in(
     quiet: bool,
     cache: &Path,
 ) -> Result<(Specimen, Model)> {
+    super::signal::check("set-up (before the specimen)")?;
     let (specimen, cached) = crate::specimen::load_or_generate(spec, cache)?;
+    super::signal::check("set-up (the specimen was ready)")?;
     let model = dem::build(scene, &specimen)?;
+    super::signal::check("set-up (building the contact model)")?;
     let (dtc, p) = model.dt_critical;
     if !quiet {
         eprintln!(
@@ -103,10 +106,10 @@ pub fn prepare_in(
             scene.source.display().to_string(),
             "time.dt",
             format!(
-                "Δt = {:.4e} s exceeds the critical step Δt_c = {:.4e} s (set by particle {p}, r = {:.3} mm, m = {:.3e} kg, mass scaling {}): \
+                "Δt = {} s exceeds the critical step Δt_c = {} s (set by particle {p}, r = {:.3} mm, m = {:.3e} kg, mass scaling {}): \
                  lower Δt, raise time.mass_scaling, or set time.allow_unstable_dt = true",
-                scene.dt,
-                dtc,
+                distinct(scene.dt, dtc).0,
+                distinct(scene.dt, dtc).1,
                 model.radius[p as usize] * 1e3,
                 model.mass[p as usize],
                 model.dynamics.mass_scaling,
@@ -114,6 +117,19 @@ pub fn prepare_in(
         ));
     }
     Ok((specimen, model))
+}
+
+/// `a` and `b` in scientific notation with the fewest digits (4 at
+/// least) that tell them apart, so a refusal never reads "2.2147e-7
+/// exceeds 2.2147e-7".
+pub fn distinct(a: f64, b: f64) -> (String, String) {
+    for digits in 4..=17 {
+        let (x, y) = (format!("{a:.digits$e}"), format!("{b:.digits$e}"));
+        if x != y || digits == 17 {
+            return (x, y);
+        }
+    }
+    unreachable!("the loop returns at 17 digits")
 }
 
 /// The files a specimen run writes into its folder: a new run removes any
@@ -158,7 +174,12 @@ pub fn run(
     let cache = crate::specimen::cache_dir_beside(Some(&out_dir));
     let (specimen, model) = prepare_in(scene, spec, opts.quiet, &cache)?;
     let (gpu, backend_note) = backend::choose(opts, Workload::Specimen)?;
+    super::signal::check("set-up (opening the backend)")?;
     let stepper = engine(gpu.as_ref(), CpuStepper::new(model), opts.precision)?;
+    // The last moment that keeps nothing: from here on the folder is this
+    // run's, and a signal makes a checkpoint at the step reached (step 0
+    // included), which `gkdem resume` continues.
+    super::signal::check("set-up (uploading the state)")?;
     clear_run_folder(&out_dir)?;
     let report = drive(
         scene,
@@ -201,6 +222,9 @@ struct Loop<'a> {
     forces: Vec<dem::WallForces>,
     started: std::time::SystemTime,
     last_flush: Instant,
+    /// SHA-256 of the `scene.resolved.toml` this segment wrote: every
+    /// checkpoint it writes is bound to it.
+    resolved_sha256: String,
 }
 
 /// Drive `st` from its state to the scene's end, then write every output.
@@ -214,10 +238,20 @@ pub(super) fn drive(
     backend_note: Option<String>,
 ) -> Result<RunReport> {
     super::signal::install();
-    super::signal::reset();
     let mut warnings = run_warnings(scene, st.model());
     if st.backend() == "gpu" && st.precision() == "f32" {
         warnings.push(crate::gpu::F32_SPECIMEN_LIMITS.to_string());
+    }
+    if st.backend() == "cpu"
+        && matches!(
+            opts.precision,
+            crate::gpu::Precision::F32 | crate::gpu::Precision::Mixed
+        )
+    {
+        warnings.push(format!(
+            "--precision {} was asked for, but the run fell back to the CPU reference, which runs f64",
+            opts.precision.name()
+        ));
     }
     if !opts.quiet {
         for w in &warnings {
@@ -228,10 +262,9 @@ pub(super) fn drive(
         }
     }
     let plan = Plan::of(scene, st.model(), opts.checkpoint_every);
-    crate::io::write_atomic(
-        &out_dir.join("scene.resolved.toml"),
-        crate::scene::resolved_toml(scene, plan.sample_every, Some(plan.snapshot_every)).as_bytes(),
-    )?;
+    let resolved = crate::scene::resolved_toml(scene, plan.sample_every, Some(plan.snapshot_every));
+    crate::io::write_atomic(&out_dir.join("scene.resolved.toml"), resolved.as_bytes())?;
+    let resolved_sha256 = super::resume::resolved_sha256(&resolved);
     let ke0 = if st.steps_done() == 0 {
         let (m, s) = st.parts()?;
         dem::kinetic_energy(m, s)
@@ -265,6 +298,7 @@ pub(super) fn drive(
         forces: Vec::with_capacity(MAX_CHUNK as usize),
         started: std::time::SystemTime::now(),
         last_flush: Instant::now(),
+        resolved_sha256,
     };
     let mut end = loop {
         if super::signal::interrupted() {
@@ -375,7 +409,10 @@ impl Loop<'_> {
             self.out.snapshot(m, state, n)?;
             book.snapshots.push(n);
         }
-        if Self::event(n, watch_every) || at_end || post_peak || stop_here {
+        // Every sample is judged too (its measures are already reduced), so
+        // a `watchdog_every` longer than the run cannot let a blow-up that
+        // calmed down again (every contact broken) pass as a valid run.
+        if Self::event(n, watch_every) || at_end || post_peak || stop_here || measures.is_some() {
             let ms = match measures {
                 Some(ms) => ms,
                 None => st.measures()?,
@@ -433,6 +470,7 @@ impl Loop<'_> {
             book,
             self.t0,
             finished,
+            &self.resolved_sha256,
         )
     }
 

@@ -2,8 +2,11 @@
 //!
 //! A scene is read as TOML, overridden key by key from the command line,
 //! deserialized with unknown keys rejected (every error carries the key path),
-//! then validated into a [`Scene`] of plain SI values.
+//! then validated into a [`Scene`] of plain SI values, each within the
+//! plausible range of its quantity ([`ranges`]) unless the scene says
+//! otherwise (`scene.allow_out_of_range`).
 
+pub mod ranges;
 mod raw;
 mod resolved;
 mod specimen_spec;
@@ -76,33 +79,15 @@ pub fn read_toml(path: &Path) -> Result<toml::Value> {
     parse_toml(&path.display().to_string(), &text)
 }
 
-/// Scene and study files larger than this are refused unread.
-const MAX_SCENE_FILE_BYTES: u64 = 4 << 20;
-
 /// The text of a scene or study file, or a clean refusal (exit 2) that says
-/// what the path is instead.
+/// what the path is instead (a folder, a device, a file over
+/// [`crate::io::MAX_TEXT_BYTES`], not UTF-8).
 fn read_scene_text(path: &Path) -> Result<String> {
-    let refuse = |why: String| Error::Usage(format!("{}: {why}", path.display()));
-    let meta = std::fs::metadata(path).map_err(|e| match e.kind() {
-        std::io::ErrorKind::NotFound => refuse("no such file".into()),
-        _ => refuse(format!("cannot read it: {}", Error::io(path, e))),
-    })?;
-    if meta.is_dir() {
-        return Err(refuse("is a folder, not a scene file".into()));
-    }
-    if meta.len() > MAX_SCENE_FILE_BYTES {
-        return Err(refuse(format!(
-            "{} bytes is too large for a scene file (at most {MAX_SCENE_FILE_BYTES})",
-            meta.len()
-        )));
-    }
-    let bytes = std::fs::read(path)
-        .map_err(|e| refuse(format!("cannot read it: {}", crate::error::describe_io(&e))))?;
-    String::from_utf8(bytes).map_err(|e| {
-        refuse(format!(
-            "not UTF-8 text at byte {} (a scene file is TOML, which is UTF-8)",
-            e.utf8_error().valid_up_to()
-        ))
+    crate::io::read_text_bounded(path).map_err(|e| match e {
+        Error::Usage(m) if m.contains("not UTF-8") => {
+            Error::Usage(format!("{m} (a scene file is TOML, which is UTF-8)"))
+        }
+        e => e,
     })
 }
 
@@ -229,6 +214,11 @@ pub fn apply_override(file: &str, root: &mut toml::Value, assignment: &str) -> R
     set_value(file, root, key.trim(), parse_override_value(text.trim()))
 }
 
+/// The deepest key a scene or `--set` may name: the deepest scene key
+/// today is 4 (`contacts.mastic_mastic.kelvin.0.modulus` is 5 with the
+/// index); 32 leaves room for any nesting a scene will grow.
+pub const MAX_KEY_DEPTH: usize = 32;
+
 /// Set the value at dotted `key` (creating tables on the way; numeric
 /// segments index arrays). Validation happens afterwards, as for the file.
 pub fn set_value(file: &str, root: &mut toml::Value, key: &str, value: toml::Value) -> Result<()> {
@@ -236,6 +226,18 @@ pub fn set_value(file: &str, root: &mut toml::Value, key: &str, value: toml::Val
         return Err(Error::Usage("--set: empty key".into()));
     }
     let segments: Vec<&str> = key.split('.').collect();
+    // Deeper trees are no scene's and would exhaust the stack of every
+    // recursive walk after this (validation, writing back, dropping).
+    if segments.len() > MAX_KEY_DEPTH {
+        return Err(Error::scene(
+            file,
+            "--set",
+            format!(
+                "`{key}` has {} dotted segments; scene keys are at most {MAX_KEY_DEPTH} deep",
+                segments.len()
+            ),
+        ));
+    }
     let mut node = root;
     for (i, seg) in segments.iter().enumerate() {
         let last = i + 1 == segments.len();

@@ -84,7 +84,6 @@ pub fn run(
     }
     let (scene, model, state) = crate::run::specimen::load_checkpoint(run_dir)?;
     crate::run::signal::install();
-    crate::run::signal::reset();
     let dir = out
         .map(Path::to_path_buf)
         .unwrap_or_else(|| Path::new("out").join(format!("{}_shared_state", scene.name)));

@@ -375,7 +375,7 @@ pub(super) enum Status {
 }
 
 pub(super) fn status(dir: &Path) -> Status {
-    let finished = std::fs::read_to_string(dir.join("summary.json"))
+    let finished = crate::io::read_text_bounded(&dir.join("summary.json"))
         .ok()
         .and_then(|t| serde_json::from_str::<Summary>(&t).ok())
         .is_some_and(|s| {
@@ -436,6 +436,15 @@ pub fn run_local(sweep: &Sweep, out_dir: Option<&Path>, opts: &SweepOptions) -> 
             if let Err(e) = r {
                 failures.push(format!("{name}: {e}"));
             }
+        }
+        // A signal stops the sweep after the variants under way have
+        // checkpointed: running it again skips the finished ones and
+        // resumes the rest.
+        if run::signal::interrupted() {
+            return Err(Error::Interrupted(format!(
+                "sweep interrupted by a signal: finished variants are kept and checkpointed ones resume; run the same `gkdem sweep` again to go on ({})",
+                dir.display()
+            )));
         }
     }
     collect(&dir)?;
@@ -608,13 +617,8 @@ fn result_row(
 /// `results.md` and `overlay.png`.
 pub fn collect(dir: &Path) -> Result<usize> {
     let path = dir.join("sweep.json");
-    let text = std::fs::read_to_string(&path).map_err(|e| {
-        Error::Usage(format!(
-            "{}: {}; `gkdem collect` takes a sweep's folder",
-            path.display(),
-            crate::error::describe_io(&e)
-        ))
-    })?;
+    let text = crate::io::read_text_bounded(&path)
+        .map_err(|e| Error::Usage(format!("{e}; `gkdem collect` takes a sweep's folder")))?;
     let m: Manifest = serde_json::from_str(&text)
         .map_err(|e| Error::Usage(format!("{}: {e}", path.display())))?;
     let mut w = csv::Writer::from_writer(Vec::new());
@@ -653,7 +657,7 @@ pub fn collect(dir: &Path) -> Result<usize> {
         if status(&vdir) != Status::Finished {
             continue;
         }
-        let Ok(s) = std::fs::read_to_string(vdir.join("summary.json")) else {
+        let Ok(s) = crate::io::read_text_bounded(&vdir.join("summary.json")) else {
             continue;
         };
         let Ok(j) = serde_json::from_str::<serde_json::Value>(&s) else {

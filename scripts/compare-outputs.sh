@@ -2,9 +2,11 @@
 # Byte-compare every output of two gkdem builds on a fixed set of runs: a
 # two-particle study, short specimen runs on the CPU and (if an adapter is
 # there) the GPU, and `gkdem specimen --vtk`. Timing fields (wall_s,
-# contact_updates_per_s, generation_s, tessellation_s) are dropped from the
-# JSON files first, and the wall_s column from results.csv; everything
-# else must match byte for byte.
+# contact_updates_per_s, generation_s, tessellation_s) and those that name
+# the build and the clock (source_commit, command_line with the binary's
+# path, started_utc, finished_utc) are dropped from the JSON files first, and the wall_s column, wherever it stands, from
+# a study's results.csv and results.md; everything else must match byte for
+# byte.
 #
 #   scripts/compare-outputs.sh OLD_GKDEM NEW_GKDEM
 set -euo pipefail
@@ -32,7 +34,7 @@ runs() {
         python3 - "$f" <<'PY'
 import json, sys
 p = sys.argv[1]
-drop = {"wall_s", "contact_updates_per_s", "generation_s", "tessellation_s"}
+drop = {"wall_s", "contact_updates_per_s", "generation_s", "tessellation_s", "source_commit", "command_line", "started_utc", "finished_utc"}
 def clean(v):
     if isinstance(v, dict):
         return {k: clean(x) for k, x in v.items() if k not in drop}
@@ -43,9 +45,31 @@ v = clean(json.load(open(p)))
 json.dump(v, open(p, "w"), indent=1, sort_keys=True)
 PY
     done
-    # The wall-time column of a study's results.csv.
-    find . -name results.csv | while read -r f; do
-        awk -F, 'NR == 1 && $NF == "wall_s" {drop = 1} {if (drop) NF--; print}' OFS=, "$f" > "$f.x" && mv "$f.x" "$f"
+    # The wall-time column of a study's results.csv and results.md, by name.
+    find . -name results.csv -o -name results.md | while read -r f; do
+        python3 - "$f" <<'PY'
+import csv, io, sys
+p = sys.argv[1]
+text = open(p).read()
+if p.endswith(".csv"):
+    rows = list(csv.reader(io.StringIO(text)))
+    k = rows[0].index("wall_s") if rows and "wall_s" in rows[0] else None
+    out = io.StringIO()
+    w = csv.writer(out, lineterminator="\n")
+    for r in rows:
+        w.writerow(r if k is None or len(r) <= k else r[:k] + r[k + 1:])
+    open(p, "w").write(out.getvalue())
+else:
+    lines, k = [], None
+    for l in text.split("\n"):
+        cells = l.split(" | ")
+        if l.startswith("|") and k is None and " wall_s " in l:
+            k = [c.strip(" |") for c in cells].index("wall_s")
+        if l.startswith("|") and k is not None and len(cells) > k:
+            cells = cells[:k] + cells[k + 1:]
+        lines.append(" | ".join(cells))
+    open(p, "w").write("\n".join(lines))
+PY
     done
     rm -rf out/cache
 }

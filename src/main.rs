@@ -470,7 +470,7 @@ fn cmd_resume(args: ResumeArgs) -> anyhow::Result<()> {
         overrides: set.clone(),
         ..Default::default()
     };
-    let report = gkdem::run::specimen::resume_with(&dir, &opts, None, &set)?;
+    let report = gkdem::run::resume_with(&dir, &opts, None, &set)?;
     print_report(&report, quiet);
     Ok(())
 }

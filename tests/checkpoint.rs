@@ -55,7 +55,7 @@ fn split_run_equals_straight_run_bit_for_bit() {
         quiet: true,
         ..Default::default()
     };
-    specimen::resume(split.path(), &opts, Some(200)).expect("resumes");
+    gkdem::run::resume(split.path(), &opts, Some(200)).expect("resumes");
     let (_, a) = checkpoint::read(&straight.path().join("checkpoint.bin")).expect("reads");
     let (_, b) = checkpoint::read(&split.path().join("checkpoint.bin")).expect("reads");
     assert_eq!(a.step, 400);
@@ -85,11 +85,11 @@ fn split_run_equals_straight_run_bit_for_bit() {
 fn resume_without_a_checkpoint_is_a_clear_error() {
     let dir = tempfile::tempdir().expect("tempdir");
     let opts = RunOptions::default();
-    let e = specimen::resume(dir.path(), &opts, None).expect_err("no checkpoint");
+    let e = gkdem::run::resume(dir.path(), &opts, None).expect_err("no checkpoint");
     assert!(e.to_string().contains("checkpoint.bin"), "{e}");
     assert_eq!(e.exit_code(), 2);
     // A damaged checkpoint is refused, not trusted.
     std::fs::write(dir.path().join("checkpoint.bin"), b"GKCKPT\0\0garbage").expect("write");
-    let e = specimen::resume(dir.path(), &opts, None).expect_err("damaged");
+    let e = gkdem::run::resume(dir.path(), &opts, None).expect_err("damaged");
     assert!(e.to_string().contains("not a usable checkpoint"), "{e}");
 }

@@ -53,6 +53,26 @@ fn spawn_run(out: &Path, cache: &Path) -> Child {
         .expect("spawn")
 }
 
+/// Wait until `child` catches SIGTERM (`SigCgt` in /proc): the moment its
+/// `main` has installed the handler. A signal before that (the process's
+/// first milliseconds: loading, the runtime's start) has the default action
+/// and ends it by the signal, before any work of the run has begun.
+fn wait_for_handler(child: &Child) {
+    let status = format!("/proc/{}/status", child.id());
+    let t0 = Instant::now();
+    while t0.elapsed() < Duration::from_secs(10) {
+        let caught = std::fs::read_to_string(&status).ok().and_then(|s| {
+            let line = s.lines().find(|l| l.starts_with("SigCgt:"))?.to_string();
+            u64::from_str_radix(line.trim_start_matches("SigCgt:").trim(), 16).ok()
+        });
+        // SIGTERM is signal 15: bit 14 of the mask.
+        if caught.is_some_and(|m| m & (1 << 14) != 0) {
+            return;
+        }
+        std::thread::sleep(Duration::from_micros(200));
+    }
+}
+
 fn term(child: &Child) {
     let st = Command::new("kill")
         .args(["-TERM", &child.id().to_string()])
@@ -70,7 +90,7 @@ fn resume(dir: &Path) -> Output {
 }
 
 /// SIGTERM at moments spread over a whole run's life (set-up included,
-/// from 0 s to past its end): every trial ends in exit 130 (or 0 when the
+/// from the moment the handler is in to past the run's end): every trial ends in exit 130 (or 0 when the
 /// run had ended before the signal), with a checkpoint that resumes to the
 /// straight run's curve, or with nothing of the run kept.
 #[test]
@@ -108,6 +128,7 @@ fn a_term_at_any_moment_ends_in_130_with_a_resumable_state_or_nothing_kept() {
         let cache = base.path().join(format!("cache{}", k + 1));
         let t = Instant::now();
         let mut child = spawn_run(&dir, &cache);
+        wait_for_handler(&child);
         std::thread::sleep(Duration::from_secs_f64(d));
         let before = child.try_wait().expect("try_wait");
         if before.is_none() {

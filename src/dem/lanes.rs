@@ -7,7 +7,7 @@
 //! units, 192 bytes a contact against the 224 of the fixed-size struct).
 //!
 //! **Arithmetic.** The block kernel is the scalar reference
-//! ([`super::cpu`]'s `scalar_contact`) written on eight-lane values
+//! ([`super::contact_pass`]'s `scalar_contact`) written on eight-lane values
 //! ([`super::lane_math`]: two AVX registers on AVX2 machines, an array of
 //! eight f64 in the baseline build), operation for operation in the same
 //! order. Rust never contracts a multiply and an add into an FMA, and
@@ -39,7 +39,7 @@
 
 use crate::law::{ContactLaw, ContactState, Damage, MAX_KELVIN};
 
-use super::cpu::ContactOut;
+use super::contact_pass::ContactOut;
 use super::lane_math::{self, Array, Lanes, Mask, V};
 use super::model::Model;
 
@@ -510,7 +510,15 @@ fn scalar_lane<const SHEAR: bool, const ROT: bool>(
     l: usize,
 ) {
     let mut st = lane_get(blk, f, l);
-    super::cpu::scalar_contact::<SHEAR, ROT>(p.m, p.x, p.v, p.w, &mut st, &mut out[l], c0 + l);
+    super::contact_pass::scalar_contact::<SHEAR, ROT>(
+        p.m,
+        p.x,
+        p.v,
+        p.w,
+        &mut st,
+        &mut out[l],
+        c0 + l,
+    );
     lane_put(blk, f, l, &st);
 }
 
@@ -1010,7 +1018,7 @@ fn redo_bad_lanes<const SHEAR: bool, const ROT: bool>(
 ) {
     for l in (0..LANES).filter(|l| bad >> l & 1 != 0) {
         let (st, o) = (&mut states[l], &mut out[l]);
-        super::cpu::scalar_contact::<SHEAR, ROT>(p.m, p.x, p.v, p.w, st, o, c0 + l);
+        super::contact_pass::scalar_contact::<SHEAR, ROT>(p.m, p.x, p.v, p.w, st, o, c0 + l);
         lane_put(blk, f, l, st);
     }
 }

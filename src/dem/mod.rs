@@ -1,7 +1,9 @@
 //! The specimen test on the CPU reference: the fixed [`model::Model`], the
 //! f64 stepper [`cpu::CpuStepper`], and the damage measures of SPEC §6.
 
+mod build;
 pub mod checkpoint;
+mod contact_pass;
 pub mod cpu;
 mod lane_math;
 pub mod lanes;
@@ -13,9 +15,11 @@ pub mod stepper;
 
 use serde::{Deserialize, Serialize};
 
-pub use cpu::{ContactOut, CpuStepper};
+pub use build::build;
+pub use contact_pass::ContactOut;
+pub use cpu::CpuStepper;
 pub use measures::Measures;
-pub use model::{build, Model};
+pub use model::Model;
 pub use state::{kinetic_energy, State, WallForces};
 pub use stepper::{cpu_adapter, Stepper};
 

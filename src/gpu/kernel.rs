@@ -2,7 +2,7 @@
 //! (`shaders/law_test.wgsl`), for the GPU-vs-CPU kernel tests.
 
 use super::layout::{law_table, PackedContact, PACKED_CONTACT_WORDS};
-use super::stepper::{pipeline, read_buffer, storage};
+use super::passes::{pipeline, read_buffer, storage};
 use super::{pack, unpack, Gpu, Precision};
 use crate::error::Result;
 use crate::law::{ContactGeometry, ContactIncrement, ContactLaw, ContactState};

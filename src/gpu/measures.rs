@@ -5,7 +5,7 @@
 //! The layout is `shaders/common/measures.wgsl`; `tests/gpu.rs` checks the
 //! result against [`crate::dem::Measures::of`] on the read-back state.
 
-use super::stepper::{map_read, storage, Pass, WORKGROUP};
+use super::passes::{map_read, storage, Pass, WORKGROUP};
 use super::{unpack, Gpu, Precision};
 use crate::dem::{DamageMeasures, DamageTally, Measures};
 use crate::error::Result;

@@ -16,6 +16,7 @@
 pub mod kernel;
 pub mod layout;
 pub mod measures;
+pub mod passes;
 pub mod stepper;
 pub mod two_particle;
 

@@ -1,7 +1,7 @@
 //! The two-particle test (§4) on the GPU (`shaders/two_particle.wgsl`).
 
 use super::layout::law_table;
-use super::stepper::{bind_named, pipeline, read_buffer, storage};
+use super::passes::{bind_named, pipeline, read_buffer, storage};
 use super::{pack, unpack, Gpu, Precision};
 use crate::error::{Error, Result};
 use crate::law::{ContactGeometry, ContactLaw};

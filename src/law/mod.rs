@@ -5,14 +5,16 @@ mod bilinear;
 mod brittle;
 mod contact;
 mod gk;
+mod step;
 
 pub use bilinear::{softening_damage, SofteningBranch};
 pub use brittle::breaks;
 pub use contact::{
-    rotate_into_plane, step as step_contact, step_with as step_contact_with, ContactGeometry,
-    ContactIncrement, ContactLaw, ContactState, Damage, LawKind, StepEvent, CONTACT_STATE_WORDS,
+    rotate_into_plane, ContactGeometry, ContactIncrement, ContactLaw, ContactState, Damage,
+    LawKind, StepEvent, CONTACT_STATE_WORDS,
 };
 pub use gk::{GkCoefficients, GkHistory, GkParameters, KelvinUnit, Scheme, MAX_KELVIN};
+pub use step::{step as step_contact, step_with as step_contact_with};
 
 /// Contact strengths (SPEC §5): stresses in Pa, friction dimensionless.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -13,8 +13,10 @@ use std::path::Path;
 use base64::Engine as _;
 use serde_json::json;
 
-use super::specimen::CLOUD_STRIDE;
 use super::write_atomic;
+
+/// Bytes per point of the snapshot clouds: x, y, z, D (f32), r, g, b, a (u8).
+pub const CLOUD_STRIDE: usize = 20;
 use crate::error::{Error, Result};
 use crate::record::SpecimenSample;
 

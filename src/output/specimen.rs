@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
+use super::mcap::CLOUD_STRIDE;
 use super::plot::{ensure_font, legend_height, legend_strip, render, LegendStyle, PALETTE};
 use super::{create_dir, vtu, write_atomic, write_json};
 use crate::dem::{Model, State, SEVERE_DAMAGE};
@@ -19,9 +20,6 @@ use crate::scene::Scene;
 use crate::specimen::{ContactType, Specimen};
 
 const FONT: &str = "sans-serif";
-
-/// Bytes per point of the snapshot clouds: x, y, z, D (f32), r, g, b, a (u8).
-pub const CLOUD_STRIDE: usize = 20;
 
 /// Writes a specimen run's files as the run goes and at its end.
 pub struct Writer {

@@ -1,7 +1,7 @@
 //! The one backend policy: which device runs a scene, and why when it is
 //! not the one asked for.
 
-use super::{Backend, RunOptions};
+use super::options::{Backend, RunOptions};
 use crate::error::Result;
 use crate::gpu::Gpu;
 

@@ -6,7 +6,7 @@ use std::time::Instant;
 use serde::Serialize;
 
 use super::engine::engine;
-use super::{Backend, RunOptions};
+use super::options::{Backend, RunOptions};
 use crate::dem::CpuStepper;
 use crate::error::{Error, Result};
 use crate::gpu::Precision;

@@ -6,6 +6,11 @@
 use crate::error::{Error, Result};
 use crate::scene::{Scene, SceneKind};
 
+/// About this many VTK/MCAP snapshots over a run when the scene sets no
+/// `output.snapshot_every`: enough to follow the crack, few enough to keep
+/// the output folder small.
+pub const DEFAULT_SNAPSHOTS: u64 = 20;
+
 /// Resident bytes per particle of a specimen run (packing, tessellation
 /// and model), twice the ~4.5 kB/particle measured on the full mastic
 /// (67,509 particles, 454,310 contacts, 300 MB peak) so the estimate errs
@@ -217,7 +222,7 @@ pub fn estimate(scene: &Scene) -> Estimate {
     let samples = steps / every(scene.sample_every, crate::scene::DEFAULT_SAMPLES) + 2.0;
     let is_specimen = matches!(scene.kind, SceneKind::Specimen(_));
     let (snapshots, memory_bytes, snapshot_bytes) = if is_specimen {
-        let snaps = steps / every(scene.snapshot_every, super::specimen::DEFAULT_SNAPSHOTS) + 2.0;
+        let snaps = steps / every(scene.snapshot_every, DEFAULT_SNAPSHOTS) + 2.0;
         (
             snaps,
             BYTES_PER_PARTICLE * particles + BYTES_PER_SPECIMEN_SAMPLE * samples,

@@ -2,53 +2,17 @@
 //! the scene it belongs to) and `gkdem resume`.
 
 use std::path::{Path, PathBuf};
-use std::time::Instant;
-
-use serde::{Deserialize, Serialize};
 
 use super::backend::{self, Workload};
-use super::book::Book;
+use super::checkpoint_meta::{resolved_sha256, Meta};
 use super::engine::engine;
+use super::options::{RunOptions, RunReport};
 use super::specimen::{drive, prepare_in, Plan};
-use super::{RunOptions, RunReport, Summary};
 use crate::dem::{checkpoint, CpuStepper, Model, State};
 use crate::error::{Error, Result};
 use crate::io::DirLock;
+use crate::record::Summary;
 use crate::scene::Scene;
-
-/// The checkpoint's description of the run it belongs to.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-struct Meta {
-    scene_file: String,
-    /// The scene after `--set` overrides, as TOML text.
-    scene_toml: String,
-    specimen_key: String,
-    particles: usize,
-    contacts: usize,
-    dt_s: f64,
-    checkpoint_every: Option<u64>,
-    book: Book,
-    /// Why the run ended, once it has (a resume without a new end changes nothing).
-    #[serde(default)]
-    finished: Option<String>,
-    /// SHA-256 of the `scene.resolved.toml` written beside this checkpoint:
-    /// binds the folder's files to the run (a checkpoint copied from
-    /// another run, or a hand-edited resolved scene, is refused).
-    resolved_sha256: String,
-    /// The run's `--set` overrides so far (the first run's, then each
-    /// resume's), kept in `summary.json` across resumes.
-    #[serde(default)]
-    overrides: Vec<String>,
-}
-
-/// The hex SHA-256 of a resolved scene's text.
-pub(super) fn resolved_sha256(text: &str) -> String {
-    use sha2::Digest;
-    sha2::Sha256::digest(text.as_bytes())
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
-}
 
 /// Scene keys a resume may change: when and how the run ends and what it
 /// writes, never the physics (the state would not belong to the scene).
@@ -359,59 +323,4 @@ fn read_summary(dir: &Path) -> Result<Summary> {
     let text = crate::io::read_text_bounded(&path)
         .map_err(|e| Error::Usage(format!("{e}; the run folder is incomplete")))?;
     serde_json::from_str(&text).map_err(|e| Error::Usage(format!("{}: {e}", path.display())))
-}
-
-/// Write the checkpoint of `state` and `book` (its damage map at the peak
-/// inside), bound to the `scene.resolved.toml` whose SHA-256 is
-/// `resolved_sha256`. The metadata is read back before the file is
-/// written: every checkpoint written can be resumed, at any step.
-#[allow(clippy::too_many_arguments)]
-pub(super) fn write_checkpoint(
-    dir: &Path,
-    scene: &Scene,
-    opts: &RunOptions,
-    model: &Model,
-    state: &State,
-    book: &Book,
-    t0: Instant,
-    finished: Option<String>,
-    resolved_sha256: &str,
-) -> Result<()> {
-    let crate::scene::SceneKind::Specimen(spec) = &scene.kind else {
-        return Ok(());
-    };
-    let mut b = book.clone();
-    b.wall_s_before += t0.elapsed().as_secs_f64();
-    b.damage_at_peak.clear();
-    let meta = Meta {
-        scene_file: scene.source.display().to_string(),
-        scene_toml: opts.scene_toml.clone(),
-        specimen_key: spec.cache_key(),
-        particles: model.particles(),
-        contacts: model.contacts(),
-        dt_s: model.dt,
-        checkpoint_every: opts.checkpoint_every,
-        book: b,
-        finished,
-        resolved_sha256: resolved_sha256.to_string(),
-        overrides: opts.overrides.clone(),
-    };
-    let path = dir.join("checkpoint.bin");
-    let value = serde_json::to_value(&meta).map_err(|e| Error::Output {
-        path: path.clone(),
-        message: e.to_string(),
-    })?;
-    // JSON has no infinities or NaN: a value that does not read back would
-    // make a checkpoint that `resume` refuses. Found here, not on resume.
-    let text = serde_json::to_vec(&value).map_err(|e| Error::Output {
-        path: path.clone(),
-        message: e.to_string(),
-    })?;
-    serde_json::from_slice::<Meta>(&text).map_err(|e| Error::Output {
-        path: path.clone(),
-        message: format!(
-            "the checkpoint's metadata would not read back ({e}); no checkpoint written"
-        ),
-    })?;
-    checkpoint::write(&path, &value, state, &book.damage_at_peak)
 }

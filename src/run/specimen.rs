@@ -9,15 +9,17 @@ use std::time::Instant;
 
 use super::backend::{self, Workload};
 use super::book::{Book, STRESS_FACTOR};
+use super::checkpoint_meta::{resolved_sha256, write_checkpoint};
 use super::engine::engine;
+use super::options::{RunOptions, RunReport};
 use super::progress::Progress;
-use super::resume::write_checkpoint;
 use super::summary::{self, Device, Outcome};
-use super::{scene_warnings, RunOptions, RunReport, Summary};
+use super::warnings::scene_warnings;
 use crate::dem::{self, stability, CpuStepper, DamageMeasures, Model, State, Stepper};
 use crate::error::{Error, Result};
 use crate::io::DirLock;
 use crate::output::specimen::Writer;
+use crate::record::Summary;
 pub use crate::record::{SpecimenSample, SpecimenSummary, Table10Row};
 use crate::scene::Scene;
 use crate::specimen::{ContactType, Specimen, SpecimenSpec};
@@ -26,12 +28,7 @@ use crate::specimen::{ContactType, Specimen, SpecimenSpec};
 /// report tells such a run from one that reached its end strain by it).
 pub const POST_PEAK_DROP: &str = "stress fell below";
 
-pub use super::resume::{load_checkpoint, resume, resume_with, RESUME_KEYS};
-
-/// About this many VTK/MCAP snapshots over a run when the scene sets no
-/// `output.snapshot_every`: enough to follow the crack, few enough to keep
-/// the output folder small.
-pub const DEFAULT_SNAPSHOTS: u64 = 20;
+pub use super::budget::DEFAULT_SNAPSHOTS;
 
 /// Wall-clock seconds between rewrites of the CSV during a run, so a crash
 /// loses at most this much of the curve.
@@ -264,7 +261,7 @@ pub(super) fn drive(
     let plan = Plan::of(scene, st.model(), opts.checkpoint_every);
     let resolved = crate::scene::resolved_toml(scene, plan.sample_every, Some(plan.snapshot_every));
     crate::io::write_atomic(&out_dir.join("scene.resolved.toml"), resolved.as_bytes())?;
-    let resolved_sha256 = super::resume::resolved_sha256(&resolved);
+    let resolved_sha256 = resolved_sha256(&resolved);
     let ke0 = if st.steps_done() == 0 {
         let (m, s) = st.parts()?;
         dem::kinetic_energy(m, s)

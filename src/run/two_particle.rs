@@ -15,9 +15,11 @@ use crate::law::{step_contact, ContactGeometry, ContactIncrement, ContactState, 
 use crate::scene::{Scene, TwoParticle};
 
 use super::backend::{self, Workload};
+use super::options::{RunOptions, RunReport, TwoParticleResult};
 use super::progress::Progress;
 use super::summary::{self, Device, Outcome};
-use super::{scene_warnings, RunOptions, RunReport, Sample, TwoParticleResult};
+use super::warnings::scene_warnings;
+use crate::record::Sample;
 
 /// Steps between progress updates (cheap enough to never show in a profile).
 const PROGRESS_EVERY: u64 = 1 << 16;

@@ -7,6 +7,7 @@ pub mod error_vs_time;
 pub mod reproduce;
 pub mod shared_state;
 pub mod slurm;
+pub mod slurm_settings;
 pub mod sweep;
 
 /// A folder-name fragment of `text`: lowercase ASCII letters and digits

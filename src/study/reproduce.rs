@@ -1810,10 +1810,10 @@ pub fn run_case(case: &Case, opts: &ReproduceOptions) -> Result<&'static str> {
             if let Some((_, case_end)) = shorter_end(&dir, &sc) {
                 // Finished at an earlier end strain: on to the case's end.
                 let set = [format!("time.end_strain={case_end}")];
-                run::specimen::resume_with(&dir, &ropts, None, &set)?;
+                run::resume_with(&dir, &ropts, None, &set)?;
                 Ok("resumed to the case's new end strain")
             } else if sweep::status(&dir) == Status::Resumable {
-                run::specimen::resume(&dir, &ropts, None)?;
+                run::resume(&dir, &ropts, None)?;
                 Ok("resumed")
             } else {
                 run::run_scene(&sc, &ropts)?;

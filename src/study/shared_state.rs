@@ -82,7 +82,7 @@ pub fn run(
             "--steps 0: the comparison needs at least one step".into(),
         ));
     }
-    let (scene, model, state) = crate::run::specimen::load_checkpoint(run_dir)?;
+    let (scene, model, state) = crate::run::load_checkpoint(run_dir)?;
     crate::run::signal::install();
     let dir = out
         .map(Path::to_path_buf)

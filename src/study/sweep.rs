@@ -52,7 +52,7 @@ struct RawSweep {
     #[serde(default)]
     variant: Vec<RawSweepVariant>,
     #[serde(default)]
-    slurm: super::slurm::SlurmSettings,
+    slurm: super::slurm_settings::SlurmSettings,
 }
 
 #[derive(Debug, Deserialize)]
@@ -108,7 +108,7 @@ pub struct Sweep {
     /// sweep's own values.
     pub overrides: Vec<String>,
     /// `[sweep.slurm]`: how the Slurm backend submits.
-    pub slurm: super::slurm::SlurmSettings,
+    pub slurm: super::slurm_settings::SlurmSettings,
 }
 
 /// What `sweep.json` records for `collect`.
@@ -492,7 +492,7 @@ fn run_variant(dir: &Path, v: &SweepVariant, sc: &scene::Scene, opts: &SweepOpti
     match st {
         Status::Finished => {}
         Status::Resumable => {
-            run::specimen::resume(&vdir, &ropts, None)?;
+            run::resume(&vdir, &ropts, None)?;
         }
         Status::Fresh => {
             run::run_scene(sc, &ropts)?;

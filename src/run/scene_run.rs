@@ -1,0 +1,30 @@
+//! `gkdem run` on any scene: the warnings a scene deserves, its default
+//! folder, and the dispatch to the specimen or two-particle run.
+
+use std::path::{Path, PathBuf};
+
+use super::options::{RunOptions, RunReport};
+use super::{backend, budget, signal, specimen, two_particle};
+use crate::error::Result;
+use crate::scene::{Scene, SceneKind};
+
+/// The default output folder of a scene: `out/<name>/`.
+pub fn default_out_dir(scene: &Scene) -> PathBuf {
+    Path::new("out").join(&scene.name)
+}
+
+/// Run a scene and write its outputs.
+pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport> {
+    let out_dir = opts
+        .out_dir
+        .clone()
+        .unwrap_or_else(|| default_out_dir(scene));
+    signal::install();
+    signal::check("set-up (reading the scene)")?;
+    backend::check_request(opts)?;
+    budget::preflight(scene, budget::memory_limit(opts.max_memory_gib))?;
+    match &scene.kind {
+        SceneKind::Specimen(spec) => specimen::run(scene, spec, opts, out_dir),
+        SceneKind::TwoParticle(tp) => two_particle::run_scene(scene, tp, opts, out_dir),
+    }
+}

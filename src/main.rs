@@ -496,75 +496,7 @@ fn cmd_bench(args: BenchArgs) -> anyhow::Result<()> {
         println!("contact_updates_per_s: {:.4e}", b.contact_updates_per_s);
         return Ok(());
     }
-    println!("scene: {}", sc.name);
-    println!("backend: {} ({})", b.backend, b.adapter);
-    println!("precision: {}", b.precision);
-    println!("particles: {}", b.particles);
-    println!("contacts: {}", b.contacts);
-    println!("shear: {}, rotation: {}", b.shear, b.rotation);
-    println!(
-        "steps: {} in {:.3} s ({:.1} steps/s)",
-        b.steps,
-        b.wall_s,
-        b.steps as f64 / b.wall_s
-    );
-    if let Some(rounds) = b.rounds_text() {
-        println!(
-            "rounds: {} of {} steps: {rounds} (best {:.4e}; the last line is the median)",
-            b.round_contact_updates_per_s.len(),
-            b.steps / b.round_contact_updates_per_s.len() as u64,
-            b.best_round()
-        );
-    }
-    if let (Some(bytes), Some(projected)) = (
-        b.bytes_per_contact_step,
-        b.projected_h100_contact_updates_per_s,
-    ) {
-        // Visible without a GPU: the distance to the bandwidth floor.
-        println!(
-            "dispatches_per_step: {}",
-            b.dispatches_per_step.unwrap_or(0)
-        );
-        println!("bytes_per_contact_step: {bytes:.0}");
-        if let Some(rows) = &b.traffic_by_buffer {
-            let each: Vec<String> = rows
-                .iter()
-                .map(|(pass, name, bytes)| format!("{pass}.{name} {bytes:.1}"))
-                .collect();
-            println!("traffic_by_buffer: {}", each.join(", "));
-        }
-        println!(
-            "projected_h100_contact_updates_per_s: {projected:.3e} (3 TB/s at 70 % of peak, this traffic)"
-        );
-        if let Some((bytes, rate)) = b.particles_cached {
-            println!(
-                "if_particle_records_stay_in_l2: {bytes:.0} B per contact-step, {rate:.3e} contact updates/s (an estimate, not a bound)"
-            );
-        }
-    }
-    match &b.pass_times_s {
-        Some(times) => {
-            let total: f64 = times.iter().map(|(_, t)| t).sum();
-            let each: Vec<String> = times
-                .iter()
-                .map(|(name, t)| format!("{name} {:.2} µs", t * 1e6))
-                .collect();
-            println!(
-                "pass_times_per_step: {} (GPU timestamps over {} steps; sum {:.2} µs, wall {:.2} µs a step)",
-                each.join(", "),
-                gkdem::run::bench::TIMED_STEPS,
-                total * 1e6,
-                b.wall_s / b.steps as f64 * 1e6
-            );
-        }
-        None if b.backend == "gpu"
-            && std::env::var("GKDEM_GPU_TIMESTAMPS").as_deref() == Ok("1") =>
-        {
-            println!("pass_times_per_step: not measured (the adapter has no TIMESTAMP_QUERY)");
-        }
-        None => {}
-    }
-    println!("contact_updates_per_s: {:.4e}", b.contact_updates_per_s);
+    print!("{}", b.report(&sc.name));
     Ok(())
 }
 
@@ -691,14 +623,7 @@ fn cmd_check(args: CheckArgs) -> anyhow::Result<()> {
     if backend == Backend::Gpu {
         // The same adapter and precision checks as `run --backend gpu`.
         let g = gkdem::gpu::open(precision)?;
-        if precision.needs_f64() && !g.has_f64 {
-            return Err(gkdem::Error::Usage(format!(
-                "--precision {}: {} has no SHADER_F64",
-                precision.name(),
-                g.info.name
-            ))
-            .into());
-        }
+        g.check_precision(precision)?;
         extra.push_str(&format!(
             "; GPU {} ({})",
             g.describe(),
@@ -802,30 +727,8 @@ fn cmd_sweep(args: SweepArgs) -> anyhow::Result<()> {
         .clone()
         .unwrap_or_else(|| std::path::Path::new("out").join(&sw.name));
     if dry_run {
-        println!(
-            "{}: {} variants into {}",
-            sw.name,
-            sw.variants.len(),
-            dir.display()
-        );
-        for (v, _) in &sw.variants {
-            println!("  {}  {}", v.name, v.label);
-        }
-        if slurm {
-            let all: Vec<usize> = (0..sw.variants.len()).collect();
-            let abs = std::path::absolute(&dir).unwrap_or(dir.clone());
-            let exe = std::env::current_exe().unwrap_or_else(|_| "gkdem".into());
-            let opts = gkdem::study::sweep::SweepOptions {
-                backend,
-                precision,
-                ..Default::default()
-            };
-            println!("\nthe Slurm array script (nothing submitted):\n");
-            print!(
-                "{}",
-                gkdem::study::slurm::script(&sw, &abs, &all, &opts, &slurm_settings, &exe)
-            );
-        }
+        let slurm_script = slurm.then_some((backend, precision, &slurm_settings));
+        print!("{}", gkdem::study::slurm::dry_run(&sw, &dir, slurm_script));
         return Ok(());
     }
     let opts = gkdem::study::sweep::SweepOptions {
@@ -837,31 +740,7 @@ fn cmd_sweep(args: SweepArgs) -> anyhow::Result<()> {
     };
     if slurm {
         let done = gkdem::study::slurm::submit(&sw, out.as_deref(), &opts, &slurm_settings, wait)?;
-        match &done.submission {
-            None => println!(
-                "{}: every variant is finished; collected in {}",
-                sw.name,
-                done.dir.display()
-            ),
-            Some(s) => {
-                println!(
-                    "submitted Slurm array {} ({} tasks, {} resumed) for {}",
-                    s.job_id,
-                    s.tasks.len(),
-                    s.resumed.len(),
-                    done.dir.display()
-                );
-                if wait {
-                    println!("finished; collected in {}", done.dir.display());
-                } else {
-                    println!(
-                        "watch it with `squeue -j {}`; when it ends: gkdem collect {}",
-                        s.job_id,
-                        done.dir.display()
-                    );
-                }
-            }
-        }
+        print!("{}", done.describe(&sw.name, wait));
         return Ok(());
     }
     if !quiet {

@@ -109,6 +109,26 @@ impl Precision {
     }
 }
 
+/// The one check of a precision against an adapter's capability: `Err`
+/// (exit 2) when `precision` needs SHADER_F64 and the adapter `name` lacks it.
+fn check_precision(precision: Precision, has_f64: bool, name: &str) -> Result<()> {
+    if precision.needs_f64() && !has_f64 {
+        return Err(Error::Usage(format!(
+            "--precision {}: the adapter {name} has no SHADER_F64; use --precision f32",
+            precision.name()
+        )));
+    }
+    Ok(())
+}
+
+impl Gpu {
+    /// [`check_precision`] on this adapter: `Err` (exit 2) when `precision`
+    /// needs SHADER_F64 and the adapter lacks it.
+    pub fn check_precision(&self, precision: Precision) -> Result<()> {
+        check_precision(precision, self.has_f64, &self.info.name)
+    }
+}
+
 /// What an f32 specimen run on the GPU can and cannot resolve (a warning in
 /// its summary, a line of `gkdem info`; measured in tests/gpu.rs and
 /// docs/error_vs_time.md).
@@ -182,13 +202,7 @@ pub fn open(precision: Precision) -> Result<Gpu> {
     })?;
     let info = adapter.get_info();
     let has_f64 = adapter.features().contains(wgpu::Features::SHADER_F64);
-    if precision.needs_f64() && !has_f64 {
-        return Err(Error::Usage(format!(
-            "--precision {}: the adapter {} has no SHADER_F64; use --precision f32",
-            precision.name(),
-            info.name
-        )));
-    }
+    check_precision(precision, has_f64, &info.name)?;
     let mut features = wgpu::Features::empty();
     if has_f64 {
         features |= wgpu::Features::SHADER_F64;

@@ -572,13 +572,7 @@ impl<'g> GpuStepper<'g> {
     /// constructor, so both start from the same bits).
     pub fn new(gpu: &'g Gpu, model: Model, state: &State, precision: Precision) -> Result<Self> {
         let precision = precision.on(gpu);
-        if precision.needs_f64() && !gpu.has_f64 {
-            return Err(Error::Usage(format!(
-                "--precision {}: {} has no SHADER_F64",
-                precision.name(),
-                gpu.info.name
-            )));
-        }
+        gpu.check_precision(precision)?;
         // The contact pass binds the most storage buffers.
         const CONTACT_STORAGE_BUFFERS: u32 = 18;
         let have = gpu.device.limits().max_storage_buffers_per_shader_stage;

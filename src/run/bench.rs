@@ -66,6 +66,89 @@ pub struct BenchResult {
 }
 
 impl BenchResult {
+    /// The report `gkdem bench` prints (without `--quiet`), its last line
+    /// `contact_updates_per_s: X`.
+    pub fn report(&self, scene: &str) -> String {
+        use std::fmt::Write as _;
+        let mut out = String::new();
+        // Every line ends in a newline, as `println!` printed them.
+        macro_rules! say {
+            ($($t:tt)*) => {
+                let _ = writeln!(out, $($t)*);
+            };
+        }
+        say!("scene: {}", scene);
+        say!("backend: {} ({})", self.backend, self.adapter);
+        say!("precision: {}", self.precision);
+        say!("particles: {}", self.particles);
+        say!("contacts: {}", self.contacts);
+        say!("shear: {}, rotation: {}", self.shear, self.rotation);
+        say!(
+            "steps: {} in {:.3} s ({:.1} steps/s)",
+            self.steps,
+            self.wall_s,
+            self.steps as f64 / self.wall_s
+        );
+        if let Some(rounds) = self.rounds_text() {
+            say!(
+                "rounds: {} of {} steps: {rounds} (best {:.4e}; the last line is the median)",
+                self.round_contact_updates_per_s.len(),
+                self.steps / self.round_contact_updates_per_s.len() as u64,
+                self.best_round()
+            );
+        }
+        if let (Some(bytes), Some(projected)) = (
+            self.bytes_per_contact_step,
+            self.projected_h100_contact_updates_per_s,
+        ) {
+            // Visible without a GPU: the distance to the bandwidth floor.
+            say!(
+                "dispatches_per_step: {}",
+                self.dispatches_per_step.unwrap_or(0)
+            );
+            say!("bytes_per_contact_step: {bytes:.0}");
+            if let Some(rows) = &self.traffic_by_buffer {
+                let each: Vec<String> = rows
+                    .iter()
+                    .map(|(pass, name, bytes)| format!("{pass}.{name} {bytes:.1}"))
+                    .collect();
+                say!("traffic_by_buffer: {}", each.join(", "));
+            }
+            say!(
+                "projected_h100_contact_updates_per_s: {projected:.3e} (3 TB/s at 70 % of peak, this traffic)"
+            );
+            if let Some((bytes, rate)) = self.particles_cached {
+                say!(
+                    "if_particle_records_stay_in_l2: {bytes:.0} B per contact-step, {rate:.3e} contact updates/s (an estimate, not a bound)"
+                );
+            }
+        }
+        match &self.pass_times_s {
+            Some(times) => {
+                let total: f64 = times.iter().map(|(_, t)| t).sum();
+                let each: Vec<String> = times
+                    .iter()
+                    .map(|(name, t)| format!("{name} {:.2} µs", t * 1e6))
+                    .collect();
+                say!(
+                    "pass_times_per_step: {} (GPU timestamps over {} steps; sum {:.2} µs, wall {:.2} µs a step)",
+                    each.join(", "),
+                    TIMED_STEPS,
+                    total * 1e6,
+                    self.wall_s / self.steps as f64 * 1e6
+                );
+            }
+            None if self.backend == "gpu"
+                && std::env::var("GKDEM_GPU_TIMESTAMPS").as_deref() == Ok("1") =>
+            {
+                say!("pass_times_per_step: not measured (the adapter has no TIMESTAMP_QUERY)");
+            }
+            None => {}
+        }
+        say!("contact_updates_per_s: {:.4e}", self.contact_updates_per_s);
+        out
+    }
+
     /// Each round's rate, `a, b, c` (None for a single round).
     pub fn rounds_text(&self) -> Option<String> {
         let r = &self.round_contact_updates_per_s;

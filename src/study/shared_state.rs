@@ -140,12 +140,8 @@ pub fn run(
     };
     if let Some(g) = &gpu {
         for p in [Precision::F32, Precision::Mixed, Precision::F64] {
-            if p.needs_f64() && !g.has_f64 {
-                rows.push(skipped(
-                    p,
-                    steps,
-                    format!("{} has no SHADER_F64", g.info.name),
-                ));
+            if let Err(why) = g.check_precision(p) {
+                rows.push(skipped(p, steps, why.to_string()));
                 continue;
             }
             let t0 = Instant::now();

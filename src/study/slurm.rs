@@ -172,6 +172,66 @@ pub struct Submitted {
     pub submission: Option<Submission>,
 }
 
+impl Submitted {
+    /// What `gkdem sweep --slurm` prints after submitting sweep `name`
+    /// (`wait`: it waited for the array and collected it).
+    pub fn describe(&self, name: &str, wait: bool) -> String {
+        let dir = self.dir.display();
+        match &self.submission {
+            None => format!("{name}: every variant is finished; collected in {dir}\n"),
+            Some(s) => {
+                let mut out = format!(
+                    "submitted Slurm array {} ({} tasks, {} resumed) for {dir}\n",
+                    s.job_id,
+                    s.tasks.len(),
+                    s.resumed.len()
+                );
+                if wait {
+                    out.push_str(&format!("finished; collected in {dir}\n"));
+                } else {
+                    out.push_str(&format!(
+                        "watch it with `squeue -j {}`; when it ends: gkdem collect {dir}\n",
+                        s.job_id
+                    ));
+                }
+                out
+            }
+        }
+    }
+}
+
+/// What `gkdem sweep --dry-run` prints: the variants and their folders
+/// under `dir`, and with `slurm` (backend, precision, settings) the array
+/// script that `--slurm` would submit.
+pub fn dry_run(
+    sw: &Sweep,
+    dir: &Path,
+    slurm: Option<(crate::run::Backend, crate::gpu::Precision, &SlurmSettings)>,
+) -> String {
+    let mut out = format!(
+        "{}: {} variants into {}\n",
+        sw.name,
+        sw.variants.len(),
+        dir.display()
+    );
+    for (v, _) in &sw.variants {
+        out.push_str(&format!("  {}  {}\n", v.name, v.label));
+    }
+    if let Some((backend, precision, settings)) = slurm {
+        let all: Vec<usize> = (0..sw.variants.len()).collect();
+        let abs = std::path::absolute(dir).unwrap_or(dir.to_path_buf());
+        let exe = std::env::current_exe().unwrap_or_else(|_| "gkdem".into());
+        let opts = SweepOptions {
+            backend,
+            precision,
+            ..Default::default()
+        };
+        out.push_str("\nthe Slurm array script (nothing submitted):\n\n");
+        out.push_str(&script(sw, &abs, &all, &opts, settings, &exe));
+    }
+    out
+}
+
 /// Submit every unfinished variant of `sweep` as one Slurm job array into
 /// `out/<sweep>/` (or `out_dir`). With `wait`, block until the array ends
 /// (`sbatch --wait`) and collect.

@@ -602,44 +602,15 @@ fn cmd_check(args: CheckArgs) -> anyhow::Result<()> {
             eprintln!("warning: {w}");
         }
     }
-    let est = gkdem::run::budget::preflight(&sc, gkdem::run::budget::memory_limit(max_memory))?;
-    if !quiet {
+    let checked = gkdem::run::check::check(&sc, max_memory, backend, precision, |est| {
         // The estimate before the (possibly long) specimen generation.
-        if let Some(s) = est.specimen_summary() {
+        if let Some(s) = est.specimen_summary().filter(|_| !quiet) {
             eprintln!("{}: {s}", scene.display());
         }
+    })?;
+    if !quiet {
+        println!("{}", checked.line(&scene, &sc));
     }
-    let mut extra = String::new();
-    if let gkdem::scene::SceneKind::Specimen(spec) = &sc.kind {
-        // The specimen (from the cache) and the Δt_c refusal, as `run`.
-        let (_, model) = gkdem::run::specimen::prepare(&sc, spec, true)?;
-        extra = format!(
-            "; {} particles, {} contacts, Δt/Δt_c = {:.3}",
-            model.particles(),
-            model.contacts(),
-            sc.dt / model.dt_critical.0
-        );
-    }
-    if backend == Backend::Gpu {
-        // The same adapter and precision checks as `run --backend gpu`.
-        let g = gkdem::gpu::open(precision)?;
-        g.check_precision(precision)?;
-        extra.push_str(&format!(
-            "; GPU {} ({})",
-            g.describe(),
-            precision.on(&g).name()
-        ));
-    }
-    if quiet {
-        return Ok(());
-    }
-    println!(
-        "{}: ok ({}; about {:.3e} steps, {:.3} GiB{extra})",
-        scene.display(),
-        sc.name,
-        est.steps,
-        est.memory_bytes / (1u64 << 30) as f64
-    );
     Ok(())
 }
 

@@ -5,6 +5,7 @@ pub mod bench;
 mod book;
 pub use book::post_peak_stop;
 pub mod budget;
+pub mod check;
 mod checkpoint_meta;
 pub mod engine;
 mod options;

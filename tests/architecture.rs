@@ -355,6 +355,7 @@ fn find_cycle(edges: &BTreeMap<String, BTreeSet<String>>) -> Vec<Vec<String>> {
 #[test]
 fn the_files_inside_each_module_import_one_way() {
     let mut cycles = Vec::new();
+    let mut globs = Vec::new();
     for e in std::fs::read_dir(root().join("src"))
         .expect("src")
         .flatten()
@@ -420,6 +421,14 @@ fn the_files_inside_each_module_import_one_way() {
                 c
             };
             let inline = inline_modules(&code);
+            // A glob import of the module's own names would hide the edges.
+            for pat in ["super::*", &format!("crate::{module}::*")] {
+                for (at, _) in code.match_indices(pat) {
+                    if !inline.iter().any(|r| r.contains(&at)) {
+                        globs.push(format!("src/{module}/{name}.rs: `{pat}`"));
+                    }
+                }
+            }
             for p in prefixes {
                 for (at, _) in code.match_indices(p) {
                     // A nested file's or an inline module's super: not ours.
@@ -452,5 +461,10 @@ fn the_files_inside_each_module_import_one_way() {
         cycles.is_empty(),
         "import circles between files:\n{}",
         cycles.join("\n")
+    );
+    assert!(
+        globs.is_empty(),
+        "glob imports of a module's own names outside test modules (they hide the graph):\n{}",
+        globs.join("\n")
     );
 }

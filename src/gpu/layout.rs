@@ -7,18 +7,20 @@ use bytemuck::{Pod, Zeroable};
 use super::Precision;
 use crate::law::{ContactLaw, ContactState, Damage, MAX_KELVIN};
 
-/// `Params` with `real = f32`.
+/// The `Params` uniform as the WGSL declares it, with its reals of type
+/// `R` (`f32`, or `f64` where the run's accumulators are f64): one
+/// definition for both precisions ([`ParamsF32`], [`ParamsF64`]).
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
-pub struct ParamsF32 {
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParamsOf<R> {
     /// Time step, s.
-    pub dt: f32,
+    pub dt: R,
     /// Local damping α.
-    pub damping: f32,
+    pub damping: R,
     /// Top-wall velocity, m/s.
-    pub velocity: f32,
+    pub velocity: R,
     /// Padding: the uniform is laid out in 16-byte rows.
-    pub spare: f32,
+    pub spare: R,
     /// Contacts.
     pub n_contacts: u32,
     /// Particles.
@@ -37,35 +39,24 @@ pub struct ParamsF32 {
     pub spare3: u32,
 }
 
+/// `Params` with `real = f32`.
+pub type ParamsF32 = ParamsOf<f32>;
 /// `Params` with `real = f64`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Pod, Zeroable, PartialEq)]
-pub struct ParamsF64 {
-    /// Time step, s.
-    pub dt: f64,
-    /// Local damping α.
-    pub damping: f64,
-    /// Top-wall velocity, m/s.
-    pub velocity: f64,
-    /// Padding: the uniform is laid out in 16-byte rows.
-    pub spare: f64,
-    /// Contacts.
-    pub n_contacts: u32,
-    /// Particles.
-    pub n_particles: u32,
-    /// Particles glued to the top wall.
-    pub n_top: u32,
-    /// Particles glued to the bottom wall.
-    pub n_bottom: u32,
-    /// Length of the wall-force ring.
-    pub hist_len: u32,
-    /// Padding: the uniform is laid out in 16-byte rows.
-    pub spare1: u32,
-    /// Padding: the uniform is laid out in 16-byte rows.
-    pub spare2: u32,
-    /// Padding: the uniform is laid out in 16-byte rows.
-    pub spare3: u32,
-}
+pub type ParamsF64 = ParamsOf<f64>;
+
+// No padding at either precision (four reals, then eight u32 in 16-byte
+// rows), so every bit pattern is a valid value: Pod by hand, as the derive
+// does not take generic structs.
+const _: () = assert!(std::mem::size_of::<ParamsF32>() == 4 * 4 + 8 * 4);
+const _: () = assert!(std::mem::size_of::<ParamsF64>() == 4 * 8 + 8 * 4);
+// SAFETY: repr(C), no padding (asserted above), fields all Pod.
+unsafe impl Zeroable for ParamsF32 {}
+// SAFETY: as above.
+unsafe impl Pod for ParamsF32 {}
+// SAFETY: repr(C), no padding (asserted above), fields all Pod.
+unsafe impl Zeroable for ParamsF64 {}
+// SAFETY: as above.
+unsafe impl Pod for ParamsF64 {}
 
 /// The bit of a contact's law in its pair word's first half (WGSL twin:
 /// `PAIR_LAW_SHIFT` in shaders/common/params.wgsl): particle `i` keeps the
@@ -266,36 +257,26 @@ impl Params {
     /// mixed, so the wall's displacement `v·n·Δt` keeps f64's Δt).
     pub fn bytes(&self, precision: Precision) -> Vec<u8> {
         match precision.acc() {
-            Precision::F32 => bytemuck::bytes_of(&ParamsF32 {
-                dt: self.dt as f32,
-                damping: self.damping as f32,
-                velocity: self.velocity as f32,
-                spare: 0.0,
-                n_contacts: self.n_contacts,
-                n_particles: self.n_particles,
-                n_top: self.n_top,
-                n_bottom: self.n_bottom,
-                hist_len: self.hist_len,
-                spare1: 0,
-                spare2: 0,
-                spare3: 0,
-            })
-            .to_vec(),
-            _ => bytemuck::bytes_of(&ParamsF64 {
-                dt: self.dt,
-                damping: self.damping,
-                velocity: self.velocity,
-                spare: 0.0,
-                n_contacts: self.n_contacts,
-                n_particles: self.n_particles,
-                n_top: self.n_top,
-                n_bottom: self.n_bottom,
-                hist_len: self.hist_len,
-                spare1: 0,
-                spare2: 0,
-                spare3: 0,
-            })
-            .to_vec(),
+            Precision::F32 => bytemuck::bytes_of(&self.of(|x| x as f32)).to_vec(),
+            _ => bytemuck::bytes_of(&self.of(|x| x)).to_vec(),
+        }
+    }
+
+    /// The uniform with its reals converted by `real`.
+    fn of<R: Copy + Default>(&self, real: impl Fn(f64) -> R) -> ParamsOf<R> {
+        ParamsOf {
+            dt: real(self.dt),
+            damping: real(self.damping),
+            velocity: real(self.velocity),
+            spare: R::default(),
+            n_contacts: self.n_contacts,
+            n_particles: self.n_particles,
+            n_top: self.n_top,
+            n_bottom: self.n_bottom,
+            hist_len: self.hist_len,
+            spare1: 0,
+            spare2: 0,
+            spare3: 0,
         }
     }
 }

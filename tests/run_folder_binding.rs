@@ -10,18 +10,10 @@ use std::process::{Command, Output};
 
 #[path = "common/cli.rs"]
 mod common;
-use common::sets;
-
-fn gkdem() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_gkdem"))
-}
+use common::{gkdem, sets, stderr};
 
 fn scene(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 const NOTCHED: &str = "scenarios/studies/small_notched_gk_bilinear.toml";

@@ -10,11 +10,7 @@ use std::time::{Duration, Instant};
 
 #[path = "common/cli.rs"]
 mod common;
-use common::sets;
-
-fn gkdem() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_gkdem"))
-}
+use common::{gkdem, sets, stderr};
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -25,10 +21,6 @@ const NOTCHED: &str = "scenarios/studies/small_notched_gk_bilinear.toml";
 /// Short enough for a test (a few thousand steps), long enough that the
 /// stepping is most of the run's life.
 const SHORT: [&str; 2] = ["time.end_strain=0.002", "loading.velocity=\"0.2 m/s\""];
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 /// The run of the trials, into `out` with a cold specimen cache in `cache`
 /// (so the set-up includes the packing and the tessellation).

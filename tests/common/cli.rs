@@ -40,3 +40,13 @@ pub fn small_specimen(extra: &[&str]) -> Vec<String> {
     v.extend_from_slice(extra);
     sets(&v)
 }
+
+/// The `gkdem` binary under test.
+pub fn gkdem() -> std::process::Command {
+    std::process::Command::new(env!("CARGO_BIN_EXE_gkdem"))
+}
+
+/// A finished command's standard error as text.
+pub fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}

@@ -10,7 +10,7 @@ use std::process::{Command, Output};
 
 #[path = "common/cli.rs"]
 mod common;
-use common::{gkdem, sets, stderr};
+use common::{gkdem, resume_cpu, sets, stderr};
 
 fn scene(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
@@ -38,15 +38,6 @@ fn run(out: &Path, cache: &Path, extra: &[&str]) -> Output {
         .arg(out)
         .arg(scene(NOTCHED))
         .args(sets(&set))
-        .output()
-        .expect("spawn")
-}
-
-fn resume(dir: &Path, more: &[&str]) -> Output {
-    gkdem()
-        .args(["resume", "--quiet", "--backend", "cpu"])
-        .arg(dir)
-        .args(more)
         .output()
         .expect("spawn")
 }
@@ -89,7 +80,7 @@ fn a_checkpoint_resumes_only_in_its_own_run_folder() {
         }
         std::fs::copy(b.join("checkpoint.bin"), target.join("checkpoint.bin")).expect("copy");
         let before = std::fs::read(target.join("summary.json")).expect("summary");
-        let o = resume(&target, &["--set", "time.end_strain=0.0012"]);
+        let o = resume_cpu(&target, &["--set", "time.end_strain=0.0012"]);
         assert_eq!(o.status.code(), Some(2), "{name}: {}", stderr(&o));
         assert!(
             stderr(&o).contains("scene.resolved.toml") && stderr(&o).contains("two runs"),
@@ -113,11 +104,11 @@ fn a_checkpoint_resumes_only_in_its_own_run_folder() {
         text.replacen("tensile_strength", "tensile_strength ", 1),
     )
     .expect("w");
-    let o = resume(&edited, &["--set", "time.end_strain=0.0012"]);
+    let o = resume_cpu(&edited, &["--set", "time.end_strain=0.0012"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("edited by hand"), "{}", stderr(&o));
     // Its own checkpoint resumes; the overrides of both segments are kept.
-    let o = resume(&a, &["--set", "time.end_strain=0.0012"]);
+    let o = resume_cpu(&a, &["--set", "time.end_strain=0.0012"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let overrides: Vec<String> = summary(&a)["overrides"]
         .as_array()

@@ -5,12 +5,12 @@
 //! same for a sweep in progress: the rerun continues it to the same curves.
 
 use std::path::Path;
-use std::process::{Child, Command, Output};
+use std::process::{Child, Command};
 use std::time::{Duration, Instant};
 
 #[path = "common/cli.rs"]
 mod common;
-use common::{gkdem, sets, stderr};
+use common::{gkdem, resume_cpu, sets, stderr};
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -73,14 +73,6 @@ fn term(child: &Child) {
     assert!(st.success());
 }
 
-fn resume(dir: &Path) -> Output {
-    gkdem()
-        .args(["resume", "--quiet", "--backend", "cpu"])
-        .arg(dir)
-        .output()
-        .expect("spawn")
-}
-
 /// SIGTERM at moments spread over a whole run's life (set-up included,
 /// from the moment the handler is in to past the run's end): every trial ends in exit 130 (or 0 when the
 /// run had ended before the signal), with a checkpoint that resumes to the
@@ -140,7 +132,7 @@ fn a_term_at_any_moment_ends_in_130_with_a_resumable_state_or_nothing_kept() {
         }
         assert_eq!(o.status.code(), Some(130), "{what}: {}", stderr(&o));
         if dir.join("checkpoint.bin").is_file() {
-            let r = resume(&dir);
+            let r = resume_cpu(&dir, &[]);
             assert!(r.status.success(), "{what}: resume: {}", stderr(&r));
             if stderr(&o).contains("as the command finished") {
                 finished_at_signal += 1;

@@ -89,6 +89,10 @@ impl Precision {
     pub fn split(self) -> bool {
         self.acc() != self.real()
     }
+    /// `f32` or `mixed`: a precision below the CPU reference's f64.
+    pub fn is_reduced(self) -> bool {
+        matches!(self, Precision::F32 | Precision::Mixed)
+    }
     /// The adapter must have SHADER_F64 (`Auto` does not: it resolves to
     /// f32 without).
     pub fn needs_f64(self) -> bool {

@@ -20,8 +20,7 @@ pub enum Workload {
 /// Refuse (exit 2) a request no backend can honour, before any work: a
 /// reduced precision on the CPU reference, which steps in f64 only.
 pub fn check_request(opts: &RunOptions) -> Result<()> {
-    use crate::gpu::Precision;
-    if opts.backend == Backend::Cpu && matches!(opts.precision, Precision::F32 | Precision::Mixed) {
+    if opts.backend == Backend::Cpu && opts.precision.is_reduced() {
         return Err(crate::error::Error::Usage(format!(
             "--precision {}: the CPU reference runs f64 only; leave --precision out, give `f64`, or use --backend gpu",
             opts.precision.name()
@@ -70,11 +69,9 @@ pub fn choose(opts: &RunOptions, workload: Workload) -> Result<(Option<Gpu>, Opt
 /// What a run that fell back to the CPU reference says of a reduced
 /// `--precision` it could not honour (empty when none was asked for).
 fn cpu_precision_note(p: crate::gpu::Precision) -> String {
-    use crate::gpu::Precision;
-    match p {
-        Precision::F32 | Precision::Mixed => {
-            format!(" in f64: --precision {} applies to the GPU only", p.name())
-        }
-        _ => String::new(),
+    if p.is_reduced() {
+        format!(" in f64: --precision {} applies to the GPU only", p.name())
+    } else {
+        String::new()
     }
 }

@@ -99,14 +99,15 @@ pub fn prepare_in(
         );
     }
     if scene.dt > dtc && !scene.allow_unstable_dt {
+        let (dt_shown, dtc_shown) = distinct(scene.dt, dtc);
         return Err(Error::scene(
             scene.source.display().to_string(),
             "time.dt",
             format!(
                 "Δt = {} s exceeds the critical step Δt_c = {} s (set by particle {p}, r = {:.3} mm, m = {:.3e} kg, mass scaling {}): \
                  lower Δt, raise time.mass_scaling, or set time.allow_unstable_dt = true",
-                distinct(scene.dt, dtc).0,
-                distinct(scene.dt, dtc).1,
+                dt_shown,
+                dtc_shown,
                 model.radius[p as usize] * 1e3,
                 model.mass[p as usize],
                 model.dynamics.mass_scaling,
@@ -239,12 +240,7 @@ pub(super) fn drive(
     if st.backend() == "gpu" && st.precision() == "f32" {
         warnings.push(crate::gpu::F32_SPECIMEN_LIMITS.to_string());
     }
-    if st.backend() == "cpu"
-        && matches!(
-            opts.precision,
-            crate::gpu::Precision::F32 | crate::gpu::Precision::Mixed
-        )
-    {
+    if st.backend() == "cpu" && opts.precision.is_reduced() {
         warnings.push(format!(
             "--precision {} was asked for, but the run fell back to the CPU reference, which runs f64",
             opts.precision.name()

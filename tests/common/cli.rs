@@ -50,3 +50,13 @@ pub fn gkdem() -> std::process::Command {
 pub fn stderr(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
+
+/// `gkdem resume --quiet --backend cpu DIR` with `more` arguments.
+pub fn resume_cpu(dir: &std::path::Path, more: &[&str]) -> std::process::Output {
+    gkdem()
+        .args(["resume", "--quiet", "--backend", "cpu"])
+        .arg(dir)
+        .args(more)
+        .output()
+        .expect("spawn")
+}

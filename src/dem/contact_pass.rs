@@ -6,6 +6,7 @@
 //! arithmetic on eight lanes.
 
 use super::model::Model;
+use crate::law::lane::{self, Lane};
 use crate::law::{step_contact_with, ContactIncrement, ContactState};
 
 /// What a contact hands to the gather: the force on `i` (`j` gets minus
@@ -74,10 +75,91 @@ impl ContactOut {
 
 const _: () = assert!(std::mem::size_of::<ContactOut>() == 64);
 
+/// A contact's frame this step, on lanes: the unit normal, the distances
+/// from the centres to the contact point and the displacement increments.
+#[derive(Clone, Copy)]
+pub(super) struct Frame<L> {
+    /// Unit normal from i to j.
+    pub n: [L; 3],
+    /// Distance from i's centre to the contact point along n, m (rotation only).
+    pub a_i: L,
+    /// Distance from j's centre to the contact point, m (rotation only).
+    pub a_j: L,
+    /// Normal increment, m (positive = opening).
+    pub inc_n: L,
+    /// Shear increment, m (zero without shear).
+    pub inc_s: [L; 3],
+}
+
+/// The frame of a contact from `d = x_j − x_i`, `v_j − v_i`, the angular
+/// velocities and radii (rotation only) and Δt (SPEC §2): the contact
+/// point on the radical plane, the relative velocity there, its normal and
+/// shear parts times Δt. Written once for the scalar reference and the
+/// SIMD blocks.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(super) fn frame<L: Lane, const SHEAR: bool, const ROT: bool>(
+    d: &[L; 3],
+    vrel: &[L; 3],
+    w_i: &[L; 3],
+    w_j: &[L; 3],
+    r_i: L,
+    r_j: L,
+    dt: L,
+) -> Frame<L> {
+    let zero = L::splat(0.0);
+    let dist2 = lane::norm2(d);
+    let dist = dist2.sqrt();
+    let inv = L::splat(1.0) / dist;
+    let n = [d[0] * inv, d[1] * inv, d[2] * inv];
+    let mut vrel = *vrel;
+    let (mut a_i, mut a_j) = (zero, zero);
+    if ROT {
+        a_i = (dist2 + r_i * r_i - r_j * r_j) * L::splat(0.5) * inv;
+        a_j = dist - a_i;
+        let ci = lane::cross(w_i, &n);
+        let cj = lane::cross(w_j, &n);
+        for q in 0..3 {
+            vrel[q] = vrel[q] + (a_j.neg() * cj[q] - a_i * ci[q]);
+        }
+    }
+    let vn = lane::dot(&vrel, &n);
+    let mut inc_s = [zero; 3];
+    if SHEAR {
+        for q in 0..3 {
+            inc_s[q] = (vrel[q] - vn * n[q]) * dt;
+        }
+    }
+    Frame {
+        n,
+        a_i,
+        a_j,
+        inc_n: vn * dt,
+        inc_s,
+    }
+}
+
+/// The force on i, `F_n·n + F_s`, N.
+#[inline(always)]
+pub(super) fn contact_force<L: Lane, const SHEAR: bool>(
+    n: &[L; 3],
+    f_n: L,
+    f_s: &[L; 3],
+) -> [L; 3] {
+    let mut f = [n[0] * f_n, n[1] * f_n, n[2] * f_n];
+    if SHEAR {
+        for q in 0..3 {
+            f[q] = f[q] + f_s[q];
+        }
+    }
+    f
+}
+
 /// The scalar reference of one contact `c`: the normal and increments from
 /// the particles, the shear history rotated, the law stepped, and the
 /// force on `i` (and the torques) written to `o`. The SIMD blocks
-/// (`super::lanes`) repeat exactly this arithmetic.
+/// (`super::lanes`) run the same [`frame`], law and [`contact_force`] on
+/// eight lanes.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)] // the pass's slices, as the WGSL bindings
 pub(super) fn scalar_contact<const SHEAR: bool, const ROT: bool>(
@@ -89,55 +171,38 @@ pub(super) fn scalar_contact<const SHEAR: bool, const ROT: bool>(
     o: &mut ContactOut,
     c: usize,
 ) {
-    let dt = m.dt;
     let [i, j] = m.pair[c];
     let (i, j) = (i as usize, j as usize);
     let d = sub(x[j], x[i]);
-    let dist2 = dot(d, d);
-    let dist = dist2.sqrt();
-    let inv = 1.0 / dist;
-    let n = [d[0] * inv, d[1] * inv, d[2] * inv];
-    let mut vrel = sub(v[j], v[i]);
-    let (mut a_i, mut a_j) = (0.0, 0.0);
-    if ROT {
-        // Contact point on the radical plane (SPEC §2).
-        let (ri, rj) = (m.radius[i], m.radius[j]);
-        a_i = (dist2 + ri * ri - rj * rj) * 0.5 * inv;
-        a_j = dist - a_i;
-        let wi = cross(w[i], n);
-        let wj = cross(w[j], n);
-        for q in 0..3 {
-            vrel[q] += -a_j * wj[q] - a_i * wi[q];
-        }
-    }
-    let vn = dot(vrel, n);
+    let vrel = sub(v[j], v[i]);
+    let (w_i, w_j, r_i, r_j) = if ROT {
+        (w[i], w[j], m.radius[i], m.radius[j])
+    } else {
+        ([0.0; 3], [0.0; 3], 0.0, 0.0)
+    };
+    let fr = frame::<f64, SHEAR, ROT>(&d, &vrel, &w_i, &w_j, r_i, r_j, m.dt);
     let law = m.law(c);
     // The law's shear and Kelvin count as constants: unrolled GK loops.
     // (A scene may mix laws with and without shear.)
     let g = &m.geom[c];
     match (SHEAR && law.has_shear(), law.gk.n_kelvin) {
-        (true, 0) => contact_law::<true, 0>(law, g, st, n, vrel, vn, dt),
-        (true, 1) => contact_law::<true, 1>(law, g, st, n, vrel, vn, dt),
-        (true, 2) => contact_law::<true, 2>(law, g, st, n, vrel, vn, dt),
-        (true, 3) => contact_law::<true, 3>(law, g, st, n, vrel, vn, dt),
-        (true, _) => contact_law::<true, 4>(law, g, st, n, vrel, vn, dt),
-        (false, 0) => contact_law::<false, 0>(law, g, st, n, vrel, vn, dt),
-        (false, 1) => contact_law::<false, 1>(law, g, st, n, vrel, vn, dt),
-        (false, 2) => contact_law::<false, 2>(law, g, st, n, vrel, vn, dt),
-        (false, 3) => contact_law::<false, 3>(law, g, st, n, vrel, vn, dt),
-        (false, _) => contact_law::<false, 4>(law, g, st, n, vrel, vn, dt),
+        (true, 0) => contact_law::<true, 0>(law, g, st, &fr),
+        (true, 1) => contact_law::<true, 1>(law, g, st, &fr),
+        (true, 2) => contact_law::<true, 2>(law, g, st, &fr),
+        (true, 3) => contact_law::<true, 3>(law, g, st, &fr),
+        (true, _) => contact_law::<true, 4>(law, g, st, &fr),
+        (false, 0) => contact_law::<false, 0>(law, g, st, &fr),
+        (false, 1) => contact_law::<false, 1>(law, g, st, &fr),
+        (false, 2) => contact_law::<false, 2>(law, g, st, &fr),
+        (false, 3) => contact_law::<false, 3>(law, g, st, &fr),
+        (false, _) => contact_law::<false, 4>(law, g, st, &fr),
     }
-    let f_n = st.normal.force[0];
-    let mut f = [n[0] * f_n, n[1] * f_n, n[2] * f_n];
-    if SHEAR {
-        let fs = st.shear.force;
-        f = [f[0] + fs[0], f[1] + fs[1], f[2] + fs[2]];
-    }
+    let f = contact_force::<f64, SHEAR>(&fr.n, st.normal.force[0], &st.shear.force);
     o.force = f;
-    o.arm_i = a_i;
+    o.arm_i = fr.a_i;
     if ROT {
-        o.n_cross_f = cross(n, f);
-        o.arm_j = a_j;
+        o.n_cross_f = cross(fr.n, f);
+        o.arm_j = fr.a_j;
     }
 }
 
@@ -147,22 +212,15 @@ fn contact_law<const SHEAR: bool, const K: usize>(
     law: &crate::law::ContactLaw,
     geom: &crate::law::ContactGeometry,
     st: &mut ContactState,
-    n: [f64; 3],
-    vrel: [f64; 3],
-    vn: f64,
-    dt: f64,
+    fr: &Frame<f64>,
 ) {
     let mut inc = ContactIncrement {
-        normal: vn * dt,
+        normal: fr.inc_n,
         shear: [0.0; 3],
     };
     if SHEAR {
-        inc.shear = [
-            (vrel[0] - vn * n[0]) * dt,
-            (vrel[1] - vn * n[1]) * dt,
-            (vrel[2] - vn * n[2]) * dt,
-        ];
-        st.rotate_shear(n, K);
+        inc.shear = fr.inc_s;
+        st.rotate_shear(fr.n, K);
     }
     step_contact_with::<SHEAR, K>(law, geom, st, &inc);
 }

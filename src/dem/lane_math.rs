@@ -18,30 +18,17 @@
 
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Not, Sub};
 
+pub(super) use crate::law::{Lane, Mask};
+
 /// Lanes per value.
 pub(super) const LANES: usize = 8;
 
 /// Eight f64 in memory.
 pub(super) type V = [f64; LANES];
 
-/// A lane mask: lane `l` set or not.
-pub(super) trait Mask:
-    Copy + BitOr<Output = Self> + BitAnd<Output = Self> + Not<Output = Self>
-{
-    /// Whether any lane is set.
-    fn any(self) -> bool;
-    /// Bit `l` set where lane `l` is.
-    fn bits(self) -> u32;
-}
-
-/// Eight f64 lanes.
-pub(super) trait Lanes:
-    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self>
-{
-    /// Its mask type.
-    type M: Mask;
-    /// Every lane `x`.
-    fn splat(x: f64) -> Self;
+/// Eight f64 lanes: the law's arithmetic ([`Lane`]) and the block's
+/// loads and stores.
+pub(super) trait Lanes: Lane {
     /// eight consecutive f64 from `p` (any alignment of f64).
     ///
     /// # Safety
@@ -61,26 +48,6 @@ pub(super) trait Lanes:
         unsafe { self.write(v.as_mut_ptr()) };
         v
     }
-    /// `-x` per lane (the sign flipped, zeros and NaN included).
-    fn neg(self) -> Self;
-    /// `f64::sqrt` per lane.
-    fn sqrt(self) -> Self;
-    /// `f64::max` per lane (NaN loses).
-    fn max(self, o: Self) -> Self;
-    /// `f64::min` per lane (NaN loses).
-    fn min(self, o: Self) -> Self;
-    /// `self == o`.
-    fn eq(self, o: Self) -> Self::M;
-    /// `self != o` (true where either is NaN).
-    fn ne(self, o: Self) -> Self::M;
-    /// `self < o`.
-    fn lt(self, o: Self) -> Self::M;
-    /// `self > o`.
-    fn gt(self, o: Self) -> Self::M;
-    /// `self >= o`.
-    fn ge(self, o: Self) -> Self::M;
-    /// `m ? a : b` per lane.
-    fn select(m: Self::M, a: Self, b: Self) -> Self;
 }
 
 /// The baseline lanes: eight f64, each operation a loop over them.
@@ -153,11 +120,6 @@ array_op!(Mul, mul, *);
 array_op!(Div, div, /);
 
 impl Lanes for Array {
-    type M = Bools;
-    #[inline(always)]
-    fn splat(x: f64) -> Self {
-        Array([x; LANES])
-    }
     #[inline(always)]
     unsafe fn read(p: *const f64) -> Self {
         Array(p.cast::<V>().read_unaligned())
@@ -165,6 +127,14 @@ impl Lanes for Array {
     #[inline(always)]
     unsafe fn write(self, p: *mut f64) {
         p.cast::<V>().write_unaligned(self.0)
+    }
+}
+
+impl Lane for Array {
+    type M = Bools;
+    #[inline(always)]
+    fn splat(x: f64) -> Self {
+        Array([x; LANES])
     }
     #[inline(always)]
     fn neg(self) -> Self {
@@ -214,7 +184,7 @@ impl Lanes for Array {
 /// `#[inline(always)]` so that they inline into those functions.
 #[cfg(target_arch = "x86_64")]
 pub(super) mod x86 {
-    use super::{Lanes, Mask};
+    use super::{Lane, Lanes, Mask};
     use std::arch::x86_64::*;
     use std::ops::{Add, BitAnd, BitOr, Div, Mul, Not, Sub};
 
@@ -300,13 +270,6 @@ pub(super) mod x86 {
     }
 
     impl Lanes for Avx2 {
-        type M = Avx2Mask;
-        #[inline(always)]
-        fn splat(x: f64) -> Self {
-            // SAFETY: as in `two!`.
-            let v = unsafe { _mm256_set1_pd(x) };
-            Avx2([v, v])
-        }
         #[inline(always)]
         unsafe fn read(p: *const f64) -> Self {
             Avx2([_mm256_loadu_pd(p), _mm256_loadu_pd(p.add(4))])
@@ -315,6 +278,16 @@ pub(super) mod x86 {
         unsafe fn write(self, p: *mut f64) {
             _mm256_storeu_pd(p, self.0[0]);
             _mm256_storeu_pd(p.add(4), self.0[1]);
+        }
+    }
+
+    impl Lane for Avx2 {
+        type M = Avx2Mask;
+        #[inline(always)]
+        fn splat(x: f64) -> Self {
+            // SAFETY: as in `two!`.
+            let v = unsafe { _mm256_set1_pd(x) };
+            Avx2([v, v])
         }
         #[inline(always)]
         fn neg(self) -> Self {

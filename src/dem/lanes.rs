@@ -6,18 +6,21 @@
 //! the scene's Kelvin units (`12 + 4·K` fields: 24 at the paper's three
 //! units, 192 bytes a contact against the 224 of the fixed-size struct).
 //!
-//! **Arithmetic.** The block kernel is the scalar reference
-//! ([`super::contact_pass`]'s `scalar_contact`) written on eight-lane values
-//! ([`super::lane_math`]: two AVX registers on AVX2 machines, an array of
-//! eight f64 in the baseline build), operation for operation in the same
-//! order. Rust never contracts a multiply and an add into an FMA, and
-//! packed IEEE add, multiply, divide and square root round exactly as
-//! their scalar forms, so every lane's result is bit for bit the scalar
-//! reference's; a test (`tests/simd.rs`) pins that on every SIMD level this
-//! CPU has, through damage and breakage, and for any thread count. (The
-//! first version computed on `[f64; 8]` arrays and left the rest to the
-//! auto-vectoriser: its intermediates lived in stack memory and it ran
-//! 1.35× slower.)
+//! **Arithmetic.** A block gathers its eight contacts' particles into
+//! lanes ([`super::lane_math`]: two AVX registers on AVX2 machines, an
+//! array of eight f64 in the baseline build), runs the scalar reference's
+//! own code on them — the frame ([`super::contact_pass::frame`]), the law's
+//! intact step ([`crate::law::intact`]: the GK trial and commit, the
+//! brittle break, the softening damage and caps), the force — and
+//! scatters the results. Rust never contracts a multiply and an add into
+//! an FMA, and packed IEEE add, multiply, divide and square root round
+//! exactly as their scalar forms, so every lane's result is bit for bit
+//! the scalar reference's; a test (`tests/simd.rs`) pins that on every
+//! SIMD level this CPU has, through damage and breakage, and for any
+//! thread count. (The first version computed on `[f64; 8]` arrays and
+//! left the rest to the auto-vectoriser: its intermediates lived in stack
+//! memory and it ran 1.35× slower. A later one re-derived the law on the
+//! lanes by hand, a second copy of every law.)
 //!
 //! **Rare events** — a lane whose contact breaks this step (the brittle
 //! strength reached, the bilinear damage reaching 1), is broken and
@@ -37,9 +40,12 @@
 //! AVX-512), so a release build still runs on any x86-64. `GKDEM_SIMD=avx512|avx2|baseline|scalar` forces a level
 //! (`scalar`: the reference loop, one contact at a time).
 
-use crate::law::{ContactLaw, ContactState, Damage, MAX_KELVIN};
+use crate::law::lane;
+use crate::law::{
+    intact, rotate_by_series, ContactLaw, ContactState, Damage, LaneGeometry, LaneState, MAX_KELVIN,
+};
 
-use super::contact_pass::ContactOut;
+use super::contact_pass::{self, ContactOut};
 use super::lane_math::{self, Array, Lanes, Mask, V};
 use super::model::Model;
 
@@ -634,30 +640,18 @@ unsafe fn set_field<L: Lanes>(blk: &mut [f64], field: usize, v: L) {
     v.write(blk.as_mut_ptr().add(field * LANES))
 }
 
-/// `Strength::shear_strength(area, intact, normal)` on every lane.
-#[inline(always)]
-fn shear_limit<L: Lanes>(s: &crate::law::Strength, area: L, intact: L, normal: L) -> L {
-    (intact * L::splat(s.cohesion) * area - L::splat(s.friction) * normal).max(L::splat(0.0))
-}
-
-/// A block's state as lane values, sized to the law's `K` Kelvin units.
+/// A block's state as lane values, sized to the law's `K` Kelvin units:
+/// the law's [`LaneState`] and the broken flags (1.0 where broken).
 #[derive(Clone, Copy)]
 struct Regs<L, const K: usize> {
-    f_n: L,
-    kn: [L; K],
-    fs: [L; 3],
-    ks: [[L; 3]; K],
-    opening: L,
-    sd: [L; 3],
-    max_opening: L,
-    max_shear: L,
-    damage: L,
+    law: LaneState<L, K>,
     broken: L,
 }
 
 #[allow(clippy::needless_range_loop)]
 impl<L: Lanes, const K: usize> Regs<L, K> {
-    /// The block's state (the shear fields zero without shear).
+    /// The block's state (the shear fields zero without shear; the largest
+    /// displacements and the damage zero without `history`).
     ///
     /// # Safety
     /// `K ≤ f.k` and `blk` holds `f.count()` fields ([`block`] checks it
@@ -685,39 +679,75 @@ impl<L: Lanes, const K: usize> Regs<L, K> {
         }
         unsafe {
             Regs {
-                f_n: field_at::<L>(blk, Fields::F_N),
-                kn,
-                fs,
-                ks,
-                opening: field_at::<L>(blk, f.opening()),
-                sd,
-                max_opening: if history {
-                    field_at::<L>(blk, f.max_opening())
-                } else {
-                    z
-                },
-                max_shear: if history {
-                    field_at::<L>(blk, f.max_shear())
-                } else {
-                    z
-                },
-                damage: if history {
-                    field_at::<L>(blk, f.damage())
-                } else {
-                    z
+                law: LaneState {
+                    f_n: field_at::<L>(blk, Fields::F_N),
+                    kn,
+                    fs,
+                    ks,
+                    opening: field_at::<L>(blk, f.opening()),
+                    sd,
+                    max_opening: if history {
+                        field_at::<L>(blk, f.max_opening())
+                    } else {
+                        z
+                    },
+                    max_shear: if history {
+                        field_at::<L>(blk, f.max_shear())
+                    } else {
+                        z
+                    },
+                    damage: if history {
+                        field_at::<L>(blk, f.damage())
+                    } else {
+                        z
+                    },
                 },
                 broken: field_at::<L>(blk, f.broken()),
+            }
+        }
+    }
+
+    /// Store the block's state (`broken` is never changed on the lanes; the
+    /// largest displacements and the damage only with `history`).
+    ///
+    /// # Safety
+    /// As for [`Self::load`].
+    #[inline(always)]
+    unsafe fn store<const SHEAR: bool>(&self, blk: &mut [f64], f: Fields, history: bool) {
+        let s = &self.law;
+        // SAFETY (every `set_field`): as for `load`.
+        unsafe {
+            set_field(blk, f.opening(), s.opening);
+            if history {
+                set_field(blk, f.max_opening(), s.max_opening);
+                set_field(blk, f.max_shear(), s.max_shear);
+                set_field(blk, f.damage(), s.damage);
+            }
+            for i in 0..K {
+                set_field(blk, f.kn(i), s.kn[i]);
+            }
+            set_field(blk, Fields::F_N, s.f_n);
+            if SHEAR {
+                for q in 0..3 {
+                    set_field(blk, f.sd(q), s.sd[q]);
+                    for i in 0..K {
+                        set_field(blk, f.ks(i, q), s.ks[i][q]);
+                    }
+                    set_field(blk, f.fs(q), s.fs[q]);
+                }
             }
         }
     }
 }
 
 /// One full block of eight contacts of one law with `K` Kelvin units: the
-/// scalar reference's arithmetic on every lane (operation for operation, in
-/// the same order), then the lanes that met a rare event recomputed by the
-/// scalar reference from their unchanged state.
+/// frame ([`contact_pass::frame`]), the law's intact step
+/// ([`crate::law::intact`]) and the force ([`contact_pass::contact_force`])
+/// on eight lanes — the scalar reference's own code — then the lanes that
+/// met a rare event recomputed by the scalar reference from their
+/// unchanged state.
 #[inline(always)]
-#[allow(clippy::needless_range_loop, clippy::too_many_arguments)]
+#[allow(clippy::needless_range_loop)]
 fn block<const SHEAR: bool, const ROT: bool, L: Wide, const K: usize>(
     p: &Pass,
     f: Fields,
@@ -728,48 +758,24 @@ fn block<const SHEAR: bool, const ROT: bool, L: Wide, const K: usize>(
 ) {
     let c = L::splat;
     let zero = c(0.0);
-    let dt = c(p.m.dt);
     // Gather the particles of each lane.
-    let [d, mut vrel, wi, wj] = L::gather::<ROT>(p, c0);
+    let [d, vrel, wi, wj] = L::gather::<ROT>(p, c0);
     // The fixed per-contact words as lanes (one vector load each).
     let g = &p.geometry[c0 / LANES * GEOMETRY_WORDS..][..GEOMETRY_WORDS];
     // SAFETY: `g` holds GEOMETRY_WORDS = 5 · LANES words, five fields.
-    let (scale, area, inv_scale) = unsafe {
-        (
-            field_at::<L>(g, 0),
-            field_at::<L>(g, 1),
-            field_at::<L>(g, 2),
-        )
+    let geom = unsafe {
+        LaneGeometry {
+            scale: field_at::<L>(g, 0),
+            area: field_at::<L>(g, 1),
+            inv_scale: field_at::<L>(g, 2),
+        }
     };
     let (ri, rj) = if ROT {
         unsafe { (field_at::<L>(g, 3), field_at::<L>(g, 4)) }
     } else {
         (zero, zero)
     };
-    // Normal, relative velocity at the contact point, increments.
-    let dist2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-    let dist = dist2.sqrt();
-    let inv = c(1.0) / dist;
-    let n = [d[0] * inv, d[1] * inv, d[2] * inv];
-    let (mut a_i, mut a_j) = (zero, zero);
-    if ROT {
-        a_i = (dist2 + ri * ri - rj * rj) * c(0.5) * inv;
-        a_j = dist - a_i;
-        let ci = cross(&wi, &n);
-        let cj = cross(&wj, &n);
-        for q in 0..3 {
-            vrel[q] = vrel[q] + (a_j.neg() * cj[q] - a_i * ci[q]);
-        }
-    }
-    let vn = vrel[0] * n[0] + vrel[1] * n[1] + vrel[2] * n[2];
-    let inc_n = vn * dt;
-    let mut inc_s = [zero; 3];
-    if SHEAR {
-        for q in 0..3 {
-            inc_s[q] = (vrel[q] - vn * n[q]) * dt;
-        }
-    }
-    // The state, the shear history rotated into the new plane.
+    let fr = contact_pass::frame::<L, SHEAR, ROT>(&d, &vrel, &wi, &wj, ri, rj, c(p.m.dt));
     // Every field a block reads or writes is below `f.count()` when K ≤ f.k,
     // so one check covers the block's loads and stores (a checked slice a
     // field cost ~18 instructions a contact in bounds tests and spilled
@@ -778,212 +784,73 @@ fn block<const SHEAR: bool, const ROT: bool, L: Wide, const K: usize>(
         K <= f.k && blk.len() >= f.count() * LANES,
         "a block of {K} units"
     );
-    // SAFETY: checked above.
     // Only the softening law reads or changes the largest displacements and
     // the damage on the lane path (the others change them, and `broken`,
     // only in the scalar redo of a rare lane): other laws leave those four
     // fields' cache lines unread and unwritten, an eighth of a block's
     // memory traffic on a brittle specimen too large for the cache.
     let history = matches!(law.damage, Damage::Bilinear(..));
-    let mut st = unsafe { Regs::<L, K>::load::<SHEAR>(blk, f, history) };
-    let broken = st.broken.ne(zero);
+    // SAFETY: checked above.
+    let mut regs = unsafe { Regs::<L, K>::load::<SHEAR>(blk, f, history) };
+    let st = &mut regs.law;
+    let broken = regs.broken.ne(zero);
     // Lanes the lane path cannot step: an inexact rotation here, a broken
     // contact that stays closed and the law's rare events below.
     let mut bad = zero.ne(zero);
     if SHEAR {
-        rotate_vector(&mut st.fs, &n, &mut bad);
+        // ContactState::rotate_shear.
+        bad = bad | rotate_by_series(&mut st.fs, &fr.n);
         for i in 0..K {
-            rotate_vector(&mut st.ks[i], &n, &mut bad);
+            bad = bad | rotate_by_series(&mut st.ks[i], &fr.n);
         }
-        rotate_vector(&mut st.sd, &n, &mut bad);
+        bad = bad | rotate_by_series(&mut st.sd, &fr.n);
     }
-    st.opening = st.opening + inc_n;
-    if SHEAR {
-        for q in 0..3 {
-            st.sd[q] = st.sd[q] + inc_s[q];
-        }
-    }
-    // Trial increments (GkCoefficients::trial_increment_k).
-    let gk = &law.gk;
-    let mut df_n = {
-        let mut relax = zero;
-        for i in 0..K {
-            relax = relax + c(gk.a_minus_1[i]) * st.kn[i];
-        }
-        (scale * (inc_n - relax) - st.f_n * c(gk.b_old_sum)) * c(gk.inv_denominator)
-    };
-    let s_s = scale * c(law.shear_ratio);
-    let mut df_s = [zero; 3];
-    if SHEAR {
-        for q in 0..3 {
-            let mut relax = zero;
-            for i in 0..K {
-                relax = relax + c(gk.a_minus_1[i]) * st.ks[i][q];
-            }
-            df_s[q] =
-                (s_s * (inc_s[q] - relax) - st.fs[q] * c(gk.b_old_sum)) * c(gk.inv_denominator);
-        }
-    }
-    let mut fnt = st.f_n + df_n;
-    let mut trial_s = [st.fs[0] + df_s[0], st.fs[1] + df_s[1], st.fs[2] + df_s[2]];
-    let trial_len2 = trial_s[0] * trial_s[0] + trial_s[1] * trial_s[1] + trial_s[2] * trial_s[2];
-    // The damage rule on the intact path: any event of an intact lane is a
-    // bad lane (a broken lane's trial values are not its forces).
-    let mut event = zero.ne(zero);
-    match law.damage {
-        Damage::None | Damage::NoCohesion => {}
-        Damage::Brittle(strength) => {
-            event = event | fnt.ge(c(strength.tensile) * area);
-            if SHEAR {
-                let norm = trial_len2.sqrt();
-                event = event | norm.ge(shear_limit(&strength, area, c(1.0), fnt));
-            }
-        }
-        Damage::Bilinear(strength, energy) => {
-            // bilinear::bilinear_step lane by lane, the same expressions in
-            // the same order: damage from the largest displacements, the
-            // force-consistent cap on F_n and eq. 15's cap on F_s. Only a
-            // break (D reaching 1) goes to the scalar path: a softening
-            // specimen past its peak has thousands of damaged contacts.
-            // Every branch of the scalar step is a per-lane select here
-            // (both sides computed, one kept: the same bits).
-            // A broken contact's largest displacements and damage stay as
-            // they are (SPEC §5.4's frictional step does not touch them).
-            st.max_opening = L::select(broken, st.max_opening, st.max_opening.max(st.opening));
-            if SHEAR {
-                let len2 = st.sd[0] * st.sd[0] + st.sd[1] * st.sd[1] + st.sd[2] * st.sd[2];
-                let len = len2.sqrt();
-                let past = len2.gt(st.max_shear * st.max_shear) & !broken;
-                st.max_shear = L::select(past, len, st.max_shear);
-            }
-            let f_n_max = c(strength.tensile) * area;
-            // GkCoefficients::maxwell_stiffness.
-            let k_n = scale / c(gk.inv_maxwell_modulus);
-            // A branch's damage is computed only where some lane is past
-            // its onset: before the peak almost no block is, and the eight
-            // divisions of `branch_damage` are the costliest arithmetic of
-            // the block. A lane below the onset takes 0 either way, so the
-            // bits are the scalar step's.
-            let onset_n = (st.max_opening * k_n).ge(f_n_max);
-            let mut dmg = zero;
-            if onset_n.any() {
-                let d_n = branch_damage(f_n_max, k_n, energy.mode_i, area, st.max_opening);
-                dmg = L::select(onset_n, d_n, zero);
-            }
-            if SHEAR {
-                let c_max = c(strength.cohesion) * area;
-                let k_s = s_s / c(gk.inv_maxwell_modulus);
-                let onset_s = c_max.gt(zero) & (st.max_shear * k_s).ge(c_max);
-                if onset_s.any() {
-                    let d_s = branch_damage(c_max, k_s, energy.mode_ii, area, st.max_shear);
-                    // `d + 0.0` is `d` (d ≥ +0): the scalar step's skipped `+=`.
-                    dmg = dmg + L::select(onset_s, d_s, zero);
-                }
-            }
-            st.damage = L::select(broken, st.damage, st.damage.max(dmg.min(c(1.0))));
-            event = event | st.damage.ge(c(1.0));
-            let intact = c(1.0) - st.damage;
-            let f_n_cap = intact * f_n_max;
-            let capped = f_n_cap - st.f_n;
-            let over_n = fnt.gt(f_n_cap);
-            df_n = L::select(over_n, capped, df_n);
-            fnt = L::select(over_n, st.f_n + df_n, fnt);
-            if SHEAR {
-                // contact::capped_shear_increment.
-                let limit = shear_limit(&strength, area, intact, fnt);
-                let over = trial_len2.gt(limit * limit);
-                let len = trial_len2.sqrt();
-                let k = L::select(len.gt(zero), limit / len, zero);
-                for q in 0..3 {
-                    let capped = trial_s[q] * k - st.fs[q];
-                    df_s[q] = L::select(over, capped, df_s[q]);
-                    trial_s[q] = L::select(over, st.fs[q] + df_s[q], trial_s[q]);
-                }
-            }
-        }
-    }
+    intact::add_increments::<L, SHEAR, K>(st, fr.inc_n, &fr.inc_s);
+    let (df_n, df_s) = intact::trial_increments::<L, SHEAR, K>(law, &geom, st, fr.inc_n, &fr.inc_s);
+    // Any break of an intact lane is a bad lane (a broken lane's trial
+    // values are not its forces).
+    let t = intact::apply_damage_rule::<L, SHEAR, K>(law, &geom, st, broken, df_n, df_s);
     // A broken contact open after this step's increment carries nothing
     // and keeps no history (SPEC §5.4, `frictional_step`'s open branch):
     // the lane path zeroes its forces and histories below. A closed one
     // runs the frictional law on the scalar path.
     let open = broken & st.opening.ge(zero);
-    let bad = bad | (broken & !open) | (event & !broken);
-    // `bad` is final here. The fields are now stored as soon as each is
-    // final (shorter live ranges, fewer spills), so the rare lanes' unchanged
-    // words are read first.
+    let bad = bad | (broken & !open) | (t.event & !broken);
+    // The rare lanes' unchanged words, read before the block is stored.
     let redo = if bad.any() {
         Some(unchanged_lanes(blk, f, bad.bits()))
     } else {
         None
     };
-    // SAFETY (every `set_field` below): the block's check before the load,
-    // `blk` and `f` unchanged since.
-    unsafe {
-        set_field(blk, f.opening(), st.opening);
-        if history {
-            set_field(blk, f.max_opening(), st.max_opening);
-            set_field(blk, f.max_shear(), st.max_shear);
-            set_field(blk, f.damage(), st.damage);
-        }
-        if SHEAR {
-            for q in 0..3 {
-                set_field(blk, f.sd(q), st.sd[q]);
-            }
-        }
-        // Commit both directions (GkCoefficients::commit_k).
-        for i in 0..K {
-            let kn = st.kn[i]
-                + c(gk.a_minus_1[i]) * st.kn[i]
-                + (c(gk.b_old[i]) * st.f_n + c(gk.b_inc[i]) * df_n) * inv_scale;
-            set_field(blk, f.kn(i), kn);
-        }
-        set_field(blk, Fields::F_N, fnt);
-        if SHEAR {
-            let inv_s = inv_scale * c(law.inv_shear_ratio);
-            for q in 0..3 {
-                for i in 0..K {
-                    let ks = st.ks[i][q]
-                        + c(gk.a_minus_1[i]) * st.ks[i][q]
-                        + (c(gk.b_old[i]) * st.fs[q] + c(gk.b_inc[i]) * df_s[q]) * inv_s;
-                    set_field(blk, f.ks(i, q), ks);
-                }
-                set_field(blk, f.fs(q), trial_s[q]);
-            }
-        }
-    }
+    intact::commit::<L, SHEAR, K>(law, &geom, st, &t);
     if open.any() {
         // Past a crack: the open broken lanes' forces and histories to +0,
         // as `clear()` leaves them; the forces below then have the scalar
         // reference's bits (`n·0 + 0`).
-        fnt = L::select(open, zero, fnt);
-        // SAFETY: as for the stores above.
-        unsafe {
-            set_field(blk, Fields::F_N, fnt);
-            for i in 0..K {
-                let kn = field_at::<L>(blk, f.kn(i));
-                set_field(blk, f.kn(i), L::select(open, zero, kn));
-            }
-            if SHEAR {
-                for q in 0..3 {
-                    trial_s[q] = L::select(open, zero, trial_s[q]);
-                    set_field(blk, f.fs(q), trial_s[q]);
-                    for i in 0..K {
-                        let ks = field_at::<L>(blk, f.ks(i, q));
-                        set_field(blk, f.ks(i, q), L::select(open, zero, ks));
-                    }
+        st.f_n = L::select(open, zero, st.f_n);
+        for i in 0..K {
+            st.kn[i] = L::select(open, zero, st.kn[i]);
+        }
+        if SHEAR {
+            for q in 0..3 {
+                st.fs[q] = L::select(open, zero, st.fs[q]);
+                for i in 0..K {
+                    st.ks[i][q] = L::select(open, zero, st.ks[i][q]);
                 }
             }
         }
     }
+    // SAFETY: the block's check before the load, `blk` and `f` unchanged since.
+    unsafe { regs.store::<SHEAR>(blk, f, history) };
+    let st = &regs.law;
     // Forces and torques.
-    let mut force = [n[0] * fnt, n[1] * fnt, n[2] * fnt];
-    if SHEAR {
-        for q in 0..3 {
-            force[q] = force[q] + trial_s[q];
-        }
-    }
-    let nxf = if ROT { cross(&n, &force) } else { [zero; 3] };
-    L::write_out(&force, a_i, &nxf, a_j, out);
+    let force = contact_pass::contact_force::<L, SHEAR>(&fr.n, st.f_n, &st.fs);
+    let nxf = if ROT {
+        lane::cross(&fr.n, &force)
+    } else {
+        [zero; 3]
+    };
+    L::write_out(&force, fr.a_i, &nxf, fr.a_j, out);
     if let Some(states) = redo {
         redo_bad_lanes::<SHEAR, ROT>(p, f, blk, out, c0, bad.bits(), states);
     }
@@ -1020,52 +887,6 @@ fn redo_bad_lanes<const SHEAR: bool, const ROT: bool>(
         let (st, o) = (&mut states[l], &mut out[l]);
         super::contact_pass::scalar_contact::<SHEAR, ROT>(p.m, p.x, p.v, p.w, st, o, c0 + l);
         lane_put(blk, f, l, st);
-    }
-}
-
-/// `SofteningBranch::new(f_max, k, g, area).damage(u)` on every lane, the
-/// branches of eq. 11 as selects.
-#[inline(always)]
-fn branch_damage<L: Lanes>(f_max: L, k: L, g: f64, area: L, u: L) -> L {
-    let c = L::splat;
-    let u_max = f_max / k;
-    let w = c(g) * area / f_max;
-    let u_0 = c(0.75) * w + u_max;
-    let u_d = c(5.0) * w + u_max;
-    let rising = c(0.75) * (u - u_max) / (u_0 - u_max);
-    let falling = c(0.75) + c(0.25) * (u - u_0) / (u_d - u_0);
-    L::select(
-        u.lt(u_max),
-        c(0.0),
-        L::select(u.lt(u_0), rising, L::select(u.lt(u_d), falling, c(1.0))),
-    )
-}
-
-#[inline(always)]
-fn cross<L: Lanes>(a: &[L; 3], b: &[L; 3]) -> [L; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
-/// `rotate_into_plane` of one lane vector (`ContactState::rotate_shear`
-/// applies it to the shear force, every Kelvin shear vector and the shear
-/// displacement; the GPU's algorithm too); a zero vector stays as it is. A
-/// lane needing the exact rotation (ε ≥ 1e-6: the plane turned by more than
-/// ~1e-3 rad in a step), or NaN, is marked bad.
-#[inline(always)]
-fn rotate_vector<L: Lanes>(a: &mut [L; 3], n: &[L; 3], bad: &mut L::M) {
-    let c = L::splat;
-    let len2 = a[0] * a[0] + a[1] * a[1] + a[2] * a[2];
-    let d = a[0] * n[0] + a[1] * n[1] + a[2] * n[2];
-    let eps = d * d / len2;
-    *bad = *bad | (len2.ne(c(0.0)) & !eps.lt(c(1e-6)));
-    let s = c(1.0) + eps * (c(0.5) + c(0.375) * eps);
-    let zero_len = len2.eq(c(0.0));
-    for q in 0..3 {
-        a[q] = L::select(zero_len, a[q], (a[q] - d * n[q]) * s);
     }
 }
 

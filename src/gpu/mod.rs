@@ -316,11 +316,11 @@ pub fn shader_source(precision: Precision, entry: &str) -> String {
     if matches!(entry, "contact" | "law_test" | "two_particle" | "measures") {
         // The laws in the order of src/law/: table, GK, contact, brittle, bilinear.
         for part in [
-            include_str!("../../shaders/law/table.wgsl"),
-            include_str!("../../shaders/law/gk.wgsl"),
-            include_str!("../../shaders/law/contact.wgsl"),
-            include_str!("../../shaders/law/brittle.wgsl"),
-            include_str!("../../shaders/law/bilinear.wgsl"),
+            include_str!("../law/table.wgsl"),
+            include_str!("../law/gk.wgsl"),
+            include_str!("../law/contact.wgsl"),
+            include_str!("../law/brittle.wgsl"),
+            include_str!("../law/bilinear.wgsl"),
         ] {
             s.push_str(part);
         }

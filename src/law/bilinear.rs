@@ -1,47 +1,57 @@
-//! GK-Bilinear and BSM softening (SPEC §5.2, paper eqs. 6–17): the branch
-//! of each direction and the bilinear step. WGSL twin:
-//! `shaders/law/bilinear.wgsl` (`branch_damage`, `bilinear_step`).
+//! GK-Bilinear and BSM softening (SPEC §5.2, paper eqs. 6–17), on lanes
+//! ([`super::lane`]): the branch of each direction, the damage the largest
+//! displacements give, and the softening rule of one step (the caps). The
+//! scalar step and the SIMD blocks both call [`soften`] through
+//! [`super::intact::apply_damage_rule`]. WGSL twin: `bilinear.wgsl` beside
+//! this file (`branch_damage`, `bilinear_step`).
 
-use super::contact::{capped_shear_increment, commit, on_break, scales};
-use super::{ContactGeometry, ContactLaw, ContactState, FractureEnergy, StepEvent, Strength};
+use super::lane::{self, Lane, Mask};
+use super::{
+    ContactGeometry, ContactLaw, FractureEnergy, LaneGeometry, LaneState, Strength, Trial,
+};
 
 /// The three displacements that shape the softening of one direction.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SofteningBranch {
+pub struct SofteningBranch<L = f64> {
     /// `u^max = F^max/k`: damage starts here, m.
-    pub u_max: f64,
+    pub u_max: L,
     /// `u^0 = 0.75·G·A_c/F^max + u^max`: D = 0.75 here, m.
-    pub u_0: f64,
+    pub u_0: L,
     /// `u^d = 5.0·G·A_c/F^max + u^max`: D = 1 here, m.
-    pub u_d: f64,
+    pub u_d: L,
 }
 
-impl SofteningBranch {
+impl<L: Lane> SofteningBranch<L> {
     /// The branch for strength force `f_max` (N), spring stiffness `k` (N/m),
     /// fracture energy `g` (N/m) and contact area `area` (m²).
     #[inline(always)]
-    pub fn new(f_max: f64, k: f64, g: f64, area: f64) -> Self {
+    pub fn new(f_max: L, k: L, g: f64, area: L) -> Self {
+        let c = L::splat;
         let u_max = f_max / k;
-        let w = g * area / f_max;
+        let w = c(g) * area / f_max;
         Self {
             u_max,
-            u_0: 0.75 * w + u_max,
-            u_d: 5.0 * w + u_max,
+            u_0: c(0.75) * w + u_max,
+            u_d: c(5.0) * w + u_max,
         }
     }
 
-    /// Damage of this direction for the largest displacement reached, `u` (eq. 11).
+    /// Damage of this direction for the largest displacement reached, `u`
+    /// (eq. 11; its branches as selects).
     #[inline(always)]
-    pub fn damage(&self, u: f64) -> f64 {
-        if u < self.u_max {
-            0.0
-        } else if u < self.u_0 {
-            0.75 * (u - self.u_max) / (self.u_0 - self.u_max)
-        } else if u < self.u_d {
-            0.75 + 0.25 * (u - self.u_0) / (self.u_d - self.u_0)
-        } else {
-            1.0
-        }
+    pub fn damage(&self, u: L) -> L {
+        let c = L::splat;
+        let rising = c(0.75) * (u - self.u_max) / (self.u_0 - self.u_max);
+        let falling = c(0.75) + c(0.25) * (u - self.u_0) / (self.u_d - self.u_0);
+        L::select(
+            u.lt(self.u_max),
+            c(0.0),
+            L::select(
+                u.lt(self.u_0),
+                rising,
+                L::select(u.lt(self.u_d), falling, c(1.0)),
+            ),
+        )
     }
 }
 
@@ -60,85 +70,110 @@ pub fn softening_damage(
     max_shear: f64,
     shear: bool,
 ) -> f64 {
-    let (s_n, s_s) = scales(law, geom);
+    softening_damage_lanes::<f64>(
+        law,
+        geom.scale,
+        geom.area,
+        strength,
+        energy,
+        max_opening,
+        max_shear,
+        shear,
+    )
+}
+
+/// [`softening_damage`] on lanes, for stiffness scale `scale` (m) and area
+/// `area` (m²). A branch is built only where some lane is past its onset
+/// (`u^max = F^max/k`, tested as a product): before the peak almost no
+/// contact is, and a branch's divisions are the costliest arithmetic of
+/// the step. A lane below the onset adds 0 either way.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn softening_damage_lanes<L: Lane>(
+    law: &ContactLaw,
+    scale: L,
+    area: L,
+    strength: Strength,
+    energy: FractureEnergy,
+    max_opening: L,
+    max_shear: L,
+    shear: bool,
+) -> L {
+    let c = L::splat;
+    let zero = c(0.0);
     let gk = &law.gk;
-    let area = geom.area;
-    let f_n_max = strength.tensile * area;
-    let k_n = gk.maxwell_stiffness(s_n);
-    // Below u^max (= F^max/k) a direction adds no damage: test it with a
-    // product, and build the branch (two divisions) only past it.
-    let mut d = 0.0;
-    if max_opening * k_n >= f_n_max {
-        d = SofteningBranch::new(f_n_max, k_n, energy.mode_i, area).damage(max_opening);
+    let f_n_max = c(strength.tensile) * area;
+    // GkCoefficients::maxwell_stiffness.
+    let k_n = scale / c(gk.inv_maxwell_modulus);
+    let onset_n = (max_opening * k_n).ge(f_n_max);
+    let mut d = zero;
+    if onset_n.any() {
+        let d_n = SofteningBranch::new(f_n_max, k_n, energy.mode_i, area).damage(max_opening);
+        d = L::select(onset_n, d_n, zero);
     }
     if shear {
-        let c_max = strength.cohesion * area;
-        if c_max > 0.0 {
-            let k_s = gk.maxwell_stiffness(s_s);
-            if max_shear * k_s >= c_max {
-                d += SofteningBranch::new(c_max, k_s, energy.mode_ii, area).damage(max_shear);
-            }
+        let c_max = c(strength.cohesion) * area;
+        let k_s = scale * c(law.shear_ratio) / c(gk.inv_maxwell_modulus);
+        let onset_s = c_max.gt(zero) & (max_shear * k_s).ge(c_max);
+        if onset_s.any() {
+            let d_s = SofteningBranch::new(c_max, k_s, energy.mode_ii, area).damage(max_shear);
+            // `d + 0.0` is `d` (d ≥ +0): a lane below the onset adds nothing.
+            d = d + L::select(onset_s, d_s, zero);
         }
     }
     d
 }
 
-/// One step of a softening contact: damage from the largest displacements
-/// reached, the force-consistent cap `(1 − D)·F^max` on the normal force,
-/// the shear increment capped by eq. 15, or the break at D = 1.
+/// One step of the softening rule on the trial `t`: the largest
+/// displacements and the damage they give (D never decreases), the break
+/// where D reaches 1 (`t.event`), the force-consistent cap `(1 − D)·F^max`
+/// on the normal force and eq. 15's cap on the shear force. A `broken`
+/// lane's maxima and damage stay as they are (SPEC §5.4).
 #[inline(always)]
-pub(super) fn bilinear_step<const SHEAR: bool, const K: usize>(
+pub(super) fn soften<L: Lane, const SHEAR: bool, const K: usize>(
     law: &ContactLaw,
-    geom: &ContactGeometry,
-    st: &mut ContactState,
+    g: &LaneGeometry<L>,
+    st: &mut LaneState<L, K>,
+    broken: L::M,
     strength: Strength,
     energy: FractureEnergy,
-    mut df_n: f64,
-    mut df_s: [f64; 3],
-) -> StepEvent {
-    let shear = SHEAR;
-    let area = geom.area;
-    // Damage from the largest displacement reached in each direction;
-    // compression never damages (max_opening starts at 0).
-    st.max_opening = st.max_opening.max(st.opening);
-    let f_n_max = strength.tensile * area;
-    if shear {
-        let sd = st.shear_displacement;
-        let len2 = sd[0] * sd[0] + sd[1] * sd[1] + sd[2] * sd[2];
-        if len2 > st.max_shear * st.max_shear {
-            st.max_shear = len2.sqrt();
+    t: &mut Trial<L>,
+) {
+    let c = L::splat;
+    let area = g.area;
+    // Compression never damages (max_opening starts at 0).
+    st.max_opening = L::select(broken, st.max_opening, st.max_opening.max(st.opening));
+    if SHEAR {
+        let len2 = lane::norm2(&st.sd);
+        let past = len2.gt(st.max_shear * st.max_shear) & !broken;
+        if past.any() {
+            st.max_shear = L::select(past, len2.sqrt(), st.max_shear);
         }
     }
-    let d = softening_damage(
+    let d = softening_damage_lanes::<L>(
         law,
-        geom,
+        g.scale,
+        area,
         strength,
         energy,
         st.max_opening,
         st.max_shear,
-        shear,
+        SHEAR,
     );
-    // D never decreases.
-    st.damage = st.damage.max(d.min(1.0));
-    if st.damage >= 1.0 {
-        st.broken = true;
-        st.damage = 1.0;
-        on_break::<SHEAR, K>(law, geom, st, df_n, df_s);
-        return StepEvent::Broke;
-    }
-    let intact = 1.0 - st.damage;
+    st.damage = L::select(broken, st.damage, st.damage.max(d.min(c(1.0))));
+    t.event = t.event | st.damage.ge(c(1.0));
+    let intact = c(1.0) - st.damage;
+    let f_n_max = c(strength.tensile) * area;
     let f_n_cap = intact * f_n_max;
-    let f_n_trial = st.normal.force[0] + df_n;
-    if f_n_trial > f_n_cap {
-        // Force consistency: the units advance with the capped force; the
-        // rest of the increment is damage opening.
-        df_n = f_n_cap - st.normal.force[0];
-    }
-    if shear {
+    // Force consistency: the units advance with the capped force; the rest
+    // of the increment is damage opening.
+    let over_n = t.f_n.gt(f_n_cap);
+    t.df_n = L::select(over_n, f_n_cap - st.f_n, t.df_n);
+    t.f_n = L::select(over_n, st.f_n + t.df_n, t.f_n);
+    if SHEAR {
         // Eq. 15 with the capped normal force of this step.
-        let f_s_max = strength.shear_strength(area, intact, st.normal.force[0] + df_n);
-        df_s = capped_shear_increment(st.shear.force, df_s, f_s_max);
+        let limit = strength.shear_limit::<L>(area, intact, t.f_n);
+        let len2 = lane::norm2(&t.f_s);
+        super::contact::cap_shear::<L>(&st.fs, &mut t.df_s, &mut t.f_s, len2, limit);
     }
-    commit::<SHEAR, K>(law, geom, st, df_n, df_s);
-    StepEvent::None
 }

@@ -6,12 +6,15 @@
 //! (BRM, BRM-NT, BSM, wall) is a GK model with no dashpot and no Kelvin
 //! units, so one code path serves all, and the WGSL port mirrors it.
 //!
-//! One hop to each law: the GK history in [`super::gk`]
-//! (`shaders/law/gk.wgsl`), the brittle step in [`super::brittle`]
-//! (`shaders/law/brittle.wgsl`), the bilinear step in [`super::bilinear`]
-//! (`shaders/law/bilinear.wgsl`); this file's dispatch, commit, break and
-//! friction are `shaders/law/contact.wgsl`.
+//! One hop to each law, each with its WGSL twin beside it: the GK history
+//! in [`super::gk`] (`gk.wgsl`), the brittle criterion in
+//! [`super::brittle`] (`brittle.wgsl`), the softening in
+//! [`super::bilinear`] (`bilinear.wgsl`), the intact step on lanes in
+//! [`super::intact`] and the scalar step with the break and the frictional
+//! law in [`super::step`]; this file's state, rotation, caps and break are
+//! `contact.wgsl`, the law table [`super::table`] is `table.wgsl`.
 
+use super::lane::{self, Lane, Mask};
 use super::{FractureEnergy, GkCoefficients, GkHistory, Strength, MAX_KELVIN};
 
 /// Which contact model of the paper a law is (for reports and dispatch).
@@ -220,11 +223,6 @@ pub enum StepEvent {
 }
 
 #[inline(always)]
-pub(super) fn norm3(v: [f64; 3]) -> f64 {
-    (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt()
-}
-
-#[inline(always)]
 pub(super) fn add3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
 }
@@ -233,27 +231,42 @@ pub(super) fn add3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 /// component along `n` and restore the magnitude (SPEC §2).
 #[inline(always)]
 pub fn rotate_into_plane(v: [f64; 3], n: [f64; 3]) -> [f64; 3] {
-    let len2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
-    if len2 == 0.0 {
-        return v;
+    let mut a = v;
+    if !rotate_by_series(&mut a, &n) {
+        return a;
     }
+    // The plane turned by more than ~1e-3 rad (or NaN): the exact rescale.
     let dot = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
     let p = [v[0] - dot * n[0], v[1] - dot * n[1], v[2] - dot * n[2]];
-    // |v|/|p| = 1/sqrt(1 − ε) with ε = dot²/|v|². A step turns the normal by
-    // a tiny angle, so ε ~ 1e-12: the series 1 + ε/2 + 3ε²/8 is then exact
-    // to rounding (next term 5ε³/16 < 4e-19 at the 1e-6 cut), with no
-    // square root.
-    let eps = dot * dot / len2;
-    let s = if eps < 1e-6 {
-        1.0 + eps * (0.5 + 0.375 * eps)
-    } else {
-        let plen2 = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
-        if plen2 == 0.0 {
-            return [0.0; 3];
-        }
-        (len2 / plen2).sqrt()
-    };
+    let len2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+    let plen2 = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
+    if plen2 == 0.0 {
+        return [0.0; 3];
+    }
+    let s = (len2 / plen2).sqrt();
     [p[0] * s, p[1] * s, p[2] * s]
+}
+
+/// [`rotate_into_plane`] on lanes, where the plane turned by a small angle:
+/// `a − (a·n)n` rescaled by `|a|/|p| = 1/sqrt(1 − ε)`, ε = (a·n)²/|a|². A
+/// step turns the normal by a tiny angle, so ε ~ 1e-12: the series
+/// `1 + ε/2 + 3ε²/8` is then exact to rounding (next term 5ε³/16 < 4e-19
+/// at the 1e-6 cut), with no square root. A zero vector stays as it is.
+/// Returns the lanes that need the exact rescale instead (ε ≥ 1e-6, or
+/// NaN); their `a` is not the rotation.
+#[inline(always)]
+pub fn rotate_by_series<L: Lane>(a: &mut [L; 3], n: &[L; 3]) -> L::M {
+    let c = L::splat;
+    let len2 = lane::norm2(a);
+    let d = lane::dot(a, n);
+    let eps = d * d / len2;
+    let exact = len2.ne(c(0.0)) & !eps.lt(c(1e-6));
+    let s = c(1.0) + eps * (c(0.5) + c(0.375) * eps);
+    let zero_len = len2.eq(c(0.0));
+    for q in 0..3 {
+        a[q] = L::select(zero_len, a[q], (a[q] - d * n[q]) * s);
+    }
+    exact
 }
 
 impl ContactState {
@@ -280,40 +293,40 @@ pub(super) fn scales(law: &ContactLaw, geom: &ContactGeometry) -> (f64, f64) {
     (geom.scale, geom.scale * law.shear_ratio)
 }
 
-/// Advance both directions' histories with the applied increments.
-#[inline(always)]
-pub(super) fn commit<const SHEAR: bool, const K: usize>(
-    law: &ContactLaw,
-    geom: &ContactGeometry,
-    st: &mut ContactState,
-    df_n: f64,
-    df_s: [f64; 3],
-) {
-    law.gk
-        .commit_k::<_, K>(&mut st.normal, geom.inv_scale, [df_n]);
-    if SHEAR {
-        law.gk
-            .commit_k::<_, K>(&mut st.shear, inv_shear_scale(law, geom), df_s);
-    }
-}
-
 /// The shear increment that keeps `|F_s + ΔF_s| ≤ limit` (eq. 17: scale the
 /// trial vector to the limit).
 #[inline(always)]
 pub(super) fn capped_shear_increment(f_s: [f64; 3], df_s: [f64; 3], limit: f64) -> [f64; 3] {
-    let trial = add3(f_s, df_s);
-    let len2 = trial[0] * trial[0] + trial[1] * trial[1] + trial[2] * trial[2];
-    // Compare squares: the square root only when the cap acts.
-    if len2 > limit * limit {
-        let len = len2.sqrt();
-        let k = if len > 0.0 { limit / len } else { 0.0 };
-        [
-            trial[0] * k - f_s[0],
-            trial[1] * k - f_s[1],
-            trial[2] * k - f_s[2],
-        ]
-    } else {
-        df_s
+    let mut df = df_s;
+    let mut trial = add3(f_s, df_s);
+    let len2 = lane::norm2(&trial);
+    cap_shear::<f64>(&f_s, &mut df, &mut trial, len2, limit);
+    df
+}
+
+/// [`capped_shear_increment`] on lanes: `df_s` and the trial force
+/// `trial = f_s + df_s` (of squared length `trial_len2`) scaled back where
+/// `|trial| > limit`, both updated in place. Squares are compared: the
+/// square root only where the cap acts.
+#[inline(always)]
+pub(super) fn cap_shear<L: Lane>(
+    f_s: &[L; 3],
+    df_s: &mut [L; 3],
+    trial: &mut [L; 3],
+    trial_len2: L,
+    limit: L,
+) {
+    let over = trial_len2.gt(limit * limit);
+    if !over.any() {
+        return;
+    }
+    let zero = L::splat(0.0);
+    let len = trial_len2.sqrt();
+    let k = L::select(len.gt(zero), limit / len, zero);
+    for q in 0..3 {
+        let capped = trial[q] * k - f_s[q];
+        df_s[q] = L::select(over, capped, df_s[q]);
+        trial[q] = L::select(over, f_s[q] + df_s[q], trial[q]);
     }
 }
 
@@ -342,5 +355,94 @@ pub(super) fn on_break<const SHEAR: bool, const K: usize>(
     } else {
         st.normal.clear();
         st.shear.clear();
+    }
+}
+
+/// The per-contact geometry the law reads, on lanes ([`super::ContactGeometry`]).
+#[derive(Clone, Copy)]
+pub struct LaneGeometry<L> {
+    /// Stiffness scale s, m.
+    pub scale: L,
+    /// Contact area A_c, m².
+    pub area: L,
+    /// `1/s`, 1/m.
+    pub inv_scale: L,
+}
+
+/// A contact's state on lanes, sized to the law's `K` Kelvin units
+/// ([`ContactState`] without `broken`, which the caller keeps as a mask).
+#[derive(Clone, Copy)]
+pub struct LaneState<L, const K: usize> {
+    /// Normal force, N (tension positive).
+    pub f_n: L,
+    /// Normal Kelvin displacements, m.
+    pub kn: [L; K],
+    /// Shear force, N.
+    pub fs: [L; 3],
+    /// Shear Kelvin displacement vectors, m.
+    pub ks: [[L; 3]; K],
+    /// Opening since creation, m.
+    pub opening: L,
+    /// Shear displacement since creation, m.
+    pub sd: [L; 3],
+    /// Largest opening reached, m.
+    pub max_opening: L,
+    /// Largest |shear displacement| reached, m.
+    pub max_shear: L,
+    /// Damage D.
+    pub damage: L,
+}
+
+/// What the damage rule made of this step's trial increments.
+#[derive(Clone, Copy)]
+pub struct Trial<L: Lane> {
+    /// Normal force increment to commit, N (capped where the law caps it).
+    pub df_n: L,
+    /// The normal force after the step, `F_n + ΔF_n`, N.
+    pub f_n: L,
+    /// Shear force increment to commit, N.
+    pub df_s: [L; 3],
+    /// The shear force after the step, `F_s + ΔF_s`, N.
+    pub f_s: [L; 3],
+    /// Lanes whose contact breaks this step (the brittle strength reached,
+    /// the softening damage reaching 1): their increments are not committed
+    /// but handed to the break.
+    pub event: L::M,
+}
+
+impl<const K: usize> LaneState<f64, K> {
+    /// The one-lane state of a contact.
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)]
+    pub fn of(st: &ContactState) -> Self {
+        let mut ks = [[0.0; 3]; K];
+        ks.copy_from_slice(&st.shear.kelvin[..K]);
+        Self {
+            f_n: st.normal.force[0],
+            kn: st.normal.component::<K>(0),
+            fs: st.shear.force,
+            ks,
+            opening: st.opening,
+            sd: st.shear_displacement,
+            max_opening: st.max_opening,
+            max_shear: st.max_shear,
+            damage: st.damage,
+        }
+    }
+
+    /// Write the lane back into `st` (`broken` untouched).
+    #[inline(always)]
+    pub fn store(&self, st: &mut ContactState) {
+        st.normal.force[0] = self.f_n;
+        for i in 0..K {
+            st.normal.kelvin[i][0] = self.kn[i];
+            st.shear.kelvin[i] = self.ks[i];
+        }
+        st.shear.force = self.fs;
+        st.opening = self.opening;
+        st.shear_displacement = self.sd;
+        st.max_opening = self.max_opening;
+        st.max_shear = self.max_shear;
+        st.damage = self.damage;
     }
 }

@@ -21,6 +21,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::lane::Lane;
+
 /// The largest number of Kelvin units a material may have (SPEC §4: 0 ≤ N ≤ 4).
 pub const MAX_KELVIN: usize = 4;
 
@@ -237,10 +239,66 @@ impl<const D: usize> GkHistory<D> {
     pub fn clear(&mut self) {
         *self = Self::default();
     }
+
+    /// The first `K` Kelvin displacements of component `d`, m.
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)]
+    pub fn component<const K: usize>(&self, d: usize) -> [f64; K] {
+        let mut u = [0.0; K];
+        for i in 0..K {
+            u[i] = self.kelvin[i][d];
+        }
+        u
+    }
 }
 
 #[allow(clippy::needless_range_loop)] // index loops mirror the WGSL and vectorise
 impl GkCoefficients {
+    /// The force increment of one component for its displacement increment
+    /// `du` (m), on a contact of stiffness scale `scale` (m), with the
+    /// component's force `force` (N) and Kelvin displacements `kelvin` (m)
+    /// at the start of the step. The one GK trial: every other form (the
+    /// scalar histories, the SIMD blocks) calls this one.
+    #[inline(always)]
+    pub fn trial_lane<L: Lane, const K: usize>(
+        &self,
+        kelvin: &[L; K],
+        force: L,
+        scale: L,
+        du: L,
+    ) -> L {
+        debug_assert_eq!(K, self.n_kelvin);
+        let c = L::splat;
+        let mut relax = c(0.0);
+        for i in 0..K {
+            relax = relax + c(self.a_minus_1[i]) * kelvin[i];
+        }
+        (scale * (du - relax) - force * c(self.b_old_sum)) * c(self.inv_denominator)
+    }
+
+    /// Advance one component's Kelvin displacements with the force
+    /// increment `df` actually applied (the trial one, or a capped one:
+    /// SPEC §5.2 force consistency); returns the new force `force + df`.
+    /// The one GK commit.
+    #[inline(always)]
+    pub fn advance_lane<L: Lane, const K: usize>(
+        &self,
+        kelvin: &mut [L; K],
+        force: L,
+        df: L,
+        inv_scale: L,
+    ) -> L {
+        debug_assert_eq!(K, self.n_kelvin);
+        let c = L::splat;
+        for i in 0..K {
+            let u = kelvin[i];
+            kelvin[i] = u
+                + c(self.a_minus_1[i]) * u
+                + (c(self.b_old[i]) * force + c(self.b_inc[i]) * df) * inv_scale;
+        }
+        force + df
+    }
+
     /// The force increment for a displacement increment `du` (m), on a contact
     /// of stiffness scale `scale` (m). Does not change the history.
     #[inline(always)]
@@ -250,15 +308,13 @@ impl GkCoefficients {
         scale: f64,
         du: [f64; D],
     ) -> [f64; D] {
-        let mut df = [0.0; D];
-        for d in 0..D {
-            let mut relax = 0.0;
-            for i in 0..self.n_kelvin {
-                relax += self.a_minus_1[i] * h.kelvin[i][d];
-            }
-            df[d] = (scale * (du[d] - relax) - h.force[d] * self.b_old_sum) * self.inv_denominator;
+        match self.n_kelvin {
+            0 => self.trial_increment_k::<D, 0>(h, scale, du),
+            1 => self.trial_increment_k::<D, 1>(h, scale, du),
+            2 => self.trial_increment_k::<D, 2>(h, scale, du),
+            3 => self.trial_increment_k::<D, 3>(h, scale, du),
+            _ => self.trial_increment_k::<D, 4>(h, scale, du),
         }
-        df
     }
 
     /// [`Self::trial_increment`] with `K = n_kelvin` known at compile time
@@ -270,14 +326,9 @@ impl GkCoefficients {
         scale: f64,
         du: [f64; D],
     ) -> [f64; D] {
-        debug_assert_eq!(K, self.n_kelvin);
         let mut df = [0.0; D];
         for d in 0..D {
-            let mut relax = 0.0;
-            for i in 0..K {
-                relax += self.a_minus_1[i] * h.kelvin[i][d];
-            }
-            df[d] = (scale * (du[d] - relax) - h.force[d] * self.b_old_sum) * self.inv_denominator;
+            df[d] = self.trial_lane::<f64, K>(&h.component::<K>(d), h.force[d], scale, du[d]);
         }
         df
     }
@@ -290,16 +341,12 @@ impl GkCoefficients {
         inv_scale: f64,
         df: [f64; D],
     ) {
-        debug_assert_eq!(K, self.n_kelvin);
         for d in 0..D {
-            let f = h.force[d];
+            let mut kelvin = h.component::<K>(d);
+            h.force[d] = self.advance_lane::<f64, K>(&mut kelvin, h.force[d], df[d], inv_scale);
             for i in 0..K {
-                let u = h.kelvin[i][d];
-                h.kelvin[i][d] = u
-                    + self.a_minus_1[i] * u
-                    + (self.b_old[i] * f + self.b_inc[i] * df[d]) * inv_scale;
+                h.kelvin[i][d] = kelvin[i];
             }
-            h.force[d] = f + df[d];
         }
     }
 
@@ -307,15 +354,12 @@ impl GkCoefficients {
     /// (the trial one, or a capped one: SPEC §5.2 force consistency).
     #[inline(always)]
     pub fn commit<const D: usize>(&self, h: &mut GkHistory<D>, inv_scale: f64, df: [f64; D]) {
-        for d in 0..D {
-            let f = h.force[d];
-            for i in 0..self.n_kelvin {
-                let u = h.kelvin[i][d];
-                h.kelvin[i][d] = u
-                    + self.a_minus_1[i] * u
-                    + (self.b_old[i] * f + self.b_inc[i] * df[d]) * inv_scale;
-            }
-            h.force[d] = f + df[d];
+        match self.n_kelvin {
+            0 => self.commit_k::<D, 0>(h, inv_scale, df),
+            1 => self.commit_k::<D, 1>(h, inv_scale, df),
+            2 => self.commit_k::<D, 2>(h, inv_scale, df),
+            3 => self.commit_k::<D, 3>(h, inv_scale, df),
+            _ => self.commit_k::<D, 4>(h, inv_scale, df),
         }
     }
 

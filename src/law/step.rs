@@ -3,8 +3,12 @@
 //! contact. The dispatcher over the laws; the laws and their shared pieces
 //! are in the files beside it.
 
-use super::contact::{add3, capped_shear_increment, commit, inv_shear_scale, scales};
-use super::{ContactGeometry, ContactIncrement, ContactLaw, ContactState, Damage, StepEvent};
+use super::contact::{add3, capped_shear_increment, inv_shear_scale, on_break, scales};
+use super::intact;
+use super::{
+    ContactGeometry, ContactIncrement, ContactLaw, ContactState, Damage, LaneGeometry, LaneState,
+    StepEvent,
+};
 
 /// Advance one contact by one step (SPEC §4–5). `geom` and `law` are fixed
 /// for the contact; `inc` are this step's displacement increments.
@@ -32,6 +36,9 @@ pub fn step(
 /// [`step`] with the shear direction and the number of Kelvin units decided
 /// at compile time: `SHEAR` must equal `law.has_shear()` and `K` must equal
 /// `law.gk.n_kelvin` (the stepper monomorphises its hot loop on both).
+///
+/// The intact path is [`super::intact`]'s, on one `f64` lane: the same code
+/// the SIMD blocks run on eight. A break and the frictional law are here.
 #[inline(always)]
 pub fn step_with<const SHEAR: bool, const K: usize>(
     law: &ContactLaw,
@@ -39,38 +46,36 @@ pub fn step_with<const SHEAR: bool, const K: usize>(
     st: &mut ContactState,
     inc: &ContactIncrement,
 ) -> StepEvent {
-    let shear = SHEAR;
     let old_opening = st.opening;
-    st.opening += inc.normal;
-    if shear {
-        st.shear_displacement = add3(st.shear_displacement, inc.shear);
-    }
     if st.broken || matches!(law.damage, Damage::NoCohesion) {
+        st.opening += inc.normal;
+        if SHEAR {
+            st.shear_displacement = add3(st.shear_displacement, inc.shear);
+        }
         frictional_step::<SHEAR, K>(law, geom, st, old_opening, inc);
         return StepEvent::None;
     }
-    let (s_n, s_s) = scales(law, geom);
-    let df_n = law
-        .gk
-        .trial_increment_k::<_, K>(&st.normal, s_n, [inc.normal])[0];
-    let df_s = if shear {
-        law.gk.trial_increment_k::<_, K>(&st.shear, s_s, inc.shear)
-    } else {
-        [0.0; 3]
+    let g = LaneGeometry {
+        scale: geom.scale,
+        area: geom.area,
+        inv_scale: geom.inv_scale,
     };
-    match law.damage {
-        // NoCohesion took the frictional path above.
-        Damage::None | Damage::NoCohesion => {
-            commit::<SHEAR, K>(law, geom, st, df_n, df_s);
-            StepEvent::None
-        }
-        Damage::Brittle(strength) => {
-            super::brittle::brittle_step::<SHEAR, K>(law, geom, st, strength, df_n, df_s)
-        }
-        Damage::Bilinear(strength, energy) => {
-            super::bilinear::bilinear_step::<SHEAR, K>(law, geom, st, strength, energy, df_n, df_s)
-        }
+    let mut ls = LaneState::<f64, K>::of(st);
+    intact::add_increments::<f64, SHEAR, K>(&mut ls, inc.normal, &inc.shear);
+    let (df_n, df_s) =
+        intact::trial_increments::<f64, SHEAR, K>(law, &g, &ls, inc.normal, &inc.shear);
+    let t = intact::apply_damage_rule::<f64, SHEAR, K>(law, &g, &mut ls, false, df_n, df_s);
+    if t.event {
+        // The break takes the trial increments (before any cap).
+        ls.store(st);
+        st.broken = true;
+        st.damage = 1.0;
+        on_break::<SHEAR, K>(law, geom, st, df_n, df_s);
+        return StepEvent::Broke;
     }
+    intact::commit::<f64, SHEAR, K>(law, &g, &mut ls, &t);
+    ls.store(st);
+    StepEvent::None
 }
 
 /// A broken or cohesionless contact (SPEC §5.4): while open (`u_n ≥ 0`) it

@@ -1,5 +1,5 @@
 // The law table: one LawRow of reals per law, made on the host in
-// f64 (SPEC §4) and rounded once to `real`. Rust twin: src/gpu/layout.rs
+// f64 (SPEC §4) and rounded once to `real`. Rust twin: src/law/table.rs
 // (`law_row`), whose offsets tests/gpu_layout.rs checks against these.
 //
 // The host prepends a prelude that defines `alias real = f32;` (or f64), the

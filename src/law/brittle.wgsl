@@ -1,5 +1,5 @@
 // GK-Brittle and BRM (SPEC §5.1, eqs. 4–5): the failure criterion and the
-// step. Rust twin: src/law/brittle.rs (`breaks`, `brittle_step`).
+// step. Rust twin: src/law/brittle.rs (`breaks`; the step is in intact.rs and step.rs).
 
 // Whether trial forces break a brittle contact: F_n ≥ σ_t·A_c, or, with
 // shear, |F_s| ≥ max(0, τ·A_c − μ·F_n).

@@ -3,6 +3,7 @@
 //! their scenes and panels, `gkdem study`), the error-vs-run-time study,
 //! and the paper's cases run to their ends (`gkdem reproduce`).
 
+pub mod cases;
 pub mod error_vs_time;
 pub mod reproduce;
 pub mod shared_state;

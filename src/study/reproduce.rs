@@ -3872,3 +3872,142 @@ mod tests {
         );
     }
 }
+
+#[cfg(test)]
+mod dump {
+    use super::*;
+    use crate::study::cases as new;
+
+    fn metric(m: Metric) -> new::Metric {
+        match m {
+            Metric::PeakGross => new::Metric::PeakGross,
+            Metric::PeakNet => new::Metric::PeakNet,
+            Metric::StrainAtPeak => new::Metric::StrainAtPeak,
+            Metric::BrokenAtEnd => new::Metric::BrokenAtEnd,
+            Metric::Over075AtEnd => new::Metric::Over075AtEnd,
+            Metric::Over075AtPeakPct => new::Metric::Over075AtPeakPct,
+            Metric::Over075AtEndPct => new::Metric::Over075AtEndPct,
+            Metric::DamageAtEndPct(i) => new::Metric::DamageAtEndPct(i),
+            Metric::NotchZoneDamageAtEndPct => new::Metric::NotchZoneDamageAtEndPct,
+            Metric::Table10 { ty, notch, broken } => new::Metric::Table10 { ty, notch, broken },
+            Metric::PeakAgainst(s) => new::Metric::PeakAgainst(s.into()),
+        }
+    }
+    fn compare(c: &Compare) -> new::Compare {
+        new::Compare {
+            metric: metric(c.metric),
+            paper: match c.paper {
+                PaperValue::Number(x) => new::PaperValue::Number(x),
+                PaperValue::Range(a, b) => new::PaperValue::Range(a, b),
+                PaperValue::Figure(s) => new::PaperValue::Figure(s.into()),
+            },
+            source: c.source.into(),
+        }
+    }
+    fn trend(t: &Trend) -> new::Trend {
+        new::Trend {
+            panel: t.panel.into(),
+            only: t.only.iter().map(|s| s.to_string()).collect(),
+            quantity: match t.quantity {
+                Quantity::Peak => new::Quantity::Peak,
+                Quantity::FailureStrain => new::Quantity::FailureStrain,
+                Quantity::Softening => new::Quantity::Softening,
+            },
+            relation: match t.relation {
+                Relation::Rises => new::Relation::Rises,
+                Relation::Falls => new::Relation::Falls,
+                Relation::SameAsFirst(x) => new::Relation::SameAsFirst(x),
+                Relation::NotAboveFirst => new::Relation::NotAboveFirst,
+                Relation::Equals(v) => new::Relation::Equals(v.to_vec()),
+                Relation::Below(x) => new::Relation::Below(x),
+            },
+            paper: t.paper.into(),
+        }
+    }
+    fn sets() -> Vec<(&'static str, &'static [Compare])> {
+        vec![
+            ("mastic_brittle", MASTIC_BRITTLE),
+            ("mastic_bilinear", MASTIC_BILINEAR),
+            ("mastic_bilinear_peak", MASTIC_BILINEAR_PEAK),
+            ("full_brittle", FULL_BRITTLE),
+            ("full_brittle_fast_peak", FULL_BRITTLE_FAST_PEAK),
+            ("full_bilinear", FULL_BILINEAR),
+            ("full_bilinear_16dt", FULL_BILINEAR_16DT),
+            ("case1", CASE1),
+            ("case1_peak", CASE1_PEAK),
+            ("case2", CASE2),
+            ("case2_peak", CASE2_PEAK),
+            ("case3", CASE3),
+            ("case4", CASE4),
+            ("experiment", EXPERIMENT),
+            ("peak_only", PEAK_ONLY),
+        ]
+    }
+    fn old_as_new() -> Vec<new::Case> {
+        CASES
+            .iter()
+            .map(|c| new::Case {
+                id: c.id.into(),
+                group: c.group.into(),
+                title: c.title.into(),
+                figures: c.figures.into(),
+                file: c.file.into(),
+                set: c.set.iter().map(|s| s.to_string()).collect(),
+                paper_run_time: c.paper_run_time.map(|s| s.into()),
+                kind: match c.kind {
+                    Kind::Study(t) => new::Kind::Study(t.iter().map(trend).collect()),
+                    Kind::Specimen(cmp) => new::Kind::Specimen(cmp.iter().map(compare).collect()),
+                },
+            })
+            .collect()
+    }
+
+    #[test]
+    #[ignore]
+    fn dump_catalogue() {
+        let named = sets();
+        let file = new::CatalogueFile {
+            compare: named
+                .iter()
+                .map(|(n, s)| (n.to_string(), s.iter().map(compare).collect()))
+                .collect(),
+            case: CASES
+                .iter()
+                .map(|c| new::CaseEntry {
+                    id: c.id.into(),
+                    group: c.group.into(),
+                    title: c.title.into(),
+                    figures: c.figures.into(),
+                    file: c.file.into(),
+                    set: c.set.iter().map(|s| s.to_string()).collect(),
+                    paper_run_time: c.paper_run_time.map(|s| s.into()),
+                    compare: match c.kind {
+                        Kind::Specimen(cmp) => Some(
+                            named
+                                .iter()
+                                .find(|(_, s)| std::ptr::eq(*s, cmp))
+                                .map(|(n, _)| n.to_string())
+                                .unwrap_or_else(|| panic!("unnamed set in {}", c.id)),
+                        ),
+                        Kind::Study(_) => None,
+                    },
+                    trend: match c.kind {
+                        Kind::Study(t) => t.iter().map(trend).collect(),
+                        Kind::Specimen(_) => vec![],
+                    },
+                })
+                .collect(),
+        };
+        std::fs::write("/tmp/cases.toml", toml::to_string(&file).expect("toml")).expect("write");
+    }
+
+    #[test]
+    fn the_data_catalogue_is_the_rust_one() {
+        let loaded = new::parse(
+            &std::fs::read_to_string("scenarios/paper/cases.toml").unwrap(),
+            "c",
+        )
+        .expect("parse");
+        assert_eq!(loaded, old_as_new());
+    }
+}

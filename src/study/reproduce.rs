@@ -24,274 +24,16 @@ use crate::output::plot::{self, Curve, Panel};
 use crate::run::{self, Backend, RunOptions, Sample};
 use crate::scene;
 
+const MPA: f64 = 1e6;
+
+pub use super::cases::{
+    case, cases, Case, Compare, Kind, Metric, PaperValue, Quantity, Relation, Trend,
+};
+
 /// The checkpoint interval of a case run when none is given, steps: about
 /// 2.5 minutes of the reduced mastic on two cores, so an interrupted case
 /// loses little and a checkpoint (≈ 10 MB) is not written too often.
 pub const DEFAULT_CHECKPOINT_EVERY: u64 = 100_000;
-
-/// A quantity of one two-particle run.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Quantity {
-    /// Peak stress, Pa.
-    Peak,
-    /// Strain at the end of the run (the contact broke, or the end strain).
-    FailureStrain,
-    /// Post-peak ductility: the strain from the peak until the stress has
-    /// fallen below half the peak (to the run's end if it never does).
-    Softening,
-}
-
-impl Quantity {
-    fn name(self) -> &'static str {
-        match self {
-            Quantity::Peak => "peak stress (MPa)",
-            Quantity::FailureStrain => "strain at failure (%)",
-            Quantity::Softening => "post-peak strain to half the peak (%)",
-        }
-    }
-
-    fn shown(self, v: f64) -> String {
-        match self {
-            Quantity::Peak => format!("{:.4}", v / 1e6),
-            _ => format!("{:.4}", v * 100.0),
-        }
-    }
-}
-
-/// What a quantity does across a figure panel's variants, in file order.
-#[derive(Clone, Copy, Debug)]
-pub enum Relation {
-    /// Strictly increasing.
-    Rises,
-    /// Strictly decreasing.
-    Falls,
-    /// Every variant within this relative distance of the first (the reference).
-    SameAsFirst(f64),
-    /// No variant above the first (the reference).
-    NotAboveFirst,
-    /// Equal to these values, in order, to 1e-3 relative (the input strengths, Pa).
-    Equals(&'static [f64]),
-    /// Every variant below this value (Pa).
-    Below(f64),
-}
-
-impl Relation {
-    fn text(self) -> String {
-        match self {
-            Relation::Rises => "rises".into(),
-            Relation::Falls => "falls".into(),
-            Relation::SameAsFirst(t) => format!("within {} % of the reference", t * 100.0),
-            Relation::NotAboveFirst => "no higher than the reference".into(),
-            Relation::Equals(v) => format!(
-                "equals the input ({}) MPa",
-                v.iter()
-                    .map(|x| format!("{}", x / 1e6))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-            Relation::Below(x) => format!("stays below {} MPa", x / 1e6),
-        }
-    }
-
-    /// Whether `values` (in variant order) satisfy the relation.
-    pub fn holds(self, values: &[f64]) -> bool {
-        if values.is_empty() || values.iter().any(|v| !v.is_finite()) {
-            return false;
-        }
-        let first = values[0];
-        match self {
-            Relation::Rises => values.windows(2).all(|w| w[1] > w[0]),
-            Relation::Falls => values.windows(2).all(|w| w[1] < w[0]),
-            Relation::SameAsFirst(t) => values.iter().all(|v| (v - first).abs() <= t * first.abs()),
-            Relation::NotAboveFirst => values.iter().all(|v| *v <= first * (1.0 + 1e-9)),
-            Relation::Equals(want) => {
-                want.len() == values.len()
-                    && values
-                        .iter()
-                        .zip(want)
-                        .all(|(v, w)| (v - w).abs() <= 1e-3 * w.abs())
-            }
-            Relation::Below(x) => values.iter().all(|v| *v < x),
-        }
-    }
-}
-
-/// One of the paper's §4 statements about a figure panel.
-#[derive(Clone, Copy, Debug)]
-pub struct Trend {
-    /// The study panel it is about (as the study file names it).
-    pub panel: &'static str,
-    /// The variants (labels, the reference first) it is about; empty: the
-    /// whole panel.
-    pub only: &'static [&'static str],
-    /// The quantity.
-    pub quantity: Quantity,
-    /// What it does across the panel's variants.
-    pub relation: Relation,
-    /// The paper's words, with the section.
-    pub paper: &'static str,
-}
-
-/// A number of a specimen run that the paper states.
-#[derive(Clone, Copy, Debug)]
-pub enum Metric {
-    /// Peak of the top-wall stress on the gross section, MPa.
-    PeakGross,
-    /// Peak on the net (ligament) section, MPa.
-    PeakNet,
-    /// Strain at the peak, %.
-    StrainAtPeak,
-    /// Broken contacts at the end.
-    BrokenAtEnd,
-    /// Contacts with D > 0.75 at the end.
-    Over075AtEnd,
-    /// Contacts with D > 0.75 at the sample nearest the peak, % of the
-    /// damage-capable contacts.
-    Over075AtPeakPct,
-    /// Contacts with D > 0.75 at the end, % of the damage-capable ones.
-    Over075AtEndPct,
-    /// Damage measure of a contact type (index into `dem::TALLY_NAMES`) at the end, %.
-    DamageAtEndPct(usize),
-    /// Damage measure of the notch zone at the end, %.
-    NotchZoneDamageAtEndPct,
-    /// A Table 10 cell: contacts of a type (index into `dem::TALLY_NAMES`)
-    /// with D = 1 (`broken`) or D > 0.75, in the notch zone or the whole specimen.
-    Table10 {
-        /// Contact type index.
-        ty: usize,
-        /// Notch zone (else the whole specimen).
-        notch: bool,
-        /// Count D = 1 (else D > 0.75).
-        broken: bool,
-    },
-    /// Gross peak against another case's gross peak, % difference.
-    PeakAgainst(&'static str),
-}
-
-/// What the paper gives for a metric.
-#[derive(Clone, Copy, Debug)]
-pub enum PaperValue {
-    /// A stated number (in the metric's unit).
-    Number(f64),
-    /// A stated range.
-    Range(f64, f64),
-    /// Only drawn in a figure: gkdem's value is shown for reading against it.
-    Figure(&'static str),
-}
-
-/// A paper figure or number to set beside a specimen case's result.
-#[derive(Clone, Copy, Debug)]
-pub struct Compare {
-    /// What is measured.
-    pub metric: Metric,
-    /// The paper's value.
-    pub paper: PaperValue,
-    /// Where the paper says it.
-    pub source: &'static str,
-}
-
-/// What a case runs.
-#[derive(Clone, Copy, Debug)]
-pub enum Kind {
-    /// A two-particle figure study (`[sweep]` file) and the trends the
-    /// paper states about it.
-    Study(&'static [Trend]),
-    /// A specimen scene and what the paper says of its result.
-    Specimen(&'static [Compare]),
-}
-
-/// One of the paper's cases.
-#[derive(Clone, Copy, Debug)]
-pub struct Case {
-    /// Folder and command-line name.
-    pub id: &'static str,
-    /// Group (a command-line name for several cases).
-    pub group: &'static str,
-    /// What it is.
-    pub title: &'static str,
-    /// The paper's figures and tables it reproduces.
-    pub figures: &'static str,
-    /// The scene or study file, relative to the scenarios folder.
-    pub file: &'static str,
-    /// Overrides (`key=value`, TOML syntax) on top of the file.
-    pub set: &'static [&'static str],
-    /// The paper's run time of this case, where it says.
-    pub paper_run_time: Option<&'static str>,
-    /// What runs and what it is compared with.
-    pub kind: Kind,
-}
-
-const MPA: f64 = 1e6;
-
-/// Run a specimen case only until just after its peak (the stress has
-/// fallen to 80 % of the peak): enough for the peak and the strain at it.
-const TO_THE_PEAK: &str = "time.stop_below_peak_fraction=0.8";
-
-/// Run a GK-Brittle specimen until its crack is through: the stress below
-/// 30 % of the peak (the notch-to-notch crack takes the reduced mastic from
-/// about 90 % to 50 % of its peak in one sample interval).
-const PAST_THE_CRACK: &str = "time.stop_below_peak_fraction=0.3";
-
-/// The same for a softening (GK-Bilinear) case: stop once the stress has
-/// fallen 1 % below the peak. Its peak is broad — on the reduced mastic at
-/// 4Δt with 16× mass the stress took 1.21e6 steps after the peak at 3.2e5
-/// to fall to 80 % of it, 1.2e5 to fall to 99 % — and its rising curve is
-/// smooth (measured on `reduced_gk_bilinear_fast`: no dip of more than
-/// 1.6e-5 of the running maximum above half the peak), so a 1 % drop past
-/// 1.2× the peak's strain is the peak, at a third of the steps.
-const TO_THE_SOFTENING_PEAK: &str = "time.stop_below_peak_fraction=0.99";
-
-/// The mixture cases' faster setting: 4Δt with 16× mass (Δt/Δt_c as at the
-/// paper's Δt). Case 1 also runs at the paper's settings, so this setting's
-/// error on the mixture is measured there (`case1_fast` against `case1`:
-/// 1.9e-2 of the peak up to it, −0.9 % on the peak); `case4` at the paper's
-/// settings (1.0e7 steps to its end, ~8 h on two cores) was run past its
-/// peak (`case4_fast` against it: 2.2e-5 of the peak beyond the start-up,
-/// the same peak). On the reduced mastic it cost 0.33 % of the peak (the
-/// scatter table).
-const FAST_MIXTURE: &[&str] = &["time.dt=\"7.92e-7 s\"", "time.mass_scaling=16"];
-/// 8Δt with 64× mass: the same Δt/Δt_c again, half the steps of 4Δt. On the
-/// reduced mastic it cost 2.1e-4 of the peak beyond the start-up
-/// (`reduced_gk_bilinear_8dt`); on the mixture (Case 4, `case4_8dt`
-/// against `case4_fast`, 0.05–0.4 %, through the peak) 7.8e-5 of the peak
-/// and +0.001 % on the peak. `case4_8dt` carries Case 4 to its end.
-const EIGHT_DT_MIXTURE: &[&str] = &["time.dt=\"1.584e-6 s\"", "time.mass_scaling=64"];
-/// [`FAST_MIXTURE`] and [`EIGHT_DT_MIXTURE`] stopped at ε = 0.4 %: the
-/// cases that are the check of a longer run at the next setting over
-/// 0–0.4 % (`case1a`, `case4_fast`, `case4a_8dt`) rather than runs to the
-/// case's end. A `const` slice cannot be joined, so a test pins each to its
-/// base list plus the end strain.
-const FAST_MIXTURE_TO_0_4: &[&str] = &[
-    "time.dt=\"7.92e-7 s\"",
-    "time.mass_scaling=16",
-    "time.end_strain=0.004",
-];
-const EIGHT_DT_MIXTURE_TO_0_4: &[&str] = &[
-    "time.dt=\"1.584e-6 s\"",
-    "time.mass_scaling=64",
-    "time.end_strain=0.004",
-];
-/// 16Δt with 256× mass, the same Δt/Δt_c once more. Case 4 at 16Δt
-/// (`case4_16dt`) against `case4_8dt`, 0.05–0.4 %: 3.2e-4 of the peak
-/// (the start-up transient's tail; 1.8e-4 beyond 0.1 %), +0.006 % on the
-/// peak. The GK-Bilinear mixture cases not yet run (3, 4a, 4b) run at this
-/// setting, and `case4_16dt` runs to Case 4's end beside `case4_8dt`, so the
-/// two are compared through the whole softening.
-const SIXTEEN_DT_MIXTURE: &[&str] = &["time.dt=\"3.168e-6 s\"", "time.mass_scaling=256"];
-
-/// 16Δt with 256× mass on the mastic (Δt_c is the reduced and the full
-/// specimen's alike: the same particles and law). The full mastic
-/// GK-Bilinear at the paper's Δt is 6.4e6 steps of 4.2e5 contacts, about
-/// 3 days on one core; at this setting 4.0e5 steps. What it costs is
-/// measured on the reduced mastic, `reduced_gk_bilinear_16dt` against
-/// `reduced_gk_bilinear_8dt` (the faster-settings table).
-const SIXTEEN_DT_MASTIC: &[&str] = &["time.dt=\"6.032e-6 s\"", "time.mass_scaling=256"];
-
-/// The lower local damping of the `damping` group. The paper states no
-/// damping; SPEC §7 chose Cundall's α = 0.7 (the usual quasi-static value),
-/// and 0.2 is Yade's `NewtonIntegrator` default, the other common choice.
-/// Δt/Δt_c falls with α (the bound's `1 + α`), so the scenes' Δt stays safe.
-const LOW_DAMPING: &str = "dynamics.damping=0.2";
 
 /// The scatter groups: (group, the case at the paper's settings that seed 1
 /// is checked against). Their runs use 4Δt with 16× mass (Δt/Δt_c as at the
@@ -303,1038 +45,26 @@ pub const SCATTER: &[(&str, &str)] = &[
     ("scatter_case4", "case4"),
 ];
 
-const MASTIC_BRITTLE: &[Compare] = &[
-    Compare {
-        metric: Metric::PeakGross,
-        paper: PaperValue::Figure("Fig. 15a"),
-        source: "§6.1, Fig. 15a (the text gives no value)",
-    },
-    Compare {
-        metric: Metric::StrainAtPeak,
-        paper: PaperValue::Figure("Fig. 15a"),
-        source: "§6.1, Fig. 15a",
-    },
-    Compare {
-        metric: Metric::BrokenAtEnd,
-        paper: PaperValue::Number(704.0),
-        source: "§6.1: 704 contacts completely damaged after the test",
-    },
-];
-
-const MASTIC_BILINEAR: &[Compare] = &[
-    Compare {
-        metric: Metric::PeakGross,
-        paper: PaperValue::Figure("Fig. 15b"),
-        source: "§6.1, Fig. 15b (the text gives no value)",
-    },
-    Compare {
-        metric: Metric::StrainAtPeak,
-        paper: PaperValue::Figure("Fig. 15b"),
-        source: "§6.1, Fig. 15b",
-    },
-    Compare {
-        metric: Metric::Over075AtPeakPct,
-        paper: PaperValue::Number(6.0),
-        source: "§6.1: \"nearly 6.0 % of contacts\" with D > 0.75 before the peak",
-    },
-    Compare {
-        metric: Metric::Over075AtEndPct,
-        paper: PaperValue::Number(6.0),
-        source: "§6.1's \"nearly 6.0 %\" read as the end-of-test share: 2,655 of the paper's 48,081 contacts is 5.5 %",
-    },
-    Compare {
-        metric: Metric::Over075AtEnd,
-        paper: PaperValue::Number(2655.0),
-        source: "§6.1: 2,655 contacts with D > 0.75 after the test",
-    },
-];
-
-/// The reduced GK-Bilinear mastic's peak and the damage before it (a run
-/// that stops short of the end of the test): the first three of
-/// [`MASTIC_BILINEAR`].
-const MASTIC_BILINEAR_PEAK: &[Compare] = MASTIC_BILINEAR.split_at(3).0;
-
-const FULL_BRITTLE: &[Compare] = &[
-    Compare {
-        metric: Metric::PeakGross,
-        paper: PaperValue::Figure("Fig. 18a"),
-        source: "§6.2, Fig. 18a",
-    },
-    Compare {
-        metric: Metric::PeakAgainst("reduced_gk_brittle"),
-        paper: PaperValue::Range(-2.0, 0.0),
-        source: "§6.2: the full specimen's peak less than 2 % below the reduced one's",
-    },
-];
-
-/// The full mastic to its peak at the scatter runs' setting, against the
-/// reduced one at the same setting (seed 1 of the scatter).
-const FULL_BRITTLE_FAST_PEAK: &[Compare] = &[
-    Compare {
-        metric: Metric::PeakGross,
-        paper: PaperValue::Figure("Fig. 18a"),
-        source: "§6.2, Fig. 18a",
-    },
-    Compare {
-        metric: Metric::PeakAgainst("scatter_brittle_seed1"),
-        paper: PaperValue::Range(-2.0, 0.0),
-        source: "§6.2: the full specimen's peak less than 2 % below the reduced one's (here both at 4Δt with 16× mass)",
-    },
-];
-
-const FULL_BILINEAR: &[Compare] = &[
-    Compare {
-        metric: Metric::PeakGross,
-        paper: PaperValue::Figure("Fig. 18b"),
-        source: "§6.2, Fig. 18b",
-    },
-    Compare {
-        metric: Metric::PeakAgainst("reduced_gk_bilinear"),
-        paper: PaperValue::Range(-2.0, 0.0),
-        source: "§6.2: the full specimen's peak less than 2 % below the reduced one's",
-    },
-];
-
-/// The full mastic GK-Bilinear at 16Δt against the reduced one at the same
-/// setting (`reduced_gk_bilinear_16dt`), so the §6.2 check compares like
-/// with like.
-const FULL_BILINEAR_16DT: &[Compare] = &[
-    Compare {
-        metric: Metric::PeakGross,
-        paper: PaperValue::Figure("Fig. 18b"),
-        source: "§6.2, Fig. 18b",
-    },
-    Compare {
-        metric: Metric::PeakAgainst("reduced_gk_bilinear_16dt"),
-        paper: PaperValue::Range(-2.0, 0.0),
-        source: "§6.2: the full specimen's peak less than 2 % below the reduced one's (here both at 16Δt with 256× mass)",
-    },
-];
-
-/// A Table 10 cell: contacts of type `ty` with D = 1 (`broken`) or
-/// D > 0.75, in the notch zone or the whole specimen.
-const fn cell(ty: usize, notch: bool, broken: bool, paper: f64) -> Compare {
-    Compare {
-        metric: Metric::Table10 { ty, notch, broken },
-        paper: PaperValue::Number(paper),
-        source: if notch {
-            "Table 10, notch zone"
-        } else {
-            "Table 10, whole specimen"
-        },
-    }
-}
-
-const CASE1: &[Compare] = &[
-    Compare {
-        metric: Metric::PeakGross,
-        paper: PaperValue::Number(2.41),
-        source: "§6.3.1: peak 2.41 MPa (Case 1, BRM)",
-    },
-    Compare {
-        metric: Metric::PeakNet,
-        paper: PaperValue::Number(2.41),
-        source: "§6.3.1 (the paper does not say gross or net)",
-    },
-    Compare {
-        metric: Metric::DamageAtEndPct(0),
-        paper: PaperValue::Number(33.0),
-        source: "§6.3.2, Fig. 21a: aggregate–aggregate damage ~33 % at the end",
-    },
-    Compare {
-        metric: Metric::NotchZoneDamageAtEndPct,
-        paper: PaperValue::Number(22.5),
-        source: "§6.3.2: notch-zone damage 22.5 % at the end",
-    },
-    cell(0, true, true, 454.0),
-    cell(0, false, true, 1559.0),
-    cell(1, true, true, 1422.0),
-    cell(1, false, true, 1534.0),
-    cell(2, true, true, 1291.0),
-    cell(2, false, true, 1293.0),
-];
-
-const CASE2: &[Compare] = &[
-    Compare {
-        metric: Metric::PeakGross,
-        paper: PaperValue::Number(2.30),
-        source: "§6.3.1: peak 2.30 MPa (Case 2, BRM-NT)",
-    },
-    Compare {
-        metric: Metric::PeakNet,
-        paper: PaperValue::Number(2.30),
-        source: "§6.3.1 (the paper does not say gross or net)",
-    },
-    Compare {
-        metric: Metric::StrainAtPeak,
-        paper: PaperValue::Figure("Fig. 20a"),
-        source: "§6.3.1, Fig. 20a",
-    },
-    Compare {
-        metric: Metric::NotchZoneDamageAtEndPct,
-        paper: PaperValue::Number(20.2),
-        source: "§6.3.2: notch-zone damage 20.2 % at the end",
-    },
-    cell(1, true, true, 1386.0),
-    cell(1, false, true, 1498.0),
-    cell(2, true, true, 1234.0),
-    cell(2, false, true, 1234.0),
-];
-
-/// Case 2 to its peak: the peaks only (its damage is not the end's), the
-/// first three of [`CASE2`].
-const CASE2_PEAK: &[Compare] = CASE2.split_at(3).0;
-
-const CASE3: &[Compare] = &[
-    Compare {
-        metric: Metric::PeakGross,
-        paper: PaperValue::Figure("Fig. 20b"),
-        source: "§6.3.1, Fig. 20b",
-    },
-    Compare {
-        metric: Metric::NotchZoneDamageAtEndPct,
-        paper: PaperValue::Number(27.6),
-        source: "§6.3.2: notch-zone damage \"nearly 27.6 %\"",
-    },
-    cell(1, true, false, 1890.0),
-    cell(1, false, false, 3161.0),
-    cell(2, true, false, 1721.0),
-    cell(2, false, false, 2037.0),
-];
-
-const CASE4: &[Compare] = &[
-    Compare {
-        metric: Metric::PeakGross,
-        paper: PaperValue::Figure("Fig. 20b"),
-        source: "§6.3.1, Fig. 20b",
-    },
-    Compare {
-        metric: Metric::NotchZoneDamageAtEndPct,
-        paper: PaperValue::Number(38.4),
-        source: "§6.3.2: notch-zone damage 38.4 %",
-    },
-    cell(0, true, false, 265.0),
-    cell(0, false, false, 390.0),
-    cell(1, true, false, 1933.0),
-    cell(1, false, false, 2169.0),
-    cell(2, true, false, 2297.0),
-    cell(2, false, false, 2317.0),
-];
-
-const EXPERIMENT: &[Compare] = &[
-    Compare {
-        metric: Metric::PeakGross,
-        paper: PaperValue::Range(5.01, 5.71),
-        source: "§6.3.3, Fig. 25: the fine-tuned case approaches the experiment's 5.01–5.71 MPa",
-    },
-    Compare {
-        metric: Metric::PeakNet,
-        paper: PaperValue::Range(5.01, 5.71),
-        source: "§6.3.3 (the paper does not say gross or net)",
-    },
-];
-
-const CASE1_PEAK: &[Compare] = &[
-    Compare {
-        metric: Metric::PeakGross,
-        paper: PaperValue::Number(2.41),
-        source: "§6.3.1: peak 2.41 MPa (Case 1, BRM)",
-    },
-    Compare {
-        metric: Metric::PeakNet,
-        paper: PaperValue::Number(2.41),
-        source: "§6.3.1 (the paper does not say gross or net)",
-    },
-    Compare {
-        metric: Metric::StrainAtPeak,
-        paper: PaperValue::Figure("Fig. 20a"),
-        source: "§6.3.1, Fig. 20a",
-    },
-];
-
-const PEAK_ONLY: &[Compare] = &[
-    Compare {
-        metric: Metric::PeakGross,
-        paper: PaperValue::Figure("—"),
-        source: "to the peak only",
-    },
-    Compare {
-        metric: Metric::StrainAtPeak,
-        paper: PaperValue::Figure("—"),
-        source: "to the peak only",
-    },
-];
-
-const BRITTLE_STRENGTHS: &[f64] = &[1.0 * MPA, 1.5 * MPA, 2.0 * MPA];
-const COMBINED_STRENGTHS: &[f64] = &[2.0 * MPA, 3.0 * MPA, 4.0 * MPA];
-
-/// A packing-scatter case: `set` gives its seed and the faster setting
-/// (4Δt, 16× mass, to the peak); compared with nothing but its group.
-const fn scatter(
-    id: &'static str,
-    group: &'static str,
-    title: &'static str,
-    file: &'static str,
-    set: &'static [&'static str],
-) -> Case {
-    Case {
-        id,
-        group,
-        title,
-        figures: "scatter (beyond the paper)",
-        file,
-        set,
-        paper_run_time: None,
-        kind: Kind::Specimen(PEAK_ONLY),
-    }
-}
-
-/// Every case, in the order `gkdem reproduce` runs them: the cheap ones
-/// first, each scatter group after its case, the full mastic (the longest) last.
-pub const CASES: &[Case] = &[
-    Case {
-        id: "fig06",
-        group: "two_particle",
-        title: "two particles: loading velocity",
-        figures: "Fig. 6",
-        file: "paper/two_particle/fig06_velocity.toml",
-        set: &[],
-        paper_run_time: None,
-        kind: Kind::Study(&[
-            Trend {
-                panel: "(a) GK-Brittle",
-                only: &[],
-                quantity: Quantity::Peak,
-                relation: Relation::SameAsFirst(1e-3),
-                paper: "§4.1: the GK-Brittle peak is the input strength at every velocity",
-            },
-            Trend {
-                panel: "(a) GK-Brittle",
-                only: &[],
-                quantity: Quantity::FailureStrain,
-                relation: Relation::Falls,
-                paper: "§4.1, Fig. 6a: a faster loading breaks the contact at a smaller strain",
-            },
-            Trend {
-                panel: "(b) GK-Bilinear",
-                only: &[],
-                quantity: Quantity::Peak,
-                relation: Relation::Rises,
-                paper: "§4.1: the GK-Bilinear peak increases with the loading velocity",
-            },
-            Trend {
-                panel: "(b) GK-Bilinear",
-                only: &[],
-                quantity: Quantity::Peak,
-                relation: Relation::Below(2.0 * MPA),
-                paper: "§4.1: the input strength (2.0 MPa) is never reached",
-            },
-        ]),
-    },
-    Case {
-        id: "fig07",
-        group: "two_particle",
-        title: "two particles: contact tensile strength",
-        figures: "Fig. 7",
-        file: "paper/two_particle/fig07_tensile_strength.toml",
-        set: &[],
-        paper_run_time: None,
-        kind: Kind::Study(&[
-            Trend {
-                panel: "(a) GK-Brittle",
-                only: &[],
-                quantity: Quantity::Peak,
-                relation: Relation::Equals(BRITTLE_STRENGTHS),
-                paper: "§4.2: in the GK-Brittle model the predicted strength matches the input",
-            },
-            Trend {
-                panel: "(a) GK-Brittle",
-                only: &[],
-                quantity: Quantity::FailureStrain,
-                relation: Relation::Rises,
-                paper: "§4.2: a higher strength increases the cumulative strain",
-            },
-            Trend {
-                panel: "(b) GK-Bilinear",
-                only: &[],
-                quantity: Quantity::Softening,
-                relation: Relation::Falls,
-                paper: "§4.2: in the GK-Bilinear a higher strength gives a more brittle post-peak",
-            },
-        ]),
-    },
-    Case {
-        id: "fig08",
-        group: "two_particle",
-        title: "two particles: velocity and strength together",
-        figures: "Fig. 8, Table 3",
-        file: "paper/two_particle/fig08_velocity_strength.toml",
-        set: &[],
-        paper_run_time: None,
-        kind: Kind::Study(&[
-            Trend {
-                panel: "(a) GK-Brittle",
-                only: &[],
-                quantity: Quantity::Peak,
-                relation: Relation::Equals(COMBINED_STRENGTHS),
-                paper: "§4.3: the GK-Brittle stress reaches the input strength",
-            },
-            Trend {
-                panel: "(b) GK-Bilinear",
-                only: &[],
-                quantity: Quantity::Softening,
-                relation: Relation::Falls,
-                paper: "§4.3: post-peak brittleness increases with both velocity and strength",
-            },
-        ]),
-    },
-    Case {
-        id: "fig09",
-        group: "two_particle",
-        title: "two particles: fracture energy in mode I",
-        figures: "Fig. 9",
-        file: "paper/two_particle/fig09_fracture_energy.toml",
-        set: &[],
-        paper_run_time: None,
-        kind: Kind::Study(&[
-            Trend {
-                panel: "GK-Bilinear",
-                only: &[],
-                quantity: Quantity::Peak,
-                relation: Relation::Rises,
-                paper: "§4.4: a higher G_I increases the peak stress",
-            },
-            Trend {
-                panel: "GK-Bilinear",
-                only: &[],
-                quantity: Quantity::Softening,
-                relation: Relation::Rises,
-                paper: "§4.4: … and the post-peak ductility, more markedly",
-            },
-        ]),
-    },
-    Case {
-        id: "fig10",
-        group: "two_particle",
-        title: "two particles: strength and fracture energy together",
-        figures: "Fig. 10, Table 4",
-        file: "paper/two_particle/fig10_strength_energy.toml",
-        set: &[],
-        paper_run_time: None,
-        kind: Kind::Study(&[
-            Trend {
-                panel: "GK-Bilinear",
-                only: &[],
-                quantity: Quantity::Peak,
-                relation: Relation::Rises,
-                paper: "§4.5: raising both strength parameters raises the peak",
-            },
-            Trend {
-                panel: "GK-Bilinear",
-                only: &[],
-                quantity: Quantity::Softening,
-                relation: Relation::Rises,
-                paper: "§4.5: … and the post-peak ductility",
-            },
-            Trend {
-                panel: "GK-Bilinear",
-                only: &[],
-                quantity: Quantity::FailureStrain,
-                relation: Relation::Rises,
-                paper: "§4.5: … and the post-peak ductility (read as the strain at failure)",
-            },
-        ]),
-    },
-    Case {
-        id: "fig11",
-        group: "two_particle",
-        title: "two particles: GK parameters, GK-Brittle",
-        figures: "Fig. 11",
-        file: "paper/two_particle/fig11_gk_parameters_brittle.toml",
-        set: &[],
-        paper_run_time: None,
-        kind: Kind::Study(&[
-            Trend {
-                panel: "(a) stiffnesses",
-                only: &[],
-                quantity: Quantity::Peak,
-                relation: Relation::SameAsFirst(1e-3),
-                paper: "§4.6: the GK-Brittle peak is independent of the viscoelastic parameters",
-            },
-            Trend {
-                panel: "(b) viscosities",
-                only: &[],
-                quantity: Quantity::Peak,
-                relation: Relation::SameAsFirst(1e-3),
-                paper: "§4.6: the GK-Brittle peak is independent of the viscoelastic parameters",
-            },
-            Trend {
-                panel: "(a) stiffnesses",
-                only: &[],
-                quantity: Quantity::FailureStrain,
-                relation: Relation::NotAboveFirst,
-                paper: "§4.6: raising κ_m or a κ_i increases the brittleness",
-            },
-            Trend {
-                panel: "(b) viscosities",
-                // The statement is about κ_m, η_m and the κ_i, not the η_i.
-                only: &["reference (Table 1)", "ηm +25 %"],
-                quantity: Quantity::FailureStrain,
-                relation: Relation::Falls,
-                paper: "§4.6: … especially noticeable with an increase in η_m",
-            },
-        ]),
-    },
-    Case {
-        id: "fig12",
-        group: "two_particle",
-        title: "two particles: GK parameters, GK-Bilinear",
-        figures: "Fig. 12",
-        file: "paper/two_particle/fig12_gk_parameters_bilinear.toml",
-        set: &[],
-        paper_run_time: None,
-        kind: Kind::Study(&[
-            Trend {
-                panel: "(a) stiffnesses",
-                only: &[],
-                quantity: Quantity::Peak,
-                relation: Relation::SameAsFirst(0.10),
-                paper: "§4.6: the GK-Bilinear peak is only slightly influenced",
-            },
-            Trend {
-                panel: "(b) viscosities",
-                only: &[],
-                quantity: Quantity::Peak,
-                relation: Relation::SameAsFirst(0.10),
-                paper: "§4.6: the GK-Bilinear peak is only slightly influenced",
-            },
-        ]),
-    },
-    Case {
-        id: "reduced_gk_brittle",
-        group: "mastic",
-        title: "reduced mastic, GK-Brittle",
-        figures: "Figs. 15a, 16b–c",
-        file: "paper/mastic/reduced_gk_brittle.toml",
-        set: &[],
-        paper_run_time: Some("≈ 2 days"),
-        kind: Kind::Specimen(MASTIC_BRITTLE),
-    },
-    Case {
-        id: "reduced_gk_brittle_sphere_area",
-        group: "area",
-        title: "reduced mastic, GK-Brittle, A_c = sphere cross-section, to the peak (2× mass)",
-        figures: "eqs. 19–20 against §5.2.1",
-        file: "paper/mastic/reduced_gk_brittle.toml",
-        // The sphere reading's stiffer contacts put the paper's Δt at 1.21 Δt_c:
-        // 2× mass brings it to 0.85 (docs/DECISIONS.md).
-        set: &[
-            "specimen.contact_area=\"sphere_cross_section\"",
-            "time.mass_scaling=2",
-            TO_THE_PEAK,
-        ],
-        paper_run_time: None,
-        kind: Kind::Specimen(PEAK_ONLY),
-    },
-    scatter(
-        "scatter_brittle_seed1",
-        "scatter_brittle",
-        "reduced mastic GK-Brittle, packing seed 1, to the peak (4Δt, mass × 16)",
-        "paper/mastic/reduced_gk_brittle.toml",
-        &["specimen.seed=1", "time.dt=\"1.508e-6 s\"", "time.mass_scaling=16", TO_THE_PEAK],
-    ),
-    scatter(
-        "scatter_brittle_seed2",
-        "scatter_brittle",
-        "reduced mastic GK-Brittle, packing seed 2, to the peak (4Δt, mass × 16)",
-        "paper/mastic/reduced_gk_brittle.toml",
-        &["specimen.seed=2", "time.dt=\"1.508e-6 s\"", "time.mass_scaling=16", TO_THE_PEAK],
-    ),
-    scatter(
-        "scatter_brittle_seed3",
-        "scatter_brittle",
-        "reduced mastic GK-Brittle, packing seed 3, to the peak (4Δt, mass × 16)",
-        "paper/mastic/reduced_gk_brittle.toml",
-        &["specimen.seed=3", "time.dt=\"1.508e-6 s\"", "time.mass_scaling=16", TO_THE_PEAK],
-    ),
-    scatter(
-        "scatter_brittle_seed4",
-        "scatter_brittle",
-        "reduced mastic GK-Brittle, packing seed 4, to the peak (4Δt, mass × 16)",
-        "paper/mastic/reduced_gk_brittle.toml",
-        &["specimen.seed=4", "time.dt=\"1.508e-6 s\"", "time.mass_scaling=16", TO_THE_PEAK],
-    ),
-    scatter(
-        "scatter_brittle_seed5",
-        "scatter_brittle",
-        "reduced mastic GK-Brittle, packing seed 5, to the peak (4Δt, mass × 16)",
-        "paper/mastic/reduced_gk_brittle.toml",
-        &["specimen.seed=5", "time.dt=\"1.508e-6 s\"", "time.mass_scaling=16", TO_THE_PEAK],
-    ),
-    Case {
-        id: "reduced_gk_bilinear",
-        group: "mastic",
-        title: "reduced mastic, GK-Bilinear",
-        figures: "Figs. 15b, 16d–f",
-        file: "paper/mastic/reduced_gk_bilinear.toml",
-        set: &[],
-        paper_run_time: Some("≈ 8 days"),
-        kind: Kind::Specimen(MASTIC_BILINEAR),
-    },
-    Case {
-        id: "reduced_gk_bilinear_fast",
-        group: "mastic",
-        title: "reduced mastic, GK-Bilinear, at 4Δt with 16× mass (until the paper-settings run is done)",
-        figures: "Figs. 15b, 16d–f",
-        file: "paper/mastic/reduced_gk_bilinear.toml",
-        set: &["time.dt=\"1.508e-6 s\"", "time.mass_scaling=16"],
-        paper_run_time: Some("≈ 8 days"),
-        kind: Kind::Specimen(MASTIC_BILINEAR),
-    },
-    Case {
-        id: "reduced_gk_bilinear_8dt",
-        group: "mastic",
-        title: "reduced mastic, GK-Bilinear, at 8Δt with 64× mass, to ε = 1.2 % (what 8Δt costs against 4Δt)",
-        figures: "Fig. 15b; the setting of the long softening runs",
-        file: "paper/mastic/reduced_gk_bilinear.toml",
-        set: &[
-            "time.dt=\"3.016e-6 s\"",
-            "time.mass_scaling=64",
-            "time.end_strain=0.012",
-        ],
-        paper_run_time: None,
-        kind: Kind::Specimen(MASTIC_BILINEAR_PEAK),
-    },
-    Case {
-        id: "reduced_gk_bilinear_16dt",
-        group: "mastic",
-        title: "reduced mastic, GK-Bilinear, at 16Δt with 256× mass, to ε = 1.2 % (what 16Δt costs against 8Δt)",
-        figures: "Fig. 15b; the setting of `full_gk_bilinear_16dt`",
-        file: "paper/mastic/reduced_gk_bilinear.toml",
-        set: &[
-            "time.dt=\"6.032e-6 s\"",
-            "time.mass_scaling=256",
-            "time.end_strain=0.012",
-        ],
-        paper_run_time: None,
-        kind: Kind::Specimen(MASTIC_BILINEAR_PEAK),
-    },
-    scatter(
-        "scatter_bilinear_seed1",
-        "scatter_bilinear",
-        "reduced mastic GK-Bilinear, packing seed 1, to the peak (4Δt, mass × 16)",
-        "paper/mastic/reduced_gk_bilinear.toml",
-        &["specimen.seed=1", "time.dt=\"1.508e-6 s\"", "time.mass_scaling=16", TO_THE_SOFTENING_PEAK],
-    ),
-    scatter(
-        "scatter_bilinear_seed2",
-        "scatter_bilinear",
-        "reduced mastic GK-Bilinear, packing seed 2, to the peak (4Δt, mass × 16)",
-        "paper/mastic/reduced_gk_bilinear.toml",
-        &["specimen.seed=2", "time.dt=\"1.508e-6 s\"", "time.mass_scaling=16", TO_THE_SOFTENING_PEAK],
-    ),
-    scatter(
-        "scatter_bilinear_seed3",
-        "scatter_bilinear",
-        "reduced mastic GK-Bilinear, packing seed 3, to the peak (4Δt, mass × 16)",
-        "paper/mastic/reduced_gk_bilinear.toml",
-        &["specimen.seed=3", "time.dt=\"1.508e-6 s\"", "time.mass_scaling=16", TO_THE_SOFTENING_PEAK],
-    ),
-    scatter(
-        "scatter_bilinear_seed4",
-        "scatter_bilinear",
-        "reduced mastic GK-Bilinear, packing seed 4, to the peak (4Δt, mass × 16)",
-        "paper/mastic/reduced_gk_bilinear.toml",
-        &["specimen.seed=4", "time.dt=\"1.508e-6 s\"", "time.mass_scaling=16", TO_THE_SOFTENING_PEAK],
-    ),
-    scatter(
-        "scatter_bilinear_seed5",
-        "scatter_bilinear",
-        "reduced mastic GK-Bilinear, packing seed 5, to the peak (4Δt, mass × 16)",
-        "paper/mastic/reduced_gk_bilinear.toml",
-        &["specimen.seed=5", "time.dt=\"1.508e-6 s\"", "time.mass_scaling=16", TO_THE_SOFTENING_PEAK],
-    ),
-    Case {
-        id: "case1",
-        group: "mixture",
-        title: "mixture Case 1: GK-Brittle, BRM",
-        figures: "Figs. 20a, 21a, 23a–c, Table 10",
-        file: "paper/mixture/case1_gk_brittle_brm.toml",
-        set: &[],
-        paper_run_time: None,
-        kind: Kind::Specimen(CASE1),
-    },
-    Case {
-        id: "case1_fast",
-        group: "mixture",
-        title: "mixture Case 1: GK-Brittle, BRM, at 4Δt with 16× mass",
-        figures: "Figs. 20a, 21a, 23a–c, Table 10",
-        file: "paper/mixture/case1_gk_brittle_brm.toml",
-        set: FAST_MIXTURE,
-        paper_run_time: None,
-        kind: Kind::Specimen(CASE1),
-    },
-    Case {
-        id: "case1_face_peak",
-        group: "area",
-        title: "mixture Case 1, A_c = Laguerre face, to the peak (4Δt, mass × 16)",
-        figures: "Fig. 20a; eqs. 19–20 against §5.2.1",
-        file: "paper/mixture/case1_gk_brittle_brm.toml",
-        set: &[
-            "time.dt=\"7.92e-7 s\"",
-            "time.mass_scaling=16",
-            TO_THE_PEAK,
-        ],
-        paper_run_time: None,
-        kind: Kind::Specimen(CASE1_PEAK),
-    },
-    Case {
-        id: "case1_sphere_area",
-        group: "area",
-        title: "mixture Case 1, A_c = sphere cross-section, to the peak (4Δt, mass × 32)",
-        figures: "Fig. 20a; eqs. 19–20 against §5.2.1",
-        file: "paper/mixture/case1_gk_brittle_brm.toml",
-        set: &[
-            "specimen.contact_area=\"sphere_cross_section\"",
-            "time.dt=\"7.92e-7 s\"",
-            // 16× mass leaves 4Δt at 1.23 Δt_c with the stiffer sphere reading.
-            "time.mass_scaling=32",
-            TO_THE_PEAK,
-        ],
-        paper_run_time: None,
-        kind: Kind::Specimen(CASE1_PEAK),
-    },
-    Case {
-        id: "case1_sphere_area_end",
-        group: "area",
-        title: "mixture Case 1, A_c = sphere cross-section, to the end strain ε = 0.4 % (4Δt, mass × 32)",
-        figures: "Fig. 20a, Table 10; eqs. 19–20 against §5.2.1",
-        file: "paper/mixture/case1_gk_brittle_brm.toml",
-        // Table 10's broken contacts by type under the sphere reading, read
-        // at the same end as `case1` and `case1_fast` (the scene's 0.4 %).
-        set: &[
-            "specimen.contact_area=\"sphere_cross_section\"",
-            "time.dt=\"7.92e-7 s\"",
-            "time.mass_scaling=32",
-        ],
-        paper_run_time: None,
-        kind: Kind::Specimen(CASE1),
-    },
-    Case {
-        id: "case4_sphere_area",
-        group: "area",
-        title: "mixture Case 4, A_c = sphere cross-section, to its end (16Δt, mass × 512)",
-        figures: "Fig. 20b, Table 10; eqs. 19–20 against §5.2.1",
-        file: "paper/mixture/case4_gk_bilinear_bsm.toml",
-        set: &[
-            "specimen.contact_area=\"sphere_cross_section\"",
-            "time.dt=\"3.168e-6 s\"",
-            // 2× the face run's 256×: the sphere reading's ~2.7× stiffer
-            // contacts, at 16Δt, at the Δt/Δt_c of `case1_sphere_area`.
-            "time.mass_scaling=512",
-        ],
-        paper_run_time: None,
-        kind: Kind::Specimen(CASE4),
-    },
-    Case {
-        id: "case2_centre_distance",
-        group: "length",
-        title: "mixture Case 2 with L = the centres' distance (not the paper's), to the peak (4Δt, mass × 16)",
-        figures: "beyond the paper: Table 10's broken contacts away from the crack",
-        file: "paper/mixture/case2_gk_brittle_brmnt.toml",
-        set: &[
-            "specimen.contact_length=\"centre_distance\"",
-            "time.dt=\"7.92e-7 s\"",
-            "time.mass_scaling=16",
-            TO_THE_PEAK,
-        ],
-        paper_run_time: None,
-        kind: Kind::Specimen(CASE2_PEAK),
-    },
-    Case {
-        id: "case2",
-        group: "mixture",
-        title: "mixture Case 2: GK-Brittle, BRM-NT, at 4Δt with 16× mass",
-        figures: "Figs. 20a, 21b, 23d–f, Table 10",
-        file: "paper/mixture/case2_gk_brittle_brmnt.toml",
-        set: FAST_MIXTURE,
-        paper_run_time: None,
-        kind: Kind::Specimen(CASE2),
-    },
-    Case {
-        id: "case3",
-        group: "mixture",
-        title: "mixture Case 3: GK-Bilinear, BRM-NT, at 16Δt with 256× mass",
-        figures: "Figs. 20b, 22a, 24a–c, Table 10",
-        file: "paper/mixture/case3_gk_bilinear_brmnt.toml",
-        set: SIXTEEN_DT_MIXTURE,
-        paper_run_time: None,
-        kind: Kind::Specimen(CASE3),
-    },
-    Case {
-        id: "case4",
-        group: "mixture",
-        title: "mixture Case 4: GK-Bilinear, BSM, at the paper's settings (its end, 7.4e6 steps, is for a GPU; to its end: `case4_8dt`)",
-        figures: "Figs. 20b, 22b, 24d–f, Table 10",
-        file: "paper/mixture/case4_gk_bilinear_bsm.toml",
-        set: &[],
-        paper_run_time: None,
-        kind: Kind::Specimen(CASE4),
-    },
-    Case {
-        id: "case4_fast",
-        group: "mixture",
-        // The check of `case4_8dt` over the rise, the peak and the start of
-        // the softening; Case 4's end (the 10 % stop at ε ≈ 1.47 %) is
-        // `case4_8dt`'s and `case4_16dt`'s, so this one stops at 0.4 %
-        // rather than listing as unfinished (2.0e6 more steps at 4Δt).
-        title: "mixture Case 4: GK-Bilinear, BSM, at 4Δt with 16× mass, to 0.4 % (the check of `case4_8dt`)",
-        figures: "Figs. 20b, 22b, 24d–f, Table 10",
-        file: "paper/mixture/case4_gk_bilinear_bsm.toml",
-        set: FAST_MIXTURE_TO_0_4,
-        paper_run_time: None,
-        kind: Kind::Specimen(CASE4),
-    },
-    Case {
-        id: "case4_8dt",
-        group: "mixture",
-        title: "mixture Case 4: GK-Bilinear, BSM, at 8Δt with 64× mass (against 4Δt over the strain both reached)",
-        figures: "Figs. 20b, 22b, 24d–f, Table 10; the setting of the long mixture runs",
-        file: "paper/mixture/case4_gk_bilinear_bsm.toml",
-        set: EIGHT_DT_MIXTURE,
-        paper_run_time: None,
-        kind: Kind::Specimen(CASE4),
-    },
-    Case {
-        id: "case4_16dt",
-        group: "mixture",
-        title: "mixture Case 4: GK-Bilinear, BSM, at 16Δt with 256× mass (against 8Δt over the strain both reached)",
-        figures: "Fig. 20b; the setting of Cases 3, 4a, 4b",
-        file: "paper/mixture/case4_gk_bilinear_bsm.toml",
-        set: SIXTEEN_DT_MIXTURE,
-        paper_run_time: None,
-        kind: Kind::Specimen(CASE4),
-    },
-    scatter(
-        "scatter_case4_seed1",
-        "scatter_case4",
-        "mixture Case 4, packing seed 1, to the peak (4Δt, mass × 16)",
-        "paper/mixture/case4_gk_bilinear_bsm.toml",
-        &["specimen.seed=1", "time.dt=\"7.92e-7 s\"", "time.mass_scaling=16", TO_THE_SOFTENING_PEAK],
-    ),
-    scatter(
-        "scatter_case4_seed2",
-        "scatter_case4",
-        "mixture Case 4, packing seed 2, to the peak (4Δt, mass × 16)",
-        "paper/mixture/case4_gk_bilinear_bsm.toml",
-        &["specimen.seed=2", "time.dt=\"7.92e-7 s\"", "time.mass_scaling=16", TO_THE_SOFTENING_PEAK],
-    ),
-    scatter(
-        "scatter_case4_seed3",
-        "scatter_case4",
-        "mixture Case 4, packing seed 3, to the peak (4Δt, mass × 16)",
-        "paper/mixture/case4_gk_bilinear_bsm.toml",
-        &["specimen.seed=3", "time.dt=\"7.92e-7 s\"", "time.mass_scaling=16", TO_THE_SOFTENING_PEAK],
-    ),
-    scatter(
-        "scatter_case4_seed4",
-        "scatter_case4",
-        "mixture Case 4, packing seed 4, to the peak (4Δt, mass × 16)",
-        "paper/mixture/case4_gk_bilinear_bsm.toml",
-        &["specimen.seed=4", "time.dt=\"7.92e-7 s\"", "time.mass_scaling=16", TO_THE_SOFTENING_PEAK],
-    ),
-    scatter(
-        "scatter_case4_seed5",
-        "scatter_case4",
-        "mixture Case 4, packing seed 5, to the peak (4Δt, mass × 16)",
-        "paper/mixture/case4_gk_bilinear_bsm.toml",
-        &["specimen.seed=5", "time.dt=\"7.92e-7 s\"", "time.mass_scaling=16", TO_THE_SOFTENING_PEAK],
-    ),
-    Case {
-        id: "case1a",
-        group: "fine_tuned",
-        // The check of `case1a_8dt` over the rise, the peak and the first
-        // drop; the case's end (0.8 %) is `case1a_8dt`'s, so this one stops
-        // at 0.4 % rather than listing as unfinished.
-        title: "mixture Case 1a (fine-tuned Case 1), at 4Δt with 16× mass, to 0.4 % (the check of `case1a_8dt`)",
-        figures: "Fig. 25a",
-        file: "paper/mixture/case1a_gk_brittle_brm.toml",
-        set: FAST_MIXTURE_TO_0_4,
-        paper_run_time: None,
-        kind: Kind::Specimen(EXPERIMENT),
-    },
-    Case {
-        id: "case1a_8dt",
-        group: "fine_tuned",
-        // Carries Case 1a to its end at half the steps of `case1a`; its
-        // error is `case1a`'s curve against it over the strain both reached.
-        title: "mixture Case 1a at 8Δt with 64× mass, to its end (against `case1a`, 4Δt, over the strain both reached)",
-        figures: "Fig. 25a",
-        file: "paper/mixture/case1a_gk_brittle_brm.toml",
-        set: EIGHT_DT_MIXTURE,
-        paper_run_time: None,
-        kind: Kind::Specimen(EXPERIMENT),
-    },
-    Case {
-        id: "case4a_8dt",
-        group: "fine_tuned",
-        title: "mixture Case 4a at 8Δt with 64× mass, to 0.4 % (the check of 16Δt at Case 4a's Δt/Δt_c = 0.820)",
-        figures: "Fig. 25b; the setting of `case4a` and `case4b`",
-        file: "paper/mixture/case4a_gk_bilinear_bsm.toml",
-        set: EIGHT_DT_MIXTURE_TO_0_4,
-        paper_run_time: None,
-        kind: Kind::Specimen(EXPERIMENT),
-    },
-    Case {
-        id: "case4a",
-        group: "fine_tuned",
-        title: "mixture Case 4a (fine-tuned Case 4), at 16Δt with 256× mass",
-        figures: "Fig. 25b",
-        file: "paper/mixture/case4a_gk_bilinear_bsm.toml",
-        set: SIXTEEN_DT_MIXTURE,
-        paper_run_time: None,
-        kind: Kind::Specimen(EXPERIMENT),
-    },
-    Case {
-        id: "case4b",
-        group: "fine_tuned",
-        title: "mixture Case 4b (Case 4a, G_I −25 % in the mastic too), at 16Δt with 256× mass",
-        figures: "Fig. 25b",
-        file: "paper/mixture/case4b_gk_bilinear_bsm.toml",
-        set: SIXTEEN_DT_MIXTURE,
-        paper_run_time: None,
-        kind: Kind::Specimen(EXPERIMENT),
-    },
-    Case {
-        id: "thickness_12_5mm",
-        group: "thickness",
-        title: "reduced mastic GK-Brittle at 12.5 mm thick (2× the reduced), 4Δt with 16× mass, past the crack",
-        figures: "beyond the paper: §6.2's full against reduced, between the two",
-        file: "paper/mastic/reduced_gk_brittle.toml",
-        set: &[
-            "specimen.thickness=\"12.5 mm\"",
-            "time.dt=\"1.508e-6 s\"",
-            "time.mass_scaling=16",
-            PAST_THE_CRACK,
-        ],
-        paper_run_time: None,
-        kind: Kind::Specimen(PEAK_ONLY),
-    },
-    Case {
-        id: "thickness_25mm",
-        group: "thickness",
-        title: "reduced mastic GK-Brittle at 25 mm thick (4× the reduced), 4Δt with 16× mass, past the crack",
-        figures: "beyond the paper: §6.2's full against reduced, between the two",
-        file: "paper/mastic/reduced_gk_brittle.toml",
-        set: &[
-            "specimen.thickness=\"25 mm\"",
-            "time.dt=\"1.508e-6 s\"",
-            "time.mass_scaling=16",
-            PAST_THE_CRACK,
-        ],
-        paper_run_time: None,
-        kind: Kind::Specimen(PEAK_ONLY),
-    },
-    Case {
-        id: "reduced_gk_bilinear_damping",
-        group: "damping",
-        title: "reduced mastic, GK-Bilinear, local damping α = 0.2 (the scenes' 0.7 is SPEC §7's choice), at 16Δt with 256× mass",
-        figures: "beyond the paper: what α does to Fig. 15b and the 2,655",
-        file: "paper/mastic/reduced_gk_bilinear.toml",
-        set: &[
-            "time.dt=\"6.032e-6 s\"",
-            "time.mass_scaling=256",
-            LOW_DAMPING,
-        ],
-        paper_run_time: None,
-        kind: Kind::Specimen(MASTIC_BILINEAR),
-    },
-    Case {
-        id: "case4_damping",
-        group: "damping",
-        title: "mixture Case 4, local damping α = 0.2 (the scenes' 0.7 is SPEC §7's choice), at 16Δt with 256× mass",
-        figures: "beyond the paper: what α does to Fig. 20b and Table 10",
-        file: "paper/mixture/case4_gk_bilinear_bsm.toml",
-        set: &[
-            "time.dt=\"3.168e-6 s\"",
-            "time.mass_scaling=256",
-            LOW_DAMPING,
-        ],
-        paper_run_time: None,
-        kind: Kind::Specimen(CASE4),
-    },
-    Case {
-        id: "full_gk_brittle",
-        group: "mastic_full",
-        title: "full mastic, GK-Brittle, at the paper's Δt (to its end: `full_gk_brittle_fast`)",
-        figures: "Fig. 18a, 19",
-        file: "paper/mastic/full_gk_brittle.toml",
-        set: &[],
-        paper_run_time: None,
-        kind: Kind::Specimen(FULL_BRITTLE),
-    },
-    Case {
-        id: "full_gk_brittle_fast_peak",
-        group: "mastic_full",
-        title: "full mastic, GK-Brittle, to the peak (4Δt, mass × 16)",
-        figures: "Fig. 18a; §6.2 full against reduced",
-        file: "paper/mastic/full_gk_brittle.toml",
-        set: &["time.dt=\"1.508e-6 s\"", "time.mass_scaling=16", TO_THE_PEAK],
-        paper_run_time: None,
-        kind: Kind::Specimen(FULL_BRITTLE_FAST_PEAK),
-    },
-    Case {
-        id: "full_gk_brittle_fast",
-        group: "mastic_full",
-        title: "full mastic, GK-Brittle, at 4Δt with 16× mass, to the reduced run's end strain",
-        figures: "Fig. 18a, 19",
-        file: "paper/mastic/full_gk_brittle.toml",
-        set: &["time.dt=\"1.508e-6 s\"", "time.mass_scaling=16"],
-        paper_run_time: None,
-        kind: Kind::Specimen(FULL_BRITTLE_FAST_PEAK),
-    },
-    Case {
-        id: "full_gk_bilinear",
-        group: "mastic_full",
-        title: "full mastic, GK-Bilinear, at the paper's Δt (6.4e6 steps, for a GPU; to its end: `full_gk_bilinear_16dt`)",
-        figures: "Fig. 18b, 19",
-        file: "paper/mastic/full_gk_bilinear.toml",
-        set: &[],
-        paper_run_time: None,
-        kind: Kind::Specimen(FULL_BILINEAR),
-    },
-    Case {
-        id: "full_gk_bilinear_16dt",
-        group: "mastic_full",
-        title: "full mastic, GK-Bilinear, at 16Δt with 256× mass",
-        figures: "Fig. 18b, 19",
-        file: "paper/mastic/full_gk_bilinear.toml",
-        set: SIXTEEN_DT_MASTIC,
-        paper_run_time: None,
-        kind: Kind::Specimen(FULL_BILINEAR_16DT),
-    },
-];
-
 /// Look up cases by id or group name (`all` for every case): in the order
 /// given, a group's cases in registry order, each case once; none given is
 /// every case in registry order. An unknown name is a usage error listing
 /// the names.
 pub fn select(names: &[String]) -> Result<Vec<&'static Case>> {
     if names.is_empty() {
-        return Ok(CASES.iter().collect());
+        return Ok(cases().iter().collect());
     }
     let mut chosen: Vec<&'static Case> = Vec::new();
     for n in names {
-        let matching: Vec<&'static Case> = CASES
+        let matching: Vec<&'static Case> = cases()
             .iter()
-            .filter(|c| n == "all" || c.id == n || c.group == n)
+            .filter(|c| n == "all" || c.id == *n || c.group == *n)
             .collect();
         if matching.is_empty() {
-            let mut groups: Vec<&str> = CASES.iter().map(|c| c.group).collect();
+            let mut groups: Vec<&str> = cases().iter().map(|c| c.group.as_str()).collect();
             groups.dedup();
             return Err(Error::Usage(format!(
                 "unknown case `{n}`: the cases are {}; the groups {} and `all` (see `gkdem reproduce --list`)",
-                CASES.iter().map(|c| c.id).collect::<Vec<_>>().join(", "),
+                cases().iter().map(|c| c.id.as_str()).collect::<Vec<_>>().join(", "),
                 groups.join(", ")
             )));
         }
@@ -1461,7 +191,7 @@ enum Loaded {
 }
 
 fn load(case: &Case, scenarios: &Path) -> Result<Loaded> {
-    let path = scenarios.join(case.file);
+    let path = scenarios.join(&case.file);
     if !path.is_file() {
         return Err(Error::Usage(format!(
             "case {}: scene file {} not found (give the scenarios folder with --scenarios DIR)",
@@ -1470,7 +200,7 @@ fn load(case: &Case, scenarios: &Path) -> Result<Loaded> {
         )));
     }
     let set: Vec<String> = case.set.iter().map(|s| s.to_string()).collect();
-    Ok(match case.kind {
+    Ok(match &case.kind {
         Kind::Study(_) => Loaded::Study(sweep::load(&path, &set)?),
         Kind::Specimen(_) => Loaded::Specimen(scene::load(&path, &set)?),
     })
@@ -1613,7 +343,7 @@ fn past_its_peak(dir: &Path) -> bool {
 
 /// A peak metric of the sampled curve `rows` (the highest gross stress
 /// sample; `None` for any other metric or an empty curve).
-fn sampled_peak(m: Metric, rows: &[Row]) -> Option<f64> {
+fn sampled_peak(m: &Metric, rows: &[Row]) -> Option<f64> {
     let peak = rows
         .iter()
         .max_by(|a, b| a.stress_gross_pa.total_cmp(&b.stress_gross_pa))?;
@@ -1728,7 +458,7 @@ fn study_state(dir: &Path, sw: &super::sweep::Sweep) -> CaseState {
 
 /// Where `case` stands in `out/<case>/`.
 pub fn state(case: &Case, opts: &ReproduceOptions) -> Result<CaseState> {
-    let dir = opts.out.join(case.id);
+    let dir = opts.out.join(&case.id);
     Ok(match load(case, &opts.scenarios)? {
         Loaded::Study(sw) => study_state(&dir, &sw),
         Loaded::Specimen(sc) => specimen_state(&dir, &sc),
@@ -1751,7 +481,7 @@ pub fn cost(case: &Case, opts: &ReproduceOptions) -> Result<Option<(f64, f64)>> 
 /// Run (or resume, or skip when finished) one case into `out/<case>/`.
 /// Returns what was done.
 pub fn run_case(case: &Case, opts: &ReproduceOptions) -> Result<&'static str> {
-    let dir = opts.out.join(case.id);
+    let dir = opts.out.join(&case.id);
     let loaded = load(case, &opts.scenarios)?;
     let st = match &loaded {
         Loaded::Study(sw) => study_state(&dir, sw),
@@ -1896,7 +626,7 @@ pub fn publish_case(
     opts: &ReproduceOptions,
     publish: &Path,
 ) -> Result<Option<String>> {
-    let from = opts.out.join(case.id);
+    let from = opts.out.join(&case.id);
     if !from.join("scene.resolved.toml").is_file() && !from.join("sweep.json").is_file() {
         return Ok(None);
     }
@@ -1905,8 +635,8 @@ pub fn publish_case(
     if matches!(here, CaseState::Stale(_)) {
         return Ok(None);
     }
-    let to = publish.join("results").join(case.id);
-    let further = match case.kind {
+    let to = publish.join("results").join(&case.id);
+    let further = match &case.kind {
         Kind::Specimen(_) => published_is_further(&here, &published_state(case, &to), &from, &to),
         Kind::Study(_) => None,
     };
@@ -2023,7 +753,9 @@ pub fn study_results(dir: &Path) -> Vec<VariantResult> {
 pub fn trend_result(t: &Trend, results: &[VariantResult]) -> (Vec<f64>, bool) {
     let values: Vec<f64> = results
         .iter()
-        .filter(|r| r.panel == t.panel && (t.only.is_empty() || t.only.contains(&r.label.as_str())))
+        .filter(|r| {
+            r.panel == t.panel && (t.only.is_empty() || t.only.iter().any(|o| o == &r.label))
+        })
         .map(|r| r.get(t.quantity))
         .collect();
     let holds = t.relation.holds(&values);
@@ -2032,12 +764,13 @@ pub fn trend_result(t: &Trend, results: &[VariantResult]) -> (Vec<f64>, bool) {
 
 /// A metric of a published specimen case, in its unit; `root` holds the
 /// other cases (for [`Metric::PeakAgainst`]).
-fn metric_value(m: Metric, dir: &Path, root: &Path) -> Option<f64> {
+fn metric_value(m: &Metric, dir: &Path, root: &Path) -> Option<f64> {
+    let m = m.clone();
     let rows = read_rows(dir);
     let Some(s) = summary_of(dir) else {
         // A run under way writes its summary at its end: until then its
         // peak is the sampled curve's (compared once past it).
-        return sampled_peak(m, &rows);
+        return sampled_peak(&m, &rows);
     };
     let last = rows.last();
     let tally = |ty: usize| crate::dem::TALLY_NAMES[ty];
@@ -2086,7 +819,8 @@ fn metric_value(m: Metric, dir: &Path, root: &Path) -> Option<f64> {
     })
 }
 
-fn metric_name(m: Metric) -> String {
+fn metric_name(m: &Metric) -> String {
+    let m = m.clone();
     let ty = |t: usize| crate::dem::TALLY_NAMES[t].replace('_', "–");
     match m {
         Metric::PeakGross => "peak stress, gross section (MPa)".into(),
@@ -2123,7 +857,7 @@ fn metric_name(m: Metric) -> String {
 impl Metric {
     /// A value of this metric as a table shows it: a count as a whole
     /// number at any size ("4", not "4.000"), anything else by [`shown`].
-    fn shown(self, v: f64) -> String {
+    fn shown(&self, v: f64) -> String {
         let count = matches!(
             self,
             Metric::BrokenAtEnd | Metric::Over075AtEnd | Metric::Table10 { .. }
@@ -2147,7 +881,7 @@ fn shown(v: f64) -> String {
 /// The paper value, gkdem's, and the difference (with `**` past 10 %).
 fn compare_cells(c: &Compare, v: Option<f64>) -> (String, String, String) {
     let Some(v) = v else {
-        return (paper_text(c.paper), "—".into(), String::new());
+        return (paper_text(&c.paper), "—".into(), String::new());
     };
     let diff = match c.paper {
         PaperValue::Number(p) if p != 0.0 => {
@@ -2169,13 +903,13 @@ fn compare_cells(c: &Compare, v: Option<f64>) -> (String, String, String) {
         }
         _ => "read from the figure".into(),
     };
-    (paper_text(c.paper), c.metric.shown(v), diff)
+    (paper_text(&c.paper), c.metric.shown(v), diff)
 }
 
-fn paper_text(p: PaperValue) -> String {
+fn paper_text(p: &PaperValue) -> String {
     match p {
-        PaperValue::Number(x) => shown(x),
-        PaperValue::Range(lo, hi) => format!("{} to {}", shown(lo), shown(hi)),
+        PaperValue::Number(x) => shown(*x),
+        PaperValue::Range(lo, hi) => format!("{} to {}", shown(*lo), shown(*hi)),
         PaperValue::Figure(f) => f.to_string(),
     }
 }
@@ -2208,7 +942,7 @@ fn hms(s: f64) -> String {
 
 /// The state of a published case folder (no scene check: the folder is a copy).
 fn published_state(case: &Case, dir: &Path) -> CaseState {
-    match case.kind {
+    match &case.kind {
         Kind::Study(_) => {
             let results = study_results(dir);
             if results.is_empty() {
@@ -2380,8 +1114,8 @@ pub fn write_report(root: &Path, report: &Path) -> Result<()> {
         md,
         "## Status\n\n| case | figures | status | steps | wall time | contact updates/s | paper's run time |\n|---|---|---|---:|---:|---:|---|"
     );
-    for c in CASES {
-        let dir = root.join(c.id);
+    for c in cases() {
+        let dir = root.join(&c.id);
         let st = published_state(c, &dir);
         let s = summary_of(&dir);
         let num = |k: &str| s.as_ref().and_then(|s| s[k].as_f64());
@@ -2396,7 +1130,7 @@ pub fn write_report(root: &Path, report: &Path) -> Result<()> {
             num("steps").map_or(String::new(), |x| format!("{x:.0}")),
             num("wall_s").map_or(String::new(), hms),
             num("contact_updates_per_s").map_or(String::new(), |x| format!("{x:.2e}")),
-            c.paper_run_time.unwrap_or("")
+            c.paper_run_time.as_deref().unwrap_or("")
         );
     }
     let layouts = draw_layouts(root, &base.join("img"))?;
@@ -2412,8 +1146,8 @@ pub fn write_report(root: &Path, report: &Path) -> Result<()> {
     damping_section(&mut md, root);
     thickness_section(&mut md, root);
     scatter_section(&mut md, root);
-    for c in CASES {
-        let dir = root.join(c.id);
+    for c in cases() {
+        let dir = root.join(&c.id);
         let st = published_state(c, &dir);
         if st == CaseState::NotRun || c.group.starts_with("scatter") {
             continue;
@@ -2432,7 +1166,7 @@ pub fn write_report(root: &Path, report: &Path) -> Result<()> {
             },
             st.text()
         );
-        match c.kind {
+        match &c.kind {
             Kind::Study(trends) => {
                 let results = study_results(&dir);
                 let _ = writeln!(
@@ -2501,7 +1235,7 @@ pub fn write_report(root: &Path, report: &Path) -> Result<()> {
                     "| | gkdem | paper | difference | source |\n|---|---:|---:|---|---|"
                 );
                 for cmp in compares {
-                    let v = metric_value(cmp.metric, &dir, root);
+                    let v = metric_value(&cmp.metric, &dir, root);
                     let (p, g, mut d) = compare_cells(cmp, v);
                     // A run not at its end has no "end" and maybe no peak
                     // yet; its peak counts once the stress has fallen below
@@ -2518,7 +1252,7 @@ pub fn write_report(root: &Path, report: &Path) -> Result<()> {
                     let _ = writeln!(
                         md,
                         "| {} | {g} | {p} | {d} | {} |",
-                        metric_name(cmp.metric),
+                        metric_name(&cmp.metric),
                         cmp.source
                     );
                 }
@@ -2855,7 +1589,7 @@ fn area_section(md: &mut String, root: &Path) {
             // Finished runs only (a run's summary is written at its end).
             let cell = |d: &Path| {
                 summary_of(d)
-                    .and(metric_value(m, d, root))
+                    .and(metric_value(&m, d, root))
                     .map_or("—".into(), |v| m.shown(v))
             };
             let p = paper.map_or("figure only".to_string(), shown);
@@ -2937,7 +1671,7 @@ fn thickness_section(md: &mut String, root: &Path) {
         let contacts = summary_of(&dir)
             .and_then(|s| s["table10_whole"]["all"]["contacts"].as_f64())
             .map_or("—".into(), shown);
-        let m = |m: Metric| metric_value(m, &dir, root).map_or("—".into(), |v| m.shown(v));
+        let m = |m: Metric| metric_value(&m, &dir, root).map_or("—".into(), |v| m.shown(v));
         let crack = crack_through(&curve).map_or("—".into(), |(e, a, b, na, nb)| {
             format!(
                 "{:.3} % ({:.3} → {:.3} MPa, {na} → {nb} broken)",
@@ -3056,7 +1790,7 @@ fn damping_section(md: &mut String, root: &Path) {
                 String::new(),
             ),
         ] {
-            let cell = |d: &Path| metric_value(m, d, root).map_or("—".into(), |v| m.shown(v));
+            let cell = |d: &Path| metric_value(&m, d, root).map_or("—".into(), |v| m.shown(v));
             rows.push(format!(
                 "| {what} | {unit} | {} | {} | {paper} |",
                 cell(&h),
@@ -3123,23 +1857,23 @@ fn past_peak(rows: &[Row], fraction: f64) -> bool {
 fn scatter_section(md: &mut String, root: &Path) {
     let mut lines = Vec::new();
     for (group, reference) in SCATTER {
-        let dirs: Vec<PathBuf> = CASES
+        let dirs: Vec<PathBuf> = cases()
             .iter()
             .filter(|c| c.group == *group)
             .filter(|c| {
                 matches!(
-                    published_state(c, &root.join(c.id)),
+                    published_state(c, &root.join(&c.id)),
                     CaseState::Finished { .. }
                 )
             })
-            .map(|c| root.join(c.id))
+            .map(|c| root.join(&c.id))
             .collect();
         if dirs.is_empty() {
             continue;
         }
         let get = |m: Metric| -> Vec<f64> {
             dirs.iter()
-                .filter_map(|d| metric_value(m, d, root))
+                .filter_map(|d| metric_value(&m, d, root))
                 .collect()
         };
         let cell = |v: Vec<f64>| {
@@ -3155,15 +1889,21 @@ fn scatter_section(md: &mut String, root: &Path) {
         // its curve passes the stop the group's seed-1 run stopped at (the
         // same rule and fraction, so the two peaks compared are found alike).
         let seed1 = format!("{group}_seed1");
-        let fraction = CASES.iter().find(|c| c.id == seed1).and_then(stop_fraction);
-        let reference_done = CASES.iter().find(|c| c.id == *reference).is_some_and(|c| {
-            let dir = root.join(reference);
-            match (published_state(c, &dir), fraction) {
-                (CaseState::Finished { .. }, _) => true,
-                (CaseState::InProgress { .. }, Some(f)) => past_peak(&read_rows(&dir), f),
-                _ => false,
-            }
-        });
+        let fraction = cases()
+            .iter()
+            .find(|c| c.id == seed1)
+            .and_then(stop_fraction);
+        let reference_done = cases()
+            .iter()
+            .find(|c| c.id == *reference)
+            .is_some_and(|c| {
+                let dir = root.join(reference);
+                match (published_state(c, &dir), fraction) {
+                    (CaseState::Finished { .. }, _) => true,
+                    (CaseState::InProgress { .. }, Some(f)) => past_peak(&read_rows(&dir), f),
+                    _ => false,
+                }
+            });
         let check = match (
             summary_of(&root.join(format!("{group}_seed1"))),
             summary_of(&root.join(reference)).filter(|_| reference_done),
@@ -3212,12 +1952,12 @@ fn scatter_section(md: &mut String, root: &Path) {
 /// Per-case lines of `--list`: id, figures, state (and the published one).
 pub fn list(opts: &ReproduceOptions) -> Result<Vec<(&'static Case, CaseState, Option<CaseState>)>> {
     let mut out = Vec::new();
-    for c in CASES {
+    for c in cases() {
         let st = state(c, opts)?;
         let published = opts
             .publish
             .as_ref()
-            .map(|p| published_state(c, &p.join("results").join(c.id)));
+            .map(|p| published_state(c, &p.join("results").join(&c.id)));
         out.push((c, st, published));
     }
     Ok(out)
@@ -3257,8 +1997,8 @@ fn marked_stale(dir: &Path) -> Option<String> {
 /// Mark (or unmark) every published specimen case whose folder ran another
 /// scene than the case's current file and overrides.
 fn mark_stale_published(opts: &ReproduceOptions, publish: &Path) -> Result<()> {
-    for c in CASES {
-        let dir = publish.join("results").join(c.id);
+    for c in cases() {
+        let dir = publish.join("results").join(&c.id);
         if !dir.join("scene.resolved.toml").is_file() {
             continue;
         }
@@ -3295,14 +2035,14 @@ fn mark_stale_published(opts: &ReproduceOptions, publish: &Path) -> Result<()> {
 /// Publish (when asked) and rewrite the report. Returns the report's path
 /// and, for each case whose published run was kept, why.
 pub fn refresh_report(
-    cases: &[&Case],
+    cases: &[&'static Case],
     opts: &ReproduceOptions,
 ) -> Result<(PathBuf, Vec<(&'static str, String)>)> {
     let mut kept = Vec::new();
     if let Some(p) = &opts.publish {
         for c in cases {
             if let Some(why) = publish_case(c, opts, p)? {
-                kept.push((c.id, why));
+                kept.push((c.id.as_str(), why));
             }
         }
         mark_stale_published(opts, p)?;
@@ -3374,7 +2114,7 @@ pub fn run(
             }
             Err(e) => {
                 notify(c, Notice::Warning(&format!("failed: {e}")));
-                failures.insert(c.id, e.to_string());
+                failures.insert(c.id.as_str(), e.to_string());
             }
         }
         for (_, kept) in refresh_report(&[c], opts)?.1 {
@@ -3408,20 +2148,21 @@ mod tests {
             .collect()
     }
 
-    /// The cases that stop at 0.4 % run their base setting and nothing
-    /// else, and every case using them ends at that strain.
+    /// The cases that stop at 0.4 % run a faster setting (a Δt and a
+    /// mass scaling) and that end strain.
     #[test]
-    fn the_lists_to_0_4_are_their_base_setting_and_the_end_strain() {
-        for (short, base) in [
-            (FAST_MIXTURE_TO_0_4, FAST_MIXTURE),
-            (EIGHT_DT_MIXTURE_TO_0_4, EIGHT_DT_MIXTURE),
-        ] {
-            assert_eq!(&short[..base.len()], base);
-            assert_eq!(&short[base.len()..], ["time.end_strain=0.004"]);
-        }
+    fn the_cases_to_0_4_are_a_faster_setting_and_the_end_strain() {
         for id in ["case1a", "case4_fast", "case4a_8dt"] {
-            let case = CASES.iter().find(|c| c.id == id).expect(id);
-            assert!(case.set.contains(&"time.end_strain=0.004"), "{id}");
+            let case = case(id).expect(id);
+            assert!(
+                case.set.iter().any(|s| s == "time.end_strain=0.004"),
+                "{id}"
+            );
+            assert!(case.set.iter().any(|s| s.starts_with("time.dt=")), "{id}");
+            assert!(
+                case.set.iter().any(|s| s.starts_with("time.mass_scaling=")),
+                "{id}"
+            );
         }
     }
 
@@ -3455,6 +2196,14 @@ mod tests {
         );
     }
 
+    fn cell(ty: usize, notch: bool, broken: bool, paper: f64) -> Compare {
+        Compare {
+            metric: Metric::Table10 { ty, notch, broken },
+            paper: PaperValue::Number(paper),
+            source: "Table 10".into(),
+        }
+    }
+
     #[test]
     fn contact_counts_read_as_whole_numbers_and_percentages_keep_decimals() {
         let (_, g, d) = compare_cells(&cell(2, true, false, 2297.0), Some(4.0));
@@ -3465,7 +2214,7 @@ mod tests {
         let pct = Compare {
             metric: Metric::NotchZoneDamageAtEndPct,
             paper: PaperValue::Number(22.5),
-            source: "",
+            source: String::new(),
         };
         assert_eq!(compare_cells(&pct, Some(6.0)).1, "6.000");
         // The same rule in the tables that show a metric without a paper
@@ -3508,7 +2257,7 @@ mod tests {
             ),
             "within 1.2 × the peak's strain"
         );
-        let seed1 = CASES
+        let seed1 = cases()
             .iter()
             .find(|c| c.id == "scatter_bilinear_seed1")
             .unwrap();
@@ -3735,13 +2484,27 @@ mod tests {
         );
     }
 
-    /// The to-the-peak lists are prefixes of the full ones (`split_at`):
-    /// a reorder of the full list must not slip an end-of-test comparison
-    /// into a run that stops at its peak.
+    /// A case that stops at its peak (the stress 20 % or 1 % below it)
+    /// compares nothing of the test's end: an end-of-test comparison in
+    /// such a case would read a run that never got there.
     #[test]
     fn the_to_the_peak_comparisons_are_peak_comparisons() {
-        for list in [MASTIC_BILINEAR_PEAK, CASE2_PEAK] {
-            assert_eq!(list.len(), 3);
+        let to_the_peak = |c: &Case| {
+            c.set.iter().any(|s| {
+                s == "time.stop_below_peak_fraction=0.8"
+                    || s == "time.stop_below_peak_fraction=0.99"
+            })
+        };
+        let mut n = 0;
+        for list in cases()
+            .iter()
+            .filter(|c| to_the_peak(c))
+            .filter_map(|c| match &c.kind {
+                Kind::Specimen(l) => Some(l),
+                Kind::Study(_) => None,
+            })
+        {
+            n += 1;
             for c in list {
                 assert!(
                     matches!(
@@ -3750,23 +2513,25 @@ mod tests {
                             | Metric::PeakNet
                             | Metric::StrainAtPeak
                             | Metric::Over075AtPeakPct
+                            | Metric::PeakAgainst(_)
                     ),
                     "{}",
                     c.source
                 );
             }
         }
+        assert!(n > 5, "{n} cases run to their peak");
     }
 
     #[test]
     fn a_run_without_a_summary_has_the_sampled_curves_peak_and_nothing_else() {
         let rows = rows(&[(0.001, 1.0e6), (0.002, 3.0e6), (0.003, 2.0e6)]);
-        assert_eq!(sampled_peak(Metric::PeakGross, &rows), Some(3.0));
-        assert_eq!(sampled_peak(Metric::PeakNet, &rows), Some(4.5));
-        let at = sampled_peak(Metric::StrainAtPeak, &rows).expect("strain");
+        assert_eq!(sampled_peak(&Metric::PeakGross, &rows), Some(3.0));
+        assert_eq!(sampled_peak(&Metric::PeakNet, &rows), Some(4.5));
+        let at = sampled_peak(&Metric::StrainAtPeak, &rows).expect("strain");
         assert!((at - 0.2).abs() < 1e-12, "{at}");
-        assert_eq!(sampled_peak(Metric::BrokenAtEnd, &rows), None);
-        assert_eq!(sampled_peak(Metric::PeakGross, &[]), None);
+        assert_eq!(sampled_peak(&Metric::BrokenAtEnd, &rows), None);
+        assert_eq!(sampled_peak(&Metric::PeakGross, &[]), None);
     }
 
     use super::*;
@@ -3792,8 +2557,8 @@ mod tests {
         assert!(!Relation::SameAsFirst(0.1).holds(&[1.0, 1.2]));
         assert!(Relation::NotAboveFirst.holds(&[2.0, 1.0, 2.0]));
         assert!(!Relation::NotAboveFirst.holds(&[2.0, 2.1]));
-        assert!(Relation::Equals(&[1e6, 2e6]).holds(&[1.0000005e6, 1.9999e6]));
-        assert!(!Relation::Equals(&[1e6, 2e6]).holds(&[1e6]));
+        assert!(Relation::Equals(vec![1e6, 2e6]).holds(&[1.0000005e6, 1.9999e6]));
+        assert!(!Relation::Equals(vec![1e6, 2e6]).holds(&[1e6]));
         assert!(Relation::Below(2e6).holds(&[1.9e6]));
         assert!(!Relation::Below(2e6).holds(&[2e6]));
         assert!(!Relation::Rises.holds(&[]), "no variants is not a trend");
@@ -3813,7 +2578,7 @@ mod tests {
 
     #[test]
     fn selection_by_id_group_and_all() {
-        let ids = |v: Vec<&Case>| v.iter().map(|c| c.id).collect::<Vec<_>>();
+        let ids = |v: Vec<&Case>| v.iter().map(|c| c.id.clone()).collect::<Vec<_>>();
         assert_eq!(ids(select(&["fig07".into()]).unwrap()), ["fig07"]);
         let tp = ids(select(&["two_particle".into()]).unwrap());
         assert_eq!(tp.len(), 7);
@@ -3828,7 +2593,7 @@ mod tests {
         assert_eq!(sorted, tp_sorted);
         let two = ids(select(&["case1".into(), "fig06".into()]).unwrap());
         assert_eq!(two, ["case1", "fig06"]);
-        assert_eq!(select(&["all".into()]).unwrap().len(), CASES.len());
+        assert_eq!(select(&["all".into()]).unwrap().len(), cases().len());
         let e = select(&["fig99".into()]).unwrap_err();
         assert_eq!(e.exit_code(), 2);
         assert!(e.to_string().contains("fig99") && e.to_string().contains("reduced_gk_brittle"));
@@ -3836,17 +2601,17 @@ mod tests {
 
     #[test]
     fn case_ids_are_unique_and_folder_safe() {
-        let mut ids: Vec<&str> = CASES.iter().map(|c| c.id).collect();
+        let mut ids: Vec<&str> = cases().iter().map(|c| c.id.as_str()).collect();
         ids.sort();
         ids.dedup();
-        assert_eq!(ids.len(), CASES.len());
-        for c in CASES {
+        assert_eq!(ids.len(), cases().len());
+        for c in cases() {
             assert!(c
                 .id
                 .chars()
                 .all(|ch| ch.is_ascii_lowercase() || ch.is_ascii_digit() || ch == '_'));
             // A group name never shadows a case id.
-            assert!(!CASES.iter().any(|o| o.id == c.group), "{}", c.group);
+            assert!(!cases().iter().any(|o| o.id == c.group), "{}", c.group);
         }
     }
 
@@ -3870,144 +2635,5 @@ mod tests {
             rel(Path::new("out/r"), Path::new("out/img/a.png")),
             "../img/a.png"
         );
-    }
-}
-
-#[cfg(test)]
-mod dump {
-    use super::*;
-    use crate::study::cases as new;
-
-    fn metric(m: Metric) -> new::Metric {
-        match m {
-            Metric::PeakGross => new::Metric::PeakGross,
-            Metric::PeakNet => new::Metric::PeakNet,
-            Metric::StrainAtPeak => new::Metric::StrainAtPeak,
-            Metric::BrokenAtEnd => new::Metric::BrokenAtEnd,
-            Metric::Over075AtEnd => new::Metric::Over075AtEnd,
-            Metric::Over075AtPeakPct => new::Metric::Over075AtPeakPct,
-            Metric::Over075AtEndPct => new::Metric::Over075AtEndPct,
-            Metric::DamageAtEndPct(i) => new::Metric::DamageAtEndPct(i),
-            Metric::NotchZoneDamageAtEndPct => new::Metric::NotchZoneDamageAtEndPct,
-            Metric::Table10 { ty, notch, broken } => new::Metric::Table10 { ty, notch, broken },
-            Metric::PeakAgainst(s) => new::Metric::PeakAgainst(s.into()),
-        }
-    }
-    fn compare(c: &Compare) -> new::Compare {
-        new::Compare {
-            metric: metric(c.metric),
-            paper: match c.paper {
-                PaperValue::Number(x) => new::PaperValue::Number(x),
-                PaperValue::Range(a, b) => new::PaperValue::Range(a, b),
-                PaperValue::Figure(s) => new::PaperValue::Figure(s.into()),
-            },
-            source: c.source.into(),
-        }
-    }
-    fn trend(t: &Trend) -> new::Trend {
-        new::Trend {
-            panel: t.panel.into(),
-            only: t.only.iter().map(|s| s.to_string()).collect(),
-            quantity: match t.quantity {
-                Quantity::Peak => new::Quantity::Peak,
-                Quantity::FailureStrain => new::Quantity::FailureStrain,
-                Quantity::Softening => new::Quantity::Softening,
-            },
-            relation: match t.relation {
-                Relation::Rises => new::Relation::Rises,
-                Relation::Falls => new::Relation::Falls,
-                Relation::SameAsFirst(x) => new::Relation::SameAsFirst(x),
-                Relation::NotAboveFirst => new::Relation::NotAboveFirst,
-                Relation::Equals(v) => new::Relation::Equals(v.to_vec()),
-                Relation::Below(x) => new::Relation::Below(x),
-            },
-            paper: t.paper.into(),
-        }
-    }
-    fn sets() -> Vec<(&'static str, &'static [Compare])> {
-        vec![
-            ("mastic_brittle", MASTIC_BRITTLE),
-            ("mastic_bilinear", MASTIC_BILINEAR),
-            ("mastic_bilinear_peak", MASTIC_BILINEAR_PEAK),
-            ("full_brittle", FULL_BRITTLE),
-            ("full_brittle_fast_peak", FULL_BRITTLE_FAST_PEAK),
-            ("full_bilinear", FULL_BILINEAR),
-            ("full_bilinear_16dt", FULL_BILINEAR_16DT),
-            ("case1", CASE1),
-            ("case1_peak", CASE1_PEAK),
-            ("case2", CASE2),
-            ("case2_peak", CASE2_PEAK),
-            ("case3", CASE3),
-            ("case4", CASE4),
-            ("experiment", EXPERIMENT),
-            ("peak_only", PEAK_ONLY),
-        ]
-    }
-    fn old_as_new() -> Vec<new::Case> {
-        CASES
-            .iter()
-            .map(|c| new::Case {
-                id: c.id.into(),
-                group: c.group.into(),
-                title: c.title.into(),
-                figures: c.figures.into(),
-                file: c.file.into(),
-                set: c.set.iter().map(|s| s.to_string()).collect(),
-                paper_run_time: c.paper_run_time.map(|s| s.into()),
-                kind: match c.kind {
-                    Kind::Study(t) => new::Kind::Study(t.iter().map(trend).collect()),
-                    Kind::Specimen(cmp) => new::Kind::Specimen(cmp.iter().map(compare).collect()),
-                },
-            })
-            .collect()
-    }
-
-    #[test]
-    #[ignore]
-    fn dump_catalogue() {
-        let named = sets();
-        let file = new::CatalogueFile {
-            compare: named
-                .iter()
-                .map(|(n, s)| (n.to_string(), s.iter().map(compare).collect()))
-                .collect(),
-            case: CASES
-                .iter()
-                .map(|c| new::CaseEntry {
-                    id: c.id.into(),
-                    group: c.group.into(),
-                    title: c.title.into(),
-                    figures: c.figures.into(),
-                    file: c.file.into(),
-                    set: c.set.iter().map(|s| s.to_string()).collect(),
-                    paper_run_time: c.paper_run_time.map(|s| s.into()),
-                    compare: match c.kind {
-                        Kind::Specimen(cmp) => Some(
-                            named
-                                .iter()
-                                .find(|(_, s)| std::ptr::eq(*s, cmp))
-                                .map(|(n, _)| n.to_string())
-                                .unwrap_or_else(|| panic!("unnamed set in {}", c.id)),
-                        ),
-                        Kind::Study(_) => None,
-                    },
-                    trend: match c.kind {
-                        Kind::Study(t) => t.iter().map(trend).collect(),
-                        Kind::Specimen(_) => vec![],
-                    },
-                })
-                .collect(),
-        };
-        std::fs::write("/tmp/cases.toml", toml::to_string(&file).expect("toml")).expect("write");
-    }
-
-    #[test]
-    fn the_data_catalogue_is_the_rust_one() {
-        let loaded = new::parse(
-            &std::fs::read_to_string("scenarios/paper/cases.toml").unwrap(),
-            "c",
-        )
-        .expect("parse");
-        assert_eq!(loaded, old_as_new());
     }
 }

@@ -17,6 +17,9 @@ use serde::{Deserialize, Serialize};
 /// The catalogue's text, compiled in.
 pub const CATALOGUE_TOML: &str = include_str!("../../scenarios/paper/cases.toml");
 
+/// Pa per MPa.
+pub(crate) const MPA: f64 = 1e6;
+
 /// Where the catalogue lives in the repository (for messages).
 pub const CATALOGUE_PATH: &str = "scenarios/paper/cases.toml";
 

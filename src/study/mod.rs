@@ -3,8 +3,10 @@
 //! their scenes and panels, `gkdem study`), the error-vs-run-time study,
 //! and the paper's cases run to their ends (`gkdem reproduce`).
 
+pub mod case_state;
 pub mod cases;
 pub mod error_vs_time;
+pub mod report;
 pub mod reproduce;
 pub mod shared_state;
 pub mod slurm;

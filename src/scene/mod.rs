@@ -6,6 +6,7 @@
 //! plausible range of its quantity ([`ranges`]) unless the scene says
 //! otherwise (`scene.allow_out_of_range`).
 
+mod model;
 pub mod ranges;
 mod raw;
 mod resolved;
@@ -14,13 +15,14 @@ mod validate;
 
 use std::path::{Path, PathBuf};
 
+pub use model::{
+    ContactModel, ContactTypes, Dynamics, Scene, SceneKind, TwoParticle, DEFAULT_FRICTION,
+    DEFAULT_SAMPLES, DEFAULT_SHEAR_RATIO,
+};
 pub use raw::{AreaModel, RawContactModel, RawScene, SpecimenArea, SpecimenLength};
 pub use resolved::resolved_toml;
 pub use specimen_spec::{SpecimenSpec, DEFAULT_RELAX_SWEEPS};
-pub use validate::{
-    check_folder_name, ContactModel, ContactTypes, Dynamics, Scene, SceneKind, TwoParticle,
-    DEFAULT_FRICTION, DEFAULT_SAMPLES, DEFAULT_SHEAR_RATIO,
-};
+pub use validate::check_folder_name;
 
 use crate::error::{Error, Result};
 

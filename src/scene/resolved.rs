@@ -5,7 +5,7 @@
 
 use toml::{Table, Value};
 
-use super::validate::{DEFAULT_MAX_STEPS, DEFAULT_MIN_STEPS};
+use super::model::{DEFAULT_MAX_STEPS, DEFAULT_MIN_STEPS};
 use super::{ContactModel, Scene, SceneKind};
 use crate::law::Scheme;
 

@@ -1,10 +1,7 @@
 //! The contact pass of the CPU stepper, eight contacts at a time.
 //!
-//! **Storage.** The contact state lives in blocks of [`LANES`] contacts
-//! (AoSoA): within a block each field is eight consecutive f64, one per
-//! contact, so a field of a block is one vector load. A block holds only
-//! the scene's Kelvin units (`12 + 4·K` fields: 24 at the paper's three
-//! units, 192 bytes a contact against the 224 of the fixed-size struct).
+//! **Storage.** The contact states live in blocks of [`LANES`] contacts
+//! ([`super::contact_blocks`]): a field of a block is one vector load.
 //!
 //! **Arithmetic.** A block gathers its eight contacts' particles into
 //! lanes ([`super::lane_math`]: two AVX registers on AVX2 machines, an
@@ -36,283 +33,25 @@
 //! **Dispatch.** The block loop is compiled three times: for x86-64-v4
 //! (AVX-512), x86-64-v3 (AVX2 + FMA) and the baseline the binary targets;
 //! AVX2 is picked at run time where the CPU has it
-//! (`is_x86_feature_detected!`; see [`SimdLevel::detect`] for why not
+//! (`is_x86_feature_detected!`; see [`SimdLevel::detect`] in
+//! [`super::simd_level`] for why not
 //! AVX-512), so a release build still runs on any x86-64. `GKDEM_SIMD=avx512|avx2|baseline|scalar` forces a level
 //! (`scalar`: the reference loop, one contact at a time).
 
 use crate::law::lane;
 use crate::law::{
-    intact, rotate_by_series, ContactLaw, ContactState, Damage, LaneGeometry, LaneState, MAX_KELVIN,
+    intact, rotate_by_series, ContactLaw, ContactState, Damage, LaneGeometry, LaneState,
 };
 
+pub use super::contact_blocks::ContactBlocks;
+use super::contact_blocks::{lane_get, lane_put, Fields};
 use super::contact_pass::{self, ContactOut};
 use super::lane_math::{self, Array, Lanes, Mask, V};
 use super::model::Model;
+pub use super::simd_level::SimdLevel;
 
 /// Contacts per block.
 pub const LANES: usize = lane_math::LANES;
-
-/// Field offsets of a block holding `k` Kelvin units per contact.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Fields {
-    k: usize,
-}
-
-impl Fields {
-    const F_N: usize = 0;
-    #[inline(always)]
-    fn kn(self, i: usize) -> usize {
-        1 + i
-    }
-    #[inline(always)]
-    fn fs(self, q: usize) -> usize {
-        1 + self.k + q
-    }
-    #[inline(always)]
-    fn ks(self, i: usize, q: usize) -> usize {
-        4 + self.k + 3 * i + q
-    }
-    #[inline(always)]
-    fn opening(self) -> usize {
-        4 + 4 * self.k
-    }
-    #[inline(always)]
-    fn sd(self, q: usize) -> usize {
-        5 + 4 * self.k + q
-    }
-    #[inline(always)]
-    fn max_opening(self) -> usize {
-        8 + 4 * self.k
-    }
-    #[inline(always)]
-    fn max_shear(self) -> usize {
-        9 + 4 * self.k
-    }
-    #[inline(always)]
-    fn damage(self) -> usize {
-        10 + 4 * self.k
-    }
-    #[inline(always)]
-    fn broken(self) -> usize {
-        11 + 4 * self.k
-    }
-    #[inline(always)]
-    fn count(self) -> usize {
-        12 + 4 * self.k
-    }
-}
-
-/// The contact states of a model, in blocks of [`LANES`] contacts.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ContactBlocks {
-    fields: Fields,
-    len: usize,
-    words: Vec<f64>,
-}
-
-impl ContactBlocks {
-    /// `len` contacts at rest, with room for `kelvin` Kelvin units each.
-    pub fn new(len: usize, kelvin: usize) -> Self {
-        let fields = Fields {
-            k: kelvin.min(MAX_KELVIN),
-        };
-        Self {
-            fields,
-            len,
-            words: vec![0.0; len.div_ceil(LANES) * fields.count() * LANES],
-        }
-    }
-
-    /// The blocks of `states` (`kelvin`: the most units any law has).
-    pub fn of(states: &[ContactState], kelvin: usize) -> Self {
-        let mut b = Self::new(states.len(), kelvin);
-        for (c, s) in states.iter().enumerate() {
-            b.put(c, s);
-        }
-        b
-    }
-
-    /// Number of contacts.
-    pub fn len(&self) -> usize {
-        self.len
-    }
-
-    /// Whether there are no contacts.
-    pub fn is_empty(&self) -> bool {
-        self.len == 0
-    }
-
-    /// f64 words of one block.
-    pub fn block_words(&self) -> usize {
-        self.fields.count() * LANES
-    }
-
-    /// Bytes of contact state per contact.
-    pub fn bytes_per_contact(&self) -> usize {
-        self.fields.count() * 8
-    }
-
-    /// The state of contact `c`.
-    pub fn get(&self, c: usize) -> ContactState {
-        let w = self.block_words();
-        lane_get(&self.words[c / LANES * w..][..w], self.fields, c % LANES)
-    }
-
-    /// Set the state of contact `c`.
-    pub fn put(&mut self, c: usize, s: &ContactState) {
-        let w = self.block_words();
-        let f = self.fields;
-        lane_put(&mut self.words[c / LANES * w..][..w], f, c % LANES, s);
-    }
-
-    /// Every state, in contact order.
-    pub fn to_vec(&self) -> Vec<ContactState> {
-        (0..self.len).map(|c| self.get(c)).collect()
-    }
-
-    /// The blocks as mutable words (for the parallel pass).
-    pub(super) fn words_mut(&mut self) -> &mut [f64] {
-        &mut self.words
-    }
-
-    /// The Kelvin units each contact has room for.
-    pub fn kelvin(&self) -> usize {
-        self.fields.k
-    }
-}
-
-fn lane_get(blk: &[f64], f: Fields, l: usize) -> ContactState {
-    let at = |field: usize| blk[field * LANES + l];
-    let mut s = ContactState::default();
-    s.normal.force[0] = at(Fields::F_N);
-    for i in 0..f.k {
-        s.normal.kelvin[i][0] = at(f.kn(i));
-        for q in 0..3 {
-            s.shear.kelvin[i][q] = at(f.ks(i, q));
-        }
-    }
-    for q in 0..3 {
-        s.shear.force[q] = at(f.fs(q));
-        s.shear_displacement[q] = at(f.sd(q));
-    }
-    s.opening = at(f.opening());
-    s.max_opening = at(f.max_opening());
-    s.max_shear = at(f.max_shear());
-    s.damage = at(f.damage());
-    s.broken = at(f.broken()) != 0.0;
-    s
-}
-
-fn lane_put(blk: &mut [f64], f: Fields, l: usize, s: &ContactState) {
-    let mut set = |field: usize, x: f64| blk[field * LANES + l] = x;
-    set(Fields::F_N, s.normal.force[0]);
-    for i in 0..f.k {
-        set(f.kn(i), s.normal.kelvin[i][0]);
-        for q in 0..3 {
-            set(f.ks(i, q), s.shear.kelvin[i][q]);
-        }
-    }
-    for q in 0..3 {
-        set(f.fs(q), s.shear.force[q]);
-        set(f.sd(q), s.shear_displacement[q]);
-    }
-    set(f.opening(), s.opening);
-    set(f.max_opening(), s.max_opening);
-    set(f.max_shear(), s.max_shear);
-    set(f.damage(), s.damage);
-    set(f.broken(), if s.broken { 1.0 } else { 0.0 });
-}
-
-/// Which loop steps the contacts.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum SimdLevel {
-    /// The scalar reference, one contact at a time.
-    Scalar,
-    /// Blocks of eight, compiled for the binary's baseline (SSE2 on x86-64).
-    Baseline,
-    /// Blocks of eight, compiled for AVX2 + FMA (x86-64-v3).
-    Avx2,
-    /// Blocks of eight, compiled for AVX-512 F/DQ/VL (x86-64-v4).
-    Avx512,
-}
-
-impl SimdLevel {
-    /// Its name in summaries and `GKDEM_SIMD`.
-    pub fn name(self) -> &'static str {
-        match self {
-            SimdLevel::Scalar => "scalar",
-            SimdLevel::Baseline => "baseline",
-            SimdLevel::Avx2 => "avx2",
-            SimdLevel::Avx512 => "avx512",
-        }
-    }
-
-    /// Whether this CPU can run the level.
-    pub fn supported(self) -> bool {
-        match self {
-            SimdLevel::Scalar | SimdLevel::Baseline => true,
-            #[cfg(target_arch = "x86_64")]
-            SimdLevel::Avx2 => {
-                std::arch::is_x86_feature_detected!("avx2")
-                    && std::arch::is_x86_feature_detected!("fma")
-            }
-            #[cfg(target_arch = "x86_64")]
-            SimdLevel::Avx512 => {
-                std::arch::is_x86_feature_detected!("avx512f")
-                    && std::arch::is_x86_feature_detected!("avx512dq")
-                    && std::arch::is_x86_feature_detected!("avx512vl")
-            }
-            #[cfg(not(target_arch = "x86_64"))]
-            _ => false,
-        }
-    }
-
-    /// Every level this CPU runs, widest last.
-    pub fn available() -> Vec<SimdLevel> {
-        [
-            SimdLevel::Scalar,
-            SimdLevel::Baseline,
-            SimdLevel::Avx2,
-            SimdLevel::Avx512,
-        ]
-        .into_iter()
-        .filter(|l| l.supported())
-        .collect()
-    }
-
-    /// The level to use: `GKDEM_SIMD` if set (and supported), else AVX2
-    /// where the CPU has it, else the baseline blocks. AVX2 rather than
-    /// AVX-512 by default: on the 2-core Xeon this was built on, the
-    /// reduced mastic GK-Bilinear bench ran at 3.1e7 contact updates/s with
-    /// AVX2 and 2.6e7 with AVX-512 (the block's working set spills more
-    /// from the 512-bit registers, and the core may lower its clock).
-    pub fn detect() -> Result<SimdLevel, String> {
-        match std::env::var("GKDEM_SIMD") {
-            Ok(v) if !v.is_empty() && v != "auto" => {
-                let level = [
-                    SimdLevel::Scalar,
-                    SimdLevel::Baseline,
-                    SimdLevel::Avx2,
-                    SimdLevel::Avx512,
-                ]
-                .into_iter()
-                .find(|l| l.name() == v)
-                .ok_or_else(|| {
-                    format!("GKDEM_SIMD={v}: expected auto, scalar, baseline, avx2 or avx512")
-                })?;
-                if !level.supported() {
-                    return Err(format!("GKDEM_SIMD={v}: this CPU does not support it"));
-                }
-                Ok(level)
-            }
-            _ => Ok(if SimdLevel::Avx2.supported() {
-                SimdLevel::Avx2
-            } else {
-                SimdLevel::Baseline
-            }),
-        }
-    }
-}
 
 /// What a chunk of the contact pass reads.
 pub(super) struct Pass<'a> {
@@ -1024,36 +763,6 @@ mod x86 {
                 _mm256_store_pd(o, first[k]);
                 _mm256_store_pd(o.add(4), second[k]);
             }
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_state_survives_the_blocks_for_every_kelvin_count() {
-        for k in 0..=MAX_KELVIN {
-            let mut s = ContactState::default();
-            s.normal.force[0] = -1.5;
-            for i in 0..k {
-                s.normal.kelvin[i][0] = 0.1 * (i + 1) as f64;
-                s.shear.kelvin[i] = [1.0 + i as f64, -2.0, 3e-9];
-            }
-            s.shear.force = [4.0, 5.0, -6.0];
-            s.opening = 1e-7;
-            s.shear_displacement = [7e-8, -8e-8, 9e-8];
-            s.max_opening = 2e-7;
-            s.max_shear = 3e-7;
-            s.damage = 0.25;
-            s.broken = true;
-            let mut states = vec![ContactState::default(); 19];
-            states[11] = s;
-            let b = ContactBlocks::of(&states, k);
-            assert_eq!(b.len(), 19);
-            assert_eq!(b.to_vec(), states, "k = {k}");
-            assert_eq!(b.bytes_per_contact(), (12 + 4 * k) * 8);
         }
     }
 }

@@ -3,12 +3,14 @@
 
 mod build;
 pub mod checkpoint;
+mod contact_blocks;
 mod contact_pass;
 pub mod cpu;
 mod lane_math;
 pub mod lanes;
 pub mod measures;
 pub mod model;
+mod simd_level;
 pub mod stability;
 pub mod state;
 pub mod stepper;

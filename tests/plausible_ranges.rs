@@ -308,7 +308,19 @@ fn every_shipped_and_documented_scene_is_within_the_ranges() {
     for p in &files {
         let text = std::fs::read_to_string(p).expect("read");
         let value: toml::Table = text.parse().expect("TOML");
-        if value.contains_key("sweep") || value.contains_key("study") {
+        if value.contains_key("case") {
+            // The reproduce catalogue: every case's file is a shipped one.
+            let cases = gkdem::study::cases::parse(&text, &p.display().to_string())
+                .unwrap_or_else(|e| panic!("{e}"));
+            for c in &cases {
+                assert!(
+                    scene("scenarios").join(&c.file).is_file(),
+                    "{}: {}",
+                    c.id,
+                    c.file
+                );
+            }
+        } else if value.contains_key("sweep") || value.contains_key("study") {
             let sw = gkdem::study::sweep::load(p, &[])
                 .unwrap_or_else(|e| panic!("{}: {e}", p.display()));
             assert!(!sw.variants.is_empty());

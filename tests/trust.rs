@@ -10,11 +10,7 @@ use std::time::{Duration, Instant};
 
 #[path = "common/cli.rs"]
 mod common;
-use common::{sets, small_specimen};
-
-fn gkdem() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_gkdem"))
-}
+use common::{gkdem, resume_cpu as resume, sets, small_specimen, stderr};
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -22,10 +18,6 @@ fn root() -> &'static Path {
 
 fn scene(rel: &str) -> PathBuf {
     root().join(rel)
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 const BRITTLE: &str = "scenarios/paper/mastic/reduced_gk_brittle.toml";
@@ -183,15 +175,6 @@ fn checkpointed(dir: &Path) {
         &["--checkpoint-every", "300"],
     );
     assert!(o.status.success(), "{}", stderr(&o));
-}
-
-fn resume(dir: &Path, more: &[&str]) -> Output {
-    gkdem()
-        .args(["resume", "--quiet", "--backend", "cpu"])
-        .arg(dir)
-        .args(more)
-        .output()
-        .expect("spawn")
 }
 
 /// Truncations, bit flips at several offsets and trailing bytes of a

@@ -410,6 +410,19 @@ pub struct Trial<L: Lane> {
     pub event: L::M,
 }
 
+impl<L: Lane, const K: usize> LaneState<L, K> {
+    /// Component `q` of every shear Kelvin displacement, m.
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)]
+    pub fn shear_kelvin(&self, q: usize) -> [L; K] {
+        let mut u = [L::splat(0.0); K];
+        for i in 0..K {
+            u[i] = self.ks[i][q];
+        }
+        u
+    }
+}
+
 impl<const K: usize> LaneState<f64, K> {
     /// The one-lane state of a contact.
     #[inline(always)]

@@ -49,11 +49,7 @@ pub fn trial_increments<L: Lane, const SHEAR: bool, const K: usize>(
     if SHEAR {
         let s_s = g.scale * L::splat(law.shear_ratio);
         for q in 0..3 {
-            let mut ks = [L::splat(0.0); K];
-            for i in 0..K {
-                ks[i] = st.ks[i][q];
-            }
-            df_s[q] = gk.trial_lane::<L, K>(&ks, st.fs[q], s_s, inc_s[q]);
+            df_s[q] = gk.trial_lane::<L, K>(&st.shear_kelvin(q), st.fs[q], s_s, inc_s[q]);
         }
     }
     (df_n, df_s)
@@ -109,10 +105,7 @@ pub fn commit<L: Lane, const SHEAR: bool, const K: usize>(
     if SHEAR {
         let inv_s = g.inv_scale * L::splat(law.inv_shear_ratio);
         for q in 0..3 {
-            let mut ks = [L::splat(0.0); K];
-            for i in 0..K {
-                ks[i] = st.ks[i][q];
-            }
+            let mut ks = st.shear_kelvin(q);
             gk.advance_lane::<L, K>(&mut ks, st.fs[q], t.df_s[q], inv_s);
             for i in 0..K {
                 st.ks[i][q] = ks[i];

@@ -10,7 +10,7 @@ use std::process::{Command, Output};
 
 #[path = "common/cli.rs"]
 mod common;
-use common::{gkdem, resume_cpu, sets, stderr};
+use common::{checkpointed_cpu_run, gkdem, resume_cpu, sets, stderr};
 
 fn scene(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(rel)
@@ -23,20 +23,7 @@ const TWO_PARTICLE: &str = "scenarios/paper/two_particle/gk_bilinear.toml";
 fn run(out: &Path, cache: &Path, extra: &[&str]) -> Output {
     let mut set = vec!["time.end_strain=0.0008", "loading.velocity=\"0.2 m/s\""];
     set.extend_from_slice(extra);
-    gkdem()
-        .args([
-            "run",
-            "--quiet",
-            "--backend",
-            "cpu",
-            "--checkpoint-every",
-            "400",
-            "--cache",
-        ])
-        .arg(cache)
-        .arg("--out")
-        .arg(out)
-        .arg(scene(NOTCHED))
+    checkpointed_cpu_run(&scene(NOTCHED), out, cache, 400)
         .args(sets(&set))
         .output()
         .expect("spawn")

@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 #[path = "common/cli.rs"]
 mod common;
-use common::{gkdem, resume_cpu, sets, stderr};
+use common::{checkpointed_cpu_run, gkdem, resume_cpu, sets, stderr};
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -25,20 +25,7 @@ const SHORT: [&str; 2] = ["time.end_strain=0.002", "loading.velocity=\"0.2 m/s\"
 /// The run of the trials, into `out` with a cold specimen cache in `cache`
 /// (so the set-up includes the packing and the tessellation).
 fn spawn_run(out: &Path, cache: &Path) -> Child {
-    gkdem()
-        .args([
-            "run",
-            "--quiet",
-            "--backend",
-            "cpu",
-            "--checkpoint-every",
-            "500",
-            "--cache",
-        ])
-        .arg(cache)
-        .arg("--out")
-        .arg(out)
-        .arg(root().join(NOTCHED))
+    checkpointed_cpu_run(&root().join(NOTCHED), out, cache, 500)
         .args(sets(&SHORT))
         .stderr(std::process::Stdio::piped())
         .spawn()

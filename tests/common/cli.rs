@@ -60,3 +60,22 @@ pub fn resume_cpu(dir: &std::path::Path, more: &[&str]) -> std::process::Output 
         .output()
         .expect("spawn")
 }
+
+/// `gkdem run --quiet --backend cpu --checkpoint-every EVERY --cache CACHE
+/// --out OUT SCENE`, to which the caller adds its `--set`s.
+pub fn checkpointed_cpu_run(
+    scene: &std::path::Path,
+    out: &std::path::Path,
+    cache: &std::path::Path,
+    every: u64,
+) -> std::process::Command {
+    let mut c = gkdem();
+    c.args(["run", "--quiet", "--backend", "cpu", "--checkpoint-every"])
+        .arg(every.to_string())
+        .arg("--cache")
+        .arg(cache)
+        .arg("--out")
+        .arg(out)
+        .arg(scene);
+    c
+}

@@ -13,10 +13,13 @@
 //! contact keeps its reference separation, so f32 never subtracts large
 //! absolute coordinates.
 
+mod buffers;
 pub mod kernel;
 pub mod layout;
 pub mod measures;
 pub mod passes;
+pub mod profile;
+mod readback;
 pub mod stepper;
 pub mod two_particle;
 

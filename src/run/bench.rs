@@ -245,10 +245,10 @@ pub fn run(
         dispatches_per_step: st.dispatches_per_step(),
         projected_h100_contact_updates_per_s: st
             .bytes_per_contact_step()
-            .map(crate::gpu::stepper::h100_projection),
+            .map(crate::gpu::profile::h100_projection),
         particles_cached: st
             .bytes_per_contact_step_particles_cached()
-            .map(|b| (b, crate::gpu::stepper::h100_projection(b))),
+            .map(|b| (b, crate::gpu::profile::h100_projection(b))),
         pass_times_s,
     })
 }

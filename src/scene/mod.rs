@@ -6,10 +6,13 @@
 //! plausible range of its quantity ([`ranges`]) unless the scene says
 //! otherwise (`scene.allow_out_of_range`).
 
+mod context;
+mod law_checks;
 mod model;
 pub mod ranges;
 mod raw;
 mod resolved;
+mod specimen_checks;
 mod specimen_spec;
 mod validate;
 

@@ -508,37 +508,8 @@ fn cmd_error_vs_time(args: ErrorVsTimeArgs) -> anyhow::Result<()> {
         set,
         quiet,
     } = args;
-    if scene.is_dir() {
-        if !set.is_empty() {
-            return Err(gkdem::Error::Usage(format!(
-                "--set with a run folder ({}): the shared state belongs to the run's scene, which cannot change",
-                scene.display()
-            ))
-            .into());
-        }
-        let (dir, _) = gkdem::study::shared_state::run(
-            &scene,
-            steps.unwrap_or(20_000),
-            out.as_deref(),
-            quiet,
-        )?;
-        if !quiet {
-            let md = std::fs::read_to_string(dir.join("shared_state.md")).unwrap_or_default();
-            println!("{md}");
-            println!("outputs in {}", dir.display());
-        }
-        return Ok(());
-    }
-    if let Some(n) = steps {
-        return Err(gkdem::Error::Usage(format!(
-            "--steps {n}: only with a run folder (a checkpoint to start from); {} is a scene file",
-            scene.display()
-        ))
-        .into());
-    }
-    let (dir, _) = gkdem::study::error_vs_time::run(&scene, &set, out.as_deref(), quiet)?;
+    let (dir, md) = gkdem::study::errors::run(&scene, steps, &set, out.as_deref(), quiet)?;
     if !quiet {
-        let md = std::fs::read_to_string(dir.join("errors.md")).unwrap_or_default();
         println!("{md}");
         println!("outputs in {}", dir.display());
     }
@@ -546,44 +517,7 @@ fn cmd_error_vs_time(args: ErrorVsTimeArgs) -> anyhow::Result<()> {
 }
 
 fn cmd_info() -> anyhow::Result<()> {
-    println!(
-        "gkdem {} — CPU reference: {}",
-        env!("CARGO_PKG_VERSION"),
-        gkdem::dem::cpu_adapter()
-    );
-    let adapters = gkdem::gpu::adapters();
-    if adapters.is_empty() {
-        println!("no GPU adapter found (Vulkan/Metal/DX12); install a driver, e.g. `apt-get install mesa-vulkan-drivers libvulkan1` for lavapipe");
-    }
-    for a in adapters {
-        println!(
-            "{} — {} {} ({})",
-            a.name, a.backend, a.device_type, a.driver
-        );
-        println!(
-            "  f64: {}  float atomics: {}  timestamp queries: {}  default precision: {}",
-            a.f64,
-            a.float_atomics,
-            a.timestamp_queries,
-            Precision::Auto.resolve(a.f64).name()
-        );
-        println!(
-            "  max storage binding {} MiB, {} storage buffers per stage, max buffer {} MiB, {} workgroups per dimension, {} invocations per workgroup",
-            a.max_storage_buffer_binding_size >> 20,
-            a.max_storage_buffers_per_shader_stage,
-            a.max_buffer_size >> 20,
-            a.max_compute_workgroups_per_dimension,
-            a.max_compute_invocations_per_workgroup
-        );
-    }
-    println!(
-        "precision mixed on a GPU: {}",
-        gkdem::gpu::MIXED_SPECIMEN_LIMITS
-    );
-    println!(
-        "precision f32 on a GPU: {}",
-        gkdem::gpu::F32_SPECIMEN_LIMITS
-    );
+    print!("{}", gkdem::run::info::describe_machine());
     Ok(())
 }
 
@@ -623,44 +557,11 @@ fn cmd_specimen(args: SpecimenArgs) -> anyhow::Result<()> {
         quiet,
     } = args;
     let sc = gkdem::scene::load(&scene, &set)?;
-    let gkdem::scene::SceneKind::Specimen(spec) = &sc.kind else {
-        return Err(
-            gkdem::Error::Usage(format!("{}: has no [specimen] section", scene.display())).into(),
-        );
-    };
-    gkdem::run::budget::preflight(&sc, gkdem::run::budget::memory_limit(None))?;
-    let dir = out.unwrap_or_else(|| gkdem::run::default_out_dir(&sc));
-    // The report goes into the folder only while no run writes there.
-    let lock = gkdem::io::DirLock::acquire(&dir)?;
-    let cache = gkdem::specimen::cache_dir_beside(Some(&dir));
-    let (s, cached) = gkdem::specimen::load_or_generate(spec, &cache)?;
-    gkdem::io::signal::check("the specimen report")?;
-    gkdem::output::specimen_report::write_report(&dir, &s, cached, vtk)?;
-    drop(lock);
-    let st = &s.stats;
-    if quiet {
-        return Ok(());
+    let (dir, text) = gkdem::run::packing_report::write_specimen_report(&sc, out, vtk)?;
+    if !quiet {
+        print!("{text}");
+        println!("outputs in {}", dir.display());
     }
-    println!(
-        "{}: {} particles, {} contacts, {} wall contacts ({:.2} per particle){}",
-        sc.name,
-        st.particles,
-        st.contacts,
-        st.wall_contacts,
-        st.mean_contacts_per_particle,
-        if cached { ", from the cache" } else { "" }
-    );
-    println!("  by type: {:?}", st.contacts_by_type);
-    println!(
-        "  cell volume error {:.1e}, face area asymmetry {:.1e}, overlap mean {:.3} max {:.3}, generation {:.2} s, tessellation {:.2} s",
-        st.cell_volume_rel_error,
-        st.face_area_max_rel_asymmetry,
-        st.mean_overlap_rel,
-        st.max_overlap_rel,
-        st.generation_s,
-        st.tessellation_s
-    );
-    println!("outputs in {}", dir.display());
     Ok(())
 }
 
@@ -776,30 +677,7 @@ fn cmd_reproduce(args: ReproduceArgs) -> anyhow::Result<()> {
     };
     let chosen = rp::select(&cases)?;
     if list {
-        println!(
-            "{:<32} {:<36} {:>22}  status",
-            "case", "figures", "steps, updates (est.)"
-        );
-        // A fresh checkout has no run folders but ships the published
-        // results: list those too, or every case would read "not run".
-        let mut listed = opts.clone();
-        if listed.publish.is_none() {
-            listed.publish = rp::checkout_publish_dir(&listed.scenarios);
-        }
-        for (c, st, published) in rp::list(&listed)? {
-            if !chosen.iter().any(|x| x.id == c.id) {
-                continue;
-            }
-            let cost = match rp::cost(c, &opts)? {
-                Some((steps, updates)) => format!("{steps:.1e}, {updates:.1e}"),
-                None => "seconds".into(),
-            };
-            let mut line = format!("{:<32} {:<36} {cost:>22}  {}", c.id, c.figures, st.text());
-            if let Some(p) = published {
-                line.push_str(&format!("; published: {}", p.text()));
-            }
-            println!("{line}");
-        }
+        print!("{}", rp::list_table(&chosen, &opts)?);
         return Ok(());
     }
     if report_only {
@@ -816,39 +694,14 @@ fn cmd_reproduce(args: ReproduceArgs) -> anyhow::Result<()> {
         rp::Notice::Warning(what) => eprintln!("{:<32} {what}", c.id),
     })?;
     println!("report: {}", report.display());
-    if !failures.is_empty() {
-        return Err(gkdem::Error::Run(format!(
-            "{} of {} cases failed:\n  {}",
-            failures.len(),
-            chosen.len(),
-            failures
-                .iter()
-                .map(|(k, v)| format!("{k}: {v}"))
-                .collect::<Vec<_>>()
-                .join("\n  ")
-        ))
-        .into());
+    if let Some(e) = rp::failures_error(&failures, chosen.len()) {
+        return Err(e.into());
     }
     Ok(())
 }
 
 fn print_report(report: &gkdem::run::RunReport, quiet: bool) {
     if !quiet {
-        let s = &report.summary;
-        println!(
-            "{}: {} steps on {} ({}, Δt = {:.3e} s) in {:.2} s — peak {:.4} MPa at strain {:.5}, final strain {:.5}, damage {:.3} ({})",
-            s.scene,
-            s.steps,
-            s.backend,
-            s.precision,
-            s.dt_s,
-            s.wall_s,
-            s.peak_stress_pa / 1e6,
-            s.strain_at_peak,
-            s.final_strain,
-            s.final_damage,
-            s.end_reason
-        );
-        println!("outputs in {}", report.out_dir.display());
+        println!("{}", report.describe());
     }
 }

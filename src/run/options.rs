@@ -87,3 +87,26 @@ pub struct RunReport {
     /// The samples written.
     pub samples: Vec<Sample>,
 }
+
+impl RunReport {
+    /// The run in two lines, as `gkdem run` prints it: the summary's
+    /// figures and where the outputs are.
+    pub fn describe(&self) -> String {
+        let s = &self.summary;
+        format!(
+            "{}: {} steps on {} ({}, Δt = {:.3e} s) in {:.2} s — peak {:.4} MPa at strain {:.5}, final strain {:.5}, damage {:.3} ({})\noutputs in {}",
+            s.scene,
+            s.steps,
+            s.backend,
+            s.precision,
+            s.dt_s,
+            s.wall_s,
+            s.peak_stress_pa / 1e6,
+            s.strain_at_peak,
+            s.final_strain,
+            s.final_damage,
+            s.end_reason,
+            self.out_dir.display()
+        )
+    }
+}

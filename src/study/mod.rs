@@ -6,6 +6,7 @@
 pub mod case_state;
 pub mod cases;
 pub mod error_vs_time;
+pub mod errors;
 pub mod report;
 pub mod reproduce;
 pub mod shared_state;

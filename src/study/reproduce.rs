@@ -301,6 +301,57 @@ pub fn list(opts: &ReproduceOptions) -> Result<Vec<(&'static Case, CaseState, Op
     Ok(out)
 }
 
+/// `gkdem reproduce --list` for the `chosen` cases: one line each with its
+/// figures, estimated cost and state (and the published state). A fresh
+/// checkout has no run folders but ships the published results, so they
+/// are read from the checkout without `--publish` too.
+pub fn list_table(chosen: &[&Case], opts: &ReproduceOptions) -> Result<String> {
+    let mut out = format!(
+        "{:<32} {:<36} {:>22}  status\n",
+        "case", "figures", "steps, updates (est.)"
+    );
+    let mut listed = opts.clone();
+    if listed.publish.is_none() {
+        listed.publish = checkout_publish_dir(&listed.scenarios);
+    }
+    for (c, st, published) in list(&listed)? {
+        if !chosen.iter().any(|x| x.id == c.id) {
+            continue;
+        }
+        let cost = match cost(c, opts)? {
+            Some((steps, updates)) => format!("{steps:.1e}, {updates:.1e}"),
+            None => "seconds".into(),
+        };
+        out.push_str(&format!(
+            "{:<32} {:<36} {cost:>22}  {}",
+            c.id,
+            c.figures,
+            st.text()
+        ));
+        if let Some(p) = published {
+            out.push_str(&format!("; published: {}", p.text()));
+        }
+        out.push('\n');
+    }
+    Ok(out)
+}
+
+/// The error of a `reproduce` whose `failures` (case id, error) are not
+/// empty, out of `cases` cases.
+pub fn failures_error(failures: &BTreeMap<&str, String>, cases: usize) -> Option<Error> {
+    (!failures.is_empty()).then(|| {
+        Error::Run(format!(
+            "{} of {cases} cases failed:\n  {}",
+            failures.len(),
+            failures
+                .iter()
+                .map(|(k, v)| format!("{k}: {v}"))
+                .collect::<Vec<_>>()
+                .join("\n  ")
+        ))
+    })
+}
+
 /// The checkout's publish folder (`docs/` beside the scenarios folder),
 /// when it holds published results; `--list` reads it without `--publish`.
 pub fn checkout_publish_dir(scenarios: &Path) -> Option<PathBuf> {

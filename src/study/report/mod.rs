@@ -20,7 +20,7 @@ use crate::error::Result;
 use super::case_state::{
     hms, past_its_peak, published_state, study_results, summary_of, CaseState, VariantResult,
 };
-use super::cases::{cases, Compare, Kind, Metric, PaperValue, Trend};
+use super::cases::{cases, Case, Compare, Kind, Metric, PaperValue, Trend};
 use area::area_section;
 use cells::{metric_value, shown};
 use counts::counts_section;
@@ -146,6 +146,28 @@ pub fn write_report(root: &Path, report: &Path) -> Result<()> {
          whatever else the machine was doing; `gkdem bench` gives an idle machine's rate.\n",
         rel(base, root)
     );
+    status_table(&mut md, root);
+    let layouts = draw_layouts(root, &base.join("img"))?;
+    if !layouts.is_empty() {
+        let _ = writeln!(md, "\n## Figures in the paper's layout\n");
+        for (title, p) in &layouts {
+            let _ = writeln!(md, "![{title}]({})\n", rel(base, p));
+        }
+    }
+    counts_section(&mut md, root);
+    fast_section(&mut md, root);
+    area_section(&mut md, root);
+    damping_section(&mut md, root);
+    thickness_section(&mut md, root);
+    scatter_section(&mut md, root);
+    for c in cases() {
+        case_section(&mut md, c, root, base);
+    }
+    crate::io::write_atomic(report, md.as_bytes())
+}
+
+/// The status table: every case with its state, steps, wall time and rate.
+fn status_table(md: &mut String, root: &Path) {
     let _ = writeln!(
         md,
         "## Status\n\n| case | figures | status | steps | wall time | contact updates/s | paper's run time |\n|---|---|---|---:|---:|---:|---|"
@@ -169,148 +191,151 @@ pub fn write_report(root: &Path, report: &Path) -> Result<()> {
             c.paper_run_time.as_deref().unwrap_or("")
         );
     }
-    let layouts = draw_layouts(root, &base.join("img"))?;
-    if !layouts.is_empty() {
-        let _ = writeln!(md, "\n## Figures in the paper's layout\n");
-        for (title, p) in &layouts {
-            let _ = writeln!(md, "![{title}]({})\n", rel(base, p));
-        }
+}
+
+/// A case's section: its title and settings, its comparison (a study's
+/// trends or a specimen's figures against the paper's) and its notes.
+fn case_section(md: &mut String, c: &Case, root: &Path, base: &Path) {
+    let dir = root.join(&c.id);
+    let st = published_state(c, &dir);
+    if st == CaseState::NotRun || c.group.starts_with("scatter") {
+        return;
     }
-    counts_section(&mut md, root);
-    fast_section(&mut md, root);
-    area_section(&mut md, root);
-    damping_section(&mut md, root);
-    thickness_section(&mut md, root);
-    scatter_section(&mut md, root);
-    for c in cases() {
-        let dir = root.join(&c.id);
-        let st = published_state(c, &dir);
-        if st == CaseState::NotRun || c.group.starts_with("scatter") {
-            continue;
+    let _ = writeln!(
+        md,
+        "\n## {}\n\n{} — {} (`scenarios/{}`{}). Status: {}.\n",
+        c.id,
+        c.title,
+        c.figures,
+        c.file,
+        if c.set.is_empty() {
+            String::new()
+        } else {
+            format!(", with `{}`", c.set.join("`, `"))
+        },
+        st.text()
+    );
+    match &c.kind {
+        Kind::Study(trends) => study_table(md, c, trends, &dir, base),
+        // A stale case's figures belong to another scene: not compared.
+        Kind::Specimen(_) if matches!(st, CaseState::Stale(_)) => {}
+        Kind::Specimen(compares) => specimen_table(md, c, compares, &st, root, base),
+    }
+    if let Ok(notes) = std::fs::read_to_string(dir.join("notes.md")) {
+        let _ = writeln!(md, "\n{}", notes.trim_end());
+    }
+}
+
+/// A study's trends against the paper's, variant by variant.
+fn study_table(md: &mut String, c: &Case, trends: &[Trend], dir: &Path, base: &Path) {
+    let results = study_results(&dir);
+    let _ = writeln!(
+        md,
+        "| panel | quantity | the paper says | gkdem, variant by variant | holds |\n|---|---|---|---|---|"
+    );
+    for t in trends {
+        let (values, holds) = trend_result(t, &results);
+        let _ = writeln!(
+            md,
+            "| {}{} | {} {} | {} | {} | {} |",
+            t.panel,
+            if t.only.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", t.only.join(", "))
+            },
+            t.quantity.name(),
+            t.relation.text(),
+            t.paper,
+            values
+                .iter()
+                .map(|v| t.quantity.shown(*v))
+                .collect::<Vec<_>>()
+                .join(", "),
+            if holds { "yes" } else { "**no**" }
+        );
+    }
+    if dir.join("overlay.png").is_file() {
+        let _ = writeln!(md, "\n![{}]({})", c.id, rel(base, &dir.join("overlay.png")));
+    }
+}
+
+/// A specimen case's settings line and its figures against the paper's.
+fn specimen_table(
+    md: &mut String,
+    c: &Case,
+    compares: &[Compare],
+    st: &CaseState,
+    root: &Path,
+    base: &Path,
+) {
+    let dir = root.join(&c.id);
+    if let Some(s) = summary_of(&dir) {
+        let by_type = s["contacts_by_type"]
+            .as_object()
+            .map(|m| {
+                m.iter()
+                    .filter(|(_, v)| v.as_u64().unwrap_or(0) > 0)
+                    .map(|(k, v)| format!("{} {}", k.replace('_', "–"), v))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            })
+            .unwrap_or_default();
+        let dt = s["dt_s"].as_f64().unwrap_or(f64::NAN);
+        let dtc = s["dt_critical_s"].as_f64().unwrap_or(f64::NAN);
+        let _ = writeln!(
+            md,
+            "Settings: {}, {}, Δt = {:.3e} s (Δt/Δt_c = {:.3}), mass scaling {}, \
+             damping α = {}, {} particles; contacts {}. Ended: {}.\n",
+            s["adapter"].as_str().unwrap_or_default(),
+            s["precision"].as_str().unwrap_or_default(),
+            dt,
+            dt / dtc,
+            s["mass_scaling"].as_f64().unwrap_or(1.0),
+            s["damping"].as_f64().unwrap_or(f64::NAN),
+            s["particles"].as_u64().unwrap_or(0),
+            by_type,
+            s["end_reason"].as_str().unwrap_or_default(),
+        );
+    }
+    let _ = writeln!(
+        md,
+        "| | gkdem | paper | difference | source |\n|---|---:|---:|---|---|"
+    );
+    for cmp in compares {
+        let v = metric_value(&cmp.metric, &dir, root);
+        let (p, g, mut d) = compare_cells(cmp, v);
+        // A run not at its end has no "end" and maybe no peak
+        // yet; its peak counts once the stress has fallen below
+        // 80 % of it (the "to the peak" stop).
+        let peak_metric = matches!(
+            cmp.metric,
+            Metric::PeakGross | Metric::PeakNet | Metric::StrainAtPeak
+        );
+        let comparable =
+            matches!(st, CaseState::Finished { .. }) || (peak_metric && past_its_peak(&dir));
+        if !comparable {
+            d = "run not finished: not compared".into();
         }
         let _ = writeln!(
             md,
-            "\n## {}\n\n{} — {} (`scenarios/{}`{}). Status: {}.\n",
-            c.id,
-            c.title,
-            c.figures,
-            c.file,
-            if c.set.is_empty() {
-                String::new()
-            } else {
-                format!(", with `{}`", c.set.join("`, `"))
-            },
-            st.text()
+            "| {} | {g} | {p} | {d} | {} |",
+            metric_name(&cmp.metric),
+            cmp.source
         );
-        match &c.kind {
-            Kind::Study(trends) => {
-                let results = study_results(&dir);
-                let _ = writeln!(
-                    md,
-                    "| panel | quantity | the paper says | gkdem, variant by variant | holds |\n|---|---|---|---|---|"
-                );
-                for t in trends {
-                    let (values, holds) = trend_result(t, &results);
-                    let _ = writeln!(
-                        md,
-                        "| {}{} | {} {} | {} | {} | {} |",
-                        t.panel,
-                        if t.only.is_empty() {
-                            String::new()
-                        } else {
-                            format!(" ({})", t.only.join(", "))
-                        },
-                        t.quantity.name(),
-                        t.relation.text(),
-                        t.paper,
-                        values
-                            .iter()
-                            .map(|v| t.quantity.shown(*v))
-                            .collect::<Vec<_>>()
-                            .join(", "),
-                        if holds { "yes" } else { "**no**" }
-                    );
-                }
-                if dir.join("overlay.png").is_file() {
-                    let _ = writeln!(md, "\n![{}]({})", c.id, rel(base, &dir.join("overlay.png")));
-                }
-            }
-            // A stale case's figures belong to another scene: not compared.
-            Kind::Specimen(_) if matches!(st, CaseState::Stale(_)) => {}
-            Kind::Specimen(compares) => {
-                if let Some(s) = summary_of(&dir) {
-                    let by_type = s["contacts_by_type"]
-                        .as_object()
-                        .map(|m| {
-                            m.iter()
-                                .filter(|(_, v)| v.as_u64().unwrap_or(0) > 0)
-                                .map(|(k, v)| format!("{} {}", k.replace('_', "–"), v))
-                                .collect::<Vec<_>>()
-                                .join(", ")
-                        })
-                        .unwrap_or_default();
-                    let dt = s["dt_s"].as_f64().unwrap_or(f64::NAN);
-                    let dtc = s["dt_critical_s"].as_f64().unwrap_or(f64::NAN);
-                    let _ = writeln!(
-                        md,
-                        "Settings: {}, {}, Δt = {:.3e} s (Δt/Δt_c = {:.3}), mass scaling {}, \
-                         damping α = {}, {} particles; contacts {}. Ended: {}.\n",
-                        s["adapter"].as_str().unwrap_or_default(),
-                        s["precision"].as_str().unwrap_or_default(),
-                        dt,
-                        dt / dtc,
-                        s["mass_scaling"].as_f64().unwrap_or(1.0),
-                        s["damping"].as_f64().unwrap_or(f64::NAN),
-                        s["particles"].as_u64().unwrap_or(0),
-                        by_type,
-                        s["end_reason"].as_str().unwrap_or_default(),
-                    );
-                }
-                let _ = writeln!(
-                    md,
-                    "| | gkdem | paper | difference | source |\n|---|---:|---:|---|---|"
-                );
-                for cmp in compares {
-                    let v = metric_value(&cmp.metric, &dir, root);
-                    let (p, g, mut d) = compare_cells(cmp, v);
-                    // A run not at its end has no "end" and maybe no peak
-                    // yet; its peak counts once the stress has fallen below
-                    // 80 % of it (the "to the peak" stop).
-                    let peak_metric = matches!(
-                        cmp.metric,
-                        Metric::PeakGross | Metric::PeakNet | Metric::StrainAtPeak
-                    );
-                    let comparable = matches!(st, CaseState::Finished { .. })
-                        || (peak_metric && past_its_peak(&dir));
-                    if !comparable {
-                        d = "run not finished: not compared".into();
-                    }
-                    let _ = writeln!(
-                        md,
-                        "| {} | {g} | {p} | {d} | {} |",
-                        metric_name(&cmp.metric),
-                        cmp.source
-                    );
-                }
-                for (f, what) in [
-                    (
-                        "stress_strain.png",
-                        "stress–strain and damage by contact type",
-                    ),
-                    (
-                        "damage_map.png",
-                        "contacts with D > 0.75 at the peak and at the end",
-                    ),
-                ] {
-                    if dir.join(f).is_file() {
-                        let _ = writeln!(md, "\n![{} — {what}]({})", c.id, rel(base, &dir.join(f)));
-                    }
-                }
-            }
-        }
-        if let Ok(notes) = std::fs::read_to_string(dir.join("notes.md")) {
-            let _ = writeln!(md, "\n{}", notes.trim_end());
+    }
+    for (f, what) in [
+        (
+            "stress_strain.png",
+            "stress–strain and damage by contact type",
+        ),
+        (
+            "damage_map.png",
+            "contacts with D > 0.75 at the peak and at the end",
+        ),
+    ] {
+        if dir.join(f).is_file() {
+            let _ = writeln!(md, "\n![{} — {what}]({})", c.id, rel(base, &dir.join(f)));
         }
     }
-    crate::io::write_atomic(report, md.as_bytes())
 }

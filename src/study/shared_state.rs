@@ -20,7 +20,7 @@ use std::time::Instant;
 use plotters::prelude::*;
 use serde::Serialize;
 
-use crate::dem::{CpuStepper, State};
+use crate::dem::{CpuStepper, Model, State};
 use crate::error::{Error, Result};
 use crate::gpu::{GpuStepper, Precision};
 use crate::output::{self, write_atomic};
@@ -109,8 +109,6 @@ pub fn run(
     let reference: Vec<f64> = (0..steps).map(|_| cpu.step().top).collect();
     let ref_wall = t0.elapsed().as_secs_f64();
     let ref_state = cpu.state().clone();
-    let scale = reference.iter().fold(0.0f64, |m, f| m.max(f.abs()));
-    let ref_peak = reference.iter().copied().fold(f64::MIN, f64::max);
     if !quiet {
         eprintln!("  cpu_f64: {ref_wall:.1} s");
     }
@@ -144,73 +142,10 @@ pub fn run(
                 rows.push(skipped(p, steps, why.to_string()));
                 continue;
             }
-            let t0 = Instant::now();
-            let mut stepper = GpuStepper::new(g, model.clone(), &state, p)?;
-            let mut tops = Vec::with_capacity(steps as usize);
-            let mut done = 0;
-            while done < steps {
-                let k = BATCH.min(steps - done);
-                tops.extend(stepper.advance(k)?.iter().map(|f| f.top));
-                done += k;
-                if crate::run::signal::interrupted() {
-                    return Err(Error::Run(format!(
-                        "interrupted during gpu_{} at step {done} of {steps}; nothing written",
-                        p.name()
-                    )));
-                }
-                if !quiet {
-                    eprint!(
-                        "\r  gpu_{}: {done}/{steps} steps, {:.0} s",
-                        p.name(),
-                        t0.elapsed().as_secs_f64()
-                    );
-                }
-            }
-            let wall = t0.elapsed().as_secs_f64();
-            let end = stepper.read_state()?;
-            if !quiet {
-                eprintln!();
-            }
-            let load = reference
-                .iter()
-                .zip(&tops)
-                .map(|(r, g)| (r - g).abs())
-                .fold(0.0f64, f64::max)
-                / scale.max(f64::MIN_POSITIVE);
-            let peak = tops.iter().copied().fold(f64::MIN, f64::max);
-            let (df, fmax) = force_difference(&ref_state, &end);
-            let broken_differ = ref_state
-                .contacts
-                .iter()
-                .zip(&end.contacts)
-                .filter(|(a, b)| a.broken != b.broken)
-                .count();
-            let damage_error = ref_state
-                .contacts
-                .iter()
-                .zip(&end.contacts)
-                .map(|(a, b)| (a.damage - b.damage).abs())
-                .fold(0.0f64, f64::max);
-            traces.push((
-                format!("gpu_{}", p.name()),
-                reference
-                    .iter()
-                    .zip(&tops)
-                    .map(|(r, g)| (r - g).abs() / scale.max(f64::MIN_POSITIVE))
-                    .collect(),
-            ));
-            rows.push(SharedRow {
-                label: format!("gpu_{}", p.name()),
-                precision: p.name().into(),
-                steps,
-                wall_s: wall,
-                load_cell_error: load,
-                window_peak_error: (peak - ref_peak).abs() / ref_peak.abs().max(f64::MIN_POSITIVE),
-                contact_force_error: df / fmax.max(f64::MIN_POSITIVE),
-                broken_differ,
-                damage_error,
-                skipped: None,
-            });
+            let (tops, end, wall) = gpu_run(g, &model, &state, p, steps, quiet)?;
+            let (row, trace) = against_reference(&reference, &ref_state, p, &tops, &end, wall);
+            traces.push((row.label.clone(), trace));
+            rows.push(row);
         }
     }
     let title = format!(
@@ -229,6 +164,92 @@ pub fn run(
         message: e.to_string(),
     })?;
     Ok((dir, rows))
+}
+
+/// `steps` steps of the GPU at precision `p` from `state`: the top wall's
+/// force at each step, the end state and the wall time, s.
+fn gpu_run(
+    g: &crate::gpu::Gpu,
+    model: &Model,
+    state: &State,
+    p: Precision,
+    steps: u64,
+    quiet: bool,
+) -> Result<(Vec<f64>, State, f64)> {
+    let t0 = Instant::now();
+    let mut stepper = GpuStepper::new(g, model.clone(), state, p)?;
+    let mut tops = Vec::with_capacity(steps as usize);
+    let mut done = 0;
+    while done < steps {
+        let k = BATCH.min(steps - done);
+        tops.extend(stepper.advance(k)?.iter().map(|f| f.top));
+        done += k;
+        if crate::run::signal::interrupted() {
+            return Err(Error::Run(format!(
+                "interrupted during gpu_{} at step {done} of {steps}; nothing written",
+                p.name()
+            )));
+        }
+        if !quiet {
+            eprint!(
+                "\r  gpu_{}: {done}/{steps} steps, {:.0} s",
+                p.name(),
+                t0.elapsed().as_secs_f64()
+            );
+        }
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    let end = stepper.read_state()?;
+    if !quiet {
+        eprintln!();
+    }
+    Ok((tops, end, wall))
+}
+
+/// A GPU run at precision `p` (top forces `tops`, end state `end`, wall
+/// time `wall`) against the CPU's `reference` forces and `ref_state`: its
+/// row and its load-cell error at every step.
+fn against_reference(
+    reference: &[f64],
+    ref_state: &State,
+    p: Precision,
+    tops: &[f64],
+    end: &State,
+    wall: f64,
+) -> (SharedRow, Vec<f64>) {
+    let scale = reference.iter().fold(0.0f64, |m, f| m.max(f.abs()));
+    let ref_peak = reference.iter().copied().fold(f64::MIN, f64::max);
+    let load = reference
+        .iter()
+        .zip(tops)
+        .map(|(r, g)| (r - g).abs())
+        .fold(0.0f64, f64::max)
+        / scale.max(f64::MIN_POSITIVE);
+    let peak = tops.iter().copied().fold(f64::MIN, f64::max);
+    let (df, fmax) = force_difference(ref_state, end);
+    let pairs = || ref_state.contacts.iter().zip(&end.contacts);
+    let broken_differ = pairs().filter(|(a, b)| a.broken != b.broken).count();
+    let damage_error = pairs()
+        .map(|(a, b)| (a.damage - b.damage).abs())
+        .fold(0.0f64, f64::max);
+    let trace = reference
+        .iter()
+        .zip(tops)
+        .map(|(r, g)| (r - g).abs() / scale.max(f64::MIN_POSITIVE))
+        .collect();
+    let row = SharedRow {
+        label: format!("gpu_{}", p.name()),
+        precision: p.name().into(),
+        steps: tops.len() as u64,
+        wall_s: wall,
+        load_cell_error: load,
+        window_peak_error: (peak - ref_peak).abs() / ref_peak.abs().max(f64::MIN_POSITIVE),
+        contact_force_error: df / fmax.max(f64::MIN_POSITIVE),
+        broken_differ,
+        damage_error,
+        skipped: None,
+    };
+    (row, trace)
 }
 
 fn skipped(p: Precision, steps: u64, why: String) -> SharedRow {

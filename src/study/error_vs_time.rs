@@ -143,7 +143,7 @@ pub fn run(
     // each setting's run locks its own subfolder as well.
     let _lock = crate::io::DirLock::acquire(&dir)?;
     let mut rows = Vec::new();
-    let mut reference: Option<(Vec<Sample>, f64, f64, f64)> = None;
+    let mut reference: Option<Cached> = None;
     for s in settings(specimen) {
         let mut o = overrides.to_vec();
         o.push(format!("time.dt={:e}", base.dt * s.dt_factor));
@@ -171,7 +171,7 @@ pub fn run(
                 rows.push(row(
                     &s, "cpu", "f64", sc.dt, c.wall_s, c.peak, 0.0, 0.0, 0.0, 0.0,
                 ));
-                reference = Some((c.samples, c.peak, c.strain_at_peak, c.final_damage));
+                reference = Some(c);
                 continue;
             }
         }
@@ -181,63 +181,23 @@ pub fn run(
                 if std::env::var("GKDEM_REQUIRE_GPU").as_deref() == Ok("1") {
                     return Err(e);
                 }
-                rows.push(Row {
-                    label: s.label.clone(),
-                    backend: "gpu".into(),
-                    precision: s.precision.name().into(),
-                    dt_s: sc.dt,
-                    mass_scaling: s.mass_scaling,
-                    wall_s: f64::NAN,
-                    peak_stress_pa: f64::NAN,
-                    peak_error: f64::NAN,
-                    strain_at_peak_error: f64::NAN,
-                    curve_error: f64::NAN,
-                    final_damage_error: f64::NAN,
-                    skipped: Some(e.to_string()),
-                });
+                rows.push(skipped_row(&s, sc.dt, e.to_string()));
                 continue;
             }
             Err(e) => return Err(e),
         };
-        let sm = &report.summary;
-        if reference.is_none() {
-            let c = Cached {
-                samples: report.samples.clone(),
-                peak: sm.peak_stress_pa,
-                strain_at_peak: sm.strain_at_peak,
-                final_damage: sm.final_damage,
-                wall_s: sm.wall_s,
-            };
-            if let Ok(text) = serde_json::to_vec(&c) {
-                let _ = output::create_dir(&crate::specimen::cache_dir());
-                let _ = write_atomic(&cache, &text);
+        let reference = match &reference {
+            Some(r) => r,
+            None => {
+                let c = Cached::of(&report);
+                if let Ok(text) = serde_json::to_vec(&c) {
+                    let _ = output::create_dir(&crate::specimen::cache_dir());
+                    let _ = write_atomic(&cache, &text);
+                }
+                reference.insert(c)
             }
-        }
-        let (ref_samples, ref_peak, ref_strain, ref_damage) = reference
-            .get_or_insert_with(|| {
-                (
-                    report.samples.clone(),
-                    sm.peak_stress_pa,
-                    sm.strain_at_peak,
-                    sm.final_damage,
-                )
-            })
-            .clone();
-        rows.push(Row {
-            label: s.label.clone(),
-            backend: sm.backend.clone(),
-            precision: sm.precision.clone(),
-            dt_s: sm.dt_s,
-            mass_scaling: sm.mass_scaling,
-            wall_s: sm.wall_s,
-            peak_stress_pa: sm.peak_stress_pa,
-            peak_error: (sm.peak_stress_pa - ref_peak).abs() / ref_peak.abs(),
-            strain_at_peak_error: (sm.strain_at_peak - ref_strain).abs()
-                / ref_strain.abs().max(f64::MIN_POSITIVE),
-            curve_error: curve_error(&ref_samples, &report.samples, ref_peak),
-            final_damage_error: (sm.final_damage - ref_damage).abs(),
-            skipped: None,
-        });
+        };
+        rows.push(measured_row(&s, &report, reference));
     }
     write_tables(&dir, &base.name, &rows)?;
     let png = dir.join("error_vs_time.png");
@@ -255,6 +215,59 @@ struct Cached {
     strain_at_peak: f64,
     final_damage: f64,
     wall_s: f64,
+}
+
+impl Cached {
+    /// The reference's figures from its run.
+    fn of(report: &run::RunReport) -> Self {
+        let sm = &report.summary;
+        Cached {
+            samples: report.samples.clone(),
+            peak: sm.peak_stress_pa,
+            strain_at_peak: sm.strain_at_peak,
+            final_damage: sm.final_damage,
+            wall_s: sm.wall_s,
+        }
+    }
+}
+
+/// A setting the machine cannot run (no GPU, no f64 shaders): `why`.
+fn skipped_row(s: &Setting, dt: f64, why: String) -> Row {
+    Row {
+        label: s.label.clone(),
+        backend: "gpu".into(),
+        precision: s.precision.name().into(),
+        dt_s: dt,
+        mass_scaling: s.mass_scaling,
+        wall_s: f64::NAN,
+        peak_stress_pa: f64::NAN,
+        peak_error: f64::NAN,
+        strain_at_peak_error: f64::NAN,
+        curve_error: f64::NAN,
+        final_damage_error: f64::NAN,
+        skipped: Some(why),
+    }
+}
+
+/// Setting `s`'s run against the reference's.
+fn measured_row(s: &Setting, report: &run::RunReport, reference: &Cached) -> Row {
+    let sm = &report.summary;
+    let (ref_peak, ref_strain) = (reference.peak, reference.strain_at_peak);
+    Row {
+        label: s.label.clone(),
+        backend: sm.backend.clone(),
+        precision: sm.precision.clone(),
+        dt_s: sm.dt_s,
+        mass_scaling: sm.mass_scaling,
+        wall_s: sm.wall_s,
+        peak_stress_pa: sm.peak_stress_pa,
+        peak_error: (sm.peak_stress_pa - ref_peak).abs() / ref_peak.abs(),
+        strain_at_peak_error: (sm.strain_at_peak - ref_strain).abs()
+            / ref_strain.abs().max(f64::MIN_POSITIVE),
+        curve_error: curve_error(&reference.samples, &report.samples, ref_peak),
+        final_damage_error: (sm.final_damage - reference.final_damage).abs(),
+        skipped: None,
+    }
 }
 
 fn reference_cache(scene_toml: &str) -> PathBuf {

@@ -260,66 +260,16 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<Sweep> {
             })?;
             bases.insert(base_path.clone(), doc);
         }
-        let base = &bases[&base_path];
-        let set = c.set;
-        let params: BTreeMap<String, String> = set
-            .iter()
-            .map(|(k, v)| (k.clone(), value_text(v)))
-            .collect();
-        let values: Vec<String> = set
-            .iter()
-            .map(|(k, v)| {
-                let short = k.rsplit('.').next().unwrap_or(k);
-                format!("{short}={}", value_text(v))
-            })
-            .collect();
-        let label = if c.label.is_empty() {
-            values.join(", ")
-        } else {
-            c.label
-        };
-        let name = format!(
-            "{index:0width$}_{}",
-            super::slug(&values.join("_"), &['.', '-'], 60)
-        );
-        let scene_file = base_path.display().to_string();
-        let mut value = base.clone();
-        for (k, v) in &set {
-            scene::set_value(&scene_file, &mut value, k, v.clone())?;
-        }
-        for o in overrides {
-            scene::apply_override(&scene_file, &mut value, o)?;
-        }
-        scene::set_value(
-            &scene_file,
-            &mut value,
-            "scene.name",
-            toml::Value::String(name.clone()),
+        let variant = variant(
+            &file,
+            index,
+            width,
+            c,
+            base_path.clone(),
+            &bases[&base_path],
+            overrides,
         )?;
-        let sc = scene::from_value(&base_path, value).map_err(|e| {
-            e.in_context(|f| format!("{file} (variant {index} `{label}`, scene {f})"))
-        })?;
-        let assignments = set
-            .iter()
-            .map(|(k, v)| format!("{k}={v}"))
-            .chain(overrides.iter().cloned())
-            .chain(std::iter::once(format!(
-                "scene.name={}",
-                toml::Value::String(name.clone())
-            )))
-            .collect();
-        variants.push((
-            SweepVariant {
-                index,
-                name,
-                label,
-                params,
-                scene_file: std::path::absolute(&base_path).unwrap_or(base_path),
-                panel: c.panel,
-                assignments,
-            },
-            sc,
-        ));
+        variants.push(variant);
     }
     Ok(Sweep {
         name: raw.name.trim().to_string(),
@@ -329,6 +279,78 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<Sweep> {
         overrides: overrides.to_vec(),
         slurm: raw.slurm,
     })
+}
+
+/// Variant `index` (named with `width` digits) of sweep file `file`:
+/// combination `c` set on its base scene `base` (read from `base_path`),
+/// then the command line's `overrides`, validated as a scene.
+fn variant(
+    file: &str,
+    index: usize,
+    width: usize,
+    c: Combination,
+    base_path: PathBuf,
+    base: &toml::Value,
+    overrides: &[String],
+) -> Result<(SweepVariant, scene::Scene)> {
+    let set = c.set;
+    let params: BTreeMap<String, String> = set
+        .iter()
+        .map(|(k, v)| (k.clone(), value_text(v)))
+        .collect();
+    let values: Vec<String> = set
+        .iter()
+        .map(|(k, v)| {
+            let short = k.rsplit('.').next().unwrap_or(k);
+            format!("{short}={}", value_text(v))
+        })
+        .collect();
+    let label = if c.label.is_empty() {
+        values.join(", ")
+    } else {
+        c.label
+    };
+    let name = format!(
+        "{index:0width$}_{}",
+        super::slug(&values.join("_"), &['.', '-'], 60)
+    );
+    let scene_file = base_path.display().to_string();
+    let mut value = base.clone();
+    for (k, v) in &set {
+        scene::set_value(&scene_file, &mut value, k, v.clone())?;
+    }
+    for o in overrides {
+        scene::apply_override(&scene_file, &mut value, o)?;
+    }
+    scene::set_value(
+        &scene_file,
+        &mut value,
+        "scene.name",
+        toml::Value::String(name.clone()),
+    )?;
+    let sc = scene::from_value(&base_path, value)
+        .map_err(|e| e.in_context(|f| format!("{file} (variant {index} `{label}`, scene {f})")))?;
+    let assignments = set
+        .iter()
+        .map(|(k, v)| format!("{k}={v}"))
+        .chain(overrides.iter().cloned())
+        .chain(std::iter::once(format!(
+            "scene.name={}",
+            toml::Value::String(name.clone())
+        )))
+        .collect();
+    Ok((
+        SweepVariant {
+            index,
+            name,
+            label,
+            params,
+            scene_file: std::path::absolute(&base_path).unwrap_or(base_path),
+            panel: c.panel,
+            assignments,
+        },
+        sc,
+    ))
 }
 
 /// A study file (`[study]` and `[[variant]]`, the format of gkdem before

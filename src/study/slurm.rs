@@ -282,12 +282,48 @@ pub fn submit(
         &path,
         script(sweep, &dir, &tasks, opts, settings, &exe).as_bytes(),
     )?;
+    let (job_id, status) = sbatch(&path, settings, wait)?;
+    let submission = Submission {
+        job_id,
+        tasks,
+        resumed,
+        submitted_utc: crate::run::rfc3339(std::time::SystemTime::now()),
+        settings: settings.clone(),
+    };
+    record(&dir, &submission)?;
+    if wait {
+        sweep::collect(&dir)?;
+        if !status.success() {
+            return Err(Error::Run(format!(
+                "Slurm array {} ended with a failed task ({}); the finished variants are \
+                 collected in {}; task logs in {}",
+                submission.job_id,
+                status,
+                dir.display(),
+                dir.join("slurm").join("logs").display()
+            )));
+        }
+    }
+    Ok(Submitted {
+        dir,
+        submission: Some(submission),
+    })
+}
+
+/// Submit the array script at `path` with `sbatch --parsable` (and
+/// `--wait`): its job id and sbatch's exit status (with `--wait`, the
+/// array's highest task exit code).
+fn sbatch(
+    path: &Path,
+    settings: &SlurmSettings,
+    wait: bool,
+) -> Result<(String, std::process::ExitStatus)> {
     let mut cmd = Command::new("sbatch");
     cmd.arg("--parsable");
     if wait {
         cmd.arg("--wait");
     }
-    cmd.args(&settings.sbatch_args).arg(&path);
+    cmd.args(&settings.sbatch_args).arg(path);
     let out = cmd
         .output()
         .map_err(|e| Error::Run(format!("cannot start sbatch: {e}")))?;
@@ -312,31 +348,7 @@ pub fn submit(
             path.display()
         )));
     };
-    let submission = Submission {
-        job_id,
-        tasks,
-        resumed,
-        submitted_utc: crate::run::rfc3339(std::time::SystemTime::now()),
-        settings: settings.clone(),
-    };
-    record(&dir, &submission)?;
-    if wait {
-        sweep::collect(&dir)?;
-        if !out.status.success() {
-            return Err(Error::Run(format!(
-                "Slurm array {} ended with a failed task ({}); the finished variants are \
-                 collected in {}; task logs in {}",
-                submission.job_id,
-                out.status,
-                dir.display(),
-                dir.join("slurm").join("logs").display()
-            )));
-        }
-    }
-    Ok(Submitted {
-        dir,
-        submission: Some(submission),
-    })
+    Ok((job_id, out.status))
 }
 
 /// Append `s` to `<dir>/slurm/submissions.json`.

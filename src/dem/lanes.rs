@@ -563,21 +563,7 @@ fn block<const SHEAR: bool, const ROT: bool, L: Wide, const K: usize>(
     };
     intact::commit::<L, SHEAR, K>(law, &geom, st, &t);
     if open.any() {
-        // Past a crack: the open broken lanes' forces and histories to +0,
-        // as `clear()` leaves them; the forces below then have the scalar
-        // reference's bits (`n·0 + 0`).
-        st.f_n = L::select(open, zero, st.f_n);
-        for i in 0..K {
-            st.kn[i] = L::select(open, zero, st.kn[i]);
-        }
-        if SHEAR {
-            for q in 0..3 {
-                st.fs[q] = L::select(open, zero, st.fs[q]);
-                for i in 0..K {
-                    st.ks[i][q] = L::select(open, zero, st.ks[i][q]);
-                }
-            }
-        }
+        intact::clear_open::<L, SHEAR, K>(st, open);
     }
     // SAFETY: the block's check before the load, `blk` and `f` unchanged since.
     unsafe { regs.store::<SHEAR>(blk, f, history) };

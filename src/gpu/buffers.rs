@@ -85,6 +85,56 @@ fn shear_history_words(
     hs
 }
 
+/// Per particle its displacement from the reference centre, m (3 reals).
+fn displacements(model: &Model, state: &State) -> Vec<f64> {
+    flat((0..model.particles()).map(|i| {
+        let (x, x0) = (state.x[i], model.reference[i]);
+        [x[0] - x0[0], x[1] - x0[1], x[2] - x0[2]]
+    }))
+}
+
+/// Per contact its pair word `(i | law << 26 | flags, j)`.
+fn pair_words(model: &Model) -> Result<Vec<u32>> {
+    let m = model.contacts();
+    let mut pair: Vec<u32> = Vec::with_capacity(2 * m);
+    for c in 0..m {
+        let [a, b] = model.pair[c];
+        let flags = PairFlags {
+            notch_zone: model.notch_zone[c],
+            base_j: base_j(model, c),
+            axis: tangent_axis(reference_separation(model, c)),
+        };
+        let word = super::layout::pair_word(a, b, model.law_of[c], flags)
+            .map_err(|e| Error::Usage(format!("{e}; use --backend cpu")))?;
+        pair.extend_from_slice(&word);
+    }
+    Ok(pair)
+}
+
+/// The gather's CSR entries, flagged where the side scales the torque
+/// record by its arm ratio (the side that is not the record's base).
+fn csr_entries(model: &Model) -> Result<Vec<u32>> {
+    let m = model.contacts();
+    if m >= CSR_ARM_RATIO as usize {
+        return Err(Error::Usage(format!(
+            "{m} contacts: the GPU CSR holds contact indices below {CSR_ARM_RATIO}; use --backend cpu"
+        )));
+    }
+    Ok(model
+        .csr
+        .iter()
+        .map(|&e| {
+            let c = (e & !SIDE_J) as usize;
+            let side_j = e & SIDE_J != 0;
+            if side_j == base_j(model, c) {
+                e
+            } else {
+                e | CSR_ARM_RATIO
+            }
+        })
+        .collect())
+}
+
 /// Fixed-size records laid end to end.
 fn flat<const N: usize>(records: impl Iterator<Item = [f64; N]>) -> Vec<f64> {
     records.flatten().collect()
@@ -131,38 +181,8 @@ impl ModelBuffers {
         let (n, m) = (model.particles(), model.contacts());
         // The model is `real` throughout; the uniform's reals are `acc`.
         let p = precision.real();
-        let mut pair: Vec<u32> = Vec::with_capacity(2 * m);
-        for c in 0..m {
-            let [a, b] = model.pair[c];
-            let flags = PairFlags {
-                notch_zone: model.notch_zone[c],
-                base_j: base_j(model, c),
-                axis: tangent_axis(reference_separation(model, c)),
-            };
-            let word = super::layout::pair_word(a, b, model.law_of[c], flags)
-                .map_err(|e| Error::Usage(format!("{e}; use --backend cpu")))?;
-            pair.extend_from_slice(&word);
-        }
-        if m >= CSR_ARM_RATIO as usize {
-            return Err(Error::Usage(format!(
-                "{m} contacts: the GPU CSR holds contact indices below {CSR_ARM_RATIO}; use --backend cpu"
-            )));
-        }
-        // The gather's entries, flagged where the side scales the torque
-        // record by its arm ratio (the side that is not the record's base).
-        let csr: Vec<u32> = model
-            .csr
-            .iter()
-            .map(|&e| {
-                let c = (e & !SIDE_J) as usize;
-                let side_j = e & SIDE_J != 0;
-                if side_j == base_j(model, c) {
-                    e
-                } else {
-                    e | CSR_ARM_RATIO
-                }
-            })
-            .collect();
+        let pair = pair_words(model)?;
+        let csr = csr_entries(model)?;
         let params = Params {
             dt: model.dt,
             damping: model.dynamics.damping,
@@ -304,10 +324,13 @@ impl StateBuffers {
         let clock = u32::try_from(state.step)
             .map_err(|_| Error::Run("GPU clock: more than 2^32 steps".into()))?
             .wrapping_sub(1);
-        let displacement = flat((0..n).map(|i| {
-            let (x, x0) = (state.x[i], model.reference[i]);
-            [x[0] - x0[0], x[1] - x0[1], x[2] - x0[2]]
-        }));
+        let displacement = displacements(model, state);
+        let damage = flat(
+            state
+                .contacts
+                .iter()
+                .map(|c| damage_words(c.max_opening, c.max_shear, c.broken)),
+        );
         Ok(Self {
             displacement: storage(gpu, "displacement", &pack(&displacement, a)),
             displacement_r: only(precision.split(), "displacement_r", &|| {
@@ -334,17 +357,7 @@ impl StateBuffers {
                 "contact_normal",
                 &pack(&flat(words.iter().map(|w| [w.normal[0], w.normal[1]])), a),
             ),
-            contact_damage: storage(
-                gpu,
-                "contact_damage",
-                &pack(
-                    &flat(
-                        (state.contacts.iter())
-                            .map(|c| damage_words(c.max_opening, c.max_shear, c.broken)),
-                    ),
-                    p,
-                ),
-            ),
+            contact_damage: storage(gpu, "contact_damage", &pack(&damage, p)),
             kelvin_normal: only(k > 0, "kelvin_normal", &|| {
                 let units = words.iter().flat_map(|w| w.kelvin_normal[..k].iter());
                 pack(&units.copied().collect::<Vec<f64>>(), a)

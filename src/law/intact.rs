@@ -114,3 +114,27 @@ pub fn commit<L: Lane, const SHEAR: bool, const K: usize>(
         }
     }
 }
+
+/// Past a crack (SPEC §5.4, the frictional law's open branch): the `open`
+/// broken lanes carry nothing and keep no history — their forces and
+/// Kelvin histories to +0, as `ContactState::clear` leaves them, so the
+/// forces built from them have the scalar reference's bits (`n·0 + 0`).
+#[inline(always)]
+pub fn clear_open<L: Lane, const SHEAR: bool, const K: usize>(
+    st: &mut LaneState<L, K>,
+    open: L::M,
+) {
+    let zero = L::splat(0.0);
+    st.f_n = L::select(open, zero, st.f_n);
+    for i in 0..K {
+        st.kn[i] = L::select(open, zero, st.kn[i]);
+    }
+    if SHEAR {
+        for q in 0..3 {
+            st.fs[q] = L::select(open, zero, st.fs[q]);
+            for i in 0..K {
+                st.ks[i][q] = L::select(open, zero, st.ks[i][q]);
+            }
+        }
+    }
+}

@@ -68,6 +68,39 @@ fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     ]
 }
 
+/// The face a cut along the plane of normal `n` leaves: the cut points
+/// `cap` (indices into `verts`) in angular order around `n`, counter-
+/// clockwise seen from +n (outside); `None` below three points.
+fn cap_face(n: [f64; 3], cap: &[u32], verts: &[[f64; 3]]) -> Option<Vec<u32>> {
+    if cap.len() < 3 {
+        return None;
+    }
+    let mut c = [0.0; 3];
+    for &i in cap.iter() {
+        let p = verts[i as usize];
+        c = [c[0] + p[0], c[1] + p[1], c[2] + p[2]];
+    }
+    let k = 1.0 / cap.len() as f64;
+    c = [c[0] * k, c[1] * k, c[2] * k];
+    let a = if n[0].abs() < 0.9 {
+        [1.0, 0.0, 0.0]
+    } else {
+        [0.0, 1.0, 0.0]
+    };
+    let e1 = cross(n, a);
+    let e2 = cross(n, e1);
+    let mut ang: Vec<(f64, u32)> = cap
+        .iter()
+        .map(|&i| {
+            let d = sub(verts[i as usize], c);
+            (dot(d, e2).atan2(dot(d, e1)), i)
+        })
+        .collect();
+    ang.sort_by(|x, y| x.0.total_cmp(&y.0));
+    // e1 × e2 = n·|…|: increasing angle is counter-clockwise seen from +n (outside).
+    Some(ang.into_iter().map(|(_, i)| i).collect())
+}
+
 impl Poly {
     /// The box [lo, hi] relative to origin `o`, faces counter-clockwise seen from outside.
     fn boxed(lo: [f64; 3], hi: [f64; 3], o: [f64; 3]) -> Self {
@@ -180,31 +213,8 @@ impl Poly {
         // The new face: the points on the plane, in angular order around n.
         cap.sort_unstable();
         cap.dedup();
-        if cap.len() >= 3 {
-            let mut c = [0.0; 3];
-            for &i in cap.iter() {
-                let p = new_verts[i as usize];
-                c = [c[0] + p[0], c[1] + p[1], c[2] + p[2]];
-            }
-            let k = 1.0 / cap.len() as f64;
-            c = [c[0] * k, c[1] * k, c[2] * k];
-            let a = if n[0].abs() < 0.9 {
-                [1.0, 0.0, 0.0]
-            } else {
-                [0.0, 1.0, 0.0]
-            };
-            let e1 = cross(n, a);
-            let e2 = cross(n, e1);
-            let mut ang: Vec<(f64, u32)> = cap
-                .iter()
-                .map(|&i| {
-                    let d = sub(new_verts[i as usize], c);
-                    (dot(d, e2).atan2(dot(d, e1)), i)
-                })
-                .collect();
-            ang.sort_by(|x, y| x.0.total_cmp(&y.0));
-            // e1 × e2 = n·|…|: increasing angle is counter-clockwise seen from +n (outside).
-            faces.push((label, ang.into_iter().map(|(_, i)| i).collect()));
+        if let Some(face) = cap_face(n, cap, &new_verts) {
+            faces.push((label, face));
         }
         self.verts = new_verts;
         self.faces = faces;

@@ -392,63 +392,15 @@ pub fn relax(p: &mut Packing, size: [f64; 3], sweeps: usize, progress: &Progress
         .filter(|(_, ph)| **ph == Phase::Mastic)
         .map(|(r, _)| *r)
         .fold(0.0, f64::max);
-    let cell = 2.0 * r_max_mastic;
-    let dims = [0, 1, 2].map(|d| ((size[d] / cell).ceil() as usize).max(1));
     let aggregates: Vec<u32> = (0..n as u32)
         .filter(|&i| p.phases[i as usize] == Phase::Aggregate)
         .collect();
-    // A mastic sphere i overlaps aggregate a only where d < r_i + r_a
-    // (without aggregates, nothing to look up).
-    let finite = !aggregates.is_empty()
-        && r_max_mastic.is_finite()
-        && aggregates.iter().all(|&a| p.radii[a as usize].is_finite());
-    let smallest = aggregates
-        .iter()
-        .map(|&a| p.radii[a as usize])
-        .fold(f64::INFINITY, f64::min);
-    let mut agg_grid = CoverGrid::new(
-        size,
-        2.0 * (smallest + r_max_mastic),
-        max_cells(aggregates.len()),
-    );
-    if finite {
-        for &a in &aggregates {
-            let i = a as usize;
-            agg_grid.insert(a, p.centres[i], p.radii[i] + r_max_mastic);
-        }
-    }
-    let agg_grid = agg_grid.freeze();
+    let agg_grid = aggregate_grid(p, size, &aggregates, r_max_mastic);
     for sweep in 0..sweeps {
         progress.tick("relaxing the mastic (sweeps)", sweep, sweeps)?;
-        // Bin the mastic.
-        let key = |c: [f64; 3]| -> [usize; 3] {
-            [0, 1, 2].map(|d| ((c[d] / cell).floor().max(0.0) as usize).min(dims[d] - 1))
-        };
-        let n_cells = dims[0] * dims[1] * dims[2];
-        let mut start = vec![0u32; n_cells + 1];
-        let lin = |k: [usize; 3]| (k[2] * dims[1] + k[1]) * dims[0] + k[0];
-        for i in 0..n {
-            if p.phases[i] == Phase::Mastic {
-                start[lin(key(p.centres[i])) + 1] += 1;
-            }
-        }
-        for i in 0..n_cells {
-            start[i + 1] += start[i];
-        }
-        let mut fill = start.clone();
-        let mut items = vec![0u32; start[n_cells] as usize];
-        for i in 0..n {
-            if p.phases[i] == Phase::Mastic {
-                let k = lin(key(p.centres[i]));
-                items[fill[k] as usize] = i as u32;
-                fill[k] += 1;
-            }
-        }
-        let centres = &p.centres;
-        let radii = &p.radii;
-        let phases = &p.phases;
-        let aggregates = &aggregates;
-        let agg_grid = &agg_grid;
+        let bins = MasticBins::new(p, size, 2.0 * r_max_mastic);
+        let (centres, radii, phases) = (&p.centres, &p.radii, &p.phases);
+        let (aggregates, agg_grid, bins) = (&aggregates, &agg_grid, &bins);
         let moves: Vec<[f64; 3]> = (0..n)
             .into_par_iter()
             .map(|i| {
@@ -456,7 +408,6 @@ pub fn relax(p: &mut Packing, size: [f64; 3], sweeps: usize, progress: &Progress
                     return [0.0; 3];
                 }
                 let c = centres[i];
-                let k = key(c);
                 let mut m = [0.0; 3];
                 let mut push = |j: usize| {
                     if j == i {
@@ -481,20 +432,10 @@ pub fn relax(p: &mut Packing, size: [f64; 3], sweeps: usize, progress: &Progress
                         }
                     }
                 };
-                for z in k[2].saturating_sub(1)..=(k[2] + 1).min(dims[2] - 1) {
-                    for y in k[1].saturating_sub(1)..=(k[1] + 1).min(dims[1] - 1) {
-                        for x in k[0].saturating_sub(1)..=(k[0] + 1).min(dims[0] - 1) {
-                            let idx = lin([x, y, z]);
-                            for &j in &items[start[idx] as usize..start[idx + 1] as usize] {
-                                push(j as usize);
-                            }
-                        }
-                    }
-                }
-                let near = if finite {
-                    agg_grid.near(c)
-                } else {
-                    &aggregates[..]
+                bins.for_each_near(c, &mut push);
+                let near = match agg_grid {
+                    Some(g) => g.near(c),
+                    None => &aggregates[..],
                 };
                 for &a in near {
                     push(a as usize);
@@ -511,6 +452,102 @@ pub fn relax(p: &mut Packing, size: [f64; 3], sweeps: usize, progress: &Progress
         }
     }
     Ok(())
+}
+
+/// The aggregates binned by where a mastic sphere could overlap them
+/// (d < r_i + r_a, so each is inserted with its radius plus the largest
+/// mastic radius); `None` without aggregates or with a non-finite radius,
+/// where every aggregate is looked at.
+fn aggregate_grid(
+    p: &Packing,
+    size: [f64; 3],
+    aggregates: &[u32],
+    r_max_mastic: f64,
+) -> Option<FrozenGrid> {
+    let finite = !aggregates.is_empty()
+        && r_max_mastic.is_finite()
+        && aggregates.iter().all(|&a| p.radii[a as usize].is_finite());
+    if !finite {
+        return None;
+    }
+    let smallest = aggregates
+        .iter()
+        .map(|&a| p.radii[a as usize])
+        .fold(f64::INFINITY, f64::min);
+    let mut grid = CoverGrid::new(
+        size,
+        2.0 * (smallest + r_max_mastic),
+        max_cells(aggregates.len()),
+    );
+    for &a in aggregates {
+        let i = a as usize;
+        grid.insert(a, p.centres[i], p.radii[i] + r_max_mastic);
+    }
+    Some(grid.freeze())
+}
+
+/// The mastic spheres binned on a grid of cells of one largest diameter,
+/// each cell's spheres in index order (one relaxation sweep's neighbours).
+struct MasticBins {
+    cell: f64,
+    dims: [usize; 3],
+    start: Vec<u32>,
+    items: Vec<u32>,
+}
+
+impl MasticBins {
+    fn new(p: &Packing, size: [f64; 3], cell: f64) -> Self {
+        let dims = [0, 1, 2].map(|d| ((size[d] / cell).ceil() as usize).max(1));
+        let mut bins = MasticBins {
+            cell,
+            dims,
+            start: Vec::new(),
+            items: Vec::new(),
+        };
+        let n_cells = dims[0] * dims[1] * dims[2];
+        let mut start = vec![0u32; n_cells + 1];
+        let mastic = || (0..p.centres.len()).filter(|&i| p.phases[i] == Phase::Mastic);
+        for i in mastic() {
+            start[bins.lin(bins.key(p.centres[i])) + 1] += 1;
+        }
+        for i in 0..n_cells {
+            start[i + 1] += start[i];
+        }
+        let mut fill = start.clone();
+        let mut items = vec![0u32; start[n_cells] as usize];
+        for i in mastic() {
+            let k = bins.lin(bins.key(p.centres[i]));
+            items[fill[k] as usize] = i as u32;
+            fill[k] += 1;
+        }
+        bins.start = start;
+        bins.items = items;
+        bins
+    }
+
+    fn key(&self, c: [f64; 3]) -> [usize; 3] {
+        [0, 1, 2].map(|d| ((c[d] / self.cell).floor().max(0.0) as usize).min(self.dims[d] - 1))
+    }
+
+    fn lin(&self, k: [usize; 3]) -> usize {
+        (k[2] * self.dims[1] + k[1]) * self.dims[0] + k[0]
+    }
+
+    /// `f` of every mastic sphere in the 27 cells around `c`, cell by cell
+    /// (x fastest), each cell in index order.
+    fn for_each_near(&self, c: [f64; 3], f: &mut impl FnMut(usize)) {
+        let (k, dims) = (self.key(c), self.dims);
+        for z in k[2].saturating_sub(1)..=(k[2] + 1).min(dims[2] - 1) {
+            for y in k[1].saturating_sub(1)..=(k[1] + 1).min(dims[1] - 1) {
+                for x in k[0].saturating_sub(1)..=(k[0] + 1).min(dims[0] - 1) {
+                    let idx = self.lin([x, y, z]);
+                    for &j in &self.items[self.start[idx] as usize..self.start[idx + 1] as usize] {
+                        f(j as usize);
+                    }
+                }
+            }
+        }
+    }
 }
 
 /// A seeded random generator.

@@ -228,7 +228,7 @@ fn case_section(md: &mut String, c: &Case, root: &Path, base: &Path) {
 
 /// A study's trends against the paper's, variant by variant.
 fn study_table(md: &mut String, c: &Case, trends: &[Trend], dir: &Path, base: &Path) {
-    let results = study_results(&dir);
+    let results = study_results(dir);
     let _ = writeln!(
         md,
         "| panel | quantity | the paper says | gkdem, variant by variant | holds |\n|---|---|---|---|---|"

@@ -49,6 +49,8 @@ impl fmt::Display for Dim {
             (VISCOSITY, "viscosity (Pa·s)"),
             (FRACTURE_ENERGY, "energy per area (N/m)"),
             (DENSITY, "density (kg/m^3)"),
+            (COMPLIANCE, "compliance (1/Pa)"),
+            (FLUIDITY, "fluidity (1/(Pa·s))"),
             (FORCE, "force (N)"),
             (AREA, "area (m^2)"),
             (VOLUME, "volume (m^3)"),
@@ -87,6 +89,10 @@ pub const VISCOSITY: Dim = Dim::new(1, -1, -1);
 pub const FRACTURE_ENERGY: Dim = Dim::new(1, 0, -2);
 /// Density, kg/m³.
 pub const DENSITY: Dim = Dim::new(1, -3, 0);
+/// Compliance (creep compliance, 1/modulus), 1/Pa.
+pub const COMPLIANCE: Dim = Dim::new(-1, 1, 2);
+/// Fluidity (1/viscosity), 1/(Pa·s).
+pub const FLUIDITY: Dim = Dim::new(-1, 1, 1);
 
 /// Base unit symbols: (symbol, factor to SI, dimension).
 const BASE_UNITS: &[(&str, f64, Dim)] = &[
@@ -175,7 +181,9 @@ pub fn parse_unit(expr: &str) -> Result<(f64, Dim), UnitError> {
     let mut token = String::new();
     let flush =
         |token: &mut String, sign: i8, factor: &mut f64, dim: &mut Dim| -> Result<(), UnitError> {
-            if token.is_empty() {
+            // `1/MPa`: the 1 is the numerator of a reciprocal, no symbol.
+            if token.is_empty() || token == "1" {
+                token.clear();
                 return Ok(());
             }
             let (sym, power) = match token.split_once('^') {
@@ -291,6 +299,10 @@ dimension!(/// kg/m³
     Density, DENSITY);
 dimension!(/// m³
     Volume, VOLUME);
+dimension!(/// 1/Pa
+    Compliance, COMPLIANCE);
+dimension!(/// 1/(Pa·s)
+    Fluidity, FLUIDITY);
 
 /// An SI value read from a scene file, checked against dimension `D`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -352,6 +364,85 @@ impl<'de, D: Dimension> Deserialize<'de> for Quantity<D> {
     }
 }
 
+/// 0 °C in K.
+pub const CELSIUS_ZERO: f64 = 273.15;
+
+/// A temperature in a scene or material file: `"25 °C"`, `"25 C"`,
+/// `"25 degC"`, `"298.15 K"`, or a bare number in K (SI). Held in K.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(transparent)]
+pub struct Temperature {
+    /// The temperature, K.
+    pub kelvin: f64,
+}
+
+impl Temperature {
+    /// The temperature in °C.
+    pub fn celsius(&self) -> f64 {
+        self.kelvin - CELSIUS_ZERO
+    }
+
+    /// Read `text` (see the type).
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let t = text.trim();
+        // The number is the longest prefix that parses (so "1e3 K" works).
+        let split = t
+            .char_indices()
+            .map(|(i, _)| i)
+            .chain(std::iter::once(t.len()))
+            .rfind(|&i| t[..i].trim().parse::<f64>().is_ok())
+            .unwrap_or(0);
+        let (num, unit) = t.split_at(split);
+        let value: f64 = num.trim().parse().map_err(|_| {
+            format!("`{text}`: not a temperature (write e.g. \"25 °C\" or \"298.15 K\")")
+        })?;
+        let kelvin = match unit.trim() {
+            "" | "K" => value,
+            "°C" | "C" | "degC" | "ºC" => value + CELSIUS_ZERO,
+            u => {
+                return Err(format!(
+                    "`{text}`: unknown temperature unit `{u}` (K, °C, C or degC)"
+                ))
+            }
+        };
+        if !kelvin.is_finite() || kelvin <= 0.0 {
+            return Err(format!("`{text}` is not a temperature above absolute zero"));
+        }
+        Ok(Temperature { kelvin })
+    }
+}
+
+impl fmt::Display for Temperature {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{:.2} °C", self.celsius())
+    }
+}
+
+impl<'de> Deserialize<'de> for Temperature {
+    fn deserialize<De: Deserializer<'de>>(d: De) -> Result<Self, De::Error> {
+        struct V;
+        impl Visitor<'_> for V {
+            type Value = Temperature;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a temperature: \"25 °C\", \"298.15 K\" or a number in K")
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<Temperature, E> {
+                Temperature::parse(&v.to_string()).map_err(E::custom)
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<Temperature, E> {
+                Temperature::parse(&v.to_string()).map_err(E::custom)
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<Temperature, E> {
+                Temperature::parse(&v.to_string()).map_err(E::custom)
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<Temperature, E> {
+                Temperature::parse(v).map_err(E::custom)
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
 /// A finite dimensionless number (rejects NaN and infinity at parse time).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 #[serde(transparent)]
@@ -373,6 +464,30 @@ mod tests {
 
     fn close(a: f64, b: f64) -> bool {
         (a - b).abs() <= 1e-12 * b.abs().max(1e-300)
+    }
+
+    #[test]
+    fn temperatures_in_celsius_and_kelvin_and_compliances() {
+        for (text, k) in [
+            ("25 °C", 298.15),
+            ("25C", 298.15),
+            ("-10 degC", 263.15),
+            ("298.15 K", 298.15),
+            ("1e2 K", 100.0),
+            ("300", 300.0),
+        ] {
+            assert!(close(Temperature::parse(text).unwrap().kelvin, k), "{text}");
+        }
+        for bad in ["25 F", "hot", "-300 °C", "0 K", "nan °C"] {
+            assert!(Temperature::parse(bad).is_err(), "{bad}");
+        }
+        assert!(close(parse_quantity("2 1/MPa", COMPLIANCE).unwrap(), 2e-6));
+        assert!(close(parse_quantity("2 MPa^-1", COMPLIANCE).unwrap(), 2e-6));
+        assert!(close(
+            parse_quantity("3 1/(kPa*s)", FLUIDITY).is_err() as u8 as f64,
+            1.0
+        ));
+        assert!(close(parse_quantity("3 1/kPa/s", FLUIDITY).unwrap(), 3e-3));
     }
 
     #[test]

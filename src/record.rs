@@ -93,6 +93,14 @@ pub struct Summary {
     /// When it ended, UTC (RFC 3339).
     #[serde(default)]
     pub finished_utc: String,
+    /// The test temperature, K (`loading.temperature`; absent: none given,
+    /// each material at its reference temperature).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub temperature_k: Option<f64>,
+    /// Per GK contact type given as a material: the material, its
+    /// reference temperature, the temperature it ran at and a_T.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub materials: std::collections::BTreeMap<String, crate::scene::MaterialAt>,
 }
 
 /// One written sample of a specimen run.

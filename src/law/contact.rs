@@ -52,6 +52,12 @@ impl LawKind {
             LawKind::Wall => "wall",
         }
     }
+
+    /// Whether the law is a GK (viscoelastic) one, whose parameters a
+    /// material and a temperature can give.
+    pub fn is_viscoelastic(self) -> bool {
+        matches!(self, LawKind::Gk | LawKind::GkBrittle | LawKind::GkBilinear)
+    }
 }
 
 /// The damage rule of a law.

@@ -84,6 +84,8 @@ pub fn build(scene: &Scene, device: Device, outcome: Outcome, warnings: Vec<Stri
         threads: rayon::current_num_threads(),
         started_utc: rfc3339(outcome.started),
         finished_utc: rfc3339(SystemTime::now()),
+        temperature_k: scene.temperature_k,
+        materials: scene.contacts.materials(),
     }
 }
 

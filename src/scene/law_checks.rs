@@ -2,11 +2,13 @@
 //! the strengths and the fracture energies, each in its plausible range.
 
 use super::context::Ctx;
-use super::model::{ContactModel, DEFAULT_FRICTION, DEFAULT_SHEAR_RATIO};
+use super::model::{ContactModel, MaterialAt, DEFAULT_FRICTION, DEFAULT_SHEAR_RATIO};
 use super::ranges;
 use super::raw::{RawContactModel, RawLaw, RawSpringDashpot};
 use crate::error::Result;
 use crate::law::{FractureEnergy, GkParameters, KelvinUnit, LawKind, Strength, MAX_KELVIN};
+use crate::material::{Material, RawMaterial};
+use crate::units::Temperature;
 
 pub(super) fn spring_dashpot(
     cx: &Ctx,
@@ -33,7 +35,12 @@ pub(super) fn spring_dashpot(
     Ok((e, c))
 }
 
-pub(super) fn contact_model(cx: &Ctx, key: &str, m: RawContactModel) -> Result<ContactModel> {
+pub(super) fn contact_model(
+    cx: &Ctx,
+    key: &str,
+    m: RawContactModel,
+    temperature: Option<Temperature>,
+) -> Result<ContactModel> {
     let kind: LawKind = m.law.into();
     let k = |field: &str| format!("{key}.{field}");
     let adjustment = cx.positive(&k("adjustment"), m.adjustment.map_or(1.0, |a| a.0))?;
@@ -56,7 +63,25 @@ pub(super) fn contact_model(cx: &Ctx, key: &str, m: RawContactModel) -> Result<C
     let friction = cx.non_negative(&k("friction"), m.friction.map_or(DEFAULT_FRICTION, |f| f.0))?;
     cx.plausible(&k("shear_ratio"), &ranges::SHEAR_RATIO, shear_ratio);
     cx.plausible(&k("friction"), &ranges::FRICTION, friction);
-    let gk = viscoelastic(cx, key, &m, kind)?;
+    let (gk, material) = match &m.material {
+        Some(raw) => {
+            let (gk, at) = material(cx, key, &m, raw, kind, temperature)?;
+            (gk, Some(at))
+        }
+        None => {
+            if let Some(t) = temperature.filter(|_| kind.is_viscoelastic()) {
+                return Err(cx.err(
+                    k("maxwell"),
+                    format!(
+                        "GK units given directly hold at one temperature, and the scene runs at \
+                         loading.temperature = {t}: give the contact a material (with its \
+                         reference_temperature and a shift law), or leave out loading.temperature"
+                    ),
+                ));
+            }
+            (viscoelastic(cx, key, &m, kind)?, None)
+        }
+    };
     let strength = strength(cx, key, &m, kind, shear_ratio, friction)?;
     let energy = fracture_energy(cx, key, &m, kind, shear_ratio)?;
     Ok(ContactModel {
@@ -69,7 +94,71 @@ pub(super) fn contact_model(cx: &Ctx, key: &str, m: RawContactModel) -> Result<C
         strength,
         energy,
         friction,
+        material,
     })
+}
+
+/// A GK contact's material, shifted to `temperature` (its reference
+/// temperature without one): the law's parameters and the record.
+fn material(
+    cx: &Ctx,
+    key: &str,
+    m: &RawContactModel,
+    raw: &RawMaterial,
+    kind: LawKind,
+    temperature: Option<Temperature>,
+) -> Result<(GkParameters, MaterialAt)> {
+    let key_m = format!("{key}.material");
+    if !kind.is_viscoelastic() {
+        return Err(cx.err(
+            &key_m,
+            format!(
+                "the {} law is elastic: a viscoelastic material applies to gk, gk_brittle and gk_bilinear",
+                kind.name()
+            ),
+        ));
+    }
+    if m.maxwell.is_some() || !m.kelvin.is_empty() || m.modulus.is_some() {
+        return Err(cx.err(
+            &key_m,
+            "give the GK chain once: either `material` or `maxwell` and `kelvin`",
+        ));
+    }
+    let material = Material::from_raw(cx.file, &key_m, raw)?;
+    let t = temperature.unwrap_or(material.reference_temperature);
+    let (chain, shift_factor) = material.at(cx.file, &key_m, t)?;
+    // What the contacts get, in the ranges the direct form is held to.
+    cx.plausible(
+        &format!("{key_m}.maxwell.modulus"),
+        &ranges::MODULUS,
+        chain.maxwell_modulus,
+    );
+    if let Some(c) = chain.maxwell_viscosity {
+        cx.plausible(&format!("{key_m}.maxwell.viscosity"), &ranges::VISCOSITY, c);
+    }
+    for (i, u) in chain.kelvin.iter().enumerate() {
+        cx.plausible(
+            &format!("{key_m}.kelvin[{i}].modulus"),
+            &ranges::MODULUS,
+            u.modulus,
+        );
+        cx.plausible(
+            &format!("{key_m}.kelvin[{i}].viscosity"),
+            &ranges::VISCOSITY,
+            u.viscosity,
+        );
+    }
+    let gk = chain.parameters().map_err(|e| cx.err(&key_m, e))?;
+    let at = MaterialAt {
+        name: material.name.clone(),
+        file: raw.file.clone(),
+        form: material.form.into(),
+        reference_temperature_k: material.reference_temperature.kelvin,
+        temperature_k: t.kelvin,
+        shift_law: material.shift.as_ref().map_or("none", |s| s.name()).into(),
+        shift_factor,
+    };
+    Ok((gk, at))
 }
 
 /// The GK parameters of a GK law (`maxwell` and `kelvin`), or the

@@ -8,19 +8,22 @@
 
 mod context;
 mod law_checks;
+mod material_files;
 mod model;
 pub mod ranges;
 mod raw;
 mod resolved;
 mod specimen_checks;
 mod specimen_spec;
+mod toml_file;
+pub use toml_file::{parse_toml, read_toml, relative_to};
 mod validate;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 pub use model::{
-    ContactModel, ContactTypes, Dynamics, Scene, SceneKind, TwoParticle, DEFAULT_FRICTION,
-    DEFAULT_SAMPLES, DEFAULT_SHEAR_RATIO,
+    ContactModel, ContactTypes, Dynamics, MaterialAt, Scene, SceneKind, TwoParticle,
+    DEFAULT_FRICTION, DEFAULT_SAMPLES, DEFAULT_SHEAR_RATIO,
 };
 pub use raw::{AreaModel, RawContactModel, RawScene, SpecimenArea, SpecimenLength};
 pub use resolved::resolved_toml;
@@ -42,8 +45,9 @@ pub fn load_with_toml(path: &Path, overrides: &[String]) -> Result<(Scene, Strin
     for o in overrides {
         apply_override(&file, &mut value, o)?;
     }
-    let text = to_document(&file, &value)?;
-    Ok((from_value(path, value)?, text))
+    let scene = from_value(path, value)?;
+    let text = to_document(&file, &scene.document)?;
+    Ok((scene, text))
 }
 
 /// The scene `gkdem run` uses when given none: what the tool is for — a
@@ -68,8 +72,9 @@ pub fn load_default_with_toml(overrides: &[String]) -> Result<(Scene, String)> {
     for o in overrides {
         apply_override(DEFAULT_SCENE_PATH, &mut value, o)?;
     }
-    let text = to_document(DEFAULT_SCENE_PATH, &value)?;
-    Ok((from_value(Path::new(DEFAULT_SCENE_PATH), value)?, text))
+    let scene = from_value(Path::new(DEFAULT_SCENE_PATH), value)?;
+    let text = to_document(DEFAULT_SCENE_PATH, &scene.document)?;
+    Ok((scene, text))
 }
 
 /// A value tree as a TOML document (checkpoints store the scene this way).
@@ -78,47 +83,14 @@ pub fn to_document(file: &str, value: &toml::Value) -> Result<String> {
         .map_err(|e| Error::scene(file, "(file)", format!("cannot write back as TOML: {e}")))
 }
 
-/// Read a TOML file into a value tree.
-pub fn read_toml(path: &Path) -> Result<toml::Value> {
-    let text = read_scene_text(path)?;
-    parse_toml(&path.display().to_string(), &text)
-}
-
-/// The text of a scene or study file, or a clean refusal (exit 2) that says
-/// what the path is instead (a folder, a device, a file over
-/// [`crate::io::MAX_TEXT_BYTES`], not UTF-8).
-fn read_scene_text(path: &Path) -> Result<String> {
-    crate::io::read_text_bounded(path).map_err(|e| match e {
-        Error::Usage(m) if m.contains("not UTF-8") => {
-            Error::Usage(format!("{m} (a scene file is TOML, which is UTF-8)"))
-        }
-        e => e,
-    })
-}
-
 /// Validate a (possibly overridden) value tree read from `path`.
-pub fn from_value(path: &Path, value: toml::Value) -> Result<Scene> {
+pub fn from_value(path: &Path, mut value: toml::Value) -> Result<Scene> {
     let file = path.display().to_string();
+    material_files::inline_materials(&file, path, &mut value)?;
     let raw: RawScene = deserialize(&file, value.clone())?;
     let mut scene = validate::validate(&file, path.to_path_buf(), raw)?;
     scene.document = value;
     Ok(scene)
-}
-
-/// Parse TOML text into a value tree, with the parser's line and column.
-pub fn parse_toml(file: &str, text: &str) -> Result<toml::Value> {
-    text.parse::<toml::Table>()
-        .map(toml::Value::Table)
-        .map_err(|e| {
-            let key = e
-                .span()
-                .map(|s| {
-                    let line = text[..s.start.min(text.len())].matches('\n').count() + 1;
-                    format!("line {line}")
-                })
-                .unwrap_or_else(|| "(file)".into());
-            Error::scene(file, key, format!("not valid TOML: {}", e.message()))
-        })
 }
 
 /// Deserialize a value tree, turning serde's error into one that names the key.
@@ -297,16 +269,6 @@ fn parse_override_value(text: &str) -> toml::Value {
             .remove("v")
             .unwrap_or(toml::Value::String(text.to_string())),
         Err(_) => toml::Value::String(text.to_string()),
-    }
-}
-
-/// Resolve a path relative to the file that names it.
-pub fn relative_to(base_file: &Path, p: &str) -> PathBuf {
-    let p = Path::new(p);
-    if p.is_absolute() {
-        p.to_path_buf()
-    } else {
-        base_file.parent().unwrap_or(Path::new(".")).join(p)
     }
 }
 

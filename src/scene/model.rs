@@ -121,6 +121,8 @@ pub struct Scene {
     /// lets through, as warnings (`key: value is not a plausible …`), for
     /// `gkdem check` and `summary.json` (`crate::run::scene_warnings`).
     pub out_of_range: Vec<String>,
+    /// The test temperature, K (`loading.temperature`).
+    pub temperature_k: Option<f64>,
 }
 
 /// The test set-ups.
@@ -190,6 +192,44 @@ pub struct ContactModel {
     /// mastic (E_a for an aggregate), resolved per contact by the stepper;
     /// `gk` then holds no usable modulus.
     pub modulus_is_default: bool,
+    /// The material `gk` comes from and the temperature it was shifted to
+    /// (`None`: GK units given directly).
+    pub material: Option<MaterialAt>,
+}
+
+/// A contact type's material at the scene's temperature (summary.json).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct MaterialAt {
+    /// The material's name (may be empty).
+    pub name: String,
+    /// The file it was read from, as the scene names it.
+    pub file: Option<String>,
+    /// How it was given: `gk`, `relaxation` or `creep`.
+    pub form: String,
+    /// The reference temperature, K.
+    pub reference_temperature_k: f64,
+    /// The temperature it runs at, K.
+    pub temperature_k: f64,
+    /// The shift law's name (`none`: the reference temperature only).
+    pub shift_law: String,
+    /// The shift factor a_T: every time is the reference's times a_T.
+    pub shift_factor: f64,
+}
+
+impl ContactTypes {
+    /// The contact types given as materials, by their scene key
+    /// (`mastic_mastic`, …), with the temperature each ran at.
+    pub fn materials(&self) -> std::collections::BTreeMap<String, MaterialAt> {
+        [
+            ("mastic_mastic", &self.mastic_mastic),
+            ("aggregate_mastic", &self.aggregate_mastic),
+            ("aggregate_aggregate", &self.aggregate_aggregate),
+            ("wall", &self.wall),
+        ]
+        .into_iter()
+        .filter_map(|(k, m)| Some((k.to_string(), m.as_ref()?.material.clone()?)))
+        .collect()
+    }
 }
 
 impl ContactModel {

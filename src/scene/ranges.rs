@@ -74,6 +74,18 @@ pub fn with_unit(v: f64, unit: &str) -> String {
 /// modulus of the elastic laws and of the walls. 1 kPa is about the
 /// relaxation modulus of asphalt binder at high temperature and long
 /// times, the softest a bonded contact can be; 1 TPa is diamond's
+/// Test temperatures, K. −60 °C is below any low-temperature cracking
+/// test (DCT and IDT run down to about −36 °C), +100 °C above the
+/// hottest binder grade's test (PG 82); a bare 25 reads as 25 K and is
+/// refused here.
+pub const TEMPERATURE: PlausibleRange = PlausibleRange {
+    quantity: "temperature",
+    min: 213.15,
+    max: 373.15,
+    unit: "K",
+    why: "−60 °C to +100 °C spans the asphalt tests; write °C as \"25 °C\" (a bare number is K)",
+};
+
 /// (≈1.1 TPa), the stiffest solid. The paper's values: 0.19–61 GPa.
 pub const MODULUS: PlausibleRange = PlausibleRange {
     quantity: "modulus",

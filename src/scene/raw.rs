@@ -253,6 +253,9 @@ pub struct RawDynamics {
 pub struct RawLoading {
     /// Prescribed velocity of the moving particle or wall, m/s.
     pub velocity: Quantity<Velocity>,
+    /// The test temperature (`"25 °C"`, `"298.15 K"`); the GK contacts'
+    /// materials are shifted to it. Absent: each material's reference.
+    pub temperature: Option<crate::units::Temperature>,
 }
 
 /// `[output]`
@@ -310,6 +313,9 @@ pub struct RawContactModel {
     /// Kelvin units of the GK laws (0 to 4).
     #[serde(default)]
     pub kelvin: Vec<RawSpringDashpot>,
+    /// Or the GK chain as a material (a file's `[material]` table, inlined
+    /// by the loader, or written inline), shifted to `loading.temperature`.
+    pub material: Option<crate::material::RawMaterial>,
     /// Elastic modulus of the elastic laws (BRM, BRM-NT, BSM, elastic, wall), Pa.
     pub modulus: Option<Quantity<Pressure>>,
     /// Maximum contact tensile stress σ_t, Pa.

@@ -14,6 +14,7 @@ use super::ranges::{self, AllowList};
 use super::raw::{RawContactModel, RawScene, RawSpecimen};
 use super::specimen_checks::specimen_spec;
 use crate::error::{Error, Result};
+use crate::units::Temperature;
 
 /// Names that become output folders: non-empty, at most 100 characters of
 /// letters, digits, `_`, `-`, `.`, not starting with `.` (so never `..`, an
@@ -92,7 +93,24 @@ pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Sce
             "the two-particle test is kinematic: [dynamics] applies to specimen scenes only",
         ));
     }
-    let contacts = contact_types(&cx, raw.contacts, &kind)?;
+    let temperature = raw.loading.temperature;
+    if let Some(t) = temperature {
+        // Judged now, not with the other ranges: a temperature read in the
+        // wrong unit (a bare 25 is 25 K) would fail a material's shift law
+        // first, with a message that hides the slip.
+        let range = &ranges::TEMPERATURE;
+        if !range.contains(t.kelvin) && !allow.allows("loading.temperature") {
+            return Err(cx.err(
+                "loading.temperature",
+                format!(
+                    "{}; if you mean it, allow it: scene.allow_out_of_range = [\"loading.temperature\"]",
+                    range.complaint(t.kelvin)
+                ),
+            ));
+        }
+        cx.plausible("loading.temperature", range, t.kelvin);
+    }
+    let contacts = contact_types(&cx, raw.contacts, &kind, temperature)?;
     // Last: a more specific refusal above (a run of too many steps, say)
     // says more than the range.
     let out_of_range = cx.out_of_range(&allow)?;
@@ -112,6 +130,7 @@ pub(super) fn validate(file: &str, source: PathBuf, raw: RawScene) -> Result<Sce
         velocity,
         sample_every,
         contacts,
+        temperature_k: temperature.map(|t| t.kelvin),
         contact_area,
         contact_length,
         out_of_range,
@@ -351,9 +370,15 @@ fn dynamics(
 }
 
 /// `[contacts.*]`: every law validated, and every type the set-up has present.
-fn contact_types(cx: &Ctx, raw: super::raw::RawContacts, kind: &SceneKind) -> Result<ContactTypes> {
+fn contact_types(
+    cx: &Ctx,
+    raw: super::raw::RawContacts,
+    kind: &SceneKind,
+    temperature: Option<Temperature>,
+) -> Result<ContactTypes> {
     let model = |key: &str, m: Option<RawContactModel>| -> Result<Option<ContactModel>> {
-        m.map(|m| contact_model(cx, key, m)).transpose()
+        m.map(|m| contact_model(cx, key, m, temperature))
+            .transpose()
     };
     let contacts = ContactTypes {
         mastic_mastic: model("contacts.mastic_mastic", raw.mastic_mastic)?,

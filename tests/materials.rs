@@ -1,0 +1,214 @@
+//! Materials in scenes: a material file gives the contacts the same GK
+//! parameters as the units written directly, a shift law moves every
+//! time by a_T and nothing else, the resolved scene carries the material
+//! itself, and what cannot be run at the asked temperature exits 2.
+
+#[path = "common/cli.rs"]
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use common::{gkdem, stderr};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The two-particle GK-Bilinear scene with its mastic as `material` (a
+/// TOML value: a path string or an inline table) and extra lines.
+fn scene_with(dir: &Path, material: &str, extra: &str) -> PathBuf {
+    let text = format!(
+        r#"[scene]
+name = "material_test"
+[two_particle]
+diameter = "2.0 mm"
+contact_area = "sphere_cross_section"
+[time]
+dt = "5.69e-7 s"
+end_strain = 0.002
+[loading]
+velocity = "2.0e-5 m/s"
+{extra}
+[contacts.mastic_mastic]
+law = "gk_bilinear"
+adjustment = 1.0
+shear_ratio = 0.0
+material = {material}
+tensile_strength = "2.0 MPa"
+fracture_energy_mode_i = "0.067 N/mm"
+"#
+    );
+    let p = dir.join("scene.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn table8_file() -> String {
+    format!(
+        "\"{}\"",
+        root()
+            .join("scenarios/materials/paper_table8_mastic.toml")
+            .display()
+    )
+}
+
+/// Table 8 inline with a WLF law (C1 = 19, C2 = 92 K: a typical binder's).
+const TABLE8_WLF: &str = r#"{ reference_temperature = "15 °C", shift = { law = "wlf", c1 = 19.0, c2 = 92.0 }, maxwell = { modulus = "3.12e6 kPa", viscosity = "3.14e5 kPa*s" }, kelvin = [ { modulus = "1.90e5 kPa", viscosity = "6.71e6 kPa*s" }, { modulus = "8.00e5 kPa", viscosity = "4.27e6 kPa*s" }, { modulus = "2.15e7 kPa", viscosity = "8.36e5 kPa*s" } ] }"#;
+
+fn direct_table8() -> gkdem::law::GkParameters {
+    let sc = gkdem::scene::load(
+        &root().join("scenarios/studies/small_notched_gk_bilinear.toml"),
+        &[],
+    )
+    .unwrap();
+    sc.contacts.mastic_mastic.unwrap().gk
+}
+
+#[test]
+fn a_material_file_gives_the_units_written_directly() {
+    let dir = tempfile::tempdir().unwrap();
+    let (sc, text) =
+        gkdem::scene::load_with_toml(&scene_with(dir.path(), &table8_file(), ""), &[]).unwrap();
+    let mm = sc.contacts.mastic_mastic.unwrap();
+    assert_eq!(mm.gk, direct_table8());
+    let at = mm.material.unwrap();
+    assert_eq!((at.shift_factor, at.form.as_str()), (1.0, "gk"));
+    assert!((at.temperature_k - 288.15).abs() < 1e-12);
+    // The resolved scene holds the material itself: it loads without the file.
+    assert!(text.contains("reference_temperature"), "{text}");
+    let elsewhere = tempfile::tempdir().unwrap();
+    let copy = elsewhere.path().join("scene.resolved.toml");
+    std::fs::write(&copy, &text).unwrap();
+    let again = gkdem::scene::load(&copy, &[]).unwrap();
+    assert_eq!(again.contacts.mastic_mastic.unwrap().gk, direct_table8());
+}
+
+#[test]
+fn a_shift_law_scales_every_viscosity_by_a_t_and_no_modulus() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = gkdem::scene::load(
+        &scene_with(dir.path(), TABLE8_WLF, "temperature = \"25 °C\""),
+        &[],
+    )
+    .unwrap();
+    let mm = sc.contacts.mastic_mastic.unwrap();
+    let at = mm.material.clone().unwrap();
+    // log a_T = −19·10/(92 + 10).
+    let a_t = 10f64.powf(-19.0 * 10.0 / 102.0);
+    assert!(
+        (at.shift_factor / a_t - 1.0).abs() < 1e-12,
+        "{}",
+        at.shift_factor
+    );
+    assert_eq!(sc.temperature_k, Some(298.15));
+    let (d, g) = (direct_table8(), mm.gk);
+    assert_eq!(g.maxwell_modulus, d.maxwell_modulus);
+    let rel = |a: f64, b: f64| (a / b - 1.0).abs();
+    assert!(
+        rel(
+            g.maxwell_viscosity.unwrap(),
+            d.maxwell_viscosity.unwrap() * a_t
+        ) < 1e-14
+    );
+    for i in 0..3 {
+        assert_eq!(g.kelvin[i].modulus, d.kelvin[i].modulus);
+        assert!(rel(g.kelvin[i].viscosity, d.kelvin[i].viscosity * a_t) < 1e-14);
+    }
+}
+
+#[test]
+fn a_relaxation_series_becomes_its_chain() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = r#"{ reference_temperature = "15 °C", relaxation = { moduli = ["2.0 GPa", "0.6 GPa", "0.15 GPa", "20 MPa"], times = ["1 ms", "50 ms", "2 s", "80 s"] } }"#;
+    let sc = gkdem::scene::load(&scene_with(dir.path(), m, ""), &[]).unwrap();
+    let gk = sc.contacts.mastic_mastic.unwrap().gk;
+    // E_m = Σ E_i (the glassy modulus), C_m = Σ E_i ρ_i, 3 Kelvin units.
+    assert!((gk.maxwell_modulus / 2.77e9 - 1.0).abs() < 1e-12);
+    let c = 2.0e9 * 1e-3 + 0.6e9 * 0.05 + 0.15e9 * 2.0 + 20e6 * 80.0;
+    assert!((gk.maxwell_viscosity.unwrap() / c - 1.0).abs() < 1e-12);
+    assert_eq!(gk.n_kelvin, 3);
+}
+
+#[test]
+fn what_cannot_run_at_the_asked_temperature_exits_2_naming_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let direct =
+        std::fs::read_to_string(root().join("scenarios/paper/two_particle/gk_bilinear.toml"))
+            .unwrap()
+            .replace(
+                "velocity = \"2.0e-5 m/s\"",
+                "velocity = \"2.0e-5 m/s\"\ntemperature = \"25 °C\"",
+            );
+    let direct_path = dir.path().join("direct.toml");
+    std::fs::write(&direct_path, direct).unwrap();
+    let cases: Vec<(PathBuf, &str)> = vec![
+        // No shift law and another temperature.
+        (
+            scene_with(dir.path(), &table8_file(), "temperature = \"25 °C\""),
+            "contacts.mastic_mastic.material",
+        ),
+        (direct_path, "contacts.mastic_mastic.maxwell"),
+    ];
+    for (p, key) in cases {
+        let o = gkdem().args(["check", "--quiet"]).arg(&p).output().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains(key), "{key}: {}", stderr(&o));
+    }
+    for (m, extra, key) in [
+        // A bare 25 is 25 K.
+        (TABLE8_WLF, "temperature = 25", "loading.temperature"),
+        (TABLE8_WLF, "temperature = \"25 F\"", "temperature"),
+        // WLF at or below T_ref − C2 has no value.
+        (
+            r#"{ reference_temperature = "15 °C", shift = { law = "wlf", c1 = 19.0, c2 = 30.0 }, maxwell = { modulus = "1 GPa" } }"#,
+            "temperature = \"-20 °C\"",
+            "contacts.mastic_mastic.material.shift",
+        ),
+        (
+            r#"{ reference_temperature = "15 °C", relaxation = { long_time_modulus = "1 MPa", moduli = ["1 GPa"], times = ["1 s"] } }"#,
+            "",
+            "contacts.mastic_mastic.material.relaxation",
+        ),
+        (
+            r#"{ reference_temperature = "15 °C", maxwell = { modulus = "-1 GPa" } }"#,
+            "",
+            "contacts.mastic_mastic.material.maxwell.modulus",
+        ),
+        (
+            r#"{ reference_temperature = "15 °C", shift = { law = "wlf", c1 = 19.0 }, maxwell = { modulus = "1 GPa" } }"#,
+            "",
+            "contacts.mastic_mastic.material.shift.c2",
+        ),
+        (
+            "\"no/such/material.toml\"",
+            "",
+            "contacts.mastic_mastic.material",
+        ),
+    ] {
+        let p = scene_with(dir.path(), m, extra);
+        let o = gkdem().args(["check", "--quiet"]).arg(&p).output().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{m} {extra}: {}", stderr(&o));
+        assert!(stderr(&o).contains(key), "{key}: {}", stderr(&o));
+    }
+}
+
+#[test]
+fn the_summary_records_the_temperature_and_the_shift() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = scene_with(dir.path(), TABLE8_WLF, "temperature = \"5 °C\"");
+    let out = dir.path().join("run");
+    let o = gkdem()
+        .args(["run", "--quiet", "--backend", "cpu", "--out"])
+        .arg(&out)
+        .arg(&scene)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["temperature_k"].as_f64(), Some(278.15));
+    let m = &s["materials"]["mastic_mastic"];
+    assert_eq!(m["shift_law"].as_str(), Some("wlf"));
+    let a_t = 10f64.powf(19.0 * 10.0 / 82.0);
+    assert!((m["shift_factor"].as_f64().unwrap() / a_t - 1.0).abs() < 1e-12);
+}

@@ -320,6 +320,29 @@ fn every_shipped_and_documented_scene_is_within_the_ranges() {
                     c.file
                 );
             }
+        } else if value.contains_key("material") {
+            let m = gkdem::material::Material::load(p).unwrap_or_else(|e| panic!("{e}"));
+            let ch = &m.chain;
+            let moduli =
+                std::iter::once(ch.maxwell_modulus).chain(ch.kelvin.iter().map(|k| k.modulus));
+            for e in moduli {
+                assert!(
+                    gkdem::scene::ranges::MODULUS.contains(e),
+                    "{}: {e}",
+                    p.display()
+                );
+            }
+            let viscosities = ch
+                .maxwell_viscosity
+                .into_iter()
+                .chain(ch.kelvin.iter().map(|k| k.viscosity));
+            for c in viscosities {
+                assert!(
+                    gkdem::scene::ranges::VISCOSITY.contains(c),
+                    "{}: {c}",
+                    p.display()
+                );
+            }
         } else if value.contains_key("sweep") || value.contains_key("study") {
             let sw = gkdem::study::sweep::load(p, &[])
                 .unwrap_or_else(|e| panic!("{}: {e}", p.display()));

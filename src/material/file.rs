@@ -167,6 +167,25 @@ impl Material {
         })
     }
 
+    /// Read a material file (its one `[material]` table).
+    pub fn load(path: &std::path::Path) -> Result<Self> {
+        let file = path.display().to_string();
+        let text = crate::io::read_text_bounded(path)?;
+        #[derive(Deserialize)]
+        #[serde(deny_unknown_fields)]
+        struct MaterialFile {
+            material: RawMaterial,
+        }
+        let doc: MaterialFile = toml::from_str(&text).map_err(|e| {
+            Error::scene(
+                &file,
+                "material",
+                format!("not a material file: {}", e.message()),
+            )
+        })?;
+        Self::from_raw(&file, "material", &doc.material)
+    }
+
     /// The shift factor a_T at `t` (1 at the reference temperature); an
     /// error naming `key` if the material cannot be moved there.
     pub fn shift_factor(&self, file: &str, key: &str, t: Temperature) -> Result<f64> {

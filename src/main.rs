@@ -54,9 +54,43 @@ enum Command {
     /// Gather a sweep folder's finished variants into results.csv,
     /// results.md and overlay.png.
     Collect(CollectArgs),
+    /// Materials: show what a material file's contacts will do at a
+    /// temperature (|E*|, φ, creep compliance, relaxation modulus).
+    #[command(subcommand)]
+    Material(MaterialCommand),
     /// Run the paper's cases to their ends (each resumable, in
     /// out/reproduce/<case>/) and write RESULTS.md beside the paper's numbers.
     Reproduce(ReproduceArgs),
+}
+
+/// `gkdem material …`.
+#[derive(Subcommand)]
+enum MaterialCommand {
+    /// |E*| and φ against frequency, the creep compliance and the
+    /// relaxation modulus against time, at one or more temperatures:
+    /// material.md, material.csv and material.png.
+    Show(MaterialShowArgs),
+}
+
+/// Arguments of `gkdem material show`.
+#[derive(clap::Args)]
+struct MaterialShowArgs {
+    /// The material file (a `[material]` table).
+    material: PathBuf,
+    /// A temperature to show it at ("25C", "25 °C", "298.15 K"); repeat for
+    /// several. Default: its reference temperature.
+    #[arg(long = "temperature", value_parser = parse_temperature)]
+    temperatures: Vec<gkdem::units::Temperature>,
+    /// Output folder (default: out/material_<name>/).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print only the output folder.
+    #[arg(long)]
+    quiet: bool,
+}
+
+fn parse_temperature(s: &str) -> Result<gkdem::units::Temperature, String> {
+    gkdem::units::Temperature::parse(s)
 }
 
 /// Arguments of `gkdem reproduce`.
@@ -404,6 +438,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Specimen(a) => a.quiet,
         Command::Study(a) | Command::Sweep(a) => a.quiet,
         Command::Reproduce(a) => a.quiet,
+        Command::Material(MaterialCommand::Show(a)) => a.quiet,
         Command::Info | Command::Collect(_) => false,
     });
     match cli.command {
@@ -419,6 +454,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Sweep(args) => cmd_sweep(args),
         Command::Collect(args) => cmd_collect(args),
         Command::Reproduce(args) => cmd_reproduce(args),
+        Command::Material(MaterialCommand::Show(args)) => cmd_material_show(args),
     }
 }
 
@@ -697,6 +733,19 @@ fn cmd_reproduce(args: ReproduceArgs) -> anyhow::Result<()> {
     if let Some(e) = rp::failures_error(&failures, chosen.len()) {
         return Err(e.into());
     }
+    Ok(())
+}
+
+fn cmd_material_show(args: MaterialShowArgs) -> anyhow::Result<()> {
+    let (dir, md) = gkdem::output::material_report::show(
+        &args.material,
+        &args.temperatures,
+        args.out.as_deref(),
+    )?;
+    if !args.quiet {
+        println!("{md}");
+    }
+    println!("outputs in {}", dir.display());
     Ok(())
 }
 

@@ -212,3 +212,58 @@ fn the_summary_records_the_temperature_and_the_shift() {
     let a_t = 10f64.powf(19.0 * 10.0 / 82.0);
     assert!((m["shift_factor"].as_f64().unwrap() / a_t - 1.0).abs() < 1e-12);
 }
+
+#[test]
+fn material_show_writes_the_response_at_each_temperature() {
+    let dir = tempfile::tempdir().unwrap();
+    let m = dir.path().join("m.toml");
+    std::fs::write(
+        &m,
+        format!(
+            "[material]\nname = \"demo\"\n{}",
+            TABLE8_WLF
+                .trim_start_matches("{ ")
+                .trim_end_matches(" }")
+                .replace(", shift", "\nshift")
+                .replace(", maxwell", "\nmaxwell")
+                .replace(", kelvin", "\nkelvin")
+        ),
+    )
+    .unwrap();
+    let out = dir.path().join("show");
+    let o = gkdem()
+        .args([
+            "material",
+            "show",
+            "--temperature",
+            "5C",
+            "--temperature",
+            "25 °C",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&out)
+        .arg(&m)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(out.join("material.csv")).unwrap();
+    // Colder is stiffer: at the lowest frequency shown, |E*| at 5 °C is
+    // over ten times 25 °C's (a_T(5 °C)/a_T(25 °C) ≈ 1.5e4).
+    let first = |label: &str| -> f64 {
+        csv.lines()
+            .find(|l| l.starts_with(label) && l.contains("dynamic_modulus"))
+            .and_then(|l| l.rsplit(',').next())
+            .and_then(|v| v.parse().ok())
+            .unwrap()
+    };
+    assert!(first("5.00 °C") > 10.0 * first("25.00 °C"));
+    assert!(out.join("material.png").is_file() && out.join("material.md").is_file());
+    let o = gkdem()
+        .args(["material", "show", "--temperature", "25C"])
+        .arg(root().join("scenarios/materials/paper_table8_mastic.toml"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("no [shift] law"), "{}", stderr(&o));
+}

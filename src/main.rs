@@ -70,6 +70,42 @@ enum MaterialCommand {
     /// relaxation modulus against time, at one or more temperatures:
     /// material.md, material.csv and material.png.
     Show(MaterialShowArgs),
+    /// Fit a material to dynamic modulus data (|E*|, φ at frequencies and
+    /// temperatures): shift factors, a sigmoidal master curve and the GK
+    /// chain; writes material.toml, fit.md and fit.png.
+    Fit(MaterialFitArgs),
+}
+
+/// Arguments of `gkdem material fit`.
+#[derive(clap::Args)]
+struct MaterialFitArgs {
+    /// The data: a CSV with `temperature [°C], frequency [Hz],
+    /// dynamic_modulus [MPa], phase_angle [deg]` (units in the header).
+    data: PathBuf,
+    /// Kelvin units of the chain (1 to 4; the paper's mastic has 3).
+    #[arg(long, default_value_t = 3)]
+    units: usize,
+    /// The reference temperature (default: the tested one nearest the median).
+    #[arg(long, value_parser = parse_temperature)]
+    reference_temperature: Option<gkdem::units::Temperature>,
+    /// The shift law: wlf or arrhenius.
+    #[arg(long, default_value = "wlf", value_parser = ["wlf", "arrhenius"])]
+    shift: String,
+    /// The largest RMS relative error of |E*| accepted (0.05 = 5 %).
+    #[arg(long, default_value_t = 0.05)]
+    max_residual: f64,
+    /// Keep a fit beyond --max-residual (flagged in fit.md).
+    #[arg(long)]
+    accept_poor_fit: bool,
+    /// The material's name (default: the data file's name).
+    #[arg(long)]
+    name: Option<String>,
+    /// Output folder (default: out/material_<name>/).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Print only the output folder.
+    #[arg(long)]
+    quiet: bool,
 }
 
 /// Arguments of `gkdem material show`.
@@ -439,6 +475,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Study(a) | Command::Sweep(a) => a.quiet,
         Command::Reproduce(a) => a.quiet,
         Command::Material(MaterialCommand::Show(a)) => a.quiet,
+        Command::Material(MaterialCommand::Fit(a)) => a.quiet,
         Command::Info | Command::Collect(_) => false,
     });
     match cli.command {
@@ -455,6 +492,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Collect(args) => cmd_collect(args),
         Command::Reproduce(args) => cmd_reproduce(args),
         Command::Material(MaterialCommand::Show(args)) => cmd_material_show(args),
+        Command::Material(MaterialCommand::Fit(args)) => cmd_material_fit(args),
     }
 }
 
@@ -740,6 +778,39 @@ fn cmd_material_show(args: MaterialShowArgs) -> anyhow::Result<()> {
     let (dir, md) = gkdem::output::material_report::show(
         &args.material,
         &args.temperatures,
+        args.out.as_deref(),
+    )?;
+    if !args.quiet {
+        println!("{md}");
+    }
+    println!("outputs in {}", dir.display());
+    Ok(())
+}
+
+fn cmd_material_fit(args: MaterialFitArgs) -> anyhow::Result<()> {
+    use gkdem::material::fit::{FitOptions, ShiftKind};
+    if !(args.max_residual > 0.0 && args.max_residual.is_finite()) {
+        return Err(gkdem::Error::Usage(format!(
+            "--max-residual {}: must be a positive fraction (0.05 = 5 %)",
+            args.max_residual
+        ))
+        .into());
+    }
+    let opts = FitOptions {
+        units: args.units,
+        reference_temperature: args.reference_temperature,
+        shift: if args.shift == "arrhenius" {
+            ShiftKind::Arrhenius
+        } else {
+            ShiftKind::Wlf
+        },
+        max_residual: args.max_residual,
+        accept_poor_fit: args.accept_poor_fit,
+    };
+    let (dir, md) = gkdem::output::material_fit::fit_command(
+        &args.data,
+        &opts,
+        args.name.as_deref(),
         args.out.as_deref(),
     )?;
     if !args.quiet {

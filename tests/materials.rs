@@ -267,3 +267,105 @@ fn material_show_writes_the_response_at_each_temperature() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("no [shift] law"), "{}", stderr(&o));
 }
+
+/// AASHTO T 342's grid from a known chain and WLF (C1 = 19, C2 = 92 K
+/// about 21 °C), written as a CSV with units in the header.
+fn synthetic_csv(dir: &Path) -> PathBuf {
+    use gkdem::law::KelvinUnit;
+    let unit = |e: f64, l: f64| KelvinUnit {
+        modulus: e,
+        viscosity: e * l,
+    };
+    let chain = gkdem::material::GkChain {
+        maxwell_modulus: 30e9,
+        maxwell_viscosity: Some(2e9),
+        kelvin: vec![unit(8e9, 1e-3), unit(2e9, 0.1), unit(0.3e9, 10.0)],
+    };
+    let wlf = gkdem::material::ShiftLaw::Wlf { c1: 19.0, c2: 92.0 };
+    let mut csv = String::from(
+        "# synthetic\ntemperature [°C],frequency [Hz],dynamic_modulus [MPa],phase_angle [deg]\n",
+    );
+    for t in [-10.0, 4.4, 21.0, 37.8, 54.4] {
+        let a_t = wlf.shift(t + 273.15, 294.15).unwrap();
+        for f in [25.0, 10.0, 5.0, 1.0, 0.5, 0.1] {
+            let (e, phi) = chain.dynamic_modulus(2.0 * std::f64::consts::PI * f * a_t);
+            csv.push_str(&format!("{t},{f},{:e},{:e}\n", e / 1e6, phi.to_degrees()));
+        }
+    }
+    let p = dir.join("synthetic.csv");
+    std::fs::write(&p, csv).unwrap();
+    p
+}
+
+#[test]
+fn material_fit_writes_a_material_a_scene_can_use() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = synthetic_csv(dir.path());
+    let out = dir.path().join("fit");
+    let o = gkdem()
+        .args([
+            "material",
+            "fit",
+            "--reference-temperature",
+            "21 °C",
+            "--quiet",
+            "--out",
+        ])
+        .arg(&out)
+        .arg(&data)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let m = gkdem::material::Material::load(&out.join("material.toml")).unwrap();
+    // The data's own chain comes back (a 3-unit chain fits a 3-unit chain).
+    assert!(
+        (m.chain.maxwell_modulus / 30e9 - 1.0).abs() < 1e-3,
+        "{:?}",
+        m.chain
+    );
+    let md = std::fs::read_to_string(out.join("fit.md")).unwrap();
+    assert!(md.contains("Residuals by temperature") && out.join("fit.png").is_file());
+    // And a scene runs it at another temperature.
+    let scene = scene_with(
+        dir.path(),
+        &format!("\"{}\"", out.join("material.toml").display()),
+        "temperature = \"30 °C\"",
+    );
+    let o = gkdem()
+        .args(["check", "--quiet"])
+        .arg(&scene)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    // Bad data and options exit 2 with the reason.
+    let bad = dir.path().join("bad.csv");
+    std::fs::write(
+        &bad,
+        "temperature [°C],frequency [Hz],dynamic_modulus [MPa]\n21,1,100\n21,10,200\n",
+    )
+    .unwrap();
+    for (args, says) in [
+        (
+            vec!["material", "fit", bad.to_str().unwrap()],
+            "at least two",
+        ),
+        (
+            vec!["material", "fit", "--units", "9", data.to_str().unwrap()],
+            "--units 9",
+        ),
+        (
+            vec![
+                "material",
+                "fit",
+                "--max-residual=0",
+                data.to_str().unwrap(),
+            ],
+            "--max-residual",
+        ),
+        (vec!["material", "fit", "/no/such.csv"], "no such file"),
+    ] {
+        let o = gkdem().args(&args).output().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(says), "{says}: {}", stderr(&o));
+    }
+}

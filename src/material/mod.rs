@@ -11,6 +11,7 @@
 
 pub mod chain;
 mod file;
+pub mod fit;
 mod roots;
 pub mod shift;
 

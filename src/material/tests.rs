@@ -240,3 +240,157 @@ fn a_shifted_chain_is_the_reduced_frequency() {
         assert!(rel(e1, e2) < 1e-12 && (p1 - p2).abs() < 1e-12);
     }
 }
+
+/// A mixture-like chain at 21 °C: glassy 30 GPa, Kelvin units at 1 ms,
+/// 0.1 s and 10 s, a Maxwell dashpot of 2e9 Pa·s.
+fn mixture_like() -> GkChain {
+    let unit = |j: f64, l: f64| KelvinUnit {
+        modulus: 1.0 / j,
+        viscosity: l / j,
+    };
+    GkChain {
+        maxwell_modulus: 30e9,
+        maxwell_viscosity: Some(2e9),
+        kelvin: vec![
+            unit(1.0 / 8e9, 1e-3),
+            unit(1.0 / 2e9, 0.1),
+            unit(1.0 / 0.3e9, 10.0),
+        ],
+    }
+}
+
+/// |E*| and φ of `chain` under WLF (19, 92 K) about 21 °C at AASHTO
+/// T 342's five temperatures and six frequencies, |E*| times
+/// `1 + noise·u` with u a fixed sequence in [−1, 1].
+fn synthetic_data(chain: &GkChain, noise: f64) -> Vec<super::fit::DataPoint> {
+    let wlf = ShiftLaw::Wlf { c1: 19.0, c2: 92.0 };
+    let t_ref = 294.15;
+    let mut out = Vec::new();
+    let mut u: u64 = 12345;
+    for t_c in [-10.0, 4.4, 21.1, 37.8, 54.4] {
+        let t = t_c + 273.15;
+        let a_t = wlf.shift(t, t_ref).unwrap();
+        for f in [25.0, 10.0, 5.0, 1.0, 0.5, 0.1] {
+            let (e, phi) = chain.dynamic_modulus(2.0 * std::f64::consts::PI * f * a_t);
+            u = u
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let r = ((u >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0;
+            out.push(super::fit::DataPoint {
+                temperature_k: t,
+                frequency_hz: f,
+                modulus_pa: e * (1.0 + noise * r),
+                phase_rad: Some(phi),
+            });
+        }
+    }
+    out
+}
+
+#[test]
+fn the_fit_recovers_a_known_chain_and_shift() {
+    use super::fit::{fit, FitOptions};
+    let truth = mixture_like();
+    let t_ref = 294.15;
+    let wlf = ShiftLaw::Wlf { c1: 19.0, c2: 92.0 };
+    for (noise, tol_e, tol_shift) in [(0.0, 0.01, 0.05), (0.02, 0.02, 0.15)] {
+        let data = synthetic_data(&truth, noise);
+        let opts = FitOptions {
+            reference_temperature: Some(crate::units::Temperature { kelvin: t_ref }),
+            ..FitOptions::default()
+        };
+        let r = fit(&data, &opts).unwrap_or_else(|e| panic!("noise {noise}: {e}"));
+        // |E*| of the fitted material against the true one at every data
+        // point's frequency and temperature (not against the noisy data).
+        let mut worst = 0.0f64;
+        for d in &data {
+            let w = 2.0 * std::f64::consts::PI * d.frequency_hz;
+            let e_true = truth
+                .dynamic_modulus(w * wlf.shift(d.temperature_k, t_ref).unwrap())
+                .0;
+            let a_fit = r.shift.shift(d.temperature_k, t_ref).unwrap();
+            let e_fit = r.chain.dynamic_modulus(w * a_fit).0;
+            worst = worst.max(rel(e_fit, e_true));
+        }
+        assert!(worst < tol_e, "noise {noise}: worst |E*| error {worst}");
+        for res in &r.residuals {
+            let truth_log = wlf.log10_shift(res.temperature_k, t_ref).unwrap();
+            assert!(
+                (res.log_shift_law - truth_log).abs() < tol_shift,
+                "noise {noise}: log a_T at {} K: {} vs {truth_log}",
+                res.temperature_k,
+                res.log_shift_law
+            );
+        }
+        assert!(r
+            .chain
+            .kelvin
+            .iter()
+            .all(|k| k.modulus > 0.0 && k.viscosity > 0.0));
+    }
+}
+
+#[test]
+fn bad_dynamic_modulus_data_is_refused_with_what_is_wrong() {
+    use super::fit::{data_from_text, fit, FitOptions};
+    let good = "temperature [°C],frequency [Hz],dynamic_modulus [MPa],phase_angle [deg]\n";
+    for (text, says) in [
+        (
+            "temp,frequency [Hz],dynamic_modulus [MPa]\n4,1,100\n",
+            "unit",
+        ),
+        (
+            "frequency [Hz],dynamic_modulus [MPa]\n1,100\n",
+            "missing column(s) temperature",
+        ),
+        (
+            "temperature [°C],frequency [Hz],dynamic_modulus [bar]\n4,1,100\n",
+            "unit `bar`",
+        ),
+        (&format!("{good}4,1,-100,20\n"), "must be positive"),
+        (&format!("{good}4,1,100,120\n"), "outside 0–90°"),
+        (
+            &format!("{good}4,1,100,20\n4,10,200,18\n4,5,150,19\n"),
+            "not monotonic",
+        ),
+        (
+            &format!("{good}4,1,100,20\n21,1,50,30\n4,10,200,18\n"),
+            "two separate blocks",
+        ),
+        (&format!("{good}4,1,abc,20\n"), "not a number"),
+    ] {
+        let e = data_from_text(text).unwrap_err();
+        assert!(e.contains(says), "{text:?}: {e}");
+    }
+    // A single temperature: no shift factors.
+    let one = data_from_text(&format!("{good}4,1,100,20\n4,10,200,18\n4,25,240,15\n")).unwrap();
+    assert!(fit(&one, &FitOptions::default())
+        .unwrap_err()
+        .contains("at least two"));
+    // Data no chain fits (|E*| falling with frequency): refused, with the
+    // residual, unless accepted.
+    let mut falling = String::from(good);
+    for t in [4, 21, 37] {
+        for (i, f) in [25.0, 10.0, 1.0, 0.1].iter().enumerate() {
+            falling.push_str(&format!(
+                "{t},{f},{},{}\n",
+                100.0 * (1 + i) as f64 / (1 + t) as f64,
+                30
+            ));
+        }
+    }
+    let d = data_from_text(&falling).unwrap();
+    let e = fit(&d, &FitOptions::default()).unwrap_err();
+    assert!(
+        e.contains("RMS error of |E*|") || e.contains("no glassy compliance"),
+        "{e}"
+    );
+    let kept = fit(
+        &d,
+        &FitOptions {
+            accept_poor_fit: true,
+            ..FitOptions::default()
+        },
+    );
+    assert!(kept.map(|r| r.poor).unwrap_or(true));
+}

@@ -13,8 +13,29 @@ use crate::error::{Error, Result};
 use crate::material::{GkChain, Material};
 use crate::units::Temperature;
 
-/// One curve of a log–log panel: legend and points.
-type Series = (String, Vec<(f64, f64)>);
+/// One curve of a log–log panel.
+#[derive(Clone)]
+pub(crate) struct Series {
+    /// Legend text (empty: no legend entry).
+    pub label: String,
+    /// The points.
+    pub points: Vec<(f64, f64)>,
+    /// Index into the palette.
+    pub colour: usize,
+    /// Markers (measured data) instead of a line (a model).
+    pub markers: bool,
+}
+
+impl Series {
+    pub(crate) fn line(label: &str, points: Vec<(f64, f64)>, colour: usize) -> Self {
+        Series {
+            label: label.into(),
+            points,
+            colour,
+            markers: false,
+        }
+    }
+}
 
 /// The frequencies (Hz) and times (s) a chain's response is shown over:
 /// two decades beyond its shortest and longest times.
@@ -157,10 +178,11 @@ pub fn write(dir: &Path, title: &str, chains: &[(String, GkChain)]) -> Result<St
             );
         }
         let _ = writeln!(md);
-        modulus.push((label.clone(), e));
-        phase.push((label.clone(), p));
-        creep.push((label.clone(), j));
-        relax.push((label.clone(), r));
+        let c = modulus.len();
+        modulus.push(Series::line(label, e, c));
+        phase.push(Series::line(label, p, c));
+        creep.push(Series::line(label, j, c));
+        relax.push(Series::line(label, r, c));
     }
     crate::io::write_atomic(&dir.join("material.csv"), csv.as_bytes())?;
     crate::io::write_atomic(&dir.join("material.md"), md.as_bytes())?;
@@ -193,7 +215,7 @@ pub fn write(dir: &Path, title: &str, chains: &[(String, GkChain)]) -> Result<St
 
 /// One panel, x on a log axis, y on a log axis (or linear): a curve per
 /// series with its legend.
-fn log_panel<DB: DrawingBackend>(
+pub(crate) fn log_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     title: &str,
     x_label: &str,
@@ -204,7 +226,7 @@ fn log_panel<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    let pts = || series.iter().flat_map(|(_, p)| p.iter());
+    let pts = || series.iter().flat_map(|s| s.points.iter());
     let (x0, x1) = pts().fold((f64::INFINITY, 0.0f64), |(a, b), p| {
         (a.min(p.0), b.max(p.0))
     });
@@ -221,13 +243,11 @@ where
         .fold(f64::INFINITY, f64::min);
     let series: Vec<Series> = series
         .iter()
-        .map(|(l, p)| {
-            let kept = p
-                .iter()
-                .copied()
+        .map(|s| Series {
+            points: (s.points.iter().copied())
                 .filter(|&(_, y)| !log_y || y >= floor)
-                .collect();
-            (l.clone(), kept)
+                .collect(),
+            ..s.clone()
         })
         .collect();
     let series = &series[..];
@@ -253,14 +273,30 @@ where
                 })
                 .label_style(("sans-serif", 13))
                 .draw()?;
-            for (i, (label, p)) in series.iter().enumerate() {
-                let colour = PALETTE[i % PALETTE.len()];
-                chart
-                    .draw_series(LineSeries::new(p.iter().copied(), colour.stroke_width(2)))?
-                    .label(label.clone())
-                    .legend(move |(x, y)| {
-                        PathElement::new([(x, y), (x + 18, y)], colour.stroke_width(2))
-                    });
+            for s in series.iter() {
+                let colour = PALETTE[s.colour % PALETTE.len()];
+                let drawn = if s.markers {
+                    let dots = s.points.iter().map(|&p| Circle::new(p, 4, colour.filled()));
+                    chart.draw_series(dots)?
+                } else {
+                    chart.draw_series(LineSeries::new(
+                        s.points.iter().copied(),
+                        colour.stroke_width(2),
+                    ))?
+                };
+                if !s.label.is_empty() {
+                    let markers = s.markers;
+                    drawn.label(s.label.clone()).legend(
+                        move |(x, y)| -> DynElement<'static, _, _> {
+                            if markers {
+                                Circle::new((x + 9, y), 4, colour.filled()).into_dyn()
+                            } else {
+                                PathElement::new([(x, y), (x + 18, y)], colour.stroke_width(2))
+                                    .into_dyn()
+                            }
+                        },
+                    );
+                }
             }
             chart
                 .configure_series_labels()

@@ -362,6 +362,9 @@ fn bad_dynamic_modulus_data_is_refused_with_what_is_wrong() {
         let e = data_from_text(text).unwrap_err();
         assert!(e.contains(says), "{text:?}: {e}");
     }
+    // A spreadsheet's byte-order mark and semicolons are read.
+    let bom = format!("\u{feff}{}4;1;100;20\n", good.replace(',', ";"));
+    assert_eq!(data_from_text(&bom).unwrap().len(), 1);
     // A single temperature: no shift factors.
     let one = data_from_text(&format!("{good}4,1,100,20\n4,10,200,18\n4,25,240,15\n")).unwrap();
     assert!(fit(&one, &FitOptions::default())

@@ -18,10 +18,18 @@ pub(super) fn inline_materials(file: &str, path: &Path, value: &mut toml::Value)
         let Some(slot) = model.as_table_mut().and_then(|m| m.get_mut("material")) else {
             continue;
         };
-        let Some(rel) = slot.as_str().map(str::to_string) else {
-            continue;
-        };
         let key = format!("contacts.{ty}.material");
+        let rel = match slot {
+            toml::Value::String(s) => s.clone(),
+            toml::Value::Table(_) => continue,
+            other => return Err(Error::scene(
+                file,
+                &key,
+                format!(
+                    "`{other}`: a material is a material file's path (a string) or an inline table"
+                ),
+            )),
+        };
         let material_path = relative_to(path, &rel);
         let doc = read_toml(&material_path)
             .map_err(|e| Error::scene(file, &key, format!("cannot read the material file: {e}")))?;

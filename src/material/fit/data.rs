@@ -84,13 +84,22 @@ pub fn read_csv(path: &Path) -> Result<Vec<DataPoint>, String> {
 
 /// [`read_csv`] on the file's text.
 pub fn parse_csv(text: &str) -> Result<Vec<DataPoint>, String> {
+    // A spreadsheet's byte-order mark is no part of the first column's name.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut rows = text
         .lines()
         .enumerate()
         .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
     let (_, header) = rows.next().ok_or("empty file: no header")?;
+    // Commas, or semicolons where a spreadsheet wrote them (decimal points
+    // stay points: "4,5" is two cells).
+    let sep = if !header.contains(',') && header.contains(';') {
+        ';'
+    } else {
+        ','
+    };
     let mut columns: Vec<Option<(&'static str, String)>> = Vec::new();
-    for cell in header.split(',') {
+    for cell in header.split(sep) {
         let (name, unit) = name_and_unit(cell);
         columns.push(quantity_of(&name).map(|q| (q, unit)));
     }
@@ -127,7 +136,7 @@ pub fn parse_csv(text: &str) -> Result<Vec<DataPoint>, String> {
     let phase_col = find("phase_angle");
     let mut data = Vec::new();
     for (line, row) in rows {
-        let cells: Vec<&str> = row.split(',').collect();
+        let cells: Vec<&str> = row.split(sep).collect();
         let value = |q: &str| -> Result<f64, String> {
             let i = find(q).expect("checked");
             let (_, unit) = columns[i].as_ref().expect("checked");

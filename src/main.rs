@@ -780,10 +780,7 @@ fn cmd_material_show(args: MaterialShowArgs) -> anyhow::Result<()> {
         &args.temperatures,
         args.out.as_deref(),
     )?;
-    if !args.quiet {
-        println!("{md}");
-    }
-    println!("outputs in {}", dir.display());
+    print_outputs(&md, &dir, args.quiet);
     Ok(())
 }
 
@@ -813,11 +810,16 @@ fn cmd_material_fit(args: MaterialFitArgs) -> anyhow::Result<()> {
         args.name.as_deref(),
         args.out.as_deref(),
     )?;
-    if !args.quiet {
+    print_outputs(&md, &dir, args.quiet);
+    Ok(())
+}
+
+/// A report (unless `quiet`) and where the outputs are.
+fn print_outputs(md: &str, dir: &std::path::Path, quiet: bool) {
+    if !quiet {
         println!("{md}");
     }
     println!("outputs in {}", dir.display());
-    Ok(())
 }
 
 fn print_report(report: &gkdem::run::RunReport, quiet: bool) {

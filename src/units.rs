@@ -228,17 +228,20 @@ pub fn parse_unit(expr: &str) -> Result<(f64, Dim), UnitError> {
     Ok((factor, dim))
 }
 
+/// The length of the longest prefix of `t` that parses as f64 (so "1e3 K"
+/// reads 1e3, not 1), if any.
+fn number_prefix(t: &str) -> Option<usize> {
+    t.char_indices()
+        .map(|(i, _)| i)
+        .chain(std::iter::once(t.len()))
+        .rfind(|&i| t[..i].trim().parse::<f64>().is_ok())
+}
+
 /// Parse `"<number> [unit]"` into an SI value of the expected dimension.
 /// A bare number in a string is taken as SI.
 pub fn parse_quantity(text: &str, expected: Dim) -> Result<f64, UnitError> {
     let t = text.trim();
-    // The number is the longest prefix that parses as f64.
-    let split = t
-        .char_indices()
-        .map(|(i, _)| i)
-        .chain(std::iter::once(t.len()))
-        .rfind(|&i| t[..i].trim().parse::<f64>().is_ok())
-        .ok_or_else(|| UnitError::BadNumber(text.to_string()))?;
+    let split = number_prefix(t).ok_or_else(|| UnitError::BadNumber(text.to_string()))?;
     let number: f64 = t[..split]
         .trim()
         .parse()
@@ -385,13 +388,7 @@ impl Temperature {
     /// Read `text` (see the type).
     pub fn parse(text: &str) -> Result<Self, String> {
         let t = text.trim();
-        // The number is the longest prefix that parses (so "1e3 K" works).
-        let split = t
-            .char_indices()
-            .map(|(i, _)| i)
-            .chain(std::iter::once(t.len()))
-            .rfind(|&i| t[..i].trim().parse::<f64>().is_ok())
-            .unwrap_or(0);
+        let split = number_prefix(t).unwrap_or(0);
         let (num, unit) = t.split_at(split);
         let value: f64 = num.trim().parse().map_err(|_| {
             format!("`{text}`: not a temperature (write e.g. \"25 °C\" or \"298.15 K\")")

@@ -16,7 +16,7 @@ mod roots;
 pub mod shift;
 
 pub use chain::{chain_of_relaxation, GkChain, RelaxationSeries};
-pub use file::{Material, RawMaterial};
+pub use file::{Material, RawMaterial, RawPair};
 pub use shift::ShiftLaw;
 
 #[cfg(test)]

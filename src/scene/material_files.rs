@@ -22,13 +22,15 @@ pub(super) fn inline_materials(file: &str, path: &Path, value: &mut toml::Value)
         let rel = match slot {
             toml::Value::String(s) => s.clone(),
             toml::Value::Table(_) => continue,
-            other => return Err(Error::scene(
-                file,
-                &key,
-                format!(
+            other => {
+                return Err(Error::scene(
+                    file,
+                    &key,
+                    format!(
                     "`{other}`: a material is a material file's path (a string) or an inline table"
                 ),
-            )),
+                ))
+            }
         };
         let material_path = relative_to(path, &rel);
         let doc = read_toml(&material_path)

@@ -5,7 +5,7 @@ use serde::Deserialize;
 
 use crate::law::{LawKind, Scheme};
 use crate::units::{
-    Density, Finite, FractureEnergy, Length, Pressure, Quantity, Time, Velocity, Viscosity, Volume,
+    Density, Finite, FractureEnergy, Length, Pressure, Quantity, Time, Velocity, Volume,
 };
 
 /// A whole scene file.
@@ -284,15 +284,10 @@ pub struct RawContacts {
     pub wall: Option<RawContactModel>,
 }
 
-/// A Maxwell spring–dashpot pair or a Kelvin unit.
-#[derive(Debug, Deserialize, Clone)]
-#[serde(deny_unknown_fields)]
-pub struct RawSpringDashpot {
-    /// Spring modulus E, Pa.
-    pub modulus: Quantity<Pressure>,
-    /// Dashpot viscosity C, Pa·s (optional for the Maxwell pair: no dashpot).
-    pub viscosity: Option<Quantity<Viscosity>>,
-}
+/// A Maxwell spring–dashpot pair or a Kelvin unit (the material tables'
+/// pair: `modulus`, Pa, and `viscosity`, Pa·s, optional for the Maxwell
+/// pair — no dashpot).
+pub type RawSpringDashpot = crate::material::RawPair;
 
 /// One contact type's model.
 #[derive(Debug, Deserialize, Clone)]

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
-use super::material_report::{log_panel, Series};
+use super::material_report::{legend, log_panel, Series};
 use super::plot::render;
 use crate::error::{Error, Result};
 use crate::material::fit::{self, DataPoint, FitOptions, FitResult};
@@ -393,11 +393,6 @@ where
                 });
         }
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 13))
-        .draw()?;
+    legend(&mut chart)?;
     Ok(())
 }

@@ -298,12 +298,7 @@ where
                     );
                 }
             }
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 13))
-                .draw()?;
+            legend(&mut chart)?;
         }};
     }
     if log_y {
@@ -312,4 +307,19 @@ where
         body!(b.build_cartesian_2d((x0..x1).log_scale(), y0.min(0.0)..y1.max(90.0))?);
     }
     Ok(())
+}
+
+/// The legend of a chart's labelled series, in its corner.
+pub(crate) fn legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>>
+where
+    DB::ErrorType: 'static,
+{
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .draw()
 }

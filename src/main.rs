@@ -5,6 +5,9 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+#[path = "main/material_cmd.rs"]
+mod material_cmd;
+
 use gkdem::gpu::Precision;
 use gkdem::run::{Backend, RunOptions};
 
@@ -57,76 +60,10 @@ enum Command {
     /// Materials: show what a material file's contacts will do at a
     /// temperature (|E*|, φ, creep compliance, relaxation modulus).
     #[command(subcommand)]
-    Material(MaterialCommand),
+    Material(material_cmd::MaterialCommand),
     /// Run the paper's cases to their ends (each resumable, in
     /// out/reproduce/<case>/) and write RESULTS.md beside the paper's numbers.
     Reproduce(ReproduceArgs),
-}
-
-/// `gkdem material …`.
-#[derive(Subcommand)]
-enum MaterialCommand {
-    /// |E*| and φ against frequency, the creep compliance and the
-    /// relaxation modulus against time, at one or more temperatures:
-    /// material.md, material.csv and material.png.
-    Show(MaterialShowArgs),
-    /// Fit a material to dynamic modulus data (|E*|, φ at frequencies and
-    /// temperatures): shift factors, a sigmoidal master curve and the GK
-    /// chain; writes material.toml, fit.md and fit.png.
-    Fit(MaterialFitArgs),
-}
-
-/// Arguments of `gkdem material fit`.
-#[derive(clap::Args)]
-struct MaterialFitArgs {
-    /// The data: a CSV with `temperature [°C], frequency [Hz],
-    /// dynamic_modulus [MPa], phase_angle [deg]` (units in the header).
-    data: PathBuf,
-    /// Kelvin units of the chain (1 to 4; the paper's mastic has 3).
-    #[arg(long, default_value_t = 3)]
-    units: usize,
-    /// The reference temperature (default: the tested one nearest the median).
-    #[arg(long, value_parser = parse_temperature)]
-    reference_temperature: Option<gkdem::units::Temperature>,
-    /// The shift law: wlf or arrhenius.
-    #[arg(long, default_value = "wlf", value_parser = ["wlf", "arrhenius"])]
-    shift: String,
-    /// The largest RMS relative error of |E*| accepted (0.05 = 5 %).
-    #[arg(long, default_value_t = 0.05)]
-    max_residual: f64,
-    /// Keep a fit beyond --max-residual (flagged in fit.md).
-    #[arg(long)]
-    accept_poor_fit: bool,
-    /// The material's name (default: the data file's name).
-    #[arg(long)]
-    name: Option<String>,
-    /// Output folder (default: out/material_<name>/).
-    #[arg(long)]
-    out: Option<PathBuf>,
-    /// Print only the output folder.
-    #[arg(long)]
-    quiet: bool,
-}
-
-/// Arguments of `gkdem material show`.
-#[derive(clap::Args)]
-struct MaterialShowArgs {
-    /// The material file (a `[material]` table).
-    material: PathBuf,
-    /// A temperature to show it at ("25C", "25 °C", "298.15 K"); repeat for
-    /// several. Default: its reference temperature.
-    #[arg(long = "temperature", value_parser = parse_temperature)]
-    temperatures: Vec<gkdem::units::Temperature>,
-    /// Output folder (default: out/material_<name>/).
-    #[arg(long)]
-    out: Option<PathBuf>,
-    /// Print only the output folder.
-    #[arg(long)]
-    quiet: bool,
-}
-
-fn parse_temperature(s: &str) -> Result<gkdem::units::Temperature, String> {
-    gkdem::units::Temperature::parse(s)
 }
 
 /// Arguments of `gkdem reproduce`.
@@ -474,8 +411,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Specimen(a) => a.quiet,
         Command::Study(a) | Command::Sweep(a) => a.quiet,
         Command::Reproduce(a) => a.quiet,
-        Command::Material(MaterialCommand::Show(a)) => a.quiet,
-        Command::Material(MaterialCommand::Fit(a)) => a.quiet,
+        Command::Material(c) => c.quiet(),
         Command::Info | Command::Collect(_) => false,
     });
     match cli.command {
@@ -491,8 +427,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Sweep(args) => cmd_sweep(args),
         Command::Collect(args) => cmd_collect(args),
         Command::Reproduce(args) => cmd_reproduce(args),
-        Command::Material(MaterialCommand::Show(args)) => cmd_material_show(args),
-        Command::Material(MaterialCommand::Fit(args)) => cmd_material_fit(args),
+        Command::Material(c) => c.run(),
     }
 }
 
@@ -774,48 +709,8 @@ fn cmd_reproduce(args: ReproduceArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn cmd_material_show(args: MaterialShowArgs) -> anyhow::Result<()> {
-    let (dir, md) = gkdem::output::material_report::show(
-        &args.material,
-        &args.temperatures,
-        args.out.as_deref(),
-    )?;
-    print_outputs(&md, &dir, args.quiet);
-    Ok(())
-}
-
-fn cmd_material_fit(args: MaterialFitArgs) -> anyhow::Result<()> {
-    use gkdem::material::fit::{FitOptions, ShiftKind};
-    if !(args.max_residual > 0.0 && args.max_residual.is_finite()) {
-        return Err(gkdem::Error::Usage(format!(
-            "--max-residual {}: must be a positive fraction (0.05 = 5 %)",
-            args.max_residual
-        ))
-        .into());
-    }
-    let opts = FitOptions {
-        units: args.units,
-        reference_temperature: args.reference_temperature,
-        shift: if args.shift == "arrhenius" {
-            ShiftKind::Arrhenius
-        } else {
-            ShiftKind::Wlf
-        },
-        max_residual: args.max_residual,
-        accept_poor_fit: args.accept_poor_fit,
-    };
-    let (dir, md) = gkdem::output::material_fit::fit_command(
-        &args.data,
-        &opts,
-        args.name.as_deref(),
-        args.out.as_deref(),
-    )?;
-    print_outputs(&md, &dir, args.quiet);
-    Ok(())
-}
-
 /// A report (unless `quiet`) and where the outputs are.
-fn print_outputs(md: &str, dir: &std::path::Path, quiet: bool) {
+pub(crate) fn print_outputs(md: &str, dir: &std::path::Path, quiet: bool) {
     if !quiet {
         println!("{md}");
     }

@@ -213,6 +213,46 @@ fn plots(
     data: &[DataPoint],
     r: &FitResult,
 ) -> std::result::Result<(), Box<dyn std::error::Error>> {
+    let [modulus, phase, shifts, creep] = fit_series(data, r);
+    let t_ref = r.reference_temperature.kelvin;
+    render!(png, (1400, 1000), |root| {
+        let root = root.titled(
+            &format!("{name}: material fit at {:.2} °C", t_ref - CELSIUS_ZERO),
+            ("sans-serif", 24),
+        )?;
+        let areas = root.split_evenly((2, 2));
+        log_panel(
+            &areas[0],
+            "master curve: data shifted, the chain, the sigmoid",
+            "reduced frequency (Hz)",
+            "|E*| (Pa)",
+            &modulus,
+            true,
+        )?;
+        log_panel(
+            &areas[1],
+            "phase angle",
+            "reduced frequency (Hz)",
+            "φ (°)",
+            &phase,
+            false,
+        )?;
+        shift_panel(&areas[2], &shifts)?;
+        log_panel(
+            &areas[3],
+            "creep compliance of the fitted chain",
+            "time (s)",
+            "J(t) (1/Pa)",
+            &creep,
+            true,
+        )?;
+    })
+}
+
+/// The four panels' series: the master curve (data shifted by
+/// temperature, the chain, the sigmoid), the phase angle, the shift
+/// factors (free and the law) and the chain's creep compliance.
+fn fit_series(data: &[DataPoint], r: &FitResult) -> [Vec<Series>; 4] {
     let two_pi = 2.0 * std::f64::consts::PI;
     let t_ref = r.reference_temperature.kelvin;
     let temps: Vec<f64> = r.residuals.iter().map(|t| t.temperature_k).collect();
@@ -307,38 +347,7 @@ fn plots(
             .collect(),
         0,
     )];
-    render!(png, (1400, 1000), |root| {
-        let root = root.titled(
-            &format!("{name}: material fit at {:.2} °C", t_ref - CELSIUS_ZERO),
-            ("sans-serif", 24),
-        )?;
-        let areas = root.split_evenly((2, 2));
-        log_panel(
-            &areas[0],
-            "master curve: data shifted, the chain, the sigmoid",
-            "reduced frequency (Hz)",
-            "|E*| (Pa)",
-            &modulus,
-            true,
-        )?;
-        log_panel(
-            &areas[1],
-            "phase angle",
-            "reduced frequency (Hz)",
-            "φ (°)",
-            &phase,
-            false,
-        )?;
-        shift_panel(&areas[2], &shifts)?;
-        log_panel(
-            &areas[3],
-            "creep compliance of the fitted chain",
-            "time (s)",
-            "J(t) (1/Pa)",
-            &creep,
-            true,
-        )?;
-    })
+    [modulus, phase, shifts, creep]
 }
 
 /// a_T against temperature (°C, linear axis; a_T on a log axis).

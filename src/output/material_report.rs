@@ -102,6 +102,43 @@ pub fn show(
     Ok((dir, md))
 }
 
+/// One temperature's Markdown tables: every tenth frequency's |E*| and
+/// φ, every tenth time's J(t) and E(t).
+fn tables(
+    md: &mut String,
+    label: &str,
+    freqs: &[f64],
+    times: &[f64],
+    [e, p, j, r]: [&[(f64, f64)]; 4],
+) {
+    let _ = writeln!(
+        md,
+        "## {label}\n\n| frequency (Hz) | \\|E*\\| (MPa) | φ (°) |\n|---:|---:|---:|"
+    );
+    for i in (0..freqs.len()).step_by(10) {
+        let _ = writeln!(
+            md,
+            "| {:.3e} | {:.4e} | {:.2} |",
+            freqs[i],
+            e[i].1 / 1e6,
+            p[i].1
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\n| time (s) | J(t) (1/MPa) | E(t) (MPa) |\n|---:|---:|---:|"
+    );
+    for i in (0..times.len()).step_by(10) {
+        let _ = writeln!(
+            md,
+            "| {:.3e} | {:.4e} | {:.4e} |",
+            times[i],
+            j[i].1 * 1e6,
+            r[i].1 / 1e6
+        );
+    }
+}
+
 /// `n` points spaced evenly in log between `a` and `b`.
 fn log_points(a: f64, b: f64, n: usize) -> Vec<f64> {
     (0..n)
@@ -151,32 +188,7 @@ pub fn write(dir: &Path, title: &str, chains: &[(String, GkChain)]) -> Result<St
                 let _ = writeln!(csv, "{label},{q},{x:.6e},{y:.6e}");
             }
         }
-        let _ = writeln!(
-            md,
-            "## {label}\n\n| frequency (Hz) | \\|E*\\| (MPa) | φ (°) |\n|---:|---:|---:|"
-        );
-        for i in (0..freqs.len()).step_by(10) {
-            let _ = writeln!(
-                md,
-                "| {:.3e} | {:.4e} | {:.2} |",
-                freqs[i],
-                e[i].1 / 1e6,
-                p[i].1
-            );
-        }
-        let _ = writeln!(
-            md,
-            "\n| time (s) | J(t) (1/MPa) | E(t) (MPa) |\n|---:|---:|---:|"
-        );
-        for i in (0..times.len()).step_by(10) {
-            let _ = writeln!(
-                md,
-                "| {:.3e} | {:.4e} | {:.4e} |",
-                times[i],
-                j[i].1 * 1e6,
-                r[i].1 / 1e6
-            );
-        }
+        tables(&mut md, label, &freqs, &times, [&e, &p, &j, &r]);
         let _ = writeln!(md);
         let c = modulus.len();
         modulus.push(Series::line(label, e, c));

@@ -98,6 +98,112 @@ pub fn parse_csv(text: &str) -> Result<Vec<DataPoint>, String> {
     } else {
         ','
     };
+    let columns = header_columns(header, sep)?;
+    let find = |q: &str| {
+        columns
+            .iter()
+            .position(|c| c.as_ref().is_some_and(|c| c.0 == q))
+    };
+    let phase_col = find("phase_angle");
+    let mut data = Vec::new();
+    for (line, row) in rows {
+        let cells: Vec<&str> = row.split(sep).collect();
+        let value = |q: &str| -> Result<f64, String> {
+            let i = find(q).expect("checked");
+            let (_, unit) = columns[i].as_ref().expect("checked");
+            let raw = cells.get(i).map(|s| s.trim()).unwrap_or("");
+            let v: f64 = raw
+                .parse()
+                .map_err(|_| format!("line {}: {q} `{raw}` is not a number", line + 1))?;
+            if !v.is_finite() {
+                return Err(format!("line {}: {q} is not finite", line + 1));
+            }
+            Ok(to_si(q, unit, v).expect("unit checked"))
+        };
+        let d = DataPoint {
+            temperature_k: value("temperature")?,
+            frequency_hz: value("frequency")?,
+            modulus_pa: value("dynamic_modulus")?,
+            phase_rad: phase_col.map(|_| value("phase_angle")).transpose()?,
+        };
+        check_row(&d, &data, line + 1)?;
+        data.push(d);
+    }
+    if data.is_empty() {
+        return Err("no data rows".into());
+    }
+    Ok(data)
+}
+
+/// A row's values and its place among the rows before it (`line`, 1-based).
+fn check_row(d: &DataPoint, data: &[DataPoint], line: usize) -> Result<(), String> {
+    if d.temperature_k <= 0.0 {
+        return Err(format!(
+            "line {}: a temperature at or below absolute zero",
+            line
+        ));
+    }
+    if d.frequency_hz <= 0.0 {
+        return Err(format!("line {}: the frequency must be positive", line));
+    }
+    if d.modulus_pa <= 0.0 {
+        return Err(format!(
+            "line {}: |E*| must be positive, got {} Pa",
+            line, d.modulus_pa
+        ));
+    }
+    if let Some(p) = d.phase_rad {
+        if !(0.0..=std::f64::consts::FRAC_PI_2).contains(&p) {
+            return Err(format!(
+                "line {}: a phase angle of {:.2}° is outside 0–90° (a viscoelastic solid or fluid lags by 0 to 90°)",
+                line,
+                p.to_degrees()
+            ));
+        }
+    }
+    // Within a temperature's block the frequencies run one way.
+    let block: Vec<&DataPoint> = data
+        .iter()
+        .rev()
+        .take_while(|p: &&DataPoint| p.temperature_k == d.temperature_k)
+        .collect();
+    if block.iter().any(|p| p.frequency_hz == d.frequency_hz) {
+        return Err(format!(
+            "line {}: frequency {} Hz at this temperature is listed twice",
+            line, d.frequency_hz
+        ));
+    }
+    if block.len() >= 2 {
+        let rising = block[0].frequency_hz > block[1].frequency_hz;
+        if (d.frequency_hz > block[0].frequency_hz) != rising {
+            return Err(format!(
+                "line {}: the frequencies at {:.2} °C are not monotonic ({} Hz after {} Hz)",
+                line,
+                d.temperature_k - CELSIUS_ZERO,
+                d.frequency_hz,
+                block[0].frequency_hz
+            ));
+        }
+    }
+    if data
+        .iter()
+        .any(|p: &DataPoint| p.temperature_k == d.temperature_k)
+        && data
+            .last()
+            .is_some_and(|p| p.temperature_k != d.temperature_k)
+    {
+        return Err(format!(
+            "line {}: temperature {:.2} °C appears in two separate blocks; list each temperature's rows together",
+            line,
+            d.temperature_k - CELSIUS_ZERO
+        ));
+    }
+    Ok(())
+}
+
+/// The quantity and unit of each header cell (`None`: a column not read).
+#[allow(clippy::type_complexity)]
+fn header_columns(header: &str, sep: char) -> Result<Vec<Option<(&'static str, String)>>, String> {
     let mut columns: Vec<Option<(&'static str, String)>> = Vec::new();
     for cell in header.split(sep) {
         let (name, unit) = name_and_unit(cell);
@@ -133,95 +239,5 @@ pub fn parse_csv(text: &str) -> Result<Vec<DataPoint>, String> {
             ));
         }
     }
-    let phase_col = find("phase_angle");
-    let mut data = Vec::new();
-    for (line, row) in rows {
-        let cells: Vec<&str> = row.split(sep).collect();
-        let value = |q: &str| -> Result<f64, String> {
-            let i = find(q).expect("checked");
-            let (_, unit) = columns[i].as_ref().expect("checked");
-            let raw = cells.get(i).map(|s| s.trim()).unwrap_or("");
-            let v: f64 = raw
-                .parse()
-                .map_err(|_| format!("line {}: {q} `{raw}` is not a number", line + 1))?;
-            if !v.is_finite() {
-                return Err(format!("line {}: {q} is not finite", line + 1));
-            }
-            Ok(to_si(q, unit, v).expect("unit checked"))
-        };
-        let d = DataPoint {
-            temperature_k: value("temperature")?,
-            frequency_hz: value("frequency")?,
-            modulus_pa: value("dynamic_modulus")?,
-            phase_rad: phase_col.map(|_| value("phase_angle")).transpose()?,
-        };
-        if d.temperature_k <= 0.0 {
-            return Err(format!(
-                "line {}: a temperature at or below absolute zero",
-                line + 1
-            ));
-        }
-        if d.frequency_hz <= 0.0 {
-            return Err(format!("line {}: the frequency must be positive", line + 1));
-        }
-        if d.modulus_pa <= 0.0 {
-            return Err(format!(
-                "line {}: |E*| must be positive, got {} Pa",
-                line + 1,
-                d.modulus_pa
-            ));
-        }
-        if let Some(p) = d.phase_rad {
-            if !(0.0..=std::f64::consts::FRAC_PI_2).contains(&p) {
-                return Err(format!(
-                    "line {}: a phase angle of {:.2}° is outside 0–90° (a viscoelastic solid or fluid lags by 0 to 90°)",
-                    line + 1,
-                    p.to_degrees()
-                ));
-            }
-        }
-        // Within a temperature's block the frequencies run one way.
-        let block: Vec<&DataPoint> = data
-            .iter()
-            .rev()
-            .take_while(|p: &&DataPoint| p.temperature_k == d.temperature_k)
-            .collect();
-        if block.iter().any(|p| p.frequency_hz == d.frequency_hz) {
-            return Err(format!(
-                "line {}: frequency {} Hz at this temperature is listed twice",
-                line + 1,
-                d.frequency_hz
-            ));
-        }
-        if block.len() >= 2 {
-            let rising = block[0].frequency_hz > block[1].frequency_hz;
-            if (d.frequency_hz > block[0].frequency_hz) != rising {
-                return Err(format!(
-                    "line {}: the frequencies at {:.2} °C are not monotonic ({} Hz after {} Hz)",
-                    line + 1,
-                    d.temperature_k - CELSIUS_ZERO,
-                    d.frequency_hz,
-                    block[0].frequency_hz
-                ));
-            }
-        }
-        if data
-            .iter()
-            .any(|p: &DataPoint| p.temperature_k == d.temperature_k)
-            && data
-                .last()
-                .is_some_and(|p| p.temperature_k != d.temperature_k)
-        {
-            return Err(format!(
-                "line {}: temperature {:.2} °C appears in two separate blocks; list each temperature's rows together",
-                line + 1,
-                d.temperature_k - CELSIUS_ZERO
-            ));
-        }
-        data.push(d);
-    }
-    if data.is_empty() {
-        return Err("no data rows".into());
-    }
-    Ok(data)
+    Ok(columns)
 }

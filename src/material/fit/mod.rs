@@ -138,151 +138,18 @@ pub fn fit(data: &[DataPoint], opts: &FitOptions) -> Result<FitResult, String> {
         Some(t) => t.kelvin,
         None => temps[temps.len() / 2],
     };
-    let measured_phase = data.iter().all(|d| d.phase_rad.is_some());
-    // Step 1: sigmoid and free shifts.
-    let ti = |t: f64| temps.iter().position(|&x| x == t).unwrap_or(0);
-    // Step 1's shifts are zero at the tested temperature nearest T_ref
-    // (one shift must be pinned, or the sigmoid slides along with them).
-    let near = near_of(&temps, t_ref);
-    let ref_index = Some(near);
-    let t_near = temps[near];
-    let guess_shift = |t: f64| -19.0 * (t - t_ref) / (92.0 + (t - t_ref).max(-80.0));
-    let guess_shift = |t: f64| guess_shift(t) - guess_shift(temps[near_of(&temps, t_ref)]);
-    let logs: Vec<f64> = data.iter().map(|d| d.modulus_pa.log10()).collect();
-    let (lo, hi) = logs
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-            (a.min(v), b.max(v))
-        });
-    let mean_x = data
-        .iter()
-        .map(|d| d.frequency_hz.log10() + guess_shift(d.temperature_k))
-        .sum::<f64>()
-        / data.len() as f64;
-    let mut p0 = vec![lo - 0.5, (hi - lo) + 1.0, 0.6 * mean_x, -0.6];
-    p0.extend(temps.iter().map(|&t| guess_shift(t)));
-    let residual_1 = |p: &[f64]| -> Vec<f64> {
-        data.iter()
-            .zip(&logs)
-            .map(|(d, &y)| {
-                let s = if Some(ti(d.temperature_k)) == ref_index {
-                    0.0
-                } else {
-                    p[4 + ti(d.temperature_k)]
-                };
-                sigmoid(p, d.frequency_hz.log10() + s) - y
-            })
-            .collect()
-    };
-    let (p1, _) = levenberg_marquardt(&residual_1, &p0, 400);
-    let free: Vec<f64> = (0..temps.len())
-        .map(|i| if Some(i) == ref_index { 0.0 } else { p1[4 + i] })
-        .collect();
-    // Step 2: the law through the free shifts.
-    let shift_of = |q: &[f64]| -> ShiftLaw { law_of(opts.shift, q, t_ref, &temps) };
-    let q0 = match opts.shift {
-        ShiftKind::Wlf => vec![19.0, (92.0f64 - c2_floor(t_ref, &temps)).max(1.0).ln()],
-        ShiftKind::Arrhenius => vec![1e4],
-    };
-    let residual_2 = |q: &[f64]| -> Vec<f64> {
-        let law = shift_of(q);
-        temps
-            .iter()
-            .zip(&free)
-            .map(|(&t, &s)| {
-                let at = |t: f64| law.log10_shift(t, t_ref).unwrap_or(1e3);
-                at(t) - at(t_near) - s
-            })
-            .collect()
-    };
-    let (q2, _) = levenberg_marquardt(&residual_2, &q0, 300);
-    // Step 3: the chain with the shifts refined.
-    let x_all: Vec<f64> = data
+    let (p1, free) = sigmoid_and_free_shifts(data, &temps, t_ref);
+    let q2 = law_through(opts.shift, &free, &temps, t_ref);
+    let (chain, shift) = chain_and_shift(data, opts, &temps, t_ref, &p1, &q2)?;
+    let residuals = by_temperature(data, &temps, t_ref, &chain, &shift, &free)?;
+    let two_pi = 2.0 * std::f64::consts::PI;
+    let all: Vec<f64> = data
         .iter()
         .map(|d| {
-            d.frequency_hz.log10()
-                + shift_of(&q2)
-                    .log10_shift(d.temperature_k, t_ref)
-                    .unwrap_or(0.0)
+            let a_t = shift.shift(d.temperature_k, t_ref).unwrap_or(f64::NAN);
+            (chain.dynamic_modulus(two_pi * d.frequency_hz * a_t).0 - d.modulus_pa) / d.modulus_pa
         })
         .collect();
-    let (xmin, xmax) = x_all
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-            (a.min(v), b.max(v))
-        });
-    let phases: Vec<f64> = data
-        .iter()
-        .zip(&x_all)
-        .map(|(d, &x)| d.phase_rad.unwrap_or_else(|| booij_thoone(&p1, x)))
-        .collect();
-    let n = opts.units;
-    let problem = ChainProblem {
-        data,
-        phases: &phases,
-        n,
-        t_ref,
-        shift: opts.shift,
-        temps: &temps,
-    };
-    // Several starts (the λ_k spread over the reduced range, moved by up to
-    // half a spacing either way, and the range narrowed): the best wins.
-    let spacing = (xmax - xmin) / n as f64;
-    let mut best: Option<(Vec<f64>, f64)> = None;
-    for (offset, narrow) in [(0.0, 1.0), (-0.5, 1.0), (0.5, 1.0), (0.0, 0.6), (0.0, 1.4)] {
-        let mut theta0: Vec<f64> = (0..n)
-            .map(|k| {
-                // λ_k = 1/(2π f_k), f_k spread inside the reduced range.
-                let mid = 0.5 * (xmin + xmax);
-                let x = mid + narrow * (xmin - mid + spacing * (k as f64 + 0.5)) + offset * spacing;
-                (1.0 / (2.0 * std::f64::consts::PI * 10f64.powf(x))).ln()
-            })
-            .collect();
-        theta0.extend_from_slice(&q2);
-        let (theta, cost) =
-            levenberg_marquardt(&|th: &[f64]| problem.residuals(th).0, &theta0, 300);
-        if best.as_ref().is_none_or(|b| cost < b.1) {
-            best = Some((theta, cost));
-        }
-    }
-    let (theta, _) = best.expect("at least one start");
-    let (_, x) = problem.residuals(&theta);
-    let chain = problem.chain(&theta, &x)?;
-    let shift = shift_of(&theta[n..]);
-    // Residuals per temperature.
-    let two_pi = 2.0 * std::f64::consts::PI;
-    let mut residuals = Vec::new();
-    let mut all = Vec::new();
-    for (i, &t) in temps.iter().enumerate() {
-        let a_t = shift
-            .shift(t, t_ref)
-            .map_err(|e| format!("the fitted shift law: {e}"))?;
-        let (mut sq, mut mx, mut ph, mut count) = (0.0, 0.0f64, 0.0, 0usize);
-        for d in data.iter().filter(|d| d.temperature_k == t) {
-            let (e, p) = chain.dynamic_modulus(two_pi * d.frequency_hz * a_t);
-            let r = (e - d.modulus_pa) / d.modulus_pa;
-            sq += r * r;
-            mx = mx.max(r.abs());
-            all.push(r);
-            if let Some(pd) = d.phase_rad {
-                ph += (p - pd).to_degrees().powi(2);
-            }
-            count += 1;
-        }
-        residuals.push(TemperatureResidual {
-            temperature_k: t,
-            points: count,
-            modulus_rms: (sq / count as f64).sqrt(),
-            modulus_max: mx,
-            phase_rms_deg: if measured_phase {
-                (ph / count as f64).sqrt()
-            } else {
-                f64::NAN
-            },
-            log_shift_free: free[i],
-            log_shift_law: a_t.log10(),
-        });
-    }
     let reduced =
         |d: &DataPoint| d.frequency_hz * shift.shift(d.temperature_k, t_ref).unwrap_or(f64::NAN);
     let reduced_range_hz = [
@@ -310,9 +177,168 @@ pub fn fit(data: &[DataPoint], opts: &FitOptions) -> Result<FitResult, String> {
         residuals,
         reduced_range_hz,
         modulus_rms,
-        measured_phase,
+        measured_phase: data.iter().all(|d| d.phase_rad.is_some()),
         poor,
     })
+}
+
+/// Step 1: the sigmoid's parameters (then one per temperature) and the
+/// free log shifts, zero at the tested temperature nearest `t_ref` (one
+/// shift must be pinned, or the sigmoid slides along with them).
+fn sigmoid_and_free_shifts(data: &[DataPoint], temps: &[f64], t_ref: f64) -> (Vec<f64>, Vec<f64>) {
+    let ti = |t: f64| temps.iter().position(|&x| x == t).unwrap_or(0);
+    let near = near_of(temps, t_ref);
+    let wlf_guess = |t: f64| -19.0 * (t - t_ref) / (92.0 + (t - t_ref).max(-80.0));
+    let guess_shift = |t: f64| wlf_guess(t) - wlf_guess(temps[near]);
+    let logs: Vec<f64> = data.iter().map(|d| d.modulus_pa.log10()).collect();
+    let (lo, hi) = logs
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    let mean_x = data
+        .iter()
+        .map(|d| d.frequency_hz.log10() + guess_shift(d.temperature_k))
+        .sum::<f64>()
+        / data.len() as f64;
+    let mut p0 = vec![lo - 0.5, (hi - lo) + 1.0, 0.6 * mean_x, -0.6];
+    p0.extend(temps.iter().map(|&t| guess_shift(t)));
+    let shift_in = |p: &[f64], i: usize| if i == near { 0.0 } else { p[4 + i] };
+    let residual = |p: &[f64]| -> Vec<f64> {
+        data.iter()
+            .zip(&logs)
+            .map(|(d, &y)| {
+                sigmoid(p, d.frequency_hz.log10() + shift_in(p, ti(d.temperature_k))) - y
+            })
+            .collect()
+    };
+    let (p1, _) = levenberg_marquardt(&residual, &p0, 400);
+    let free = (0..temps.len()).map(|i| shift_in(&p1, i)).collect();
+    (p1, free)
+}
+
+/// Step 2: the law's parameters through the free shifts (relative to the
+/// tested temperature nearest `t_ref`).
+fn law_through(kind: ShiftKind, free: &[f64], temps: &[f64], t_ref: f64) -> Vec<f64> {
+    let t_near = temps[near_of(temps, t_ref)];
+    let q0 = match kind {
+        ShiftKind::Wlf => vec![19.0, (92.0f64 - c2_floor(t_ref, temps)).max(1.0).ln()],
+        ShiftKind::Arrhenius => vec![1e4],
+    };
+    let residual = |q: &[f64]| -> Vec<f64> {
+        let law = law_of(kind, q, t_ref, temps);
+        let at = |t: f64| law.log10_shift(t, t_ref).unwrap_or(1e3);
+        temps
+            .iter()
+            .zip(free)
+            .map(|(&t, &s)| at(t) - at(t_near) - s)
+            .collect()
+    };
+    levenberg_marquardt(&residual, &q0, 300).0
+}
+
+/// Step 3: the chain and the shift law refined with it, from the
+/// sigmoid `p1` and the law's parameters `q2`.
+fn chain_and_shift(
+    data: &[DataPoint],
+    opts: &FitOptions,
+    temps: &[f64],
+    t_ref: f64,
+    p1: &[f64],
+    q2: &[f64],
+) -> Result<(GkChain, ShiftLaw), String> {
+    let law2 = law_of(opts.shift, q2, t_ref, temps);
+    let x_all: Vec<f64> = data
+        .iter()
+        .map(|d| d.frequency_hz.log10() + law2.log10_shift(d.temperature_k, t_ref).unwrap_or(0.0))
+        .collect();
+    let (xmin, xmax) = x_all
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    let phases: Vec<f64> = data
+        .iter()
+        .zip(&x_all)
+        .map(|(d, &x)| d.phase_rad.unwrap_or_else(|| booij_thoone(p1, x)))
+        .collect();
+    let n = opts.units;
+    let problem = ChainProblem {
+        data,
+        phases: &phases,
+        n,
+        t_ref,
+        shift: opts.shift,
+        temps,
+    };
+    // Several starts (the λ_k spread over the reduced range, moved by up to
+    // half a spacing either way, and the range narrowed): the best wins.
+    let spacing = (xmax - xmin) / n as f64;
+    let mut best: Option<(Vec<f64>, f64)> = None;
+    for (offset, narrow) in [(0.0, 1.0), (-0.5, 1.0), (0.5, 1.0), (0.0, 0.6), (0.0, 1.4)] {
+        let mut theta0: Vec<f64> = (0..n)
+            .map(|k| {
+                // λ_k = 1/(2π f_k), f_k spread inside the reduced range.
+                let mid = 0.5 * (xmin + xmax);
+                let x = mid + narrow * (xmin - mid + spacing * (k as f64 + 0.5)) + offset * spacing;
+                (1.0 / (2.0 * std::f64::consts::PI * 10f64.powf(x))).ln()
+            })
+            .collect();
+        theta0.extend_from_slice(q2);
+        let (theta, cost) =
+            levenberg_marquardt(&|th: &[f64]| problem.residuals(th).0, &theta0, 300);
+        if best.as_ref().is_none_or(|b| cost < b.1) {
+            best = Some((theta, cost));
+        }
+    }
+    let (theta, _) = best.expect("at least one start");
+    let (_, x) = problem.residuals(&theta);
+    let chain = problem.chain(&theta, &x)?;
+    Ok((chain, law_of(opts.shift, &theta[n..], t_ref, temps)))
+}
+
+/// The fitted material's residuals at each temperature.
+fn by_temperature(
+    data: &[DataPoint],
+    temps: &[f64],
+    t_ref: f64,
+    chain: &GkChain,
+    shift: &ShiftLaw,
+    free: &[f64],
+) -> Result<Vec<TemperatureResidual>, String> {
+    let two_pi = 2.0 * std::f64::consts::PI;
+    let measured_phase = data.iter().all(|d| d.phase_rad.is_some());
+    let mut residuals = Vec::new();
+    for (i, &t) in temps.iter().enumerate() {
+        let a_t = shift
+            .shift(t, t_ref)
+            .map_err(|e| format!("the fitted shift law: {e}"))?;
+        let (mut sq, mut mx, mut ph, mut count) = (0.0, 0.0f64, 0.0, 0usize);
+        for d in data.iter().filter(|d| d.temperature_k == t) {
+            let (e, p) = chain.dynamic_modulus(two_pi * d.frequency_hz * a_t);
+            let r = (e - d.modulus_pa) / d.modulus_pa;
+            sq += r * r;
+            mx = mx.max(r.abs());
+            if let Some(pd) = d.phase_rad {
+                ph += (p - pd).to_degrees().powi(2);
+            }
+            count += 1;
+        }
+        residuals.push(TemperatureResidual {
+            temperature_k: t,
+            points: count,
+            modulus_rms: (sq / count as f64).sqrt(),
+            modulus_max: mx,
+            phase_rms_deg: if measured_phase {
+                (ph / count as f64).sqrt()
+            } else {
+                f64::NAN
+            },
+            log_shift_free: free[i],
+            log_shift_law: a_t.log10(),
+        });
+    }
+    Ok(residuals)
 }
 
 /// The index of the tested temperature nearest `t_ref`.

@@ -341,7 +341,7 @@ fn material_fit_writes_a_material_a_scene_can_use() {
     let bad = dir.path().join("bad.csv");
     std::fs::write(
         &bad,
-        "temperature [°C],frequency [Hz],dynamic_modulus [MPa]\n21,1,100\n21,10,200\n",
+        "temperature [°C],frequency [Hz],dynamic_modulus [MPa],phase_angle [deg]\n21,1,100,30\n21,5,150,28\n21,10,200,25\n",
     )
     .unwrap();
     for (args, says) in [
@@ -363,9 +363,66 @@ fn material_fit_writes_a_material_a_scene_can_use() {
             "--max-residual",
         ),
         (vec!["material", "fit", "/no/such.csv"], "no such file"),
+        (
+            vec![
+                "material",
+                "fit",
+                "--max-residual",
+                "5",
+                data.to_str().unwrap(),
+            ],
+            "a fraction between 0 and 1",
+        ),
     ] {
         let o = gkdem().args(&args).output().unwrap();
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
         assert!(stderr(&o).contains(says), "{says}: {}", stderr(&o));
     }
+}
+
+#[test]
+fn shift_laws_that_stiffen_on_heating_and_bare_reference_temperatures_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let chain = r#"maxwell = { modulus = "1 GPa", viscosity = "1e8 Pa*s" }"#;
+    for (m, extra, says) in [
+        (
+            format!(
+                r#"{{ reference_temperature = "15 °C", shift = {{ law = "wlf", c1 = -19.0, c2 = 92.0 }}, {chain} }}"#
+            ),
+            "temperature = \"25 °C\"",
+            "material.shift.c1",
+        ),
+        (
+            format!(
+                r#"{{ reference_temperature = "15 °C", shift = {{ law = "polynomial", coefficients = [0.1] }}, {chain} }}"#
+            ),
+            "temperature = \"25 °C\"",
+            "stiffer as it warms",
+        ),
+        (
+            format!(r#"{{ reference_temperature = 15, {chain} }}"#),
+            "",
+            "material.reference_temperature",
+        ),
+        (
+            format!(
+                r#"{{ reference_temperature = "15 °C", shift = {{ law = "polynomial", coefficients = [-40.0] }}, {chain} }}"#
+            ),
+            "temperature = \"25 °C\"",
+            "beyond 30 decades",
+        ),
+    ] {
+        let p = scene_with(dir.path(), &m, extra);
+        let o = gkdem().args(["check", "--quiet"]).arg(&p).output().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{m}: {}", stderr(&o));
+        assert!(stderr(&o).contains(says), "{says}: {}", stderr(&o));
+    }
+    // `material show` at a bare 25 (K) is refused at once (it hung before).
+    let o = gkdem()
+        .args(["material", "show", "--temperature", "25"])
+        .arg(root().join("scenarios/materials/paper_table8_mastic.toml"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("outside −60…+100 °C"), "{}", stderr(&o));
 }

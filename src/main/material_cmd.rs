@@ -104,9 +104,9 @@ fn cmd_material_show(args: MaterialShowArgs) -> anyhow::Result<()> {
 
 fn cmd_material_fit(args: MaterialFitArgs) -> anyhow::Result<()> {
     use gkdem::material::fit::{FitOptions, ShiftKind};
-    if !(args.max_residual > 0.0 && args.max_residual.is_finite()) {
+    if !(args.max_residual > 0.0 && args.max_residual < 1.0) {
         return Err(gkdem::Error::Usage(format!(
-            "--max-residual {}: must be a positive fraction (0.05 = 5 %)",
+            "--max-residual {}: a fraction between 0 and 1 (0.05 = 5 %)",
             args.max_residual
         ))
         .into());

@@ -11,6 +11,11 @@ use crate::units::{
     Compliance, Finite, Fluidity, Pressure, Quantity, Temperature, Time, Viscosity,
 };
 
+/// The temperatures a material may be referred to, K (−60…+100 °C, the
+/// scene's plausible test temperatures; the bound a hair wide so that
+/// "-60 °C" itself, 213.149999… K in f64, is in).
+pub const TEMPERATURE_RANGE: std::ops::RangeInclusive<f64> = 213.15 - 1e-9..=373.15 + 1e-9;
+
 /// A spring and an optional dashpot as written.
 #[derive(Debug, Deserialize, Clone)]
 #[serde(deny_unknown_fields)]
@@ -153,6 +158,17 @@ impl Material {
                 ),
             ));
         }
+        let t_ref = raw.reference_temperature.kelvin;
+        if !TEMPERATURE_RANGE.contains(&t_ref) {
+            return Err(Error::scene(
+                file,
+                k("reference_temperature"),
+                format!(
+                    "{} is outside −60…+100 °C (a bare number is K: write \"15 °C\")",
+                    raw.reference_temperature
+                ),
+            ));
+        }
         let shift = raw
             .shift
             .as_ref()
@@ -203,8 +219,34 @@ impl Material {
                 ),
             ));
         };
-        law.shift(t.kelvin, t_ref.kelvin)
-            .map_err(|e| Error::scene(file, format!("{key}.shift"), e))
+        let key_s = format!("{key}.shift");
+        let log_a = law
+            .log10_shift(t.kelvin, t_ref.kelvin)
+            .map_err(|e| Error::scene(file, &key_s, e))?;
+        // Times shorten as a material warms: a law that lengthens them (a
+        // negative C1, a rising polynomial) describes no asphalt.
+        if (t.kelvin - t_ref.kelvin) * log_a > 0.0 {
+            return Err(Error::scene(
+                file,
+                &key_s,
+                format!(
+                    "log10 a_T = {log_a:.3} at {t} against {t_ref}: the law makes the material stiffer as it warms \
+                     (times must shorten above the reference temperature and lengthen below it)"
+                ),
+            ));
+        }
+        // Beyond 30 decades no test holds, and 10^x overflows past 308.
+        if log_a.abs() > 30.0 {
+            return Err(Error::scene(
+                file,
+                &key_s,
+                format!(
+                    "log10 a_T = {log_a:.3e} at {t}: beyond 30 decades of shift; check the temperature \
+                     (a bare number is K) and the shift law"
+                ),
+            ));
+        }
+        Ok(10f64.powf(log_a))
     }
 
     /// The chain at temperature `t` and its shift factor a_T.
@@ -354,7 +396,7 @@ fn shift_law(file: &str, key: &str, s: &RawShift, t_ref: Temperature) -> Result<
     };
     let law = match s.law.as_str() {
         "wlf" => ShiftLaw::Wlf {
-            c1: need(s.c1, "c1")?,
+            c1: positive(file, &format!("{key}.c1"), need(s.c1, "c1")?)?,
             c2: positive(file, &format!("{key}.c2"), need(s.c2, "c2")?)?,
         },
         "arrhenius" => {
@@ -370,7 +412,7 @@ fn shift_law(file: &str, key: &str, s: &RawShift, t_ref: Temperature) -> Result<
             }
         }
         "kaelble" => ShiftLaw::Kaelble {
-            c1: need(s.c1, "c1")?,
+            c1: positive(file, &format!("{key}.c1"), need(s.c1, "c1")?)?,
             c2: positive(file, &format!("{key}.c2"), need(s.c2, "c2")?)?,
             defining_temperature: s.defining_temperature.unwrap_or(t_ref).kelvin,
         },

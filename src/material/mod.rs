@@ -19,5 +19,10 @@ pub use chain::{chain_of_relaxation, GkChain, RelaxationSeries};
 pub use file::{Material, RawMaterial, RawPair};
 pub use shift::ShiftLaw;
 
+/// [`file::TEMPERATURE_RANGE`]: the temperatures a material is used at, K.
+pub fn file_temperature_range() -> std::ops::RangeInclusive<f64> {
+    file::TEMPERATURE_RANGE
+}
+
 #[cfg(test)]
 mod tests;

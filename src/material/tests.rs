@@ -336,7 +336,7 @@ fn bad_dynamic_modulus_data_is_refused_with_what_is_wrong() {
     let good = "temperature [°C],frequency [Hz],dynamic_modulus [MPa],phase_angle [deg]\n";
     for (text, says) in [
         (
-            "temp,frequency [Hz],dynamic_modulus [MPa]\n4,1,100\n",
+            "temp,frequency [Hz],dynamic_modulus [MPa],phase_angle [deg]\n4,1,100,20\n",
             "unit",
         ),
         (
@@ -344,7 +344,7 @@ fn bad_dynamic_modulus_data_is_refused_with_what_is_wrong() {
             "missing column(s) temperature",
         ),
         (
-            "temperature [°C],frequency [Hz],dynamic_modulus [bar]\n4,1,100\n",
+            "temperature [°C],frequency [Hz],dynamic_modulus [bar],phase_angle [deg]\n4,1,100,20\n",
             "unit `bar`",
         ),
         (&format!("{good}4,1,-100,20\n"), "must be positive"),
@@ -363,8 +363,29 @@ fn bad_dynamic_modulus_data_is_refused_with_what_is_wrong() {
         assert!(e.contains(says), "{text:?}: {e}");
     }
     // A spreadsheet's byte-order mark and semicolons are read.
-    let bom = format!("\u{feff}{}4;1;100;20\n", good.replace(',', ";"));
-    assert_eq!(data_from_text(&bom).unwrap().len(), 1);
+    let bom = format!(
+        "\u{feff}{}4;1;100;20\n4;5;150;18\n4;10;200;15\n",
+        good.replace(',', ";")
+    );
+    assert_eq!(data_from_text(&bom).unwrap().len(), 3);
+    // Two columns of one quantity, one frequency a temperature, no phase.
+    for (text, says) in [
+        (
+            format!(
+                "{},dynamic_modulus [MPa]\n4,1,100,20,300\n",
+                good.trim_end()
+            ),
+            "two dynamic_modulus columns",
+        ),
+        (format!("{good}4,1,100,20\n21,1,50,30\n"), "at least 3"),
+        (
+            "temperature [°C],frequency [Hz],dynamic_modulus [MPa]\n4,1,100\n".to_string(),
+            "missing column(s) phase_angle",
+        ),
+    ] {
+        let e = data_from_text(&text).unwrap_err();
+        assert!(e.contains(says), "{text:?}: {e}");
+    }
     // A single temperature: no shift factors.
     let one = data_from_text(&format!("{good}4,1,100,20\n4,10,200,18\n4,25,240,15\n")).unwrap();
     assert!(fit(&one, &FitOptions::default())

@@ -55,10 +55,11 @@ pub fn fit_command(
 /// The fitted material as a material file.
 fn material_toml(name: &str, source: &str, opts: &FitOptions, r: &FitResult) -> String {
     let mut s = format!(
-        "# Fitted by `gkdem material fit {source}` ({} Kelvin units, {} shift); see fit.md beside it.\n\
+        "# Fitted by `gkdem material fit {source}` ({} Kelvin units asked, {} kept; {} shift); see fit.md beside it.\n\
          # It holds over the data's range only: {:.2} to {:.2} °C, reduced frequencies {:.2e} to {:.2e} Hz at the reference.\n\
          [material]\nname = \"{name}\"\nsource = \"gkdem material fit of {source}\"\nreference_temperature = \"{} K\"\n",
         opts.units,
+        r.chain.kelvin.len(),
         r.shift.name(),
         r.residuals.first().map_or(f64::NAN, |t| t.temperature_k - CELSIUS_ZERO),
         r.residuals.last().map_or(f64::NAN, |t| t.temperature_k - CELSIUS_ZERO),
@@ -121,13 +122,13 @@ fn report(
     r: &FitResult,
 ) -> String {
     let mut md = format!(
-        "# Material fit: {name}\n\nData: `{source}`, {} points at {} temperatures{}. Reference temperature {}. \
-         {} Kelvin units, {} shift law.\n\n",
+        "# Material fit: {name}\n\nData: `{source}`, {} points at {} temperatures. Reference temperature {}. \
+         {} Kelvin units asked, {} kept; {} shift law.\n\n",
         data.len(),
         r.residuals.len(),
-        if r.measured_phase { "" } else { " (no phase angles: φ estimated from the sigmoid, Booij–Thoone)" },
         crate::units::Temperature { kelvin: r.reference_temperature.kelvin },
         opts.units,
+        r.chain.kelvin.len(),
         r.shift.name()
     );
     if r.poor {

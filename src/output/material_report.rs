@@ -74,6 +74,11 @@ pub fn show(
     };
     let mut chains = Vec::new();
     for t in temps {
+        if !crate::material::file_temperature_range().contains(&t.kelvin) {
+            return Err(Error::Usage(format!(
+                "--temperature {t}: outside −60…+100 °C (a bare number is K: write 25C)"
+            )));
+        }
         let (chain, a_t) = m.at(&file, "--temperature", t)?;
         chains.push((format!("{t} (a_T = {a_t:.4e})"), chain));
     }

@@ -132,6 +132,16 @@ pub fn parse_csv(text: &str) -> Result<Vec<DataPoint>, String> {
     if data.is_empty() {
         return Err("no data rows".into());
     }
+    // A master curve needs each temperature's slope, not one point of it.
+    for t in temperatures(&data) {
+        let n = data.iter().filter(|d| d.temperature_k == t).count();
+        if n < 3 {
+            return Err(format!(
+                "{:.2} °C has {n} frequency(ies): each temperature needs at least 3 to place it on the master curve",
+                t - CELSIUS_ZERO
+            ));
+        }
+    }
     Ok(data)
 }
 
@@ -214,7 +224,16 @@ fn header_columns(header: &str, sep: char) -> Result<Vec<Option<(&'static str, S
             .iter()
             .position(|c| c.as_ref().is_some_and(|c| c.0 == q))
     };
-    let need = ["temperature", "frequency", "dynamic_modulus"];
+    // The chain is fitted to the complex modulus: φ is needed too.
+    let need = ["temperature", "frequency", "dynamic_modulus", "phase_angle"];
+    for q in need {
+        if columns.iter().flatten().filter(|c| c.0 == q).count() > 1 {
+            return Err(format!(
+                "header `{}`: two {q} columns; keep one",
+                header.trim()
+            ));
+        }
+    }
     let missing: Vec<&str> = need.iter().copied().filter(|q| find(q).is_none()).collect();
     if !missing.is_empty() {
         return Err(format!(

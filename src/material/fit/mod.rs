@@ -17,8 +17,7 @@
 //!    refined with the chain so the material reproduces the data, not the
 //!    sigmoid's approximation of it.
 //!
-//! Without phase angles, φ is estimated from the sigmoid by the
-//! Booij–Thoone approximation `φ ≈ (π/2)·d log|E*|/d log f`.
+//! Phase angles are required: the chain is fitted to the complex modulus.
 
 mod data;
 pub mod solve;
@@ -140,7 +139,7 @@ pub fn fit(data: &[DataPoint], opts: &FitOptions) -> Result<FitResult, String> {
     };
     let (p1, free) = sigmoid_and_free_shifts(data, &temps, t_ref);
     let q2 = law_through(opts.shift, &free, &temps, t_ref);
-    let (chain, shift) = chain_and_shift(data, opts, &temps, t_ref, &p1, &q2)?;
+    let (chain, shift) = chain_and_shift(data, opts, &temps, t_ref, &q2)?;
     let residuals = by_temperature(data, &temps, t_ref, &chain, &shift, &free)?;
     let two_pi = 2.0 * std::f64::consts::PI;
     let all: Vec<f64> = data
@@ -237,14 +236,13 @@ fn law_through(kind: ShiftKind, free: &[f64], temps: &[f64], t_ref: f64) -> Vec<
     levenberg_marquardt(&residual, &q0, 300).0
 }
 
-/// Step 3: the chain and the shift law refined with it, from the
-/// sigmoid `p1` and the law's parameters `q2`.
+/// Step 3: the chain and the shift law refined with it, from the law's
+/// parameters `q2`.
 fn chain_and_shift(
     data: &[DataPoint],
     opts: &FitOptions,
     temps: &[f64],
     t_ref: f64,
-    p1: &[f64],
     q2: &[f64],
 ) -> Result<(GkChain, ShiftLaw), String> {
     let law2 = law_of(opts.shift, q2, t_ref, temps);
@@ -257,10 +255,10 @@ fn chain_and_shift(
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
             (a.min(v), b.max(v))
         });
+    // Required by the reader (data::parse_csv).
     let phases: Vec<f64> = data
         .iter()
-        .zip(&x_all)
-        .map(|(d, &x)| d.phase_rad.unwrap_or_else(|| booij_thoone(p1, x)))
+        .map(|d| d.phase_rad.unwrap_or(f64::NAN))
         .collect();
     let n = opts.units;
     let problem = ChainProblem {
@@ -369,13 +367,6 @@ fn law_of(kind: ShiftKind, q: &[f64], t_ref: f64, temps: &[f64]) -> ShiftLaw {
             activation_energy: q[0] * super::shift::GAS_CONSTANT * std::f64::consts::LN_10,
         },
     }
-}
-
-/// φ from the sigmoid's slope (Booij and Thoone 1982), rad.
-fn booij_thoone(p: &[f64], x: f64) -> f64 {
-    let h = 1e-4;
-    let slope = (sigmoid(p, x + h) - sigmoid(p, x - h)) / (2.0 * h);
-    (std::f64::consts::FRAC_PI_2 * slope).clamp(0.0, std::f64::consts::FRAC_PI_2)
 }
 
 /// Step 3's variable projection: θ = (ln λ_1..N, the shift law's

@@ -177,11 +177,6 @@ impl GkChain {
             },
         )
     }
-
-    /// `E(t)`, Pa ([`Self::relaxation_prony`] evaluated).
-    pub fn relaxation_modulus(&self, t: f64) -> f64 {
-        self.relaxation_prony().at(t)
-    }
 }
 
 /// A fluid relaxation Prony series (E_∞ = 0, N arms) as the GK chain of

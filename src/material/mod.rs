@@ -16,13 +16,8 @@ mod roots;
 pub mod shift;
 
 pub use chain::{chain_of_relaxation, GkChain, RelaxationSeries};
-pub use file::{Material, RawMaterial, RawPair};
+pub use file::{Material, RawMaterial, RawPair, TEMPERATURE_RANGE};
 pub use shift::ShiftLaw;
-
-/// [`file::TEMPERATURE_RANGE`]: the temperatures a material is used at, K.
-pub fn file_temperature_range() -> std::ops::RangeInclusive<f64> {
-    file::TEMPERATURE_RANGE
-}
 
 #[cfg(test)]
 mod tests;

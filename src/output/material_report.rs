@@ -74,7 +74,7 @@ pub fn show(
     };
     let mut chains = Vec::new();
     for t in temps {
-        if !crate::material::file_temperature_range().contains(&t.kelvin) {
+        if !crate::material::TEMPERATURE_RANGE.contains(&t.kelvin) {
             return Err(Error::Usage(format!(
                 "--temperature {t}: outside −60…+100 °C (a bare number is K: write 25C)"
             )));

@@ -80,9 +80,9 @@ pub fn with_unit(v: f64, unit: &str) -> String {
 /// refused here.
 pub const TEMPERATURE: PlausibleRange = PlausibleRange {
     quantity: "temperature",
-    // A hair wide: "-60 °C" is 213.149999… K in f64.
-    min: 213.15 - 1e-9,
-    max: 373.15 + 1e-9,
+    // The materials' range (a hair wide: "-60 °C" is 213.149999… K).
+    min: *crate::material::TEMPERATURE_RANGE.start(),
+    max: *crate::material::TEMPERATURE_RANGE.end(),
     unit: "K",
     why: "−60 °C to +100 °C spans the asphalt tests; write °C as \"25 °C\" (a bare number is K)",
 };

@@ -12,7 +12,12 @@ fn git(args: &[&str]) -> Option<String> {
 }
 
 fn main() {
-    println!("cargo:rerun-if-changed=build.rs");
+    // The sources too: an edit after a clean build must make the next build
+    // `-dirty` (a directory is scanned whole), or a binary of uncommitted
+    // code would claim a clean commit.
+    for f in ["build.rs", "src", "Cargo.toml", "Cargo.lock"] {
+        println!("cargo:rerun-if-changed={f}");
+    }
     for f in [".git/HEAD", ".git/index"] {
         if Path::new(f).exists() {
             println!("cargo:rerun-if-changed={f}");
@@ -20,8 +25,20 @@ fn main() {
     }
     let commit = match git(&["rev-parse", "--short=12", "HEAD"]) {
         Some(c) if !c.is_empty() => {
-            let dirty = git(&["status", "--porcelain", "--untracked-files=no"])
-                .is_some_and(|s| !s.is_empty());
+            // Tracked changes anywhere, or an untracked file among the sources
+            // (a new module is compiled in before it is committed).
+            let tracked = git(&["status", "--porcelain", "--untracked-files=no"]);
+            let sources = git(&[
+                "status",
+                "--porcelain",
+                "--",
+                "src",
+                "build.rs",
+                "Cargo.toml",
+            ]);
+            let dirty = [tracked, sources]
+                .iter()
+                .any(|s| s.as_ref().is_some_and(|s| !s.is_empty()));
             if dirty {
                 format!("{c}-dirty")
             } else {

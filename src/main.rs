@@ -91,6 +91,12 @@ struct ReproduceArgs {
     /// Only publish what the run folders hold and rewrite the report.
     #[arg(long)]
     pub report_only: bool,
+    /// Publish even from a binary built from uncommitted code or into a
+    /// work tree with uncommitted changes (a scratch publication: its
+    /// summaries record the `-dirty` commit). Without it such a --publish
+    /// is refused, so docs/results/ can always be rebuilt from git.
+    #[arg(long)]
+    pub allow_dirty: bool,
     /// Start the chosen cases over from step 0, finished ones too (their run
     /// folders are deleted first); needed for a stale or failed case.
     #[arg(long)]
@@ -666,6 +672,7 @@ fn cmd_reproduce(args: ReproduceArgs) -> anyhow::Result<()> {
         publish,
         scenarios,
         report_only,
+        allow_dirty,
         fresh,
         backend,
         precision,
@@ -688,6 +695,7 @@ fn cmd_reproduce(args: ReproduceArgs) -> anyhow::Result<()> {
         checkpoint_every,
         fresh,
         quiet,
+        allow_dirty,
     };
     let chosen = rp::select(&cases)?;
     if list {

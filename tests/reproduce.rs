@@ -24,7 +24,9 @@ fn reproduce(scenarios: &Path, out: &Path, publish: Option<&Path>, args: &[&str]
         .arg(out)
         .args(args);
     if let Some(p) = publish {
-        c.arg("--publish").arg(p);
+        // A scratch publication: this test binary may be built from a
+        // work tree being edited (the guard has its own test below).
+        c.arg("--publish").arg(p).arg("--allow-dirty");
     }
     c.output().expect("spawn gkdem")
 }
@@ -590,6 +592,7 @@ fn a_case_whose_end_strain_was_raised_is_unfinished_and_resumes_to_the_new_end()
         .arg(&out)
         .arg("--publish")
         .arg(&publish)
+        .arg("--allow-dirty")
         .args(args)
         .output()
         .unwrap();

@@ -7,6 +7,7 @@ pub mod case_state;
 pub mod cases;
 pub mod error_vs_time;
 pub mod errors;
+pub mod publish_guard;
 pub mod report;
 pub mod reproduce;
 pub mod shared_state;

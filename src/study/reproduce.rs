@@ -88,6 +88,9 @@ pub struct ReproduceOptions {
     pub fresh: bool,
     /// No progress bars.
     pub quiet: bool,
+    /// Publish from a dirty tree or binary anyway (scratch publications;
+    /// see [`super::publish_guard`]).
+    pub allow_dirty: bool,
 }
 
 /// Where `case` stands in `out/<case>/`.
@@ -419,6 +422,7 @@ pub fn refresh_report(
 ) -> Result<(PathBuf, Vec<(&'static str, String)>)> {
     let mut kept = Vec::new();
     if let Some(p) = &opts.publish {
+        super::publish_guard::check(p, opts.allow_dirty)?;
         for c in cases {
             if let Some(why) = publish_case(c, opts, p)? {
                 kept.push((c.id.as_str(), why));
@@ -452,7 +456,11 @@ pub fn run(
     mut notify: impl FnMut(&Case, Notice),
 ) -> Result<(PathBuf, BTreeMap<&'static str, String>)> {
     // Refuse up front what would stop half-way: a missing scene, a folder
-    // of another scene, a failed case (without --fresh), one running now.
+    // of another scene, a failed case (without --fresh), one running now;
+    // and a publication no commit would rebuild.
+    if let Some(p) = &opts.publish {
+        super::publish_guard::check(p, opts.allow_dirty)?;
+    }
     let mut refused = Vec::new();
     for c in cases {
         match state(c, opts)? {

@@ -31,6 +31,11 @@
 // `real`, 3 words a particle, for the contact pass (its geometry is
 // `real`; reading these instead of the f64 words halves its gather).
 @group(0) @binding(12) var<storage, read_write> displacement_r: array<real>;
+// With fixtures (stubs otherwise): each particle's fixture candidates,
+// `fixture_start[p]..fixture_start[p + 1]` into the fixture pass's loads
+// (force, torque: two words a candidate), in fixture order.
+@group(0) @binding(13) var<storage, read> fixture_start: array<u32>;
+@group(0) @binding(14) var<storage, read> fixture_load: array<vec4<real>>;
 
 const SIDE_J: u32 = 0x80000000u;
 const CSR_CONTACT: u32 = 0x3fffffffu;
@@ -85,6 +90,13 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     f.z += -wall_bottom + wall_top;
     if (b.z != 0.0 || b.w != 0.0) {
         wall_part[p] = vec2<real>(real(wall_top), real(wall_bottom));
+    }
+    if (FIXTURES) {
+        // The fixtures' push and friction (none off the candidates).
+        for (var c = fixture_start[p]; c < fixture_start[p + 1u]; c++) {
+            f += vec3<acc>(fixture_load[2u * c].xyz);
+            t += vec3<acc>(fixture_load[2u * c + 1u].xyz);
+        }
     }
     let vw = velocity[p];
     var v = vw.xyz;

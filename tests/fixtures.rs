@@ -1,9 +1,12 @@
 //! One sphere against each fixture kind, through the CPU stepper: the
 //! force against the overlap, an elastic bounce that gives back its energy,
-//! and the friction limit of a sliding contact (issue 37).
+//! and the friction limit of a sliding contact (issue 37). And the same
+//! spheres through the GPU stepper (lavapipe in CI, f64), held to the CPU's
+//! trajectory, reactions and energy books.
 
-use gkdem::dem::fixture::{Fixture, Motion};
-use gkdem::dem::{CpuStepper, Model};
+use gkdem::dem::fixture::{Fixture, Fixtures, Motion};
+use gkdem::dem::{CpuStepper, Model, State, Stepper};
+use gkdem::gpu::{self, GpuStepper, Precision};
 use gkdem::law::fixture::{FixtureLaw, FixtureShape};
 use gkdem::scene::Dynamics;
 use gkdem::specimen::Phase;
@@ -209,4 +212,166 @@ fn a_sphere_dragged_between_two_platens_slides_at_mu_fn_on_the_slippery_one() {
         "the sphere went with the top"
     );
     assert!(s.fixtures.slip > 0.0);
+}
+
+/// `m` from `state` run `steps` steps on the GPU at f64, its state and
+/// fixtures after them; `None` (the test says so and passes) without an
+/// adapter, unless `GKDEM_REQUIRE_GPU=1`.
+fn on_gpu(m: &Model, state: &State, steps: u64) -> Option<(State, Fixtures)> {
+    let g = match gpu::open(Precision::F64) {
+        Ok(g) => g,
+        Err(e) if std::env::var("GKDEM_REQUIRE_GPU").as_deref() == Ok("1") => {
+            panic!("GKDEM_REQUIRE_GPU=1 but no usable GPU: {e}")
+        }
+        Err(e) => {
+            eprintln!("skipped: {e}");
+            return None;
+        }
+    };
+    let mut st = GpuStepper::new(&g, m.clone(), state, Precision::F64).expect("GPU stepper");
+    let mut forces = Vec::new();
+    Stepper::advance(&mut st, steps, &mut forces).expect("advance");
+    let fx = Stepper::fixtures(&mut st).expect("fixtures");
+    let (_, s) = st.parts().expect("read back");
+    Some((s.clone(), fx))
+}
+
+/// `m` from `state` run `steps` steps on the CPU.
+fn on_cpu(m: &Model, state: &State, steps: u64) -> (State, Fixtures) {
+    let mut st = CpuStepper::new(m.clone());
+    st.set_state(state.clone());
+    for _ in 0..steps {
+        st.step();
+    }
+    let s = st.state().clone();
+    let fx = s.fixtures.clone();
+    (s, fx)
+}
+
+fn close(a: f64, b: f64, scale: f64, tol: f64) -> bool {
+    (a - b).abs() <= tol * scale
+}
+
+#[test]
+fn the_gpu_steps_each_kind_as_the_cpu_does_pushing_rolling_and_sliding() {
+    // A spinning sphere thrown sideways at each kind, a moving fixture
+    // pressing into it (ramped): normal spring, shear history, friction
+    // cap, torque, the ramp and the energy books all take part.
+    let delta = 2e-7;
+    let cases = [
+        (FixtureShape::Plane { normal: [0.0, 1.0] }, [0.0, R - delta]),
+        (
+            FixtureShape::Cylinder { radius: 5e-3 },
+            [0.6 * (6e-3 - delta), 0.8 * (6e-3 - delta)],
+        ),
+        (
+            FixtureShape::Strip {
+                radius: 20e-3,
+                width: 10e-3,
+                facing: [0.0, -1.0],
+            },
+            [0.0, -(19e-3 + delta)],
+        ),
+    ];
+    for (shape, c) in cases {
+        let mut fx = fixture(shape, [0.0, 0.0], Motion::Velocity([0.0, 0.02]), 0.3);
+        fx.ramp_s = 1e-6;
+        fx.law.damping_ratio = 0.1;
+        let m = one_sphere([c[0], 0.0, c[1]], vec![fx], 0.0, true);
+        let mut state = CpuStepper::new(m.clone()).state().clone();
+        state.v[0] = [0.03, 0.01, 0.0];
+        state.w[0] = [5.0, -20.0, 10.0];
+        let steps = 3000;
+        let (cs, cf) = on_cpu(&m, &state, steps);
+        let Some((gs, gf)) = on_gpu(&m, &state, steps) else {
+            return;
+        };
+        let f_scale = cf.force_on_specimen[0]
+            .iter()
+            .map(|x| x.abs())
+            .fold(1e-9, f64::max);
+        for k in 0..3 {
+            assert!(
+                close(gs.x[0][k], cs.x[0][k], R, 1e-9),
+                "{shape:?} x[{k}]: gpu {} cpu {}",
+                gs.x[0][k],
+                cs.x[0][k]
+            );
+            assert!(
+                close(gs.v[0][k], cs.v[0][k], 0.05, 1e-7),
+                "{shape:?} v[{k}]"
+            );
+            assert!(
+                close(gs.w[0][k], cs.w[0][k], 20.0, 1e-7),
+                "{shape:?} w[{k}]"
+            );
+            assert!(
+                close(
+                    gf.force_on_specimen[0][k],
+                    cf.force_on_specimen[0][k],
+                    f_scale,
+                    1e-6
+                ),
+                "{shape:?} force[{k}]: gpu {:?} cpu {:?}",
+                gf.force_on_specimen[0],
+                cf.force_on_specimen[0]
+            );
+        }
+        // The contact took place, pushed and slid (the sphere may have
+        // been knocked off by the end).
+        assert!(
+            cf.work > 0.0 && cf.slip > 0.0 && cf.damped > 0.0,
+            "{shape:?}: no contact? {cf:?}"
+        );
+        for (name, g, c) in [
+            ("work", gf.work, cf.work),
+            ("slip", gf.slip, cf.slip),
+            ("dashpot", gf.damped, cf.damped),
+            ("stored", gf.stored, cf.stored),
+        ] {
+            assert!(
+                close(g, c, c.abs().max(1e-15), 1e-6),
+                "{shape:?} {name}: gpu {g} cpu {c}"
+            );
+        }
+    }
+}
+
+#[test]
+fn on_the_gpu_a_dragged_sphere_slides_at_mu_fn_on_the_slippery_platen() {
+    let top = Fixture {
+        motion: Motion::Velocity([2e-3, 0.0]),
+        ..fixture(
+            FixtureShape::Plane {
+                normal: [0.0, -1.0],
+            },
+            [0.0, 2.0 * R - 1e-6],
+            Motion::Fixed,
+            0.6,
+        )
+    };
+    let bottom = fixture(
+        FixtureShape::Plane { normal: [0.0, 1.0] },
+        [0.0, 0.0],
+        Motion::Fixed,
+        0.2,
+    );
+    let m = one_sphere([0.0, 0.0, R], vec![bottom, top], 0.7, false);
+    let state = CpuStepper::new(m.clone()).state().clone();
+    // Past a candidate rebuild (every 1,000 steps at most): the shear
+    // history must come back from the device and go up again.
+    let Some((_, fx)) = on_gpu(&m, &state, 40_000) else {
+        return;
+    };
+    let (fb, ft) = (fx.force_on_specimen[0], fx.force_on_specimen[1]);
+    assert!(fb[2] > 0.0 && ft[2] < 0.0, "{fb:?} {ft:?}");
+    let ratio = fb[0].abs() / fb[2];
+    assert!((ratio - 0.2).abs() < 1e-6, "bottom shear/normal = {ratio}");
+    let (_, cf) = on_cpu(&m, &state, 40_000);
+    assert!(
+        close(fx.slip, cf.slip, cf.slip, 1e-6),
+        "slip gpu {} cpu {}",
+        fx.slip,
+        cf.slip
+    );
 }

@@ -71,16 +71,91 @@ fn the_tiny_scb_runs_balances_and_gives_its_flexibility_index() {
     assert!(out.path().join("load_displacement.png").is_file());
 }
 
-#[test]
-fn a_lab_scene_on_the_gpu_is_refused_until_the_fixtures_are_there() {
+/// The record (load against displacement) and summary of the tiny SCB on
+/// `backend` (with `extra` arguments), or `None` when the GPU is absent
+/// and not required.
+fn run_tiny(backend: &str, extra: &[&str]) -> Option<(Vec<Vec<f64>>, serde_json::Value)> {
     let out = tempfile::tempdir().expect("tempdir");
     let o = Command::new(env!("CARGO_BIN_EXE_gkdem"))
-        .args(["run", "--quiet", "--backend", "gpu", "--out"])
+        .args(["run", "--quiet", "--backend", backend])
+        .args(extra)
+        .arg("--out")
         .arg(out.path())
         .arg(scene())
         .output()
         .expect("spawn");
     let stderr = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{stderr}");
-    assert!(stderr.contains("does not carry fixtures"), "{stderr}");
+    if backend == "gpu" && !o.status.success() && stderr.contains("no GPU adapter") {
+        assert!(
+            std::env::var("GKDEM_REQUIRE_GPU").as_deref() != Ok("1"),
+            "GKDEM_REQUIRE_GPU=1 but: {stderr}"
+        );
+        eprintln!("skipped: {stderr}");
+        return None;
+    }
+    assert_eq!(o.status.code(), Some(0), "{backend}: {stderr}");
+    let csv = std::fs::read_to_string(out.path().join("load_displacement.csv")).expect("csv");
+    let rows = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().expect("number")).collect())
+        .collect();
+    let summary = std::fs::read_to_string(out.path().join("summary.json")).expect("summary");
+    Some((rows, serde_json::from_str(&summary).expect("json")))
+}
+
+#[test]
+fn the_tiny_scb_on_the_gpu_follows_the_cpu_record_and_index() {
+    // f64 on the device: what differs is the order of the sums (the
+    // reactions are summed on the device) and the fixture position's
+    // rounding (an overlap is a small difference of large coordinates).
+    let Some((gpu, gs)) = run_tiny("gpu", &["--precision", "f64"]) else {
+        return;
+    };
+    let (cpu, cs) = run_tiny("cpu", &[]).expect("cpu run");
+    assert_eq!(gs["backend"], "gpu");
+    assert_eq!(gs["precision"], "f64");
+    let peak = |s: &serde_json::Value| s["peak_load_n"].as_f64().expect("peak");
+    let (pg, pc) = (peak(&gs), peak(&cs));
+    // Measured on lavapipe: 0.05 % on the peak, 0.1 % on its displacement
+    // and 0.12 % on FI; the bounds leave room for another device's order.
+    assert!((pg - pc).abs() < 5e-3 * pc, "peak: gpu {pg} N, cpu {pc} N");
+    let at = |s: &serde_json::Value| s["displacement_at_peak_m"].as_f64().expect("at peak");
+    assert!(
+        (at(&gs) - at(&cs)).abs() < 1e-2 * at(&cs),
+        "displacement at the peak"
+    );
+    let fi = |s: &serde_json::Value| s["index"]["value"].as_f64().expect("FI");
+    assert!(
+        (fi(&gs) - fi(&cs)).abs() < 2e-2 * fi(&cs),
+        "FI: gpu {} cpu {}",
+        fi(&gs),
+        fi(&cs)
+    );
+    // The rising record sample by sample (same steps on both) while under
+    // 1 % of the contacts' damage: measured 8e-7 of the peak before the
+    // first damage, 2.3e-4 by 1 %. Past that the crack's staircase of
+    // breaks shifts by a few samples between the two (4 % of the peak at
+    // one sample just before it), which the peak, FI and work bound.
+    let mut compared = 0;
+    for (g, c) in gpu.iter().zip(&cpu) {
+        assert_eq!(g[0], c[0], "sample steps");
+        if c[5] > 0.01 {
+            break;
+        }
+        assert!(
+            (g[3] - c[3]).abs() < 1e-3 * pc,
+            "step {}: load gpu {} cpu {}",
+            c[0],
+            g[3],
+            c[3]
+        );
+        compared += 1;
+    }
+    assert!(compared > 100, "{compared} samples under 1 % damage");
+    let work = |s: &serde_json::Value| s["fixture_work_j"].as_f64().expect("work");
+    assert!(
+        (work(&gs) - work(&cs)).abs() < 2e-2 * work(&cs),
+        "fixture work"
+    );
 }

@@ -25,6 +25,12 @@ pub trait Stepper {
         let (m, s) = self.parts()?;
         Ok(Measures::of(m, s))
     }
+    /// The fixtures after the last step: their reactions, energy books and
+    /// candidates (a GPU stepper sums the reactions on the device).
+    fn fixtures(&mut self) -> Result<super::fixture::Fixtures> {
+        let (_, s) = self.parts()?;
+        Ok(s.fixtures.clone())
+    }
     /// Every contact's damage D now (the damage map; a GPU stepper reads
     /// only the damage word of each contact).
     fn damage_map(&mut self) -> Result<Vec<f32>> {

@@ -14,6 +14,7 @@
 //! absolute coordinates.
 
 mod buffers;
+mod fixtures;
 pub mod kernel;
 pub mod layout;
 pub mod measures;
@@ -299,7 +300,8 @@ pub fn shader_source(precision: Precision, entry: &str) -> String {
     let mut s = format!(
         "// gkdem: generated prelude\nalias real = {real};\nalias acc = {acc};\n\
          override K: u32 = 3u;\noverride SHEAR: bool = true;\noverride ROTATION: bool = true;\n\
-         override DAMPING: bool = true;\noverride WG: u32 = 64u;\n\n\
+         override DAMPING: bool = true;\noverride WG: u32 = 64u;\n\
+         override FIXTURES: bool = false;\n\n\
          // f32 state: compensated sums where they matter (law/gk.wgsl).\n\
          const SINGLE: bool = {single};\n\
          // f64 state, f32 rest: the particle pass keeps an f32 copy of the\n\
@@ -314,6 +316,9 @@ pub fn shader_source(precision: Precision, entry: &str) -> String {
     }
     if matches!(entry, "measures" | "measures_sum") {
         s.push_str(include_str!("../../shaders/common/measures.wgsl"));
+    }
+    if matches!(entry, "fixture" | "fixture_test") {
+        s.push_str(include_str!("../law/fixture.wgsl"));
     }
     // The measures derive D with the softening law's own function.
     if matches!(entry, "contact" | "law_test" | "two_particle" | "measures") {
@@ -336,6 +341,8 @@ pub fn shader_source(precision: Precision, entry: &str) -> String {
         "measures_sum" => include_str!("../../shaders/measures_sum.wgsl"),
         "law_test" => include_str!("../../shaders/law_test.wgsl"),
         "two_particle" => include_str!("../../shaders/two_particle.wgsl"),
+        "fixture" => include_str!("../../shaders/fixture.wgsl"),
+        "fixture_sum" => include_str!("../../shaders/fixture_sum.wgsl"),
         other => unreachable!("no shader {other}"),
     });
     s

@@ -28,6 +28,8 @@ enum Access {
     PerCsrEntry,
     /// Only the wall particles' records (`n_wall` of `n`).
     WallParticles,
+    /// Only the fixture candidates' particles' records.
+    FixtureCandidates,
 }
 
 /// The access of buffer `name` by pass `pass` (`WallParticles` for the
@@ -55,6 +57,17 @@ fn access(pass: &str, name: &str) -> Option<Access> {
         ("particle", "wall_part") => WallParticles,
         ("particle", "displacement_c") => ReadWrite,
         ("particle", "displacement_r") => Write,
+        // Each particle's fixture slots; a stub without fixtures.
+        ("particle", "fixture_start" | "fixture_load") => Read,
+        ("fixture", "fixture_table") => Cached,
+        ("fixture", "fixture_candidate" | "fixture_anchor") => Read,
+        ("fixture", "fixture_shear" | "fixture_energy") => ReadWrite,
+        ("fixture", "fixture_load") => Write,
+        (
+            "fixture",
+            "particle_springs" | "displacement" | "displacement_c" | "velocity"
+            | "angular_velocity",
+        ) => FixtureCandidates,
         _ => return None,
     })
 }
@@ -88,6 +101,10 @@ impl GpuStepper<'_> {
     fn traffic(&self, particles_cached: bool) -> Vec<(String, String, f64)> {
         let (n, m) = (self.model.particles(), self.model.contacts());
         let n_wall = self.model.top_particles.len() + self.model.bottom_particles.len();
+        let n_fixture = self
+            .fixtures
+            .as_ref()
+            .map_or(0, |f| f.host.candidates.len());
         let mut rows = Vec::new();
         for (entry, pass) in self.passes.named() {
             for (name, size) in &pass.bound {
@@ -101,6 +118,7 @@ impl GpuStepper<'_> {
                     Some(Access::PerContactEnd) => 2.0 * m as f64 * per_particle,
                     Some(Access::PerCsrEntry) => 2.0 * size,
                     Some(Access::WallParticles) => n_wall as f64 * per_particle,
+                    Some(Access::FixtureCandidates) => n_fixture as f64 * per_particle,
                     None => {
                         unreachable!("pass {entry} binds {name}, which the traffic model lacks")
                     }
@@ -117,7 +135,7 @@ impl GpuStepper<'_> {
     /// dropped (the bench's use); the wall work is kept.
     pub fn time_passes(&mut self, steps: u64) -> Result<Vec<(String, f64)>> {
         self.cache = None;
-        let names = self.passes.named().map(|(n, _)| n);
+        let names: Vec<&str> = self.passes.named().into_iter().map(|(n, _)| n).collect();
         let per_step = names.len() as u32;
         let mut totals = vec![0.0; names.len()];
         let mut forces = Vec::new();

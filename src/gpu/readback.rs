@@ -67,13 +67,13 @@ impl GpuStepper<'_> {
             w,
             contacts,
             wall_work: self.wall_work,
-            fixtures: Default::default(),
+            fixtures: self.fixture_state()?,
         })
     }
 
     /// Every particle's position, half-step velocity and angular velocity.
     #[allow(clippy::type_complexity)]
-    fn read_particles(&self) -> Result<(Vec<[f64; 3]>, Vec<[f64; 3]>, Vec<[f64; 3]>)> {
+    pub(super) fn read_particles(&self) -> Result<(Vec<[f64; 3]>, Vec<[f64; 3]>, Vec<[f64; 3]>)> {
         let n = self.model.particles();
         let sb = &self.state_buffers;
         let (a, r) = (self.precision.acc(), self.precision.real());

@@ -8,6 +8,7 @@
 //! read-back is `readback.rs`, the traffic model and timing `profile.rs`.
 
 use super::buffers::{ModelBuffers, StateBuffers, MAX_STEPS_PER_SUBMIT};
+use super::fixtures::{FixtureBuffers, GpuFixtures};
 use super::measures::MeasurePasses;
 use super::passes::{read_buffer, Pass, WORKGROUP};
 use super::{unpack, Gpu, Precision};
@@ -20,8 +21,17 @@ use crate::error::{Error, Result};
 /// (`wall.wgsl`, one workgroup, once per submit).
 pub(super) struct StepPasses {
     contact: Pass,
+    /// With fixtures: their contacts (`fixture.wgsl`), between the two.
+    fixture: Option<Pass>,
     particle: Pass,
     wall: Pass,
+}
+
+/// The fixture buffers the step passes bind: the model's (with fixtures)
+/// or the particle pass's two stubs.
+pub(super) enum FixtureBinding<'a> {
+    Some(&'a FixtureBuffers),
+    Stubs(&'a (wgpu::Buffer, wgpu::Buffer)),
 }
 
 impl StepPasses {
@@ -32,14 +42,24 @@ impl StepPasses {
         model: &ModelBuffers,
         state: &StateBuffers,
         counts: (usize, usize),
+        fixtures: FixtureBinding<'_>,
     ) -> Result<Self> {
         let groups = |count: usize| (count as u32).div_ceil(WORKGROUP).max(1);
+        let (fixture_start, fixture_load) = match &fixtures {
+            FixtureBinding::Some(b) => (&b.start, &b.load),
+            FixtureBinding::Stubs(s) => (&s.0, &s.1),
+        };
         let (n, m) = counts;
         let make = |entry: &str, workgroups: u32, buffers: &[(&str, &wgpu::Buffer)]| {
             Pass::build(gpu, p, constants, entry, workgroups, buffers)
         };
         let (mb, sb) = (model, state);
+        let fixture = match fixtures {
+            FixtureBinding::Some(b) => Some(fixture_pass(gpu, p, constants, model, state, b)?),
+            FixtureBinding::Stubs(_) => None,
+        };
         Ok(Self {
+            fixture,
             contact: make(
                 "contact",
                 groups(m),
@@ -82,6 +102,8 @@ impl StepPasses {
                     ("wall_part", &sb.wall_part),
                     ("displacement_c", &sb.displacement_c),
                     ("displacement_r", &sb.displacement_r),
+                    ("fixture_start", fixture_start),
+                    ("fixture_load", fixture_load),
                 ],
             )?,
             wall: make(
@@ -100,12 +122,20 @@ impl StepPasses {
     }
 
     /// The passes of one step with their entry names, in step order.
-    pub(super) fn named(&self) -> [(&'static str, &Pass); 2] {
-        [("contact", &self.contact), ("particle", &self.particle)]
+    pub(super) fn named(&self) -> Vec<(&'static str, &Pass)> {
+        let mut v = vec![("contact", &self.contact)];
+        if let Some(f) = &self.fixture {
+            v.push(("fixture", f));
+        }
+        v.push(("particle", &self.particle));
+        v
     }
 
     fn encode_step(&self, pass: &mut wgpu::ComputePass<'_>) {
         self.contact.encode(pass);
+        if let Some(f) = &self.fixture {
+            f.encode(pass);
+        }
         self.particle.encode(pass);
     }
 
@@ -113,6 +143,52 @@ impl StepPasses {
     pub(super) fn encode_submit_end(&self, pass: &mut wgpu::ComputePass<'_>) {
         self.wall.encode(pass);
     }
+}
+
+/// The fixture pass over `b`'s candidate slots.
+fn fixture_pass(
+    gpu: &Gpu,
+    p: Precision,
+    constants: &[(&str, f64)],
+    mb: &ModelBuffers,
+    sb: &StateBuffers,
+    b: &FixtureBuffers,
+) -> Result<Pass> {
+    Pass::build(
+        gpu,
+        p,
+        constants,
+        "fixture",
+        (b.capacity as u32).div_ceil(WORKGROUP).max(1),
+        &[
+            ("params", &mb.params),
+            ("clock", &sb.clock),
+            ("fixture_table", &b.table),
+            ("fixture_candidate", &b.candidate),
+            ("fixture_anchor", &b.anchor),
+            ("particle_springs", &mb.particle_springs),
+            ("displacement", &sb.displacement),
+            ("displacement_c", &sb.displacement_c),
+            ("velocity", &sb.velocity),
+            ("angular_velocity", &sb.angular_velocity),
+            ("fixture_shear", &b.shear),
+            ("fixture_load", &b.load),
+            ("fixture_energy", &b.energy),
+        ],
+    )
+}
+
+/// The passes' override constants for `model` with `k` Kelvin units.
+fn step_constants(model: &Model, k: usize) -> Vec<(&'static str, f64)> {
+    let b = |v: bool| if v { 1.0 } else { 0.0 };
+    vec![
+        ("K", k as f64),
+        ("SHEAR", b(model.shear)),
+        ("ROTATION", b(model.dynamics.rotation)),
+        ("DAMPING", b(model.dynamics.damping > 0.0)),
+        ("WG", f64::from(WORKGROUP)),
+        ("FIXTURES", b(!model.fixtures.is_empty())),
+    ]
 }
 
 /// The GPU stepper of one model.
@@ -135,20 +211,18 @@ pub struct GpuStepper<'g> {
     pub(super) measure_passes: MeasurePasses,
     /// The state as last read back, while no step has run since.
     pub(super) cache: Option<State>,
+    /// The fixtures (issue 37), when the model has any.
+    pub(super) fixtures: Option<GpuFixtures>,
+    /// The particle pass's fixture stubs without them.
+    _fixture_stubs: (wgpu::Buffer, wgpu::Buffer),
+    /// The passes' override constants.
+    constants: Vec<(&'static str, f64)>,
 }
 
 impl<'g> GpuStepper<'g> {
     /// Upload `model` with its starting `state` (from the CPU reference's
     /// constructor, so both start from the same bits).
     pub fn new(gpu: &'g Gpu, model: Model, state: &State, precision: Precision) -> Result<Self> {
-        // The passes have no fixture contacts (issue 37): a model with
-        // fixtures would run as if they were not there.
-        if !model.fixtures.is_empty() {
-            return Err(crate::error::Error::Usage(
-                "the GPU path does not carry fixtures yet (issue 37): run lab scenes with --backend cpu"
-                    .into(),
-            ));
-        }
         let precision = precision.on(gpu);
         gpu.check_precision(precision)?;
         // The contact pass binds the most storage buffers.
@@ -165,15 +239,26 @@ impl<'g> GpuStepper<'g> {
         let p = precision;
         let model_buffers = ModelBuffers::upload(gpu, &model, p, MAX_STEPS_PER_SUBMIT)?;
         let state_buffers = StateBuffers::upload(gpu, &model, state, p, k)?;
-        let b = |v: bool| if v { 1.0 } else { 0.0 };
-        let constants = [
-            ("K", k as f64),
-            ("SHEAR", b(model.shear)),
-            ("ROTATION", b(model.dynamics.rotation)),
-            ("DAMPING", b(model.dynamics.damping > 0.0)),
-            ("WG", f64::from(WORKGROUP)),
-        ];
-        let passes = StepPasses::new(gpu, p, &constants, &model_buffers, &state_buffers, (n, m))?;
+        let constants = step_constants(&model, k);
+        let fixtures = if model.fixtures.is_empty() {
+            None
+        } else {
+            Some(GpuFixtures::new(gpu, &model, state, p)?)
+        };
+        let fixture_stubs = FixtureBuffers::stubs(gpu);
+        let binding = match &fixtures {
+            Some(f) => FixtureBinding::Some(&f.buffers),
+            None => FixtureBinding::Stubs(&fixture_stubs),
+        };
+        let passes = StepPasses::new(
+            gpu,
+            p,
+            &constants,
+            &model_buffers,
+            &state_buffers,
+            (n, m),
+            binding,
+        )?;
         let (mb, sb) = (&model_buffers, &state_buffers);
         let measure_passes = MeasurePasses::new(
             gpu,
@@ -228,7 +313,54 @@ impl<'g> GpuStepper<'g> {
             measure_passes,
             model,
             cache: None,
+            fixtures,
+            _fixture_stubs: fixture_stubs,
+            constants,
         })
+    }
+
+    /// Rebuild the fixture candidates when due (positions read back, the
+    /// device's shear carried, its books folded), growing the buffers and
+    /// the passes that bind them when the candidates no longer fit.
+    fn fixtures_due(&mut self) -> Result<()> {
+        let due = self
+            .fixtures
+            .as_ref()
+            .is_some_and(|f| self.step >= f.host.next_rebuild);
+        if !due {
+            return Ok(());
+        }
+        let (x, v, _) = self.read_particles()?;
+        let (gpu, p) = (self.gpu, self.precision);
+        let Some(f) = self.fixtures.as_mut() else {
+            return Ok(());
+        };
+        f.fold(gpu, p)?;
+        f.host.rebuild(&self.model, &x, &v, self.step);
+        if !f.upload(gpu, &self.model, p) {
+            f.grow(gpu, &self.model, p)?;
+            f.upload(gpu, &self.model, p);
+            let (n, m) = (self.model.particles(), self.model.contacts());
+            self.passes = StepPasses::new(
+                gpu,
+                p,
+                &self.constants,
+                &self._model_buffers,
+                &self.state_buffers,
+                (n, m),
+                FixtureBinding::Some(&f.buffers),
+            )?;
+        }
+        Ok(())
+    }
+
+    /// The fixtures after the last step (reactions, books, shear), as the
+    /// CPU state holds them; empty without fixtures.
+    pub fn fixture_state(&self) -> Result<crate::dem::fixture::Fixtures> {
+        match &self.fixtures {
+            Some(f) => f.view(self.gpu, self.precision, self.model.fixtures.len()),
+            None => Ok(Default::default()),
+        }
     }
 
     /// Steps done.
@@ -248,7 +380,14 @@ impl<'g> GpuStepper<'g> {
         self.cache = None;
         let mut left = steps;
         while left > 0 {
-            let k = left.min(u64::from(MAX_STEPS_PER_SUBMIT));
+            let mut k = left.min(u64::from(MAX_STEPS_PER_SUBMIT));
+            if self.fixtures.is_some() {
+                // A submit never runs past the next candidate rebuild.
+                self.fixtures_due()?;
+                if let Some(f) = &self.fixtures {
+                    k = k.min(f.host.next_rebuild.saturating_sub(self.step).max(1));
+                }
+            }
             let mut enc = self
                 .gpu
                 .device
@@ -330,6 +469,9 @@ impl crate::dem::Stepper for GpuStepper<'_> {
             self.step,
             self.wall_work,
         ))
+    }
+    fn fixtures(&mut self) -> Result<crate::dem::fixture::Fixtures> {
+        self.fixture_state()
     }
     fn damage_map(&mut self) -> Result<Vec<f32>> {
         if let Some(s) = &self.cache {

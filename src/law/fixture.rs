@@ -14,7 +14,7 @@
 //!
 //! Scalar f64: only the particles near a fixture are evaluated (a few per
 //! cent of a specimen's). The WGSL twin is `fixture.wgsl` beside this file
-//! when the GPU path carries fixtures.
+//! (tests/fixtures.rs holds it to this one).
 
 use std::f64::consts::PI;
 

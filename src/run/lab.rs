@@ -1,11 +1,11 @@
 //! `gkdem run` on a lab scene (issue 37): the shaped specimen between its
-//! fixtures on the CPU, the load fixture driven at `loading.velocity`,
+//! fixtures on either backend, the load fixture driven at `loading.velocity`,
 //! sampled into `load_displacement.csv`, ended where the load falls to the
 //! cut-off after the peak (or at `test.end_displacement`), and the
 //! standard's index computed from the record into `summary.json` and
 //! `load_displacement.png`.
 //!
-//! Not yet (docs/lab.md): the GPU path, checkpoints and resume, the DCT's
+//! Not yet (docs/lab.md): checkpoints and resume, the DCT's
 //! CMOD servo, snapshots. A signal ends the run with its outputs so far
 //! written (exit 130).
 
@@ -14,8 +14,9 @@ use std::time::{Instant, SystemTime};
 
 use serde::Serialize;
 
+use super::backend::{self, Workload};
 use super::options::RunOptions;
-use crate::dem::{self, CpuStepper, Model};
+use crate::dem::{self, CpuStepper, Model, Stepper};
 use crate::error::{Error, Result};
 use crate::io::DirLock;
 use crate::lab::indices::{self, Curve, IndexError, LabGeometry};
@@ -42,10 +43,12 @@ pub struct LabSummary {
     pub scene_file: String,
     /// `scb`, `ideal_ct`, `dct` or `idt`.
     pub test: String,
-    /// Backend (`cpu`).
+    /// Backend (`cpu` or `gpu`).
     pub backend: String,
     /// Adapter description.
     pub adapter: String,
+    /// State precision (`f64` on the CPU; `f64`, `mixed` or `f32` on the GPU).
+    pub precision: String,
     /// Time step, s, and the critical estimate.
     pub dt_s: f64,
     /// Δt_c estimate, s.
@@ -145,19 +148,20 @@ pub fn run(
     let Some(lab) = scene.lab.as_deref() else {
         return Err(Error::Run("not a lab scene".into()));
     };
-    if opts.backend == super::Backend::Gpu {
-        return Err(Error::Usage(
-            "the GPU path does not carry fixtures yet (issue 37): run lab scenes with --backend cpu".into(),
-        ));
-    }
     let lock = DirLock::acquire(&out_dir)?;
     let cache = crate::specimen::cache_dir_beside(Some(&out_dir));
     let (specimen, model) = super::specimen::prepare_in(scene, spec, opts.quiet, &cache)?;
+    let (gpu, backend_note) = backend::choose(opts, Workload::Specimen)?;
+    if let (Some(note), false) = (&backend_note, opts.quiet) {
+        eprintln!("note: {note}");
+    }
+    super::signal::check("set-up (opening the backend)")?;
+    let stepper = super::engine::engine(gpu.as_ref(), CpuStepper::new(model), opts.precision)?;
     super::signal::check("set-up (building the stepper)")?;
     super::specimen::clear_run_folder(&out_dir)?;
-    let resolved = crate::scene::resolved_toml(scene, sample_every(scene, &model), None);
+    let resolved = crate::scene::resolved_toml(scene, sample_every(scene, stepper.model()), None);
     crate::io::write_atomic(&out_dir.join("scene.resolved.toml"), resolved.as_bytes())?;
-    let report = drive(scene, lab, model, specimen.contacts.len(), opts, out_dir);
+    let report = drive(scene, lab, stepper, specimen.contacts.len(), opts, out_dir);
     drop(lock);
     report
 }
@@ -176,7 +180,7 @@ fn sample_every(scene: &Scene, m: &Model) -> u64 {
 fn drive(
     scene: &Scene,
     lab: &LabSetup,
-    model: Model,
+    mut st: Box<dyn Stepper + '_>,
     contacts: usize,
     opts: &RunOptions,
     out_dir: PathBuf,
@@ -184,12 +188,12 @@ fn drive(
     super::signal::install();
     let started = SystemTime::now();
     let t0 = Instant::now();
-    let every = sample_every(scene, &model);
+    let every = sample_every(scene, st.model());
     // The travel to the end, half the seating ramp's travel lost to it.
-    let total = ((lab.end_displacement + 0.5 * lab.seating_ramp) / (scene.velocity * model.dt))
+    let total = ((lab.end_displacement + 0.5 * lab.seating_ramp) / (scene.velocity * st.model().dt))
         .ceil() as u64;
-    let particles = model.particles();
-    let mut st = CpuStepper::new(model);
+    let particles = st.model().particles();
+    let mut forces = Vec::new();
     let mut progress = super::progress::Progress::new(total, &scene.name, opts.quiet)
         .with_file(out_dir.join(super::progress::PROGRESS_FILE));
     let mut unstable = None;
@@ -199,13 +203,15 @@ fn drive(
         if super::signal::interrupted() {
             break "interrupted by a signal (no checkpoint: lab runs restart from 0)".to_string();
         }
-        st.step();
-        let n = st.step_count();
-        if !n.is_multiple_of(every) && n < total {
-            continue;
-        }
-        let row = sample(&mut st, lab, n)?;
-        let (damage, height, judged) = judge(&mut st, row.load_n);
+        // On to the next sample (or the end).
+        let n0 = st.steps_done();
+        let next = ((n0 / every + 1) * every).min(total.max(n0 + 1));
+        st.advance(next - n0, &mut forces)?;
+        let n = st.steps_done();
+        let fixtures = st.fixtures()?;
+        let measures = st.measures()?;
+        let row = sample(st.model(), &fixtures, &measures, lab, n);
+        let (damage, height, judged) = judge(st.model(), measures, &fixtures, row.load_n);
         if let Err(msg) = judged {
             samples.push(LabSample { damage, ..row });
             unstable = Some(msg.clone());
@@ -244,7 +250,7 @@ fn drive(
         &out_dir,
         scene,
         lab,
-        &mut st,
+        st.as_mut(),
         &samples,
         &end_reason,
         t0,
@@ -256,7 +262,7 @@ fn drive(
         return Err(Error::Run(format!(
             "{}: unstable at step {}: {msg}; the outputs so far are in {}",
             scene.name,
-            st.step_count(),
+            st.steps_done(),
             out_dir.display()
         )));
     }
@@ -264,7 +270,7 @@ fn drive(
         return Err(Error::Interrupted(format!(
             "{}: interrupted at step {}; the outputs so far are in {}",
             scene.name,
-            st.step_count(),
+            st.steps_done(),
             out_dir.display()
         )));
     }
@@ -274,10 +280,13 @@ fn drive(
 /// The damage, the height and the watchdog's verdict on the state (its
 /// energy budget: the fixtures' work and the load's step of it; the
 /// tension test's wall terms are zero here).
-fn judge(st: &mut CpuStepper, load: f64) -> (f64, f64, std::result::Result<(), String>) {
-    let (m, s) = st.model_and_state();
-    let mut ms = dem::Measures::of(m, s);
-    ms.wall_work = s.fixtures.work;
+fn judge(
+    m: &Model,
+    mut ms: dem::Measures,
+    fixtures: &dem::fixture::Fixtures,
+    load: f64,
+) -> (f64, f64, std::result::Result<(), String>) {
+    ms.wall_work = fixtures.work;
     ms.top_force = load;
     let damage = ms.damage.whole[dem::DAMAGE_ALL].measure();
     // The run starts at rest: no initial kinetic energy in the budget.
@@ -285,9 +294,13 @@ fn judge(st: &mut CpuStepper, load: f64) -> (f64, f64, std::result::Result<(), S
 }
 
 /// The load-cell and fixture readings after step `n`.
-fn sample(st: &mut CpuStepper, lab: &LabSetup, n: u64) -> Result<LabSample> {
-    let (m, s) = (&st.model, st.fixture_view());
-    let fx = s;
+fn sample(
+    m: &Model,
+    fx: &dem::fixture::Fixtures,
+    ms: &dem::Measures,
+    lab: &LabSetup,
+    n: u64,
+) -> LabSample {
     let dir = m.fixtures[lab.load_fixture].approach;
     let along = |f: [f64; 3]| f[0] * dir[0] + f[2] * dir[1];
     let load = fx
@@ -299,16 +312,16 @@ fn sample(st: &mut CpuStepper, lab: &LabSetup, n: u64) -> Result<LabSample> {
         .filter_map(|k| fx.force_on_specimen.get(k))
         .map(|f| -along(*f))
         .sum();
-    Ok(LabSample {
+    LabSample {
         step: n,
         time_s: n as f64 * m.dt,
         displacement_m: m.fixtures[lab.load_fixture].travel(n, m.dt),
         load_n: load,
         support_load_n: support,
         damage: 0.0,
-        kinetic_energy_j: st.kinetic_energy(),
+        kinetic_energy_j: ms.kinetic_energy,
         fixture_work_j: fx.work,
-    })
+    }
 }
 
 /// The index of the record, as JSON: `{name, value, ...inputs}` or
@@ -395,7 +408,7 @@ fn write_outputs(
     out_dir: &std::path::Path,
     scene: &Scene,
     lab: &LabSetup,
-    st: &mut CpuStepper,
+    st: &mut dyn Stepper,
     samples: &[LabSample],
     end_reason: &str,
     t0: Instant,
@@ -403,8 +416,10 @@ fn write_outputs(
     contacts: usize,
     particles: usize,
 ) -> Result<LabReport> {
-    let steps = st.step_count();
-    let (m, state) = st.model_and_state();
+    let steps = st.steps_done();
+    let fixtures = st.fixtures()?;
+    let (backend, adapter, precision) = (st.backend(), st.adapter(), st.precision());
+    let m = st.model();
     let spec = match &scene.kind {
         crate::scene::SceneKind::Specimen(s) => s,
         crate::scene::SceneKind::TwoParticle(_) => {
@@ -427,8 +442,9 @@ fn write_outputs(
         scene: scene.name.clone(),
         scene_file: scene.source.display().to_string(),
         test: lab.test.name().into(),
-        backend: "cpu".into(),
-        adapter: dem::cpu_adapter(),
+        backend: backend.into(),
+        adapter,
+        precision: precision.into(),
         dt_s: m.dt,
         dt_critical_s: m.dt_critical.0,
         mass_scaling: m.dynamics.mass_scaling,
@@ -449,16 +465,15 @@ fn write_outputs(
             .map(|(k, f)| FixtureSummary {
                 name: f.name.clone(),
                 start_m: f.start,
-                final_force_n: state
-                    .fixtures
+                final_force_n: fixtures
                     .force_on_specimen
                     .get(k)
                     .copied()
                     .unwrap_or_default(),
             })
             .collect(),
-        fixture_work_j: state.fixtures.work,
-        fixture_slip_j: state.fixtures.slip,
+        fixture_work_j: fixtures.work,
+        fixture_slip_j: fixtures.slip,
         particles,
         contacts,
         contact_updates_per_s: contacts as f64 * steps as f64 / wall_s.max(1e-9),

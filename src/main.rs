@@ -490,6 +490,16 @@ fn cmd_resume(args: ResumeArgs) -> anyhow::Result<()> {
         overrides: set.clone(),
         ..Default::default()
     };
+    if gkdem::run::lab_resume::is_lab_run(&dir) {
+        use gkdem::run::lab_resume::{resume, LabResume};
+        match resume(&dir, &opts)? {
+            LabResume::Ran(report) => println!("{}", report.describe()),
+            LabResume::Finished(why) => {
+                println!("{}: finished before ({why}); nothing to do", dir.display())
+            }
+        }
+        return Ok(());
+    }
     let report = gkdem::run::resume_with(&dir, &opts, None, &set)?;
     print_report(&report, quiet);
     Ok(())

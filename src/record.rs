@@ -181,7 +181,7 @@ pub struct SpecimenSummary {
 }
 
 /// One row of `load_displacement.csv`.
-#[derive(Clone, Copy, Debug, serde::Serialize)]
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 pub struct LabSample {
     /// Steps done.
     pub step: u64,

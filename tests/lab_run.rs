@@ -159,3 +159,51 @@ fn the_tiny_scb_on_the_gpu_follows_the_cpu_record_and_index() {
         "fixture work"
     );
 }
+
+#[test]
+fn a_lab_run_stopped_and_resumed_is_the_run_straight_through_bit_for_bit() {
+    use gkdem::run::lab_resume::{resume, LabResume};
+    use gkdem::run::{run_lab_scene, Backend, RunOptions};
+    let (sc, toml) = gkdem::scene::load_with_toml(&scene(), &[]).expect("scene");
+    let (full, part) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let opts = |dir: &Path, stop_after: Option<u64>| RunOptions {
+        backend: Backend::Cpu,
+        out_dir: Some(dir.to_path_buf()),
+        quiet: true,
+        scene_toml: toml.clone(),
+        stop_after,
+        ..Default::default()
+    };
+    let straight = run_lab_scene(&sc, &opts(full.path(), None)).expect("straight run");
+    // Stopped a third of the way (after the seating, before the peak), its
+    // checkpoint written; then resumed from the folder alone.
+    let stopped = run_lab_scene(&sc, &opts(part.path(), Some(20_000))).expect("first segment");
+    assert!(
+        stopped.summary.end_reason.starts_with("stopped"),
+        "{}",
+        stopped.summary.end_reason
+    );
+    assert!(part.path().join("checkpoint.bin").is_file());
+    let again = RunOptions {
+        backend: Backend::Cpu,
+        quiet: true,
+        ..Default::default()
+    };
+    let LabResume::Ran(resumed) = resume(part.path(), &again).expect("resume") else {
+        panic!("the stopped run read as finished");
+    };
+    assert_eq!(resumed.summary.steps, straight.summary.steps);
+    assert_eq!(resumed.summary.end_reason, straight.summary.end_reason);
+    let csv = |d: &Path| std::fs::read_to_string(d.join("load_displacement.csv")).expect("csv");
+    assert_eq!(csv(part.path()), csv(full.path()), "the records differ");
+    assert_eq!(
+        resumed.summary.fixture_work_j,
+        straight.summary.fixture_work_j
+    );
+    assert_eq!(resumed.summary.index, straight.summary.index);
+    // Finished now: a second resume changes nothing and says so.
+    match resume(part.path(), &again).expect("second resume") {
+        LabResume::Finished(why) => assert_eq!(why, straight.summary.end_reason),
+        LabResume::Ran(_) => panic!("a finished run ran again"),
+    }
+}

@@ -7,7 +7,11 @@
 //! wall work (f64), particle count (u64), x, v, ω (3 f64 each), contact
 //! count (u64), each contact's state words, then the damage of every
 //! contact at the run's highest sample (count u64, f32 each; the damage
-//! map "at the peak"). One file, written atomically, so the state and the
+//! map "at the peak"), and from version 4 the fixtures (issue 37): next
+//! rebuild (u64), work, slip, dashpot and stored energy (f64), the
+//! reactions (count u64, 3 f64 each) and the candidates (count u64;
+//! particle and fixture u32, shear 3 f64 each). Version 3 files (no
+//! fixtures) still read, with none. One file, written atomically, so the state and the
 //! map it is drawn beside cannot come from two moments or two runs (they
 //! were two files up to version 2). A damaged checkpoint is refused (exit
 //! 2, naming the file), never used.
@@ -21,7 +25,10 @@ use crate::law::{ContactState, CONTACT_STATE_WORDS};
 
 const MAGIC: &[u8; 8] = b"GKCKPT\0\0";
 /// Bumped when the layout changes.
-pub const CHECKPOINT_VERSION: u32 = 3;
+pub const CHECKPOINT_VERSION: u32 = 4;
+
+/// The last version without the fixtures' section (still read).
+const VERSION_WITHOUT_FIXTURES: u32 = 3;
 
 /// Write a checkpoint with `meta` (any JSON), `state` and the damage map
 /// at the peak (`peak_damage`, one value a contact, or empty before the
@@ -60,6 +67,7 @@ pub fn write(
     for &d in peak_damage {
         w.f32(d);
     }
+    write_fixtures(&mut w, &state.fixtures);
     crate::io::write_atomic(path, &binary::frame(MAGIC, CHECKPOINT_VERSION, &w.0))
 }
 
@@ -81,12 +89,19 @@ pub fn read_full(path: &Path) -> Result<(serde_json::Value, State, Vec<f32>)> {
 }
 
 fn parse(bytes: &[u8]) -> std::result::Result<(serde_json::Value, State, Vec<f32>), String> {
-    let payload = binary::unframe(bytes, MAGIC, CHECKPOINT_VERSION).map_err(|e| match e {
-        binary::FrameError::Version(v) => {
-            format!("checkpoint version {v}, this build reads {CHECKPOINT_VERSION}")
+    let (payload, with_fixtures) = match binary::unframe(bytes, MAGIC, CHECKPOINT_VERSION) {
+        Ok(p) => (p, true),
+        Err(binary::FrameError::Version(VERSION_WITHOUT_FIXTURES)) => (
+            binary::unframe(bytes, MAGIC, VERSION_WITHOUT_FIXTURES).map_err(|e| e.to_string())?,
+            false,
+        ),
+        Err(binary::FrameError::Version(v)) => {
+            return Err(format!(
+                "checkpoint version {v}, this build reads {VERSION_WITHOUT_FIXTURES} and {CHECKPOINT_VERSION}"
+            ))
         }
-        e => e.to_string(),
-    })?;
+        Err(e) => return Err(e.to_string()),
+    };
     let mut r = R::new(payload);
     let meta: serde_json::Value =
         serde_json::from_slice(r.bytes()?).map_err(|e| format!("metadata: {e}"))?;
@@ -119,6 +134,11 @@ fn parse(bytes: &[u8]) -> std::result::Result<(serde_json::Value, State, Vec<f32
     let peak_damage = (0..k)
         .map(|_| r.f32())
         .collect::<std::result::Result<Vec<_>, _>>()?;
+    let fixtures = if with_fixtures {
+        read_fixtures(&mut r, n)?
+    } else {
+        Default::default()
+    };
     r.finish()?;
     let [x, v, w] = arrays;
     Ok((
@@ -130,9 +150,64 @@ fn parse(bytes: &[u8]) -> std::result::Result<(serde_json::Value, State, Vec<f32
             w,
             contacts,
             wall_work,
-            // A fixture run is refused before it could checkpoint (issue 37).
-            fixtures: Default::default(),
+            fixtures,
         },
         peak_damage,
     ))
+}
+
+fn write_fixtures(w: &mut W, f: &super::fixture::Fixtures) {
+    w.u64(f.next_rebuild);
+    for v in [f.work, f.slip, f.damped, f.stored] {
+        w.f64(v);
+    }
+    w.u64(f.force_on_specimen.len() as u64);
+    for r in &f.force_on_specimen {
+        for &c in r {
+            w.f64(c);
+        }
+    }
+    w.u64(f.candidates.len() as u64);
+    for c in &f.candidates {
+        w.u32(c.particle);
+        w.u32(c.fixture);
+        for &s in &c.shear {
+            w.f64(s);
+        }
+    }
+}
+
+/// The fixtures' section; a candidate's particle must be one of the `n`.
+fn read_fixtures(r: &mut R, n: usize) -> std::result::Result<super::fixture::Fixtures, String> {
+    let next_rebuild = r.u64()?;
+    let [work, slip, damped, stored] = [r.f64()?, r.f64()?, r.f64()?, r.f64()?];
+    let k = r.count(24)?;
+    let mut force_on_specimen = Vec::with_capacity(k);
+    for _ in 0..k {
+        force_on_specimen.push([r.f64()?, r.f64()?, r.f64()?]);
+    }
+    let c = r.count(32)?;
+    let mut candidates = Vec::with_capacity(c);
+    for _ in 0..c {
+        let (particle, fixture) = (r.u32()?, r.u32()?);
+        if particle as usize >= n {
+            return Err(format!(
+                "a fixture candidate of particle {particle} among {n}"
+            ));
+        }
+        candidates.push(super::fixture::Candidate {
+            particle,
+            fixture,
+            shear: [r.f64()?, r.f64()?, r.f64()?],
+        });
+    }
+    Ok(super::fixture::Fixtures {
+        candidates,
+        next_rebuild,
+        force_on_specimen,
+        work,
+        slip,
+        damped,
+        stored,
+    })
 }

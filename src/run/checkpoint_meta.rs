@@ -36,6 +36,18 @@ pub(super) struct Meta {
     /// resume's), kept in `summary.json` across resumes.
     #[serde(default)]
     pub(super) overrides: Vec<String>,
+    /// A lab run's record so far (issue 37); `None` for the tension test,
+    /// whose record is the book's.
+    #[serde(default)]
+    pub(super) lab: Option<LabBook>,
+}
+
+/// What a lab run carries besides the state: its record and wall time.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub(super) struct LabBook {
+    pub(super) samples: Vec<crate::record::LabSample>,
+    /// Wall time of the run's earlier segments, s.
+    pub(super) wall_s_before: f64,
 }
 
 /// The hex SHA-256 of a resolved scene's text.
@@ -81,9 +93,21 @@ pub(super) fn write_checkpoint(
         finished,
         resolved_sha256: resolved_sha256.to_string(),
         overrides: opts.overrides.clone(),
+        lab: None,
     };
+    write_meta(dir, &meta, state, &book.damage_at_peak)
+}
+
+/// Write `meta` and `state` as `dir/checkpoint.bin`, once the metadata is
+/// known to read back.
+pub(super) fn write_meta(
+    dir: &Path,
+    meta: &Meta,
+    state: &State,
+    peak_damage: &[f32],
+) -> Result<()> {
     let path = dir.join("checkpoint.bin");
-    let value = serde_json::to_value(&meta).map_err(|e| Error::Output {
+    let value = serde_json::to_value(meta).map_err(|e| Error::Output {
         path: path.clone(),
         message: e.to_string(),
     })?;
@@ -99,5 +123,5 @@ pub(super) fn write_checkpoint(
             "the checkpoint's metadata would not read back ({e}); no checkpoint written"
         ),
     })?;
-    checkpoint::write(&path, &value, state, &book.damage_at_peak)
+    checkpoint::write(&path, &value, state, peak_damage)
 }

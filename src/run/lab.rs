@@ -5,9 +5,9 @@
 //! standard's index computed from the record into `summary.json` and
 //! `load_displacement.png`.
 //!
-//! Not yet (docs/lab.md): checkpoints and resume, the DCT's
-//! CMOD servo, snapshots. A signal ends the run with its outputs so far
-//! written (exit 130).
+//! Checkpoints (`--checkpoint-every`, and always on a signal) and `gkdem
+//! resume` are in `lab_checkpoint.rs` and `lab_resume.rs`. Not yet
+//! (docs/lab.md): the DCT's CMOD servo, snapshots.
 
 use std::path::PathBuf;
 use std::time::{Instant, SystemTime};
@@ -15,6 +15,7 @@ use std::time::{Instant, SystemTime};
 use serde::Serialize;
 
 use super::backend::{self, Workload};
+use super::checkpoint_meta::LabBook;
 use super::options::RunOptions;
 use crate::dem::{self, CpuStepper, Model, Stepper};
 use crate::error::{Error, Result};
@@ -138,7 +139,7 @@ impl LabReport {
     }
 }
 
-/// Run a lab scene from the start on the CPU.
+/// Run a lab scene from the start.
 pub fn run(
     scene: &Scene,
     spec: &SpecimenSpec,
@@ -161,7 +162,19 @@ pub fn run(
     super::specimen::clear_run_folder(&out_dir)?;
     let resolved = crate::scene::resolved_toml(scene, sample_every(scene, stepper.model()), None);
     crate::io::write_atomic(&out_dir.join("scene.resolved.toml"), resolved.as_bytes())?;
-    let report = drive(scene, lab, stepper, specimen.contacts.len(), opts, out_dir);
+    let seg = Segment {
+        book: LabBook::default(),
+        resolved_sha256: super::checkpoint_meta::resolved_sha256(&resolved),
+    };
+    let report = drive(
+        scene,
+        lab,
+        stepper,
+        specimen.contacts.len(),
+        opts,
+        out_dir,
+        seg,
+    );
     drop(lock);
     report
 }
@@ -177,13 +190,21 @@ fn sample_every(scene: &Scene, m: &Model) -> u64 {
     })
 }
 
-fn drive(
+/// Where a run segment starts: the record so far (a resume's) and the
+/// SHA-256 of the folder's resolved scene (the checkpoints' binding).
+pub(super) struct Segment {
+    pub(super) book: LabBook,
+    pub(super) resolved_sha256: String,
+}
+
+pub(super) fn drive(
     scene: &Scene,
     lab: &LabSetup,
     mut st: Box<dyn Stepper + '_>,
     contacts: usize,
     opts: &RunOptions,
     out_dir: PathBuf,
+    seg: Segment,
 ) -> Result<LabReport> {
     super::signal::install();
     let started = SystemTime::now();
@@ -196,12 +217,29 @@ fn drive(
     let mut forces = Vec::new();
     let mut progress = super::progress::Progress::new(total, &scene.name, opts.quiet)
         .with_file(out_dir.join(super::progress::PROGRESS_FILE));
+    let first = st.steps_done();
+    progress.set(first);
     let mut unstable = None;
-    let mut samples: Vec<LabSample> = Vec::new();
-    let mut peak = (f64::NEG_INFINITY, 0.0);
+    let wall_before = seg.book.wall_s_before;
+    let mut samples: Vec<LabSample> = seg.book.samples;
+    let mut peak = samples.iter().fold((f64::NEG_INFINITY, 0.0), |b, r| {
+        if r.load_n > b.0 {
+            (r.load_n, r.displacement_m)
+        } else {
+            b
+        }
+    });
+    let mut last_checkpoint = first;
+    let wall = |t0: Instant| wall_before + t0.elapsed().as_secs_f64();
     let end_reason = loop {
         if super::signal::interrupted() {
-            break "interrupted by a signal (no checkpoint: lab runs restart from 0)".to_string();
+            break "interrupted by a signal".to_string();
+        }
+        if opts
+            .stop_after
+            .is_some_and(|k| st.steps_done() - first >= k)
+        {
+            break "stopped after the steps asked for".to_string();
         }
         // On to the next sample (or the end).
         let n0 = st.steps_done();
@@ -212,53 +250,96 @@ fn drive(
         let measures = st.measures()?;
         let row = sample(st.model(), &fixtures, &measures, lab, n);
         let (damage, height, judged) = judge(st.model(), measures, &fixtures, row.load_n);
+        samples.push(LabSample { damage, ..row });
         if let Err(msg) = judged {
-            samples.push(LabSample { damage, ..row });
             unstable = Some(msg.clone());
             break format!("unstable: {msg}");
         }
-        samples.push(LabSample { damage, ..row });
         if row.load_n > peak.0 {
             peak = (row.load_n, row.displacement_m);
         }
         progress.status(row.displacement_m / height, row.load_n, damage);
         progress.set(n);
-        // A peak of a few times the cut-off is the first particles seating
-        // on the fixtures, not the specimen's: the standards' peaks are 20
-        // to 50 times their 0.1 kN.
-        // And, as the tension test's stop, only with damage: a load that
-        // falls without any is the specimen bouncing off a fixture.
-        if peak.0 > PEAK_OVER_CUTOFF * lab.cutoff_load
-            && row.displacement_m > peak.1
-            && row.load_n <= lab.cutoff_load
-            && damage > 0.0
-        {
-            break format!(
-                "the load fell to the cut-off {:.4} kN after the peak",
-                lab.cutoff_load * 1e-3
-            );
+        if let Some(why) = stop_reason(lab, peak, &samples[samples.len() - 1], n, total) {
+            break why;
         }
-        if n >= total || row.displacement_m >= lab.end_displacement {
-            break format!(
-                "reached test.end_displacement = {:.4} mm",
-                lab.end_displacement * 1e3
-            );
+        if opts
+            .checkpoint_every
+            .is_some_and(|k| n - last_checkpoint >= k)
+        {
+            let at = (st.as_mut(), samples.as_slice(), wall(t0));
+            super::lab_checkpoint::write(&out_dir, scene, opts, at, None, &seg.resolved_sha256)?;
+            last_checkpoint = n;
         }
     };
     progress.finish();
-    let report = write_outputs(
-        &out_dir,
+    let run = Ended {
+        end_reason,
+        unstable,
+        samples,
+        wall_s: wall(t0),
+        started,
+        counts: (contacts, particles),
+    };
+    finish(
         scene,
         lab,
         st.as_mut(),
-        &samples,
-        &end_reason,
-        t0,
-        started,
-        contacts,
-        particles,
+        opts,
+        &out_dir,
+        &seg.resolved_sha256,
+        run,
+    )
+}
+
+/// How a segment of a lab run ended.
+struct Ended {
+    end_reason: String,
+    /// The watchdog's message, when it stopped the run.
+    unstable: Option<String>,
+    samples: Vec<LabSample>,
+    /// The run's wall time over all its segments, s.
+    wall_s: f64,
+    started: SystemTime,
+    /// Contacts and particles.
+    counts: (usize, usize),
+}
+
+/// The end of a segment: its checkpoint where one is due, the outputs,
+/// and the error of a run that did not finish (unstable: exit 1;
+/// interrupted: exit 130 with the checkpoint to resume).
+fn finish(
+    scene: &Scene,
+    lab: &LabSetup,
+    st: &mut (dyn Stepper + '_),
+    opts: &RunOptions,
+    out_dir: &std::path::Path,
+    resolved_sha256: &str,
+    run: Ended,
+) -> Result<LabReport> {
+    let end_reason = &run.end_reason;
+    let stopped = end_reason.starts_with("interrupted") || end_reason.starts_with("stopped");
+    // A signal (or the steps asked for) leaves a checkpoint to resume; a
+    // finished run leaves one that says so when checkpoints were asked for
+    // or one is there (a resumed run: resumed again, it is done).
+    let had_one = out_dir.join("checkpoint.bin").is_file();
+    if run.unstable.is_none() && (stopped || had_one || opts.checkpoint_every.is_some()) {
+        let finished = (!stopped).then(|| end_reason.clone());
+        let at = (&mut *st, run.samples.as_slice(), run.wall_s);
+        super::lab_checkpoint::write(out_dir, scene, opts, at, finished, resolved_sha256)?;
+    }
+    let report = write_outputs(
+        out_dir,
+        scene,
+        lab,
+        st,
+        &run.samples,
+        end_reason,
+        (run.wall_s, run.started),
+        run.counts.0,
+        run.counts.1,
     )?;
-    if let Some(msg) = unstable {
+    if let Some(msg) = run.unstable {
         return Err(Error::Run(format!(
             "{}: unstable at step {}: {msg}; the outputs so far are in {}",
             scene.name,
@@ -268,13 +349,48 @@ fn drive(
     }
     if end_reason.starts_with("interrupted") {
         return Err(Error::Interrupted(format!(
-            "{}: interrupted at step {}; the outputs so far are in {}",
+            "{}: interrupted at step {}; the outputs so far and a checkpoint are in {} (`gkdem resume {}` continues)",
             scene.name,
             st.steps_done(),
+            out_dir.display(),
             out_dir.display()
         )));
     }
     Ok(report)
+}
+
+/// Why the run ends after the sample `row` at step `n` (of `total`), with
+/// the record's highest load so far `peak` (load, displacement); `None`
+/// to go on.
+fn stop_reason(
+    lab: &LabSetup,
+    peak: (f64, f64),
+    row: &LabSample,
+    n: u64,
+    total: u64,
+) -> Option<String> {
+    // A peak of a few times the cut-off is the first particles seating
+    // on the fixtures, not the specimen's: the standards' peaks are 20
+    // to 50 times their 0.1 kN.
+    // And, as the tension test's stop, only with damage: a load that
+    // falls without any is the specimen bouncing off a fixture.
+    if peak.0 > PEAK_OVER_CUTOFF * lab.cutoff_load
+        && row.displacement_m > peak.1
+        && row.load_n <= lab.cutoff_load
+        && row.damage > 0.0
+    {
+        return Some(format!(
+            "the load fell to the cut-off {:.4} kN after the peak",
+            lab.cutoff_load * 1e-3
+        ));
+    }
+    if n >= total || row.displacement_m >= lab.end_displacement {
+        return Some(format!(
+            "reached test.end_displacement = {:.4} mm",
+            lab.end_displacement * 1e3
+        ));
+    }
+    None
 }
 
 /// The damage, the height and the watchdog's verdict on the state (its
@@ -408,11 +524,10 @@ fn write_outputs(
     out_dir: &std::path::Path,
     scene: &Scene,
     lab: &LabSetup,
-    st: &mut dyn Stepper,
+    st: &mut (dyn Stepper + '_),
     samples: &[LabSample],
     end_reason: &str,
-    t0: Instant,
-    started: SystemTime,
+    (wall_s, started): (f64, SystemTime),
     contacts: usize,
     particles: usize,
 ) -> Result<LabReport> {
@@ -437,7 +552,6 @@ fn write_outputs(
                 b
             }
         });
-    let wall_s = t0.elapsed().as_secs_f64();
     let summary = LabSummary {
         scene: scene.name.clone(),
         scene_file: scene.source.display().to_string(),

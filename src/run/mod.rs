@@ -10,6 +10,8 @@ mod checkpoint_meta;
 pub mod engine;
 pub mod info;
 pub mod lab;
+mod lab_checkpoint;
+pub mod lab_resume;
 mod options;
 pub mod packing_report;
 mod progress;

@@ -103,7 +103,7 @@ pub fn resume_with(
 
 /// The specimen and model of a checkpoint's scene, checked against the
 /// checkpoint's state (counts and Δt).
-fn checkpoint_model(
+pub(super) fn checkpoint_model(
     dir: &Path,
     meta: &Meta,
     state: &State,
@@ -170,18 +170,22 @@ fn check_resume_keys(overrides: &[String]) -> Result<()> {
 }
 
 /// A checkpoint read back with its scene (overrides applied).
-struct Resumed {
-    meta: Meta,
-    state: State,
+pub(super) struct Resumed {
+    pub(super) meta: Meta,
+    pub(super) state: State,
     /// The damage map at the highest sample, as checkpointed.
     peak_damage: Vec<f32>,
-    scene: Scene,
-    scene_toml: String,
+    pub(super) scene: Scene,
+    pub(super) scene_toml: String,
 }
 
 /// Read and check the checkpoint in `dir`; refuse (exit 2, naming the
 /// file) anything damaged or not belonging to its scene.
-fn open_checkpoint(dir: &Path, overrides: &[String], opts: &RunOptions) -> Result<Resumed> {
+pub(super) fn open_checkpoint(
+    dir: &Path,
+    overrides: &[String],
+    opts: &RunOptions,
+) -> Result<Resumed> {
     let path = dir.join("checkpoint.bin");
     if !path.is_file() {
         return Err(Error::Usage(format!(

@@ -138,9 +138,9 @@ fn an_elastic_disc_between_idt_strips_carries_the_closed_form_centre_stresses() 
             continue;
         }
         inside += 1;
-        for a in 0..3 {
-            for b in 0..3 {
-                sigma[a][b] += o.force[a] * dv[b];
+        for (row, f) in sigma.iter_mut().zip(o.force) {
+            for (cell, l) in row.iter_mut().zip(dv) {
+                *cell += f * l;
             }
         }
     }

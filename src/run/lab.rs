@@ -218,17 +218,11 @@ pub(super) fn drive(
     let mut progress = super::progress::Progress::new(total, &scene.name, opts.quiet)
         .with_file(out_dir.join(super::progress::PROGRESS_FILE));
     let first = st.steps_done();
-    progress.set(first);
+    progress.start_at(first);
     let mut unstable = None;
     let wall_before = seg.book.wall_s_before;
     let mut samples: Vec<LabSample> = seg.book.samples;
-    let mut peak = samples.iter().fold((f64::NEG_INFINITY, 0.0), |b, r| {
-        if r.load_n > b.0 {
-            (r.load_n, r.displacement_m)
-        } else {
-            b
-        }
-    });
+    let mut peak = highest(&samples);
     let mut last_checkpoint = first;
     let wall = |t0: Instant| wall_before + t0.elapsed().as_secs_f64();
     let end_reason = loop {
@@ -244,12 +238,17 @@ pub(super) fn drive(
         // On to the next sample (or the end).
         let n0 = st.steps_done();
         let next = ((n0 / every + 1) * every).min(total.max(n0 + 1));
+        let chunk_started = Instant::now();
         st.advance(next - n0, &mut forces)?;
         let n = st.steps_done();
+        if n0 == first && !opts.quiet {
+            let rate = (n - n0) as f64 / chunk_started.elapsed().as_secs_f64().max(1e-9);
+            announce(&scene.name, st.backend(), total.saturating_sub(n0), rate);
+        }
         let fixtures = st.fixtures()?;
         let measures = st.measures()?;
         let row = sample(st.model(), &fixtures, &measures, lab, n);
-        let (damage, height, judged) = judge(st.model(), measures, &fixtures, row.load_n);
+        let (damage, judged) = judge(st.model(), measures, &fixtures, row.load_n);
         samples.push(LabSample { damage, ..row });
         if let Err(msg) = judged {
             unstable = Some(msg.clone());
@@ -258,7 +257,7 @@ pub(super) fn drive(
         if row.load_n > peak.0 {
             peak = (row.load_n, row.displacement_m);
         }
-        progress.status(row.displacement_m / height, row.load_n, damage);
+        progress.lab_status(row.displacement_m, row.load_n, damage);
         progress.set(n);
         if let Some(why) = stop_reason(lab, peak, &samples[samples.len() - 1], n, total) {
             break why;
@@ -290,6 +289,26 @@ pub(super) fn drive(
         &seg.resolved_sha256,
         run,
     )
+}
+
+/// Before the run is under way: how long it will take at the first
+/// chunk's rate (the progress bar's ETA follows).
+fn announce(name: &str, backend: &str, steps: u64, rate: f64) {
+    eprintln!(
+        "{name}: {steps} steps to go at {rate:.3e} steps/s on {backend}: about {} (less if it reaches the cut-off first)",
+        crate::study::case_state::hms(steps as f64 / rate)
+    );
+}
+
+/// The record's highest load and its displacement.
+fn highest(samples: &[LabSample]) -> (f64, f64) {
+    samples.iter().fold((f64::NEG_INFINITY, 0.0), |b, r| {
+        if r.load_n > b.0 {
+            (r.load_n, r.displacement_m)
+        } else {
+            b
+        }
+    })
 }
 
 /// How a segment of a lab run ended.
@@ -393,7 +412,7 @@ fn stop_reason(
     None
 }
 
-/// The damage, the height and the watchdog's verdict on the state (its
+/// The damage and the watchdog's verdict on the state (its
 /// energy budget: the fixtures' work and the load's step of it; the
 /// tension test's wall terms are zero here).
 fn judge(
@@ -401,12 +420,12 @@ fn judge(
     mut ms: dem::Measures,
     fixtures: &dem::fixture::Fixtures,
     load: f64,
-) -> (f64, f64, std::result::Result<(), String>) {
+) -> (f64, std::result::Result<(), String>) {
     ms.wall_work = fixtures.work;
     ms.top_force = load;
     let damage = ms.damage.whole[dem::DAMAGE_ALL].measure();
     // The run starts at rest: no initial kinetic energy in the budget.
-    (damage, m.height, dem::stability::judge(m, &ms, 0.0))
+    (damage, dem::stability::judge(m, &ms, 0.0))
 }
 
 /// The load-cell and fixture readings after step `n`.
@@ -544,14 +563,7 @@ fn write_outputs(
     let csv = record_csv(samples);
     crate::io::write_atomic(&out_dir.join("load_displacement.csv"), csv.as_bytes())?;
     let index = index_json(lab, spec, samples);
-    let (peak_load_n, displacement_at_peak_m) =
-        samples.iter().fold((f64::NEG_INFINITY, 0.0), |b, s| {
-            if s.load_n > b.0 {
-                (s.load_n, s.displacement_m)
-            } else {
-                b
-            }
-        });
+    let (peak_load_n, displacement_at_peak_m) = highest(samples);
     let summary = LabSummary {
         scene: scene.name.clone(),
         scene_file: scene.source.display().to_string(),

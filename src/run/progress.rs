@@ -34,6 +34,9 @@ struct Status {
     stress_pa: f64,
     damage: f64,
     known: bool,
+    /// A lab run's: `strain` holds the load-line displacement (m) and
+    /// `stress_pa` the load (N).
+    lab: bool,
 }
 
 /// Progress of a run, in steps.
@@ -133,7 +136,10 @@ impl Progress {
         if rate > 0.0 && left.is_finite() {
             v["seconds_left"] = serde_json::json!(left);
         }
-        if self.status.known {
+        if self.status.known && self.status.lab {
+            v["displacement_m"] = serde_json::json!(self.status.strain);
+            v["load_n"] = serde_json::json!(self.status.stress_pa);
+        } else if self.status.known {
             v["strain"] = serde_json::json!(self.status.strain);
             v["stress_gross_pa"] = serde_json::json!(self.status.stress_pa);
         }
@@ -153,6 +159,18 @@ impl Progress {
             stress_pa,
             damage,
             known: true,
+            lab: false,
+        };
+    }
+
+    /// A lab run's latest sample: load-line displacement (m), load (N).
+    pub fn lab_status(&mut self, displacement_m: f64, load_n: f64, damage: f64) {
+        self.status = Status {
+            strain: displacement_m,
+            stress_pa: load_n,
+            damage,
+            known: true,
+            lab: true,
         };
     }
 
@@ -193,7 +211,14 @@ impl Progress {
         let rate = self.rate();
         let left = self.total.saturating_sub(self.done) as f64 / rate.max(1e-9);
         let pct = 100.0 * self.done as f64 / self.total.max(1) as f64;
-        let state = if self.status.known {
+        let state = if self.status.known && self.status.lab {
+            format!(
+                ", displacement {:.4} mm, load {:.4} kN, damage {:.4}",
+                self.status.strain * 1e3,
+                self.status.stress_pa * 1e-3,
+                self.status.damage
+            )
+        } else if self.status.known {
             format!(
                 ", strain {:.5}, stress {:.4} MPa, damage {:.4}",
                 self.status.strain,

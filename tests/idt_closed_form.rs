@@ -85,6 +85,24 @@ fn the_closed_form_average_is_the_centre_value_near_the_centre() {
     // point load, and the centre's shear is zero by symmetry.
     let [a, b, c] = strip_stress(0.0, 0.0, r, t, p, 1e-4);
     assert!((a - sx).abs() < 1e-6 * sx && (b - sz).abs() < 1e-6 * sz.abs() && c.abs() < 1e-9 * sx);
+    // At the centre, Hondros (1959) for strips of half-angle α:
+    // σ_x = (2P/(πDt))·(sin 2α/α − 1), σ_z = −(2P/(πDt))·(sin 2α/α + 1),
+    // with P his arc load 2α·R·t·p, against the vertical resultant here
+    // (their ratio sin α/α: 0.26 % at T 322's α).
+    let alpha = (0.125f64).asin();
+    let [a, b, _] = strip_stress(0.0, 0.0, r, t, p, alpha);
+    let k = 2.0 * p / (PI * d * t) * alpha / alpha.sin();
+    let g = (2.0 * alpha).sin() / alpha;
+    assert!(
+        (a / (k * (g - 1.0)) - 1.0).abs() < 1e-3,
+        "σ_x {a} against Hondros {}",
+        k * (g - 1.0)
+    );
+    assert!(
+        (b / (-k * (g + 1.0)) - 1.0).abs() < 1e-3,
+        "σ_z {b} against Hondros {}",
+        -k * (g + 1.0)
+    );
     // Off the centre the rotated pairs' shear is the rotated tensor's:
     // at a point on the horizontal diameter it vanishes by symmetry.
     let [_, _, c] = strip_stress(0.3 * r, 0.0, r, t, p, 0.2);

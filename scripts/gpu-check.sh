@@ -194,6 +194,39 @@ for d in ("rate_gpu_f64", "rate_gpu_mixed", "rate_gpu_f32"):
     err = max(abs(a - b) for a, b in zip(c, ref)) / peak
     print(f"- cross-check at 8e-4 m/s (2e4 steps), {d[5:].replace('_', ' ')} vs cpu f64: max |Δσ|/σ_peak = {err:.2e} over {len(ref)} samples")
 EOF
+# 5. The lab tests (issue 37): the tiny SCB on each precision against the
+# CPU (peak, FI), and the full-size SCB's rate on the device, so its wall
+# time at T 393's rate can be stated.
+TINY=scenarios/verify/scb_tiny_fixtures.toml
+for b in "cpu f64" "gpu f64" "gpu mixed" "gpu f32"; do
+    set -- $b
+    step 60 "$BIN" run "$TINY" --backend "$1" --precision "$2" --quiet \
+        --out "$OUT/lab_$1_$2" > /dev/null 2>&1
+done
+python3 - "$OUT" >> "$RES" <<'EOF'
+import json, sys, os
+out = sys.argv[1]
+def s(d):
+    p = os.path.join(out, d, "summary.json")
+    return json.load(open(p)) if os.path.exists(p) else None
+ref = s("lab_cpu_f64")
+for d in ("lab_gpu_f64", "lab_gpu_mixed", "lab_gpu_f32"):
+    g = s(d)
+    if ref is None or g is None:
+        print(f"- tiny SCB, {d[4:]}: not measured")
+        continue
+    fi = lambda x: x["index"].get("value", float("nan"))
+    print(f"- tiny SCB, {d[4:].replace('_', ' ')} vs cpu f64: peak {g['peak_load_n']:.2f} / {ref['peak_load_n']:.2f} N, "
+          f"FI {fi(g):.4f} / {fi(ref):.4f}, {g['steps']} steps in {g['wall_s']:.1f} s")
+EOF
+r=$(step 120 "$BIN" bench scenarios/lab/scb_case4_full.toml --backend gpu --precision mixed --steps 400 2>/dev/null)
+cu=$(echo "$r" | awk '/^contact_updates_per_s:/ {print $2}')
+nc=$(echo "$r" | awk '/^contacts:/ {print $2}')
+if [ -n "$cu" ] && [ -n "$nc" ]; then
+    echo "- full-size SCB (scb_case4_full), gpu mixed: $cu contact updates/s over $nc contacts: $(python3 -c "print('%.1f h for its 3.64e7 steps' % (3.636e7 * $nc / $cu / 3600))")" >> "$RES"
+else
+    echo "- full-size SCB rate: not measured" >> "$RES"
+fi
 log "done in $(( $(date +%s) - start )) s (budget $BUDGET s)"
 echo "- check wall time: $(( $(date +%s) - start )) s of a $BUDGET s budget" >> "$RES"
 cat "$RES"

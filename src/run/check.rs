@@ -123,7 +123,7 @@ impl Checked {
         if let Some(r) = &self.rate {
             extra.push_str(&format!(
                 "; expected wall time {} on {} ({:.3e} steps/s over {} steps here; an upper bound where the run stops after its peak)",
-                crate::study::case_state::hms(self.estimate.steps / r.steps_per_s),
+                super::progress::hms(self.estimate.steps / r.steps_per_s),
                 r.backend,
                 r.steps_per_s,
                 r.steps

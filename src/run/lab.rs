@@ -296,7 +296,7 @@ pub(super) fn drive(
 fn announce(name: &str, backend: &str, steps: u64, rate: f64) {
     eprintln!(
         "{name}: {steps} steps to go at {rate:.3e} steps/s on {backend}: about {} (less if it reaches the cut-off first)",
-        crate::study::case_state::hms(steps as f64 / rate)
+        super::progress::hms(steps as f64 / rate)
     );
 }
 

@@ -65,7 +65,7 @@ fn log_interval() -> Duration {
     Duration::from_secs_f64(s)
 }
 
-fn hms(s: f64) -> String {
+pub(crate) fn hms(s: f64) -> String {
     if !s.is_finite() || s < 0.0 {
         return "?".into();
     }

@@ -11,11 +11,23 @@ fn git(args: &[&str]) -> Option<String> {
         .then(|| String::from_utf8_lossy(&o.stdout).trim().to_string())
 }
 
+/// What the binary is built from (watched, and checked for untracked
+/// files): the crate's sources, the shaders and the scenario files that
+/// `include_str!` embeds.
+const SOURCES: [&str; 6] = [
+    "build.rs",
+    "src",
+    "shaders",
+    "scenarios/paper",
+    "scenarios/studies",
+    "Cargo.toml",
+];
+
 fn main() {
     // The sources too: an edit after a clean build must make the next build
     // `-dirty` (a directory is scanned whole), or a binary of uncommitted
     // code would claim a clean commit.
-    for f in ["build.rs", "src", "Cargo.toml", "Cargo.lock"] {
+    for f in SOURCES.iter().chain(["Cargo.lock"].iter()) {
         println!("cargo:rerun-if-changed={f}");
     }
     for f in [".git/HEAD", ".git/index"] {
@@ -28,14 +40,9 @@ fn main() {
             // Tracked changes anywhere, or an untracked file among the sources
             // (a new module is compiled in before it is committed).
             let tracked = git(&["status", "--porcelain", "--untracked-files=no"]);
-            let sources = git(&[
-                "status",
-                "--porcelain",
-                "--",
-                "src",
-                "build.rs",
-                "Cargo.toml",
-            ]);
+            let mut args = vec!["status", "--porcelain", "--"];
+            args.extend(SOURCES);
+            let sources = git(&args);
             let dirty = [tracked, sources]
                 .iter()
                 .any(|s| s.as_ref().is_some_and(|s| !s.is_empty()));

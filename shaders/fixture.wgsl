@@ -10,8 +10,10 @@
 @group(0) @binding(2) var<storage, read> fixture_table: array<acc>;
 // (particle, fixture); an unused slot has fixture = FIXTURE_NONE.
 @group(0) @binding(3) var<storage, read> fixture_candidate: array<vec2<u32>>;
-// The particle's reference centre less its fixture's start (x, y, z; small
-// numbers, as the contacts' reference separations), and its radius.
+// Two words a candidate: the particle's reference centre less its
+// fixture's start (x, y, z) and its radius; the gap there and the centre's
+// distance from the axis, from the host's f64 (the gap is a small number:
+// computed here from the distance it would cancel to ulp(0.075 m) in f32).
 @group(0) @binding(4) var<storage, read> fixture_anchor: array<vec4<acc>>;
 @group(0) @binding(5) var<storage, read> particle_springs: array<vec4<real>>;
 @group(0) @binding(6) var<storage, read> displacement: array<acc>;
@@ -62,11 +64,14 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (SINGLE) {
         u -= vec3<acc>(displacement_c[p].xyz);
     }
-    let a = fixture_anchor[c];
+    let a = fixture_anchor[2u * c];
+    let reference = fixture_anchor[2u * c + 1u];
     let r = a.w;
-    // The centre relative to the fixture's position now.
-    let d = vec2<acc>(a.x + u.x - f.velocity.x * ramp.y, a.z + u.z - f.velocity.y * ramp.y);
-    let g = fixture_gap(f, d, r);
+    // The centre's move relative to the fixture since the reference (small)
+    // and its place relative to the fixture's position now.
+    let moved = vec2<acc>(u.x - f.velocity.x * ramp.y, u.z - f.velocity.y * ramp.y);
+    let d = a.xz + moved;
+    let g = fixture_gap_from(f, d, moved, a.xz, reference.x, reference.y);
     var shear = fixture_shear[c].xyz;
     var e = fixture_energy[c];
     if (!g.ok || g.gap >= 0.0) {

@@ -218,7 +218,12 @@ fn a_sphere_dragged_between_two_platens_slides_at_mu_fn_on_the_slippery_one() {
 /// fixtures after them; `None` (the test says so and passes) without an
 /// adapter, unless `GKDEM_REQUIRE_GPU=1`.
 fn on_gpu(m: &Model, state: &State, steps: u64) -> Option<(State, Fixtures)> {
-    let g = match gpu::open(Precision::F64) {
+    on_gpu_at(m, state, steps, Precision::F64)
+}
+
+/// [`on_gpu`] at precision `p`.
+fn on_gpu_at(m: &Model, state: &State, steps: u64, p: Precision) -> Option<(State, Fixtures)> {
+    let g = match gpu::open(p) {
         Ok(g) => g,
         Err(e) if std::env::var("GKDEM_REQUIRE_GPU").as_deref() == Ok("1") => {
             panic!("GKDEM_REQUIRE_GPU=1 but no usable GPU: {e}")
@@ -228,7 +233,7 @@ fn on_gpu(m: &Model, state: &State, steps: u64) -> Option<(State, Fixtures)> {
             return None;
         }
     };
-    let mut st = GpuStepper::new(&g, m.clone(), state, Precision::F64).expect("GPU stepper");
+    let mut st = GpuStepper::new(&g, m.clone(), state, p).expect("GPU stepper");
     let mut forces = Vec::new();
     Stepper::advance(&mut st, steps, &mut forces).expect("advance");
     let fx = Stepper::fixtures(&mut st).expect("fixtures");
@@ -373,5 +378,37 @@ fn on_the_gpu_a_dragged_sphere_slides_at_mu_fn_on_the_slippery_platen() {
         "slip gpu {} cpu {}",
         fx.slip,
         cf.slip
+    );
+}
+
+#[test]
+fn at_f32_the_gpu_pushes_with_k_n_times_the_overlap_on_a_wide_strip() {
+    // A 0.1 µm overlap on a Ø150 mm strip: computed as the distance from
+    // the axis less the radius, f32 would cancel to ulp(0.075 m) = 7.5 nm
+    // (7 % of the overlap); from the host's reference gap it is exact to
+    // f32 rounding of the overlap itself.
+    let delta = 1e-7;
+    let (radius, c) = (0.075, [0.0, 0.0, -(0.075 - R + delta)]);
+    let shape = FixtureShape::Strip {
+        radius,
+        width: 0.019,
+        facing: [0.0, -1.0],
+    };
+    let m = one_sphere(
+        c,
+        vec![fixture(shape, [0.0, 0.0], Motion::Fixed, 0.3)],
+        0.0,
+        false,
+    );
+    let state = CpuStepper::new(m.clone()).state().clone();
+    let Some((_, fx)) = on_gpu_at(&m, &state, 1, Precision::F32) else {
+        return;
+    };
+    let k_n = std::f64::consts::PI * 1e9 * R;
+    let f = fx.force_on_specimen[0][2];
+    assert!(
+        (f / (k_n * delta) - 1.0).abs() < 1e-4,
+        "{f} N against k_n·δ = {} N",
+        k_n * delta
     );
 }

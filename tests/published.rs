@@ -12,6 +12,8 @@ fn gkdem() -> Command {
     Command::new(env!("CARGO_BIN_EXE_gkdem"))
 }
 
+use gkdem::study::publish_guard::BUILD_COMMIT;
+
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
@@ -199,4 +201,70 @@ fn publish_refuses_a_work_tree_with_uncommitted_changes() {
     // Nothing was published over the edited file.
     let kept = std::fs::read_to_string(repo.join("docs/RESULTS.md")).expect("read");
     assert_eq!(kept, "edited by hand\n");
+}
+
+#[test]
+fn a_clean_build_publishes_into_a_clean_tree_and_its_own_publications_do_not_stop_it() {
+    // The guard looks once, before the first case: the cases' publications
+    // make the tree dirty until they are committed, and a check after each
+    // refused the second case and the final report (found in review).
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let repo = tmp.path().join("repo");
+    std::fs::create_dir_all(repo.join("docs")).expect("mkdir");
+    let git = |args: &[&str]| {
+        let o = Command::new("git")
+            .arg("-C")
+            .arg(&repo)
+            .args([
+                "-c",
+                "user.name=t",
+                "-c",
+                "user.email=t@t",
+                "-c",
+                "commit.gpgsign=false",
+            ])
+            .args(args)
+            .output()
+            .expect("git");
+        assert!(
+            o.status.success(),
+            "git {args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    };
+    git(&["init", "-q"]);
+    std::fs::write(repo.join("docs/RESULTS.md"), "before\n").expect("write");
+    git(&["add", "."]);
+    git(&["commit", "-q", "-m", "start"]);
+    let o = gkdem()
+        .args([
+            "reproduce",
+            "two_particle",
+            "--backend",
+            "cpu",
+            "--quiet",
+            "--scenarios",
+        ])
+        .arg(root().join("scenarios"))
+        .arg("--out")
+        .arg(tmp.path().join("runs"))
+        .arg("--publish")
+        .arg(repo.join("docs"))
+        .output()
+        .expect("spawn gkdem");
+    let err = String::from_utf8_lossy(&o.stderr);
+    if BUILD_COMMIT.ends_with("-dirty") {
+        // An edited checkout's test build: refused before anything runs.
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains("built from uncommitted code"), "{err}");
+        assert!(!repo.join("docs/results").exists());
+        return;
+    }
+    assert!(o.status.success(), "{err}");
+    let published: Vec<_> = std::fs::read_dir(repo.join("docs/results"))
+        .expect("results")
+        .collect();
+    assert!(published.len() > 1, "{} cases published", published.len());
+    let report = std::fs::read_to_string(repo.join("docs/RESULTS.md")).expect("report");
+    assert_ne!(report, "before\n", "the report was not rewritten");
 }

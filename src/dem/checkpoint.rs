@@ -190,9 +190,9 @@ fn read_fixtures(r: &mut R, n: usize) -> std::result::Result<super::fixture::Fix
     let mut candidates = Vec::with_capacity(c);
     for _ in 0..c {
         let (particle, fixture) = (r.u32()?, r.u32()?);
-        if particle as usize >= n {
+        if particle as usize >= n || fixture as usize >= k {
             return Err(format!(
-                "a fixture candidate of particle {particle} among {n}"
+                "a fixture candidate of particle {particle} and fixture {fixture} among {n} and {k}"
             ));
         }
         candidates.push(super::fixture::Candidate {

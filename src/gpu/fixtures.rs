@@ -67,13 +67,27 @@ pub fn table(model: &Model) -> Vec<f64> {
     w
 }
 
+/// The signed gap of a sphere of radius `r` whose centre is `a` (x, z) from
+/// the fixture's start, ignoring a strip's arc (the device checks it): the
+/// reference the fixture pass adds the displacement's increment to.
+fn reference_gap(shape: FixtureShape, a: [f64; 2], r: f64) -> f64 {
+    let dist = a[0].hypot(a[1]);
+    match shape {
+        FixtureShape::Cylinder { radius } => dist - radius - r,
+        FixtureShape::Plane { normal } => a[0] * normal[0] + a[1] * normal[1] - r,
+        FixtureShape::Strip { radius, .. } => radius - dist - r,
+    }
+}
+
 /// The fixture buffers, sized for `capacity` candidates.
 pub(super) struct FixtureBuffers {
     pub(super) table: wgpu::Buffer,
     /// Per slot (particle, fixture), [`FIXTURE_NONE`] when unused.
     pub(super) candidate: wgpu::Buffer,
-    /// Per slot the particle's reference centre less its fixture's start,
-    /// and its radius (`acc`).
+    /// Per slot two `acc` vec4: the particle's reference centre less its
+    /// fixture's start and its radius; the gap there (f64 on the host: a
+    /// small number, where the device would cancel two near-equal
+    /// lengths) and the centre's distance from the fixture's axis.
     pub(super) anchor: wgpu::Buffer,
     /// Per slot the carried shear force (`acc` vec4).
     pub(super) shear: wgpu::Buffer,
@@ -95,7 +109,7 @@ impl FixtureBuffers {
         FixtureBuffers {
             table: storage(gpu, "fixture_table", &pack(&table(model), a)),
             candidate: storage(gpu, "fixture_candidate", &vec![0u8; capacity * 8]),
-            anchor: storage(gpu, "fixture_anchor", &zeros(4 * capacity, a)),
+            anchor: storage(gpu, "fixture_anchor", &zeros(8 * capacity, a)),
             shear: storage(gpu, "fixture_shear", &zeros(4 * capacity, a)),
             load: storage(gpu, "fixture_load", &zeros(8 * capacity, r)),
             energy: storage(gpu, "fixture_energy", &zeros(4 * capacity, a)),
@@ -163,18 +177,24 @@ impl GpuFixtures {
         slots.sort_by_key(|&k| (c[k].particle, c[k].fixture));
         let cap = self.buffers.capacity;
         let mut pairs = vec![[0u32, FIXTURE_NONE]; cap];
-        let mut anchor = vec![0.0; 4 * cap];
+        let mut anchor = vec![0.0; 8 * cap];
         let mut shear = vec![0.0; 4 * cap];
         let mut start = vec![0u32; model.particles() + 1];
         for (s, &k) in slots.iter().enumerate() {
             let (pi, fi) = (c[k].particle as usize, c[k].fixture as usize);
             pairs[s] = [c[k].particle, c[k].fixture];
-            let (x0, at) = (model.reference[pi], model.fixtures[fi].start);
-            anchor[4 * s..4 * s + 4].copy_from_slice(&[
-                x0[0] - at[0],
+            let (x0, fx) = (model.reference[pi], &model.fixtures[fi]);
+            let r = model.radius[pi];
+            let a = [x0[0] - fx.start[0], x0[2] - fx.start[1]];
+            anchor[8 * s..8 * s + 8].copy_from_slice(&[
+                a[0],
                 x0[1],
-                x0[2] - at[1],
-                model.radius[pi],
+                a[1],
+                r,
+                reference_gap(fx.shape, a, r),
+                a[0].hypot(a[1]),
+                0.0,
+                0.0,
             ]);
             shear[4 * s..4 * s + 3].copy_from_slice(&c[k].shear);
             start[pi + 1] += 1;

@@ -142,7 +142,15 @@ impl GpuStepper<'_> {
         let period_ns = f64::from(self.gpu.queue.get_timestamp_period());
         let mut left = steps;
         while left > 0 {
-            let k = left.min(MAX_TIMED_STEPS);
+            let mut k = left.min(MAX_TIMED_STEPS);
+            if self.fixtures.is_some() {
+                // As `advance`: the candidates rebuilt when due, and no
+                // submit past the next rebuild.
+                self.fixtures_due()?;
+                if let Some(f) = &self.fixtures {
+                    k = k.min(f.host.next_rebuild.saturating_sub(self.step).max(1));
+                }
+            }
             let queries = 2 * per_step * k as u32;
             let set = self.gpu.device.create_query_set(&wgpu::QuerySetDescriptor {
                 label: Some("pass_times"),

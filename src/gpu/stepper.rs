@@ -322,7 +322,7 @@ impl<'g> GpuStepper<'g> {
     /// Rebuild the fixture candidates when due (positions read back, the
     /// device's shear carried, its books folded), growing the buffers and
     /// the passes that bind them when the candidates no longer fit.
-    fn fixtures_due(&mut self) -> Result<()> {
+    pub(super) fn fixtures_due(&mut self) -> Result<()> {
         let due = self
             .fixtures
             .as_ref()

@@ -55,6 +55,29 @@ fn fixture_gap(f: FixtureRow, d: vec2<acc>, r: acc) -> FixtureGap {
     return g;
 }
 
+// fixture_gap for a centre at `d` = `a` + `w`, the gap computed as the
+// reference gap `gap0` at `a` (distance `a_len` from the axis) plus the
+// increment of `w`: dist − |a| = (2a·w + w·w)/(dist + |a|), with no
+// cancellation of two lengths near the fixture's radius (the f32 path).
+fn fixture_gap_from(f: FixtureRow, d: vec2<acc>, w: vec2<acc>, a: vec2<acc>, gap0: acc, a_len: acc) -> FixtureGap {
+    var g = fixture_gap(f, d, acc(0.0));
+    if (!g.ok) {
+        return g;
+    }
+    if (f.kind == 1u) {
+        g.gap = gap0 + w.x * f.dir.x + w.y * f.dir.y;
+        return g;
+    }
+    let dist = sqrt(d.x * d.x + d.y * d.y);
+    let grow = (2.0 * (a.x * w.x + a.y * w.y) + w.x * w.x + w.y * w.y) / (dist + a_len);
+    if (f.kind == 0u) {
+        g.gap = gap0 + grow;
+    } else {
+        g.gap = gap0 - grow;
+    }
+    return g;
+}
+
 struct FixtureOut {
     force: vec3<acc>,
     torque: vec3<acc>,

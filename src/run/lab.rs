@@ -338,15 +338,9 @@ fn finish(
 ) -> Result<LabReport> {
     let end_reason = &run.end_reason;
     let stopped = end_reason.starts_with("interrupted") || end_reason.starts_with("stopped");
-    // A signal (or the steps asked for) leaves a checkpoint to resume; a
-    // finished run leaves one that says so when checkpoints were asked for
-    // or one is there (a resumed run: resumed again, it is done).
-    let had_one = out_dir.join("checkpoint.bin").is_file();
-    if run.unstable.is_none() && (stopped || had_one || opts.checkpoint_every.is_some()) {
-        let finished = (!stopped).then(|| end_reason.clone());
-        let at = (&mut *st, run.samples.as_slice(), run.wall_s);
-        super::lab_checkpoint::write(out_dir, scene, opts, at, finished, resolved_sha256)?;
-    }
+    // The outputs first: a checkpoint that says "finished" is written only
+    // once they are (else a failed write would leave a resume with nothing
+    // to do and no outputs).
     let report = write_outputs(
         out_dir,
         scene,
@@ -358,6 +352,16 @@ fn finish(
         run.counts.0,
         run.counts.1,
     )?;
+    // A signal (or the steps asked for) leaves a checkpoint to resume; a
+    // run that ended (finished or unstable) leaves one that says so when
+    // checkpoints were asked for or one is there (a resumed run: resumed
+    // again, it is done, and an unstable one is not replayed).
+    let had_one = out_dir.join("checkpoint.bin").is_file();
+    if stopped || had_one || opts.checkpoint_every.is_some() {
+        let finished = (!stopped).then(|| end_reason.clone());
+        let at = (&mut *st, run.samples.as_slice(), run.wall_s);
+        super::lab_checkpoint::write(out_dir, scene, opts, at, finished, resolved_sha256)?;
+    }
     if let Some(msg) = run.unstable {
         return Err(Error::Run(format!(
             "{}: unstable at step {}: {msg}; the outputs so far are in {}",

@@ -57,6 +57,14 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<LabResume> {
     };
     let (specimen, model) =
         super::resume::checkpoint_model(dir, &meta, &state, &scene, opts.quiet)?;
+    let held = state.fixtures.force_on_specimen.len();
+    if held != model.fixtures.len() {
+        return Err(Error::Usage(format!(
+            "{}: the checkpoint holds {held} fixtures, its scene {}",
+            dir.join("checkpoint.bin").display(),
+            model.fixtures.len()
+        )));
+    }
     super::signal::check("the resume's set-up (the specimen was ready)")?;
     // As the tension test's resume: the summary of where it stopped no
     // longer holds once it goes on.

@@ -420,9 +420,21 @@ pub fn refresh_report(
     cases: &[&'static Case],
     opts: &ReproduceOptions,
 ) -> Result<(PathBuf, Vec<(&'static str, String)>)> {
-    let mut kept = Vec::new();
     if let Some(p) = &opts.publish {
         super::publish_guard::check(p, opts.allow_dirty)?;
+    }
+    publish_checked(cases, opts)
+}
+
+/// [`refresh_report`] once the publication has passed the guard: [`run`]
+/// checks once, before its first case, as its own publications make the
+/// tree dirty (they are committed after the run).
+fn publish_checked(
+    cases: &[&'static Case],
+    opts: &ReproduceOptions,
+) -> Result<(PathBuf, Vec<(&'static str, String)>)> {
+    let mut kept = Vec::new();
+    if let Some(p) = &opts.publish {
         for c in cases {
             if let Some(why) = publish_case(c, opts, p)? {
                 kept.push((c.id.as_str(), why));
@@ -491,7 +503,7 @@ pub fn run(
         match run_case(c, opts) {
             Ok(what) => notify(c, Notice::Progress(what)),
             Err(Error::Interrupted(why)) => {
-                for (_, kept) in refresh_report(&[c], opts)?.1 {
+                for (_, kept) in publish_checked(&[c], opts)?.1 {
                     notify(c, Notice::Warning(&kept));
                 }
                 return Err(Error::Interrupted(format!(
@@ -504,7 +516,7 @@ pub fn run(
                 failures.insert(c.id.as_str(), e.to_string());
             }
         }
-        for (_, kept) in refresh_report(&[c], opts)?.1 {
+        for (_, kept) in publish_checked(&[c], opts)?.1 {
             notify(c, Notice::Warning(&kept));
         }
         if run::signal::interrupted() {
@@ -514,7 +526,7 @@ pub fn run(
             )));
         }
     }
-    let (report, _) = refresh_report(&[], opts)?;
+    let (report, _) = publish_checked(&[], opts)?;
     Ok((report, failures))
 }
 

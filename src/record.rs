@@ -200,4 +200,8 @@ pub struct LabSample {
     pub kinetic_energy_j: f64,
     /// Work done on the specimen by the fixtures so far, J.
     pub fixture_work_j: f64,
+    /// Crack mouth opening: the change of the clip gauge's length (with
+    /// `test.gauge`), m.
+    #[serde(default)]
+    pub cmod_m: Option<f64>,
 }

@@ -24,10 +24,20 @@ fn the_tiny_scb_runs_balances_and_gives_its_flexibility_index() {
     let mut lines = csv.lines();
     assert_eq!(
         lines.next(),
-        Some("step,time_s,displacement_m,load_n,support_load_n,damage,kinetic_energy_j,fixture_work_j")
+        Some("step,time_s,displacement_m,load_n,support_load_n,damage,kinetic_energy_j,fixture_work_j,cmod_m")
     );
     let rows: Vec<Vec<f64>> = lines
-        .map(|l| l.split(',').map(|v| v.parse().expect("number")).collect())
+        .map(|l| {
+            l.split(',')
+                .map(|v| {
+                    if v.is_empty() {
+                        f64::NAN
+                    } else {
+                        v.parse().expect("number")
+                    }
+                })
+                .collect()
+        })
         .collect();
     assert!(rows.len() > 100, "{} rows", rows.len());
     // Momentum balance: quasi-statically the supports hold what the head
@@ -52,6 +62,18 @@ fn the_tiny_scb_runs_balances_and_gives_its_flexibility_index() {
     assert!(
         (work - area).abs() < 0.02 * work,
         "work {work} J against area {area} J"
+    );
+    // The clip gauge across the notch mouth opens as the beam bends:
+    // positive and growing to the peak, and less than the head's travel
+    // (measured 0.36 mm against 0.92 mm at the peak).
+    let at_peak = rows.iter().position(|r| r[3] == peak[3]).expect("peak row");
+    let cmod: Vec<f64> = rows[..=at_peak].iter().map(|r| r[8]).collect();
+    assert!(cmod.iter().all(|c| c.is_finite()), "CMOD on every row");
+    let (first, last) = (cmod[cmod.len() / 10], cmod[cmod.len() - 1]);
+    assert!(
+        0.0 < first && first < last && last < peak[2],
+        "CMOD {first} → {last} m, head {} m",
+        peak[2]
     );
     let summary: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(out.path().join("summary.json")).expect("summary"),
@@ -98,7 +120,17 @@ fn run_tiny(backend: &str, extra: &[&str]) -> Option<(Vec<Vec<f64>>, serde_json:
     let rows = csv
         .lines()
         .skip(1)
-        .map(|l| l.split(',').map(|v| v.parse().expect("number")).collect())
+        .map(|l| {
+            l.split(',')
+                .map(|v| {
+                    if v.is_empty() {
+                        f64::NAN
+                    } else {
+                        v.parse().expect("number")
+                    }
+                })
+                .collect()
+        })
         .collect();
     let summary = std::fs::read_to_string(out.path().join("summary.json")).expect("summary");
     Some((rows, serde_json::from_str(&summary).expect("json")))
@@ -150,6 +182,9 @@ fn the_tiny_scb_on_the_gpu_follows_the_cpu_record_and_index() {
             g[3],
             c[3]
         );
+        // The clip gauge, read back from the device's particles.
+        let cmod_ok = (g[8] - c[8]).abs() <= 1e-3 * c[8].abs() + 1e-9;
+        assert!(cmod_ok, "step {}: CMOD gpu {} cpu {}", c[0], g[8], c[8]);
         compared += 1;
     }
     assert!(compared > 100, "{compared} samples under 1 % damage");

@@ -31,6 +31,12 @@ pub trait Stepper {
         let (_, s) = self.parts()?;
         Ok(s.fixtures.clone())
     }
+    /// The positions of particles `ids` now, m (a clip gauge's; a GPU
+    /// stepper reads the particles back).
+    fn positions_of(&mut self, ids: &[usize]) -> Result<Vec<[f64; 3]>> {
+        let (_, s) = self.parts()?;
+        Ok(ids.iter().map(|&i| s.x[i]).collect())
+    }
     /// Every contact's damage D now (the damage map; a GPU stepper reads
     /// only the damage word of each contact).
     fn damage_map(&mut self) -> Result<Vec<f32>> {

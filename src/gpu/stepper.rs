@@ -473,6 +473,13 @@ impl crate::dem::Stepper for GpuStepper<'_> {
     fn fixtures(&mut self) -> Result<crate::dem::fixture::Fixtures> {
         self.fixture_state()
     }
+    fn positions_of(&mut self, ids: &[usize]) -> Result<Vec<[f64; 3]>> {
+        if let Some(s) = &self.cache {
+            return Ok(ids.iter().map(|&i| s.x[i]).collect());
+        }
+        let (x, _, _) = self.read_particles()?;
+        Ok(ids.iter().map(|&i| x[i]).collect())
+    }
     fn damage_map(&mut self) -> Result<Vec<f32>> {
         if let Some(s) = &self.cache {
             return Ok(s.contacts.iter().map(|c| c.damage as f32).collect());

@@ -165,6 +165,7 @@ pub fn run(
     let seg = Segment {
         book: LabBook::default(),
         resolved_sha256: super::checkpoint_meta::resolved_sha256(&resolved),
+        gauge: gauge_particles(lab, stepper.model())?,
     };
     let report = drive(
         scene,
@@ -195,6 +196,51 @@ fn sample_every(scene: &Scene, m: &Model) -> u64 {
 pub(super) struct Segment {
     pub(super) book: LabBook,
     pub(super) resolved_sha256: String,
+    /// The clip gauge's particles ([`gauge_particles`]).
+    pub(super) gauge: Option<[usize; 2]>,
+}
+
+/// The particles nearest the clip gauge's two points (at mid-thickness) in
+/// the reference configuration; refused (exit 2) when one particle is
+/// nearest both (a gauge shorter than a particle).
+pub(super) fn gauge_particles(lab: &LabSetup, m: &Model) -> Result<Option<[usize; 2]>> {
+    let Some(points) = lab.gauge else {
+        return Ok(None);
+    };
+    let n = m.reference.len().max(1) as f64;
+    let y_mid = m.reference.iter().map(|c| c[1]).sum::<f64>() / n;
+    let nearest = |p: [f64; 2]| {
+        let d2 =
+            |c: &[f64; 3]| (c[0] - p[0]).powi(2) + (c[1] - y_mid).powi(2) + (c[2] - p[1]).powi(2);
+        (0..m.reference.len()).min_by(|&a, &b| d2(&m.reference[a]).total_cmp(&d2(&m.reference[b])))
+    };
+    match (nearest(points[0]), nearest(points[1])) {
+        (Some(a), Some(b)) if a != b => Ok(Some([a, b])),
+        _ => Err(Error::Usage(format!(
+            "test.gauge: its two points ({:.3} and {:.3} mm) have the same nearest particle: a clip gauge spans the notch mouth, wider than a particle",
+            points[0][0] * 1e3,
+            points[1][0] * 1e3
+        ))),
+    }
+}
+
+/// The clip gauge's CMOD now, with a gauge.
+fn gauge_reading(st: &mut (dyn Stepper + '_), gauge: Option<[usize; 2]>) -> Result<Option<f64>> {
+    let Some(ids) = gauge else {
+        return Ok(None);
+    };
+    let now = st.positions_of(&ids)?;
+    Ok(Some(cmod(st.model(), ids, &now)))
+}
+
+/// CMOD: the gauge's length along its reference direction now, less the
+/// reference length, m.
+fn cmod(m: &Model, ids: [usize; 2], now: &[[f64; 3]]) -> f64 {
+    let (r0, r1) = (m.reference[ids[0]], m.reference[ids[1]]);
+    let d0 = [r1[0] - r0[0], r1[1] - r0[1], r1[2] - r0[2]];
+    let len = (d0[0] * d0[0] + d0[1] * d0[1] + d0[2] * d0[2]).sqrt();
+    let d = [0, 1, 2].map(|k| now[1][k] - now[0][k]);
+    (d[0] * d0[0] + d[1] * d0[1] + d[2] * d0[2]) / len - len
 }
 
 pub(super) fn drive(
@@ -248,8 +294,13 @@ pub(super) fn drive(
         let fixtures = st.fixtures()?;
         let measures = st.measures()?;
         let row = sample(st.model(), &fixtures, &measures, lab, n);
+        let cmod_m = gauge_reading(st.as_mut(), seg.gauge)?;
         let (damage, judged) = judge(st.model(), measures, &fixtures, row.load_n);
-        samples.push(LabSample { damage, ..row });
+        samples.push(LabSample {
+            damage,
+            cmod_m,
+            ..row
+        });
         if let Err(msg) = judged {
             unstable = Some(msg.clone());
             break format!("unstable: {msg}");
@@ -460,14 +511,21 @@ fn sample(
         damage: 0.0,
         kinetic_energy_j: ms.kinetic_energy,
         fixture_work_j: fx.work,
+        cmod_m: None,
     }
 }
 
 /// The index of the record, as JSON: `{name, value, ...inputs}` or
 /// `{name, undefined: why}`.
 pub fn index_json(lab: &LabSetup, spec: &SpecimenSpec, samples: &[LabSample]) -> serde_json::Value {
+    // D7313's record is load against CMOD (the clip gauge, required for
+    // DCT); the others' against the load-line displacement.
+    let abscissa = |s: &LabSample| match lab.test {
+        LabTest::Dct => s.cmod_m.unwrap_or(f64::NAN),
+        _ => s.displacement_m,
+    };
     let curve = Curve {
-        displacement: samples.iter().map(|s| s.displacement_m).collect(),
+        displacement: samples.iter().map(abscissa).collect(),
         load: samples.iter().map(|s| s.load_n).collect(),
     };
     let diameter = spec.shape.as_ref().map_or(spec.size[0], |s| s.diameter);
@@ -524,11 +582,13 @@ fn with_value(v: serde_json::Result<serde_json::Value>, value: f64) -> serde_jso
 /// `load_displacement.csv`: one row a sample, SI units in the names.
 fn record_csv(samples: &[LabSample]) -> String {
     let mut csv = String::from(
-        "step,time_s,displacement_m,load_n,support_load_n,damage,kinetic_energy_j,fixture_work_j\n",
+        "step,time_s,displacement_m,load_n,support_load_n,damage,kinetic_energy_j,fixture_work_j,cmod_m\n",
     );
     for s in samples {
+        // CMOD only with a clip gauge (empty otherwise, never a made-up 0).
+        let cmod = s.cmod_m.map_or(String::new(), |c| format!("{c:.9e}"));
         csv.push_str(&format!(
-            "{},{:.9e},{:.9e},{:.9e},{:.9e},{:.6e},{:.6e},{:.6e}\n",
+            "{},{:.9e},{:.9e},{:.9e},{:.9e},{:.6e},{:.6e},{:.6e},{cmod}\n",
             s.step,
             s.time_s,
             s.displacement_m,

@@ -86,6 +86,7 @@ pub fn resume(dir: &Path, opts: &RunOptions) -> Result<LabResume> {
     let seg = Segment {
         book,
         resolved_sha256: meta.resolved_sha256.clone(),
+        gauge: super::lab::gauge_particles(lab, stepper.model())?,
     };
     let contacts = specimen.contacts.len();
     let report = drive(

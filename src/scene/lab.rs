@@ -83,4 +83,7 @@ pub struct LabSetup {
     /// The load fixture's speed rises to `loading.velocity` over this much
     /// travel, m (a lab machine's seating).
     pub seating_ramp: f64,
+    /// The clip gauge's two points `[x, z]`, m, at mid-thickness (CMOD:
+    /// the change of the distance between the particles nearest them).
+    pub gauge: Option<[[f64; 2]; 2]>,
 }

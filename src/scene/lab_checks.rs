@@ -8,6 +8,7 @@ use super::model::SceneKind;
 use super::ranges;
 use super::raw::{RawFixture, RawFixtureKind, RawMotion, RawTest};
 use super::shape::Shape;
+use super::SpecimenSpec;
 use crate::error::Result;
 use crate::law::fixture::FixtureShape;
 
@@ -102,6 +103,7 @@ pub(super) fn lab(
             ),
         ));
     }
+    let gauge = gauge_points(cx, &test, spec)?;
     Ok(Some(Box::new(LabSetup {
         test: test.kind,
         end_displacement,
@@ -111,7 +113,51 @@ pub(super) fn lab(
         fixtures: specs,
         load_fixture,
         seating_ramp,
+        gauge,
     })))
+}
+
+/// `test.gauge`, checked: both points inside the specimen's bounding box,
+/// x1 < x2; required for DCT (its G_f is the area under load–CMOD).
+fn gauge_points(cx: &Ctx, test: &RawTest, spec: &SpecimenSpec) -> Result<Option<[[f64; 2]; 2]>> {
+    let Some(g) = &test.gauge else {
+        if test.kind == LabTest::Dct {
+            return Err(cx.err(
+                "test.gauge",
+                "missing: D7313's G_f is the area under load against CMOD; give the clip gauge's points, gauge = { x = [x1, x2], z = z }",
+            ));
+        }
+        return Ok(None);
+    };
+    let [w, _, h] = spec.size;
+    let (x1, x2, z) = (g.x[0].si, g.x[1].si, g.z.si);
+    for (key, v, hi) in [
+        ("test.gauge.x", x1, w),
+        ("test.gauge.x", x2, w),
+        ("test.gauge.z", z, h),
+    ] {
+        if !(0.0..=hi).contains(&v) {
+            return Err(cx.err(
+                key,
+                format!(
+                    "{:.3} mm is outside the specimen's bounding box (0 to {:.3} mm)",
+                    v * 1e3,
+                    hi * 1e3
+                ),
+            ));
+        }
+    }
+    if x1 >= x2 {
+        return Err(cx.err(
+            "test.gauge.x",
+            format!(
+                "[{:.3}, {:.3}] mm: x1 must be less than x2",
+                x1 * 1e3,
+                x2 * 1e3
+            ),
+        ));
+    }
+    Ok(Some([[x1, z], [x2, z]]))
 }
 
 /// Every fixture checked, and which one is the load.
@@ -344,9 +390,17 @@ fn travel_to_touch(f: &FixtureSpec, q: [f64; 2]) -> Option<f64> {
     let aw = a[0] * w[0] + a[1] * w[1];
     match f.shape {
         FixtureShape::Cylinder { radius } => {
-            // |w − s·a| = ρ: the first root is where the surface arrives.
-            let disc = aw * aw - (w[0] * w[0] + w[1] * w[1]) + radius * radius;
-            (disc >= 0.0).then(|| aw - disc.sqrt())
+            let d2 = w[0] * w[0] + w[1] * w[1];
+            if d2 < radius * radius {
+                // Inside the cylinder now: it cuts this deep.
+                return Some(d2.sqrt() - radius);
+            }
+            // |w − s·a| = ρ: the first root is where the surface arrives;
+            // a point behind it (both roots negative) is never met (a pin
+            // in its hole has the specimen all round).
+            let disc = aw * aw - d2 + radius * radius;
+            let s = aw - disc.max(0.0).sqrt();
+            (disc >= 0.0 && s >= 0.0).then_some(s)
         }
         FixtureShape::Plane { normal } => {
             // The face (normal towards the specimen) meets q after

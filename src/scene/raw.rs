@@ -55,6 +55,20 @@ pub struct RawTest {
     /// The load fixture's speed rises to `loading.velocity` over this
     /// travel (default a tenth of `end_displacement`), m.
     pub seating_ramp: Option<Quantity<Length>>,
+    /// A clip gauge across the notch mouth: CMOD is the change of the
+    /// distance between the particles nearest its two points (DCT's G_f is
+    /// the area under load against CMOD).
+    pub gauge: Option<RawGauge>,
+}
+
+/// `test.gauge`: the clip gauge's two points, `x = [x1, x2]` at height `z`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawGauge {
+    /// The two points' x, m (x1 < x2).
+    pub x: [Quantity<Length>; 2],
+    /// Their z, m.
+    pub z: Quantity<Length>,
 }
 
 /// `[[fixture]]`: a rigid roller, pin, strip or platen.

@@ -172,11 +172,9 @@ fn an_elastic_bounce_on_a_platen_gives_back_the_speed() {
     assert!(s.fixtures.slip == 0.0);
 }
 
-#[test]
-fn a_sphere_dragged_between_two_platens_slides_at_mu_fn_on_the_slippery_one() {
-    // Bottom platen (μ = 0.2) fixed; top platen (μ = 0.6) pressing down 1 µm
-    // and then moving sideways: the sphere goes with the top and slides on
-    // the bottom, whose shear is μ_b·F_n once sliding.
+/// One sphere between a fixed bottom platen (μ = 0.2) and a top platen
+/// (μ = 0.6) pressing down 1 µm and moving sideways at 2 mm/s.
+fn dragged_sphere() -> Model {
     let top = Fixture {
         motion: Motion::Velocity([2e-3, 0.0]),
         ..fixture(
@@ -194,7 +192,15 @@ fn a_sphere_dragged_between_two_platens_slides_at_mu_fn_on_the_slippery_one() {
         Motion::Fixed,
         0.2,
     );
-    let m = one_sphere([0.0, 0.0, R], vec![bottom, top], 0.7, false);
+    one_sphere([0.0, 0.0, R], vec![bottom, top], 0.7, false)
+}
+
+#[test]
+fn a_sphere_dragged_between_two_platens_slides_at_mu_fn_on_the_slippery_one() {
+    // Bottom platen (μ = 0.2) fixed; top platen (μ = 0.6) pressing down 1 µm
+    // and then moving sideways: the sphere goes with the top and slides on
+    // the bottom, whose shear is μ_b·F_n once sliding.
+    let m = dragged_sphere();
     let dt = m.dt;
     let mut st = CpuStepper::new(m);
     for _ in 0..40_000 {
@@ -344,24 +350,7 @@ fn the_gpu_steps_each_kind_as_the_cpu_does_pushing_rolling_and_sliding() {
 
 #[test]
 fn on_the_gpu_a_dragged_sphere_slides_at_mu_fn_on_the_slippery_platen() {
-    let top = Fixture {
-        motion: Motion::Velocity([2e-3, 0.0]),
-        ..fixture(
-            FixtureShape::Plane {
-                normal: [0.0, -1.0],
-            },
-            [0.0, 2.0 * R - 1e-6],
-            Motion::Fixed,
-            0.6,
-        )
-    };
-    let bottom = fixture(
-        FixtureShape::Plane { normal: [0.0, 1.0] },
-        [0.0, 0.0],
-        Motion::Fixed,
-        0.2,
-    );
-    let m = one_sphere([0.0, 0.0, R], vec![bottom, top], 0.7, false);
+    let m = dragged_sphere();
     let state = CpuStepper::new(m.clone()).state().clone();
     // Past a candidate rebuild (every 1,000 steps at most): the shear
     // history must come back from the device and go up again.

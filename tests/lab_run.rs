@@ -9,6 +9,20 @@ fn scene() -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/verify/scb_tiny_fixtures.toml")
 }
 
+/// One row of `load_displacement.csv` (an empty field, CMOD without a
+/// gauge, reads NaN).
+fn row(line: &str) -> Vec<f64> {
+    line.split(',')
+        .map(|v| {
+            if v.is_empty() {
+                f64::NAN
+            } else {
+                v.parse().expect("number")
+            }
+        })
+        .collect()
+}
+
 #[test]
 fn the_tiny_scb_runs_balances_and_gives_its_flexibility_index() {
     let out = tempfile::tempdir().expect("tempdir");
@@ -26,19 +40,7 @@ fn the_tiny_scb_runs_balances_and_gives_its_flexibility_index() {
         lines.next(),
         Some("step,time_s,displacement_m,load_n,support_load_n,damage,kinetic_energy_j,fixture_work_j,cmod_m")
     );
-    let rows: Vec<Vec<f64>> = lines
-        .map(|l| {
-            l.split(',')
-                .map(|v| {
-                    if v.is_empty() {
-                        f64::NAN
-                    } else {
-                        v.parse().expect("number")
-                    }
-                })
-                .collect()
-        })
-        .collect();
+    let rows: Vec<Vec<f64>> = lines.map(row).collect();
     assert!(rows.len() > 100, "{} rows", rows.len());
     // Momentum balance: quasi-statically the supports hold what the head
     // pushes. At the peak they agree to 2 % (measured 0.1 % before it).
@@ -117,21 +119,7 @@ fn run_tiny(backend: &str, extra: &[&str]) -> Option<(Vec<Vec<f64>>, serde_json:
     }
     assert_eq!(o.status.code(), Some(0), "{backend}: {stderr}");
     let csv = std::fs::read_to_string(out.path().join("load_displacement.csv")).expect("csv");
-    let rows = csv
-        .lines()
-        .skip(1)
-        .map(|l| {
-            l.split(',')
-                .map(|v| {
-                    if v.is_empty() {
-                        f64::NAN
-                    } else {
-                        v.parse().expect("number")
-                    }
-                })
-                .collect()
-        })
-        .collect();
+    let rows = csv.lines().skip(1).map(row).collect();
     let summary = std::fs::read_to_string(out.path().join("summary.json")).expect("summary");
     Some((rows, serde_json::from_str(&summary).expect("json")))
 }

@@ -152,8 +152,9 @@ fn results_md_is_what_the_published_files_regenerate() {
     }
 }
 
-#[test]
-fn publish_refuses_a_work_tree_with_uncommitted_changes() {
+/// A temporary git work tree with `docs/RESULTS.md` committed: (its
+/// temporary folder, the tree).
+fn committed_repo() -> (tempfile::TempDir, PathBuf) {
     let tmp = tempfile::tempdir().expect("tempdir");
     let repo = tmp.path().join("repo");
     std::fs::create_dir_all(repo.join("docs")).expect("mkdir");
@@ -172,16 +173,19 @@ fn publish_refuses_a_work_tree_with_uncommitted_changes() {
             .args(args)
             .output()
             .expect("git");
-        assert!(
-            o.status.success(),
-            "git {args:?}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "git {args:?}: {err}");
     };
     git(&["init", "-q"]);
     std::fs::write(repo.join("docs/RESULTS.md"), "before\n").expect("write");
     git(&["add", "."]);
     git(&["commit", "-q", "-m", "start"]);
+    (tmp, repo)
+}
+
+#[test]
+fn publish_refuses_a_work_tree_with_uncommitted_changes() {
+    let (tmp, repo) = committed_repo();
     std::fs::write(repo.join("docs/RESULTS.md"), "edited by hand\n").expect("write");
     let o = gkdem()
         .args(["reproduce", "--report-only", "--quiet", "--scenarios"])
@@ -208,34 +212,7 @@ fn a_clean_build_publishes_into_a_clean_tree_and_its_own_publications_do_not_sto
     // The guard looks once, before the first case: the cases' publications
     // make the tree dirty until they are committed, and a check after each
     // refused the second case and the final report (found in review).
-    let tmp = tempfile::tempdir().expect("tempdir");
-    let repo = tmp.path().join("repo");
-    std::fs::create_dir_all(repo.join("docs")).expect("mkdir");
-    let git = |args: &[&str]| {
-        let o = Command::new("git")
-            .arg("-C")
-            .arg(&repo)
-            .args([
-                "-c",
-                "user.name=t",
-                "-c",
-                "user.email=t@t",
-                "-c",
-                "commit.gpgsign=false",
-            ])
-            .args(args)
-            .output()
-            .expect("git");
-        assert!(
-            o.status.success(),
-            "git {args:?}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-    };
-    git(&["init", "-q"]);
-    std::fs::write(repo.join("docs/RESULTS.md"), "before\n").expect("write");
-    git(&["add", "."]);
-    git(&["commit", "-q", "-m", "start"]);
+    let (tmp, repo) = committed_repo();
     let o = gkdem()
         .args([
             "reproduce",

@@ -24,7 +24,6 @@ fn root() -> &'static Path {
 /// a dirty case not listed here and on a listed case that is clean now.
 const AWAITING_REPUBLICATION: &[&str] = &[
     "case3",
-    "case4_sphere_area",
     "full_gk_bilinear_16dt",
     "full_gk_brittle_fast",
     "reduced_gk_bilinear",

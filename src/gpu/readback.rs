@@ -76,6 +76,29 @@ impl GpuStepper<'_> {
     pub(super) fn read_particles(&self) -> Result<(Vec<[f64; 3]>, Vec<[f64; 3]>, Vec<[f64; 3]>)> {
         let n = self.model.particles();
         let sb = &self.state_buffers;
+        let r = self.precision.real();
+        let x = self.read_positions()?;
+        let velocity = self.read_vec4(&sb.velocity, n, r)?;
+        // (v, ω_x) and (ω_y, ω_z).
+        let angular_velocity: Vec<[f64; 3]> = if self.model.dynamics.rotation {
+            let yz = self.read_reals(&sb.angular_velocity, 2 * n, r)?;
+            velocity
+                .iter()
+                .zip(yz.chunks_exact(2))
+                .map(|(v, w)| [v[3], w[0], w[1]])
+                .collect()
+        } else {
+            vec![[0.0; 3]; n]
+        };
+        let v: Vec<[f64; 3]> = velocity.iter().map(|v| [v[0], v[1], v[2]]).collect();
+        Ok((x, v, angular_velocity))
+    }
+
+    /// Every particle's position (reference plus displacement, less its
+    /// compensation at f32), without the velocities: a clip gauge's read.
+    pub(super) fn read_positions(&self) -> Result<Vec<[f64; 3]>> {
+        let n = self.model.particles();
+        let sb = &self.state_buffers;
         let (a, r) = (self.precision.acc(), self.precision.real());
         let mut displacement: Vec<[f64; 3]> = self
             .read_reals(&sb.displacement, 3 * n, a)?
@@ -91,26 +114,12 @@ impl GpuStepper<'_> {
                 }
             }
         }
-        let velocity = self.read_vec4(&sb.velocity, n, r)?;
-        // (v, ω_x) and (ω_y, ω_z).
-        let angular_velocity: Vec<[f64; 3]> = if self.model.dynamics.rotation {
-            let yz = self.read_reals(&sb.angular_velocity, 2 * n, r)?;
-            velocity
-                .iter()
-                .zip(yz.chunks_exact(2))
-                .map(|(v, w)| [v[3], w[0], w[1]])
-                .collect()
-        } else {
-            vec![[0.0; 3]; n]
-        };
-        let x: Vec<[f64; 3]> = (0..n)
+        Ok((0..n)
             .map(|i| {
                 let (x0, u) = (self.model.reference[i], displacement[i]);
                 [x0[0] + u[0], x0[1] + u[1], x0[2] + u[2]]
             })
-            .collect();
-        let v: Vec<[f64; 3]> = velocity.iter().map(|v| [v[0], v[1], v[2]]).collect();
-        Ok((x, v, angular_velocity))
+            .collect())
     }
 
     /// Per contact its F_s, shear displacement and shear Kelvin vectors

@@ -477,7 +477,7 @@ impl crate::dem::Stepper for GpuStepper<'_> {
         if let Some(s) = &self.cache {
             return Ok(ids.iter().map(|&i| s.x[i]).collect());
         }
-        let (x, _, _) = self.read_particles()?;
+        let x = self.read_positions()?;
         Ok(ids.iter().map(|&i| x[i]).collect())
     }
     fn damage_map(&mut self) -> Result<Vec<f32>> {

@@ -540,23 +540,18 @@ pub fn index_json(lab: &LabSetup, spec: &SpecimenSpec, samples: &[LabSample]) ->
     {
         LabTest::Scb => (
             "flexibility_index",
-            indices::flexibility_index(&curve, &g, cut).map(|r| {
-                let v = r.flexibility_index;
-                with_value(serde_json::to_value(r), v)
+            valued(indices::flexibility_index(&curve, &g, cut), |r| {
+                r.flexibility_index
             }),
         ),
         LabTest::IdealCt => (
             "ct_index",
-            indices::ct_index(&curve, &g, cut).map(|r| {
-                let v = r.ct_index;
-                with_value(serde_json::to_value(r), v)
-            }),
+            valued(indices::ct_index(&curve, &g, cut), |r| r.ct_index),
         ),
         LabTest::Dct => (
             "fracture_energy_j_per_m2",
-            indices::dct_fracture_energy(&curve, &g, cut).map(|r| {
-                let v = r.fracture_energy_j_per_m2;
-                with_value(serde_json::to_value(r), v)
+            valued(indices::dct_fracture_energy(&curve, &g, cut), |r| {
+                r.fracture_energy_j_per_m2
             }),
         ),
         LabTest::Idt => (
@@ -571,6 +566,17 @@ pub fn index_json(lab: &LabSetup, spec: &SpecimenSpec, samples: &[LabSample]) ->
     };
     v["name"] = serde_json::Value::from(name);
     v
+}
+
+/// An index's result as JSON with its `value` beside its inputs.
+fn valued<T: Serialize>(
+    r: std::result::Result<T, IndexError>,
+    value: impl Fn(&T) -> f64,
+) -> std::result::Result<serde_json::Value, IndexError> {
+    r.map(|r| {
+        let v = value(&r);
+        with_value(serde_json::to_value(r), v)
+    })
 }
 
 fn with_value(v: serde_json::Result<serde_json::Value>, value: f64) -> serde_json::Value {

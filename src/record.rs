@@ -101,6 +101,10 @@ pub struct Summary {
     /// reference temperature, the temperature it ran at and a_T.
     #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
     pub materials: std::collections::BTreeMap<String, crate::scene::MaterialAt>,
+    /// Per contact type, the strengths and fracture energies given as
+    /// tables by temperature, read at `temperature_k` (Pa, N/m).
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub at_temperature: std::collections::BTreeMap<String, std::collections::BTreeMap<String, f64>>,
 }
 
 /// One written sample of a specimen run.

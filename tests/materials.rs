@@ -426,3 +426,73 @@ fn shift_laws_that_stiffen_on_heating_and_bare_reference_temperatures_are_refuse
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("outside −60…+100 °C"), "{}", stderr(&o));
 }
+
+/// A strength given by temperature is read at `loading.temperature`,
+/// linearly between rows (10 °C: halfway from 2.5 MPa at 5 °C to 2.05 MPa
+/// at 15 °C), recorded in summary.json, and the two-particle contact
+/// breaks at it. The peak contact stress is just under σ_t, not at it:
+/// damage starts at u_max = F_max/k_m (SPEC §5.2), and the Kelvin units'
+/// creep leaves the force short of F_max there (0.2 % at 10 °C).
+#[test]
+fn a_strength_by_temperature_is_read_at_the_scene_temperature() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = scene_with(dir.path(), TABLE8_WLF, "temperature = \"10 °C\"");
+    let text = std::fs::read_to_string(&scene).unwrap().replace(
+        "tensile_strength = \"2.0 MPa\"",
+        "tensile_strength = { \"25 °C\" = \"1.6 MPa\", \"5 °C\" = \"2.5 MPa\", \"15 °C\" = \"2.05 MPa\" }",
+    );
+    std::fs::write(&scene, text).unwrap();
+    let want = 0.5 * (2.5e6 + 2.05e6);
+    let sc = gkdem::scene::load(&scene, &[]).unwrap();
+    let read = sc.contacts.mastic_mastic.unwrap().strength.unwrap().tensile;
+    assert!((read / want - 1.0).abs() < 1e-12, "{read}");
+    let out = dir.path().join("run");
+    let o = gkdem()
+        .args([
+            "run",
+            "--quiet",
+            "--backend",
+            "cpu",
+            "--set",
+            "time.end_strain=0.004",
+            "--out",
+        ])
+        .arg(&out)
+        .arg(&scene)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    let rec = s["at_temperature"]["mastic_mastic"]["tensile_strength"]
+        .as_f64()
+        .unwrap();
+    assert!((rec / want - 1.0).abs() < 1e-12, "{rec}");
+    let peak = s["peak_stress_pa"].as_f64().unwrap();
+    let under = |peak: f64, want: f64| peak <= want * (1.0 + 1e-9) && peak > 0.97 * want;
+    assert!(under(peak, want), "peak {peak} against σ_t {want}");
+    // The same scene at 12.5 °C, three quarters of the way from 5 to
+    // 15 °C. (At 20 °C this rate never breaks it: the Maxwell dashpot's
+    // flow stress η·a_T·ε̇ = 0.33 MPa is below any σ_t of the table.)
+    let out20 = dir.path().join("run12");
+    let o = gkdem()
+        .args([
+            "run",
+            "--quiet",
+            "--backend",
+            "cpu",
+            "--set",
+            "time.end_strain=0.004",
+        ])
+        .args(["--set", "loading.temperature=\"12.5 °C\"", "--out"])
+        .arg(&out20)
+        .arg(&scene)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out20.join("summary.json")).unwrap()).unwrap();
+    let peak = s["peak_stress_pa"].as_f64().unwrap();
+    let want = 2.5e6 + 0.75 * (2.05e6 - 2.5e6);
+    assert!(under(peak, want), "peak {peak} against σ_t {want}");
+}

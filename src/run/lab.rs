@@ -100,6 +100,17 @@ pub struct LabSummary {
     pub started_utc: String,
     /// End, UTC.
     pub finished_utc: String,
+    /// The test temperature, K (`loading.temperature`; absent: none given).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub temperature_k: Option<f64>,
+    /// Per GK contact type given as a material: the material, its
+    /// reference temperature, the temperature it ran at and a_T.
+    #[serde(skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub materials: std::collections::BTreeMap<String, crate::scene::MaterialAt>,
+    /// Per contact type, the strengths and fracture energies given by
+    /// temperature, read at `temperature_k` (Pa, N/m).
+    #[serde(skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub at_temperature: std::collections::BTreeMap<String, std::collections::BTreeMap<String, f64>>,
 }
 
 /// What a lab run gives back.
@@ -679,6 +690,9 @@ fn write_outputs(
         threads: rayon::current_num_threads(),
         started_utc: super::summary::rfc3339(started),
         finished_utc: super::summary::rfc3339(SystemTime::now()),
+        temperature_k: scene.temperature_k,
+        materials: scene.contacts.materials(),
+        at_temperature: scene.contacts.at_temperature(),
     };
     let json = serde_json::to_string_pretty(&summary).map_err(|e| Error::Run(e.to_string()))?;
     crate::io::write_atomic(&out_dir.join("summary.json"), json.as_bytes())?;

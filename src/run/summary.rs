@@ -86,6 +86,7 @@ pub fn build(scene: &Scene, device: Device, outcome: Outcome, warnings: Vec<Stri
         finished_utc: rfc3339(SystemTime::now()),
         temperature_k: scene.temperature_k,
         materials: scene.contacts.materials(),
+        at_temperature: scene.contacts.at_temperature(),
     }
 }
 

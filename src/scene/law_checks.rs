@@ -1,6 +1,7 @@
 //! A contact type's law checked: the GK units (Maxwell and Kelvin),
 //! the strengths and the fracture energies, each in its plausible range.
 
+use super::by_temperature::ByTemperature;
 use super::context::Ctx;
 use super::model::{ContactModel, MaterialAt, DEFAULT_FRICTION, DEFAULT_SHEAR_RATIO};
 use super::ranges;
@@ -82,8 +83,9 @@ pub(super) fn contact_model(
             (viscoelastic(cx, key, &m, kind)?, None)
         }
     };
-    let strength = strength(cx, key, &m, kind, shear_ratio, friction)?;
-    let energy = fracture_energy(cx, key, &m, kind, shear_ratio)?;
+    let strength = strength(cx, key, &m, kind, shear_ratio, friction, temperature)?;
+    let energy = fracture_energy(cx, key, &m, kind, shear_ratio, temperature)?;
+    let at_temperature = read_by_temperature(&m, strength.as_ref(), energy.as_ref());
     Ok(ContactModel {
         modulus_is_default: kind == LawKind::Wall && m.modulus.is_none(),
         kind,
@@ -95,7 +97,51 @@ pub(super) fn contact_model(
         energy,
         friction,
         material,
+        at_temperature,
     })
+}
+
+fn table<D: crate::units::Dimension>(v: &Option<ByTemperature<D>>) -> bool {
+    v.as_ref().is_some_and(|v| v.is_table())
+}
+
+/// The strengths and fracture energies given by temperature, by field,
+/// with the value read at the scene's temperature (SI; summary.json).
+fn read_by_temperature(
+    m: &RawContactModel,
+    strength: Option<&Strength>,
+    energy: Option<&FractureEnergy>,
+) -> std::collections::BTreeMap<String, f64> {
+    let mut read = std::collections::BTreeMap::new();
+    if let Some(s) = strength {
+        for (field, given, v) in [
+            ("tensile_strength", table(&m.tensile_strength), s.tensile),
+            ("cohesion", table(&m.cohesion), s.cohesion),
+        ] {
+            if given {
+                read.insert(field.to_string(), v);
+            }
+        }
+    }
+    if let Some(g) = energy {
+        for (field, given, v) in [
+            (
+                "fracture_energy_mode_i",
+                table(&m.fracture_energy_mode_i),
+                g.mode_i,
+            ),
+            (
+                "fracture_energy_mode_ii",
+                table(&m.fracture_energy_mode_ii),
+                g.mode_ii,
+            ),
+        ] {
+            if given {
+                read.insert(field.to_string(), v);
+            }
+        }
+    }
+    read
 }
 
 /// A GK contact's material, shifted to `temperature` (its reference
@@ -240,6 +286,7 @@ pub(super) fn strength(
     kind: LawKind,
     shear_ratio: f64,
     friction: f64,
+    temperature: Option<Temperature>,
 ) -> Result<Option<Strength>> {
     let k = |field: &str| format!("{key}.{field}");
     let damaging = matches!(
@@ -247,17 +294,19 @@ pub(super) fn strength(
         LawKind::GkBrittle | LawKind::GkBilinear | LawKind::Brm | LawKind::Bsm
     );
     Ok(if damaging {
-        let t = m.tensile_strength.ok_or_else(|| {
+        let t = m.tensile_strength.as_ref().ok_or_else(|| {
             cx.err(
                 k("tensile_strength"),
                 format!("missing: the {} law needs σ_t", kind.name()),
             )
         })?;
-        let t = cx.positive(&k("tensile_strength"), t.si)?;
+        let t = t.at(cx, &k("tensile_strength"), temperature)?;
+        let t = cx.positive(&k("tensile_strength"), t)?;
         cx.plausible(&k("tensile_strength"), &ranges::STRENGTH, t);
-        let c = match m.cohesion {
+        let c = match &m.cohesion {
             Some(c) => {
-                let c = cx.positive(&k("cohesion"), c.si)?;
+                let c = c.at(cx, &k("cohesion"), temperature)?;
+                let c = cx.positive(&k("cohesion"), c)?;
                 cx.plausible(&k("cohesion"), &ranges::STRENGTH, c);
                 c
             }
@@ -300,21 +349,24 @@ pub(super) fn fracture_energy(
     m: &RawContactModel,
     kind: LawKind,
     shear_ratio: f64,
+    temperature: Option<Temperature>,
 ) -> Result<Option<FractureEnergy>> {
     let k = |field: &str| format!("{key}.{field}");
     let softening = matches!(kind, LawKind::GkBilinear | LawKind::Bsm);
     Ok(if softening {
-        let gi = m.fracture_energy_mode_i.ok_or_else(|| {
+        let gi = m.fracture_energy_mode_i.as_ref().ok_or_else(|| {
             cx.err(
                 k("fracture_energy_mode_i"),
                 format!("missing: the {} law needs G_I", kind.name()),
             )
         })?;
-        let gi = cx.positive(&k("fracture_energy_mode_i"), gi.si)?;
+        let gi = gi.at(cx, &k("fracture_energy_mode_i"), temperature)?;
+        let gi = cx.positive(&k("fracture_energy_mode_i"), gi)?;
         cx.plausible(&k("fracture_energy_mode_i"), &ranges::FRACTURE_ENERGY, gi);
-        let gii = match m.fracture_energy_mode_ii {
+        let gii = match &m.fracture_energy_mode_ii {
             Some(g) => {
-                let g = cx.positive(&k("fracture_energy_mode_ii"), g.si)?;
+                let g = g.at(cx, &k("fracture_energy_mode_ii"), temperature)?;
+                let g = cx.positive(&k("fracture_energy_mode_ii"), g)?;
                 cx.plausible(&k("fracture_energy_mode_ii"), &ranges::FRACTURE_ENERGY, g);
                 g
             }

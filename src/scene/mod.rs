@@ -6,6 +6,7 @@
 //! plausible range of its quantity ([`ranges`]) unless the scene says
 //! otherwise (`scene.allow_out_of_range`).
 
+mod by_temperature;
 mod context;
 mod lab;
 mod lab_checks;

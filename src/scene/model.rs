@@ -197,6 +197,10 @@ pub struct ContactModel {
     /// The material `gk` comes from and the temperature it was shifted to
     /// (`None`: GK units given directly).
     pub material: Option<MaterialAt>,
+    /// The strengths and fracture energies given as tables by temperature,
+    /// by field (`tensile_strength`, …), with the value read at
+    /// `loading.temperature` (Pa or N/m); empty when none is.
+    pub at_temperature: std::collections::BTreeMap<String, f64>,
 }
 
 /// A contact type's material at the scene's temperature (summary.json).
@@ -230,6 +234,27 @@ impl ContactTypes {
         ]
         .into_iter()
         .filter_map(|(k, m)| Some((k.to_string(), m.as_ref()?.material.clone()?)))
+        .collect()
+    }
+}
+
+impl ContactTypes {
+    /// The strengths and fracture energies read from tables by temperature,
+    /// by contact type and field (summary.json); types with none left out.
+    pub fn at_temperature(
+        &self,
+    ) -> std::collections::BTreeMap<String, std::collections::BTreeMap<String, f64>> {
+        [
+            ("mastic_mastic", &self.mastic_mastic),
+            ("aggregate_mastic", &self.aggregate_mastic),
+            ("aggregate_aggregate", &self.aggregate_aggregate),
+            ("wall", &self.wall),
+        ]
+        .into_iter()
+        .filter_map(|(k, m)| {
+            let read = &m.as_ref()?.at_temperature;
+            (!read.is_empty()).then(|| (k.to_string(), read.clone()))
+        })
         .collect()
     }
 }

@@ -3,6 +3,7 @@
 
 use serde::Deserialize;
 
+use super::by_temperature::ByTemperature;
 use crate::law::{LawKind, Scheme};
 use crate::units::{
     Density, Finite, FractureEnergy, Length, Pressure, Quantity, Time, Velocity, Volume,
@@ -465,16 +466,17 @@ pub struct RawContactModel {
     pub material: Option<crate::material::RawMaterial>,
     /// Elastic modulus of the elastic laws (BRM, BRM-NT, BSM, elastic, wall), Pa.
     pub modulus: Option<Quantity<Pressure>>,
-    /// Maximum contact tensile stress σ_t, Pa.
-    pub tensile_strength: Option<Quantity<Pressure>>,
-    /// Maximum contact cohesion stress τ, Pa.
-    pub cohesion: Option<Quantity<Pressure>>,
+    /// Maximum contact tensile stress σ_t, Pa (one value, or a table by
+    /// temperature read at `loading.temperature`).
+    pub tensile_strength: Option<ByTemperature<Pressure>>,
+    /// Maximum contact cohesion stress τ, Pa (one value or by temperature).
+    pub cohesion: Option<ByTemperature<Pressure>>,
     /// Friction coefficient μ.
     pub friction: Option<Finite>,
-    /// Fracture energy in mode I, N/m.
-    pub fracture_energy_mode_i: Option<Quantity<FractureEnergy>>,
-    /// Fracture energy in mode II, N/m.
-    pub fracture_energy_mode_ii: Option<Quantity<FractureEnergy>>,
+    /// Fracture energy in mode I, N/m (one value or by temperature).
+    pub fracture_energy_mode_i: Option<ByTemperature<FractureEnergy>>,
+    /// Fracture energy in mode II, N/m (one value or by temperature).
+    pub fracture_energy_mode_ii: Option<ByTemperature<FractureEnergy>>,
 }
 
 /// The law names of a scene file.

@@ -230,3 +230,83 @@ fn a_lab_run_stopped_and_resumed_is_the_run_straight_through_bit_for_bit() {
         LabResume::Ran(_) => panic!("a finished run ran again"),
     }
 }
+
+/// A sweep of a lab scene: each variant is a lab run (the base value's
+/// variant equals a straight `gkdem run` of the scene), `collect` gives
+/// one row per variant with the test's peak and index and overlays the
+/// records, and a second sweep skips what is finished.
+#[test]
+fn a_sweep_of_the_tiny_scb_runs_each_variant_and_collects_the_index() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let sweep = dir.path().join("sweep.toml");
+    std::fs::write(
+        &sweep,
+        format!(
+            "[sweep]\nname = \"scb_sweep\"\nscene = \"{}\"\n[sweep.grid]\n\
+             \"contacts.mastic_mastic.tensile_strength\" = [\"6.12 MPa\", \"3 MPa\"]\n",
+            scene().display()
+        ),
+    )
+    .expect("write");
+    let out = dir.path().join("out");
+    let sweep_run = || {
+        Command::new(env!("CARGO_BIN_EXE_gkdem"))
+            .args(["sweep", "--backend", "cpu", "--out"])
+            .arg(&out)
+            .arg(&sweep)
+            .output()
+            .expect("spawn")
+    };
+    let o = sweep_run();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let csv = std::fs::read_to_string(out.join("results.csv")).expect("results.csv");
+    let mut r = csv::Reader::from_reader(csv.as_bytes());
+    let header: Vec<String> = r
+        .headers()
+        .expect("header")
+        .iter()
+        .map(str::to_string)
+        .collect();
+    let col = |name: &str| header.iter().position(|h| h == name).expect(name);
+    let rows: Vec<Vec<String>> = r
+        .records()
+        .map(|rec| rec.expect("row").iter().map(str::to_string).collect())
+        .collect();
+    assert_eq!(rows.len(), 2, "{csv}");
+    let num = |r: &Vec<String>, c: &str| -> f64 { r[col(c)].parse().expect(c) };
+    for r in &rows {
+        assert_eq!(r[col("test")], "scb");
+        assert_eq!(r[col("index_name")], "flexibility_index");
+    }
+    assert!(num(&rows[0], "index_value") > 0.0 && num(&rows[0], "fracture_energy_j_per_m2") > 0.0);
+    // At 3 MPa the tiny disc's load has not fallen to the cut-off by its
+    // end displacement: the row says the index is undefined and why,
+    // rather than a number from an incomplete record.
+    assert!(
+        rows[1][col("index_value")].starts_with("undefined: the load never fell to the cut-off"),
+        "{csv}"
+    );
+    assert_ne!(num(&rows[1], "peak_load_n"), num(&rows[0], "peak_load_n"));
+    assert!(out.join("overlay.png").is_file() && out.join("results.md").is_file());
+    // The 6.12 MPa variant is the scene itself: the same peak as a run.
+    let (_, straight) = run_tiny("cpu", &[]).expect("cpu run");
+    assert_eq!(
+        num(&rows[0], "peak_load_n"),
+        straight["peak_load_n"].as_f64().expect("peak")
+    );
+    let again = sweep_run();
+    assert_eq!(again.status.code(), Some(0));
+    assert_eq!(
+        String::from_utf8_lossy(&again.stderr)
+            .matches("finished: skipped")
+            .count(),
+        2,
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
+}

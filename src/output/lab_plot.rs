@@ -151,3 +151,58 @@ fn caption(test: LabTest, index: &serde_json::Value) -> String {
         LabTest::Idt => format!("S_t = {:.3} MPa", f("value") * 1e-6),
     }
 }
+
+/// One variant's record for [`overlay`]: legend text and (x, load) points
+/// in mm and kN.
+pub struct LabCurve {
+    /// Legend text.
+    pub label: String,
+    /// (displacement or CMOD in mm, load in kN).
+    pub points: Vec<(f64, f64)>,
+}
+
+/// The records of a lab sweep's variants on one chart (`overlay.png` of
+/// `gkdem collect`), load against `x_desc` (load-line displacement, or CMOD
+/// for the DCT).
+pub fn overlay(path: &Path, title: &str, x_desc: &str, curves: &[LabCurve]) -> Result<()> {
+    let all = || curves.iter().flat_map(|c| c.points.iter());
+    let x_max = all().map(|p| p.0).fold(1e-6, f64::max);
+    let y_max = all().map(|p| p.1).fold(1e-6, f64::max) * 1.15;
+    let y_min = all().map(|p| p.1).fold(0.0, f64::min);
+    render!(path, (1000, 650), |root| {
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, (FONT, 22))
+            .margin(16)
+            .x_label_area_size(45)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..x_max, y_min..y_max)?;
+        chart
+            .configure_mesh()
+            .x_desc(x_desc)
+            .y_desc("load (kN)")
+            .label_style((FONT, 15))
+            .draw()?;
+        for (i, c) in curves.iter().enumerate() {
+            let color = PALETTE[i % PALETTE.len()];
+            chart
+                .draw_series(LineSeries::new(
+                    c.points.iter().copied(),
+                    color.stroke_width(2),
+                ))?
+                .label(c.label.clone())
+                .legend(move |(x, y)| {
+                    PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font((FONT, 15))
+            .draw()?;
+    })
+    .map_err(|e| Error::Output {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })
+}

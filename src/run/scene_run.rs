@@ -42,7 +42,7 @@ pub fn run_scene(scene: &Scene, opts: &RunOptions) -> Result<RunReport> {
     let out_dir = set_up(scene, opts)?;
     if scene.lab.is_some() {
         return Err(crate::error::Error::Usage(format!(
-            "{}: a lab scene runs with `gkdem run` ([`crate::run::lab::run`]); sweeps, studies and reproduce do not take lab scenes yet",
+            "{}: a lab scene runs with `gkdem run`, `gkdem resume` or `gkdem sweep`; this command does not take lab scenes yet",
             scene.source.display()
         )));
     }

@@ -14,6 +14,7 @@ pub mod shared_state;
 pub mod slurm;
 pub mod slurm_settings;
 pub mod sweep;
+mod sweep_lab;
 
 /// A folder-name fragment of `text`: lowercase ASCII letters and digits
 /// (and the characters in `keep`), every other run of characters one `_`,

@@ -25,7 +25,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::output::{self, plot};
-use crate::record::{Sample, Summary};
+use crate::record::Sample;
 use crate::run::{self, Backend, RunOptions};
 use crate::scene;
 
@@ -118,6 +118,10 @@ struct Manifest {
     title: String,
     keys: Vec<String>,
     variants: Vec<SweepVariant>,
+    /// A sweep of a lab scene: its variants hold `load_displacement.csv`
+    /// and a lab summary (older manifests: false).
+    #[serde(default)]
+    lab: bool,
 }
 
 fn value_text(v: &toml::Value) -> String {
@@ -397,13 +401,15 @@ pub(super) enum Status {
 }
 
 pub(super) fn status(dir: &Path) -> Status {
+    // The tension test's and a lab run's summaries both say why they ended.
     let finished = crate::io::read_text_bounded(&dir.join("summary.json"))
         .ok()
-        .and_then(|t| serde_json::from_str::<Summary>(&t).ok())
-        .is_some_and(|s| {
-            !s.end_reason.starts_with("interrupted")
-                && !s.end_reason.starts_with("unstable")
-                && !s.end_reason.starts_with("stopped after")
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|j| j.get("end_reason")?.as_str().map(str::to_string))
+        .is_some_and(|end| {
+            !end.starts_with("interrupted")
+                && !end.starts_with("unstable")
+                && !end.starts_with("stopped after")
         });
     if finished {
         Status::Finished
@@ -488,6 +494,7 @@ pub(super) fn write_manifest(sweep: &Sweep, dir: &Path) -> Result<()> {
         title: sweep.title.clone(),
         keys: sweep.keys.clone(),
         variants: sweep.variants.iter().map(|(v, _)| v.clone()).collect(),
+        lab: sweep.variants.iter().any(|(_, sc)| sc.lab.is_some()),
     };
     output::write_json(&dir.join("sweep.json"), &manifest)
 }
@@ -511,13 +518,19 @@ fn run_variant(dir: &Path, v: &SweepVariant, sc: &scene::Scene, opts: &SweepOpti
         Status::Resumable => "resumed",
         Status::Fresh => "ran",
     };
-    match st {
-        Status::Finished => {}
-        Status::Resumable => {
+    match (st, sc.lab.is_some()) {
+        (Status::Finished, _) => {}
+        (Status::Resumable, false) => {
             run::resume(&vdir, &ropts, None)?;
         }
-        Status::Fresh => {
+        (Status::Resumable, true) => {
+            run::lab_resume::resume(&vdir, &ropts)?;
+        }
+        (Status::Fresh, false) => {
             run::run_scene(sc, &ropts)?;
+        }
+        (Status::Fresh, true) => {
+            run::run_lab_scene(sc, &ropts)?;
         }
     }
     if !opts.quiet {
@@ -580,7 +593,7 @@ fn read_curve(dir: &Path) -> Vec<Sample> {
         .collect()
 }
 
-fn md_escape(s: &str) -> String {
+pub(super) fn md_escape(s: &str) -> String {
     s.replace('|', "\\|").replace('\n', " ")
 }
 
@@ -643,6 +656,15 @@ pub fn collect(dir: &Path) -> Result<usize> {
         .map_err(|e| Error::Usage(format!("{e}; `gkdem collect` takes a sweep's folder")))?;
     let m: Manifest = serde_json::from_str(&text)
         .map_err(|e| Error::Usage(format!("{}: {e}", path.display())))?;
+    if m.lab {
+        let lab = super::sweep_lab::Collect {
+            name: &m.name,
+            title: &m.title,
+            keys: &m.keys,
+            variants: &m.variants,
+        };
+        return super::sweep_lab::collect(dir, &lab);
+    }
     let mut w = csv::Writer::from_writer(Vec::new());
     let with_panel = m.variants.iter().any(|v| !v.panel.is_empty());
     let header: Vec<String> = ["index", "label"]

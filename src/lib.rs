@@ -31,6 +31,7 @@
 #![warn(missing_docs)]
 #![cfg_attr(not(test), deny(clippy::unwrap_used))]
 
+pub mod calibrate;
 pub mod dem;
 pub mod error;
 pub mod gpu;

@@ -5,6 +5,8 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+#[path = "main/calibrate_cmd.rs"]
+mod calibrate_cmd;
 #[path = "main/material_cmd.rs"]
 mod material_cmd;
 
@@ -61,6 +63,9 @@ enum Command {
     /// temperature (|E*|, φ, creep compliance, relaxation modulus).
     #[command(subcommand)]
     Material(material_cmd::MaterialCommand),
+    /// Fit scene parameters to measured curves and values (CMA-ES, each
+    /// generation one sweep here or one Slurm job array); resumable.
+    Calibrate(calibrate_cmd::CalibrateArgs),
     /// Run the paper's cases to their ends (each resumable, in
     /// out/reproduce/<case>/) and write RESULTS.md beside the paper's numbers.
     Reproduce(ReproduceArgs),
@@ -418,6 +423,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Study(a) | Command::Sweep(a) => a.quiet,
         Command::Reproduce(a) => a.quiet,
         Command::Material(c) => c.quiet(),
+        Command::Calibrate(a) => a.quiet,
         Command::Info | Command::Collect(_) => false,
     });
     match cli.command {
@@ -434,6 +440,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Collect(args) => cmd_collect(args),
         Command::Reproduce(args) => cmd_reproduce(args),
         Command::Material(c) => c.run(),
+        Command::Calibrate(a) => calibrate_cmd::run(a),
     }
 }
 

@@ -237,6 +237,20 @@ fn number_prefix(t: &str) -> Option<usize> {
         .rfind(|&i| t[..i].trim().parse::<f64>().is_ok())
 }
 
+/// Parse `"<number> [unit]"` into an SI value and the unit's dimension
+/// (a bare number: SI, of the dimension `bare`).
+pub fn parse_any_quantity(text: &str, bare: Dim) -> Result<(f64, Dim), UnitError> {
+    let t = text.trim();
+    let split = number_prefix(t).ok_or_else(|| UnitError::BadNumber(text.to_string()))?;
+    let unit = t[split..].trim();
+    let dim = if unit.is_empty() {
+        bare
+    } else {
+        parse_unit(unit)?.1
+    };
+    Ok((parse_quantity(text, dim)?, dim))
+}
+
 /// Parse `"<number> [unit]"` into an SI value of the expected dimension.
 /// A bare number in a string is taken as SI.
 pub fn parse_quantity(text: &str, expected: Dim) -> Result<f64, UnitError> {

@@ -1,6 +1,7 @@
 //! Outputs of a run: `stress_strain.csv`, `summary.json`, `stress_strain.png`.
 //! Every file is written atomically.
 
+pub mod calibration_plot;
 pub mod lab_plot;
 pub mod material_fit;
 pub mod material_report;

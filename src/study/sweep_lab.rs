@@ -51,7 +51,13 @@ fn cell(j: &serde_json::Value, key: &str) -> String {
         "index_name" => text(&index["name"]),
         // An undefined index says why in place of a value.
         "index_value" => match index.get("undefined") {
-            Some(why) => format!("undefined: {}", text(why)),
+            Some(why) => {
+                let why = text(why);
+                format!(
+                    "undefined: {}",
+                    why.strip_prefix("undefined: ").unwrap_or(&why)
+                )
+            }
             None => text(&index["value"]),
         },
         "fracture_energy_j_per_m2" => text(&index["fracture_energy_j_per_m2"]),

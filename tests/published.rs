@@ -28,7 +28,6 @@ const AWAITING_REPUBLICATION: &[&str] = &[
     "full_gk_brittle_fast",
     "reduced_gk_bilinear",
     "reduced_gk_bilinear_fast",
-    "scatter_case4_seed1",
 ];
 
 fn published_folders() -> Vec<PathBuf> {

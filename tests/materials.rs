@@ -337,6 +337,41 @@ fn material_fit_writes_a_material_a_scene_can_use() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
+    // The fitted chain's response in a run (the two-particle pull at
+    // 30 °C) against the true chain's, sample by sample (a Maxwell
+    // viscosity 5 % off gives 3.4e-2 of the peak: tried).
+    let truth = r#"{ reference_temperature = "21 °C", shift = { law = "wlf", c1 = 19.0, c2 = 92.0 }, maxwell = { modulus = "30e9 Pa", viscosity = "2e9 Pa*s" }, kelvin = [ { modulus = "8e9 Pa", viscosity = "8e6 Pa*s" }, { modulus = "2e9 Pa", viscosity = "2e8 Pa*s" }, { modulus = "0.3e9 Pa", viscosity = "3e9 Pa*s" } ] }"#;
+    let curve = |material: &str, name: &str| -> Vec<f64> {
+        let d = dir.path().join(name);
+        std::fs::create_dir_all(&d).unwrap();
+        let scene = scene_with(&d, material, "temperature = \"30 °C\"");
+        let run = d.join("run");
+        let o = gkdem()
+            .args(["run", "--quiet", "--backend", "cpu", "--out"])
+            .arg(&run)
+            .arg(&scene)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        let mut r = csv::Reader::from_path(run.join("stress_strain.csv")).unwrap();
+        r.records()
+            .map(|x| x.unwrap()[2].parse().unwrap())
+            .collect()
+    };
+    let fitted = curve(
+        &format!("\"{}\"", out.join("material.toml").display()),
+        "fitted",
+    );
+    let true_curve = curve(truth, "true");
+    assert_eq!(fitted.len(), true_curve.len());
+    let peak = true_curve.iter().copied().fold(0.0, f64::max);
+    let worst = fitted
+        .iter()
+        .zip(&true_curve)
+        .map(|(a, b)| (a - b).abs() / peak)
+        .fold(0.0, f64::max);
+    eprintln!("fitted against true chain in a run: worst {worst:.2e} of the peak {peak:.4e} Pa");
+    assert!(worst < 0.01, "{worst}");
     // Bad data and options exit 2 with the reason.
     let bad = dir.path().join("bad.csv");
     std::fs::write(

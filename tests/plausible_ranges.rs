@@ -291,7 +291,7 @@ fn toml_files(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
-/// Every shipped scene, study and sweep (each variant of them), and every
+/// Every shipped scene, study, sweep (each variant of them) and calibration, and every
 /// scene a documented run ran (`docs/results/*/scene.resolved.toml`),
 /// lies within the ranges.
 #[test]
@@ -343,6 +343,10 @@ fn every_shipped_and_documented_scene_is_within_the_ranges() {
                     p.display()
                 );
             }
+        } else if value.contains_key("calibration") {
+            // Checks the base scene at the start and at both bounds.
+            let c = gkdem::calibrate::load(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            assert!(!c.parameters.is_empty());
         } else if value.contains_key("sweep") || value.contains_key("study") {
             let sw = gkdem::study::sweep::load(p, &[])
                 .unwrap_or_else(|e| panic!("{}: {e}", p.display()));

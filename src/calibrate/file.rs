@@ -400,6 +400,39 @@ fn target(file: &str, path: &Path, i: usize, t: RawTarget) -> Result<Target> {
     }
 }
 
+/// The optimiser's settings in their ranges.
+fn check_optimiser(file: &str, o: &RawOptimiser) -> Result<()> {
+    if o.method != "cmaes" {
+        return Err(Error::scene(
+            file,
+            "calibration.optimiser.method",
+            format!("`{}`: the optimiser is `cmaes`", o.method),
+        ));
+    }
+    if o.generations == 0 || o.generations > 1000 {
+        return Err(Error::scene(
+            file,
+            "calibration.optimiser.generations",
+            format!("{}: give 1 to 1000", o.generations),
+        ));
+    }
+    if o.population == 1 || o.population > 1000 {
+        return Err(Error::scene(
+            file,
+            "calibration.optimiser.population",
+            format!("{}: give 2 to 1000 (0: the default)", o.population),
+        ));
+    }
+    if !(o.sigma0 > 0.0 && o.sigma0 <= 1.0) {
+        return Err(Error::scene(
+            file,
+            "calibration.optimiser.sigma0",
+            format!("{}: give a step in (0, 1] of the bounds' span", o.sigma0),
+        ));
+    }
+    Ok(())
+}
+
 /// Read and check a calibration file: the parameters' bounds, the targets'
 /// files, and the base scene with every parameter at its start and at
 /// both bounds (so an unknown key or an impossible value is refused now,
@@ -423,35 +456,8 @@ pub fn load(path: &Path) -> Result<Calibration> {
             "nothing to fit to: give at least one [[calibration.target]]",
         ));
     }
-    if c.optimiser.method != "cmaes" {
-        return Err(Error::scene(
-            &file,
-            "calibration.optimiser.method",
-            format!("`{}`: the optimiser is `cmaes`", c.optimiser.method),
-        ));
-    }
+    check_optimiser(&file, &c.optimiser)?;
     let o = &c.optimiser;
-    if o.generations == 0 || o.generations > 1000 {
-        return Err(Error::scene(
-            &file,
-            "calibration.optimiser.generations",
-            format!("{}: give 1 to 1000", o.generations),
-        ));
-    }
-    if o.population == 1 || o.population > 1000 {
-        return Err(Error::scene(
-            &file,
-            "calibration.optimiser.population",
-            format!("{}: give 2 to 1000 (0: the default)", o.population),
-        ));
-    }
-    if !(o.sigma0 > 0.0 && o.sigma0 <= 1.0) {
-        return Err(Error::scene(
-            &file,
-            "calibration.optimiser.sigma0",
-            format!("{}: give a step in (0, 1] of the bounds' span", o.sigma0),
-        ));
-    }
     let mut parameters: Vec<Parameter> = Vec::new();
     for (i, p) in c.parameter.iter().enumerate() {
         let p = parameter(&file, i, p)?;

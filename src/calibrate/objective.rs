@@ -154,6 +154,39 @@ fn header_cell(cell: &str) -> std::result::Result<(String, f64, Dim), String> {
     }
 }
 
+/// The column of `q` among the header's `cells`: its index and SI factor.
+fn column(
+    cells: &[(String, f64, Dim)],
+    q: Quantity,
+    header: &str,
+) -> std::result::Result<(usize, f64), String> {
+    let (i, (_, f, d)) = cells
+        .iter()
+        .enumerate()
+        .find(|(_, (n, _, _))| n == q.name())
+        .ok_or_else(|| format!("no `{}` column (the header has: {header})", q.name()))?;
+    if *d != q.dim() && !(q == Quantity::Strain && *d == DIMENSIONLESS) {
+        return Err(format!(
+            "the `{}` column's unit is not a {}",
+            q.name(),
+            q.name()
+        ));
+    }
+    if q != Quantity::Strain && *d == DIMENSIONLESS {
+        let example = match q {
+            Quantity::Stress => "MPa",
+            Quantity::Load => "kN",
+            _ => "mm",
+        };
+        return Err(format!(
+            "the `{}` column needs a unit in the header, e.g. `{} [{example}]`",
+            q.name(),
+            q.name()
+        ));
+    }
+    Ok((i, *f))
+}
+
 impl Curve {
     /// Read `path`: a header naming the columns with their units
     /// (`strain,stress [MPa]`), then numbers; `window` in the CSV's units of x.
@@ -176,40 +209,7 @@ impl Curve {
             .map(header_cell)
             .collect::<std::result::Result<_, _>>()
             .map_err(bad)?;
-        let find = |q: Quantity| -> Result<(usize, f64)> {
-            let (i, (_, f, d)) = cells
-                .iter()
-                .enumerate()
-                .find(|(_, (n, _, _))| n == q.name())
-                .ok_or_else(|| {
-                    bad(format!(
-                        "no `{}` column (the header has: {header})",
-                        q.name()
-                    ))
-                })?;
-            if *d != q.dim() && !(q == Quantity::Strain && *d == DIMENSIONLESS) {
-                return Err(bad(format!(
-                    "the `{}` column's unit is not a {}",
-                    q.name(),
-                    q.name()
-                )));
-            }
-            if q != Quantity::Strain && *d == DIMENSIONLESS {
-                return Err(bad(format!(
-                    "the `{}` column needs a unit in the header, e.g. `{} [{}]`",
-                    q.name(),
-                    q.name(),
-                    if q == Quantity::Stress {
-                        "MPa"
-                    } else if q == Quantity::Load {
-                        "kN"
-                    } else {
-                        "mm"
-                    }
-                )));
-            }
-            Ok((i, *f))
-        };
+        let find = |q: Quantity| column(&cells, q, header).map_err(bad);
         let ((ix, fx), (iy, fy)) = (find(x)?, find(y)?);
         let mut points = Vec::new();
         for (n, line) in lines.enumerate() {

@@ -292,6 +292,17 @@ pub fn write(
     output::write_json(&dir.join("calibration.json"), &json)?;
     let md = markdown(cal, best, spread.as_ref(), gens, evals.len(), failed, state);
     output::write_atomic(&dir.join("calibration.md"), md.as_bytes())?;
+    plots(cal, dir, evals, gens, best)
+}
+
+/// convergence.png, parameters.png and (with a curve target) best_fit.png.
+fn plots(
+    cal: &Calibration,
+    dir: &Path,
+    evals: &[Evaluation],
+    gens: &[Generation],
+    best: Option<&Evaluation>,
+) -> Result<()> {
     let title = format!("calibration {}", cal.name);
     let g: Vec<(usize, f64, f64, f64)> = gens
         .iter()

@@ -28,6 +28,7 @@
 //! 12. `output` — CSV, JSON, PNG, MCAP, VTK, specimen reports.
 //! 13. `run` — the driver: backend choice, budgets, signals, the run loop, resume, bench.
 //! 14. `study` — families of runs: parameter studies, error against run time.
+//! 15. `calibrate` — fitting scene parameters to measured curves and values: CMA-ES over sweeps, the misfit, the report.
 #![warn(missing_docs)]
 #![cfg_attr(not(test), deny(clippy::unwrap_used))]
 

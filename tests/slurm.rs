@@ -399,3 +399,76 @@ fn refused_submissions_are_usage_errors() {
         assert!(!out.join("slurm/submissions.json").exists());
     }
 }
+
+/// `gkdem calibrate --slurm` (issue 39): each generation one job array,
+/// waited for; the same file and seed give the same evaluations as on
+/// this machine, value for value.
+#[test]
+fn a_calibration_on_slurm_equals_the_local_one() {
+    if !cluster("a_calibration_on_slurm_equals_the_local_one") {
+        return;
+    }
+    let dir = tempfile::tempdir().expect("tempdir");
+    let scene = dir.path().join("scene.toml");
+    let text =
+        std::fs::read_to_string(root().join("scenarios/paper/two_particle/gk_bilinear.toml"))
+            .expect("scene")
+            .replace("velocity = \"2.0e-5 m/s\"", "velocity = \"2.0e-4 m/s\"");
+    std::fs::write(&scene, text).expect("write");
+    // The target: the scene itself at 2.4 MPa.
+    let truth = dir.path().join("truth");
+    ok(&gkdem()
+        .args(["run", "--quiet", "--backend", "cpu", "--set"])
+        .arg("contacts.mastic_mastic.tensile_strength=\"2.4 MPa\"")
+        .arg("--out")
+        .arg(&truth)
+        .arg(&scene)
+        .output()
+        .expect("run"));
+    let mut csv = String::from("strain,stress [Pa]\n");
+    for line in std::fs::read_to_string(truth.join("stress_strain.csv"))
+        .expect("csv")
+        .lines()
+        .skip(1)
+        .step_by(10)
+    {
+        let f: Vec<&str> = line.split(',').collect();
+        csv.push_str(&format!("{},{}\n", f[1], f[2]));
+    }
+    std::fs::write(dir.path().join("target.csv"), csv).expect("write");
+    let file = dir.path().join("cal.toml");
+    std::fs::write(
+        &file,
+        format!(
+            "[calibration]\nname = \"slurm_cal\"\nscene = \"{}\"\n\
+             [[calibration.parameter]]\nkey = \"contacts.mastic_mastic.tensile_strength\"\nbounds = [\"1 MPa\", \"4 MPa\"]\n\
+             [[calibration.target]]\ncurve = \"target.csv\"\n\
+             [calibration.optimiser]\npopulation = 4\ngenerations = 3\n",
+            scene.display()
+        ),
+    )
+    .expect("write");
+    let run = |extra: &[&str], out: &Path| -> serde_json::Value {
+        ok(&gkdem()
+            .args(["calibrate", "--quiet", "--backend", "cpu"])
+            .args(extra)
+            .arg("--out")
+            .arg(out)
+            .arg(&file)
+            .output()
+            .expect("calibrate"));
+        serde_json::from_slice(&std::fs::read(out.join("calibration.json")).expect("json"))
+            .expect("json")
+    };
+    let local = run(&[], &dir.path().join("local"));
+    let slurm = run(&["--slurm"], &dir.path().join("slurm"));
+    assert_eq!(local["runs"].as_u64(), Some(12));
+    assert_eq!(local["evaluations"], slurm["evaluations"]);
+    // Each generation went through Slurm: its folder holds the array's logs.
+    for g in 0..3 {
+        assert!(
+            dir.path().join(format!("slurm/gen_{g:03}/slurm")).is_dir(),
+            "generation {g}"
+        );
+    }
+}

@@ -20,6 +20,7 @@
 
 pub mod cmaes;
 pub mod file;
+mod history;
 pub mod objective;
 mod report;
 
@@ -28,6 +29,7 @@ use std::path::{Path, PathBuf};
 use crate::error::{Error, Result};
 use crate::study::sweep::{self, SweepOptions};
 pub use file::{load, Calibration, Parameter};
+pub use history::{Evaluation, Generation};
 
 /// How a calibration runs.
 #[derive(Debug, Clone, Default)]
@@ -40,59 +42,6 @@ pub struct CalibrateOptions {
     pub slurm: Option<crate::study::slurm_settings::SlurmSettings>,
     /// A line per generation on stderr.
     pub verbose: bool,
-}
-
-/// One evaluated point.
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
-pub struct Evaluation {
-    /// Generation.
-    pub generation: usize,
-    /// Run folder, relative to the calibration folder.
-    pub run: String,
-    /// The parameters, SI, in the file's order.
-    pub parameters: Vec<f64>,
-    /// The objective (+∞: the run failed).
-    pub objective: f64,
-    /// Each target's misfit.
-    pub misfits: Vec<f64>,
-}
-
-/// One generation's summary.
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
-pub struct Generation {
-    /// Index.
-    pub generation: usize,
-    /// Best objective in this generation.
-    pub best: f64,
-    /// Median objective.
-    pub median: f64,
-    /// Best so far.
-    pub best_so_far: f64,
-    /// The search distribution's mean, SI.
-    pub mean: Vec<f64>,
-    /// The search distribution's standard deviation, of each parameter's
-    /// bounds' span (unit cube).
-    pub spread_unit: Vec<f64>,
-    /// The search distribution's correlations.
-    pub correlation: Vec<Vec<f64>>,
-}
-
-/// Correlations of a covariance matrix.
-fn correlation(cov: &[Vec<f64>]) -> Vec<Vec<f64>> {
-    (0..cov.len())
-        .map(|i| {
-            (0..cov.len())
-                .map(|j| {
-                    let s = (cov[i][i] * cov[j][j]).sqrt();
-                    if s > 0.0 {
-                        cov[i][j] / s
-                    } else {
-                        f64::from(u8::from(i == j))
-                    }
-                })
-                .collect()
-        })
-        .collect()
 }
 
 /// What a calibration gives back.
@@ -230,7 +179,7 @@ pub fn run(cal: &Calibration, opts: &CalibrateOptions) -> Result<Outcome> {
                 .map(|(p, u)| p.from_unit(*u))
                 .collect(),
             spread_unit: es.spread(),
-            correlation: correlation(&es.covariance()),
+            correlation: history::correlation(&es.covariance()),
         });
         report::write(cal, &dir, &evaluations, &generations, "running")?;
         if opts.verbose {

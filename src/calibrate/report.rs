@@ -4,8 +4,9 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
+use super::file::{Calibration, Parameter};
+use super::history::{Evaluation, Generation};
 use super::objective::{self, Quantity, Target};
-use super::{Calibration, Evaluation, Generation};
 use crate::error::Result;
 use crate::output::{self, calibration_plot};
 
@@ -95,7 +96,7 @@ struct Json<'a> {
     state: &'a str,
     runs: usize,
     failed_runs: usize,
-    parameters: &'a [super::Parameter],
+    parameters: &'a [Parameter],
     best: Option<&'a Evaluation>,
     spread: Option<Spread>,
     /// The final search distribution's standard deviation, SI.
@@ -109,7 +110,7 @@ struct Json<'a> {
 }
 
 /// `v` (SI) in the parameter's unit, to 6 significant digits.
-fn shown(p: &super::Parameter, v: f64) -> String {
+fn shown(p: &Parameter, v: f64) -> String {
     let x = v / p.unit_factor;
     let text = if x == 0.0 {
         "0".to_string()

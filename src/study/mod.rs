@@ -15,6 +15,7 @@ pub mod slurm;
 pub mod slurm_settings;
 pub mod sweep;
 mod sweep_lab;
+mod sweep_status;
 
 /// A folder-name fragment of `text`: lowercase ASCII letters and digits
 /// (and the characters in `keep`), every other run of characters one `_`,

@@ -389,36 +389,7 @@ fn study_as_sweep(file: &str, doc: toml::Value) -> Result<toml::Value> {
     Ok(toml::Value::Table(out))
 }
 
-/// Where a variant stands in its folder.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) enum Status {
-    /// Not run (or a failed run: run again from the start).
-    Fresh,
-    /// A checkpoint of an unfinished run: resume it.
-    Resumable,
-    /// Finished: skip it.
-    Finished,
-}
-
-pub(super) fn status(dir: &Path) -> Status {
-    // The tension test's and a lab run's summaries both say why they ended.
-    let finished = crate::io::read_text_bounded(&dir.join("summary.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-        .and_then(|j| j.get("end_reason")?.as_str().map(str::to_string))
-        .is_some_and(|end| {
-            !end.starts_with("interrupted")
-                && !end.starts_with("unstable")
-                && !end.starts_with("stopped after")
-        });
-    if finished {
-        Status::Finished
-    } else if dir.join("checkpoint.bin").is_file() {
-        Status::Resumable
-    } else {
-        Status::Fresh
-    }
-}
+pub(super) use super::sweep_status::{md_escape, status, Status};
 
 /// How a sweep runs.
 #[derive(Debug, Clone, Default)]
@@ -593,10 +564,6 @@ fn read_curve(dir: &Path) -> Vec<Sample> {
         .collect()
 }
 
-pub(super) fn md_escape(s: &str) -> String {
-    s.replace('|', "\\|").replace('\n', " ")
-}
-
 /// The summary keys `collect` reports after the swept parameters
 /// (`damaged_over_075` and `broken` from Table 10's whole-specimen row).
 const METRICS: [&str; 12] = [
@@ -648,6 +615,26 @@ fn result_row(
     row
 }
 
+/// `collect` of a lab scene's sweep (`super::sweep_lab`).
+fn collect_lab(dir: &Path, m: &Manifest) -> Result<usize> {
+    let lab = super::sweep_lab::Collect {
+        name: &m.name,
+        title: &m.title,
+        keys: &m.keys,
+        variants: m
+            .variants
+            .iter()
+            .map(|v| super::sweep_lab::LabVariant {
+                index: v.index,
+                name: &v.name,
+                label: &v.label,
+                params: &v.params,
+            })
+            .collect(),
+    };
+    super::sweep_lab::collect(dir, &lab)
+}
+
 /// Gather every finished variant of the sweep in `dir` into `results.csv`,
 /// `results.md` and `overlay.png`.
 pub fn collect(dir: &Path) -> Result<usize> {
@@ -657,13 +644,7 @@ pub fn collect(dir: &Path) -> Result<usize> {
     let m: Manifest = serde_json::from_str(&text)
         .map_err(|e| Error::Usage(format!("{}: {e}", path.display())))?;
     if m.lab {
-        let lab = super::sweep_lab::Collect {
-            name: &m.name,
-            title: &m.title,
-            keys: &m.keys,
-            variants: &m.variants,
-        };
-        return super::sweep_lab::collect(dir, &lab);
+        return collect_lab(dir, &m);
     }
     let mut w = csv::Writer::from_writer(Vec::new());
     let with_panel = m.variants.iter().any(|v| !v.panel.is_empty());

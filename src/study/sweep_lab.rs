@@ -6,7 +6,9 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use super::sweep::{md_escape, status, Status, SweepVariant};
+use std::collections::BTreeMap;
+
+use super::sweep_status::{md_escape, status, Status};
 use crate::error::{Error, Result};
 use crate::output::{self, lab_plot};
 use crate::units::CELSIUS_ZERO;
@@ -16,7 +18,15 @@ pub(super) struct Collect<'a> {
     pub name: &'a str,
     pub title: &'a str,
     pub keys: &'a [String],
-    pub variants: &'a [SweepVariant],
+    pub variants: Vec<LabVariant<'a>>,
+}
+
+/// A variant as the manifest lists it.
+pub(super) struct LabVariant<'a> {
+    pub index: usize,
+    pub name: &'a str,
+    pub label: &'a str,
+    pub params: &'a BTreeMap<String, String>,
 }
 
 /// The columns after the swept values: summary fields, then the index's.
@@ -122,8 +132,8 @@ pub(super) fn collect(dir: &Path, m: &Collect) -> Result<usize> {
     );
     let mut curves = Vec::new();
     let mut dct = false;
-    for v in m.variants {
-        let vdir = dir.join(&v.name);
+    for v in &m.variants {
+        let vdir = dir.join(v.name);
         if status(&vdir) != Status::Finished {
             continue;
         }
@@ -133,7 +143,7 @@ pub(super) fn collect(dir: &Path, m: &Collect) -> Result<usize> {
         let Ok(j) = serde_json::from_str::<serde_json::Value>(&text) else {
             continue;
         };
-        let mut row = vec![v.index.to_string(), v.label.clone()];
+        let mut row = vec![v.index.to_string(), v.label.to_string()];
         row.extend(
             m.keys
                 .iter()
@@ -151,7 +161,7 @@ pub(super) fn collect(dir: &Path, m: &Collect) -> Result<usize> {
         );
         dct = j["test"].as_str() == Some("dct");
         curves.push(lab_plot::LabCurve {
-            label: v.label.clone(),
+            label: v.label.to_string(),
             points: record(&vdir, dct),
         });
     }

@@ -1,0 +1,39 @@
+//! Where a sweep's variant stands (finished, resumable, fresh), read from
+//! its folder, and the Markdown escaping of the sweep tables.
+
+use std::path::Path;
+
+/// Where a variant stands in its folder.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Status {
+    /// Not run (or a failed run: run again from the start).
+    Fresh,
+    /// A checkpoint of an unfinished run: resume it.
+    Resumable,
+    /// Finished: skip it.
+    Finished,
+}
+
+pub(super) fn status(dir: &Path) -> Status {
+    // The tension test's and a lab run's summaries both say why they ended.
+    let finished = crate::io::read_text_bounded(&dir.join("summary.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+        .and_then(|j| j.get("end_reason")?.as_str().map(str::to_string))
+        .is_some_and(|end| {
+            !end.starts_with("interrupted")
+                && !end.starts_with("unstable")
+                && !end.starts_with("stopped after")
+        });
+    if finished {
+        Status::Finished
+    } else if dir.join("checkpoint.bin").is_file() {
+        Status::Resumable
+    } else {
+        Status::Fresh
+    }
+}
+
+pub(super) fn md_escape(s: &str) -> String {
+    s.replace('|', "\\|").replace('\n', " ")
+}

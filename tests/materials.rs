@@ -481,24 +481,26 @@ fn a_strength_by_temperature_is_read_at_the_scene_temperature() {
     let sc = gkdem::scene::load(&scene, &[]).unwrap();
     let read = sc.contacts.mastic_mastic.unwrap().strength.unwrap().tensile;
     assert!((read / want - 1.0).abs() < 1e-12, "{read}");
-    let out = dir.path().join("run");
-    let o = gkdem()
-        .args([
+    // The summary of a run of the scene with `sets`.
+    let run = |name: &str, sets: &[&str]| -> serde_json::Value {
+        let out = dir.path().join(name);
+        let mut cmd = gkdem();
+        cmd.args([
             "run",
             "--quiet",
             "--backend",
             "cpu",
             "--set",
             "time.end_strain=0.004",
-            "--out",
-        ])
-        .arg(&out)
-        .arg(&scene)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
-    let s: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+        ]);
+        for s in sets {
+            cmd.args(["--set", s]);
+        }
+        let o = cmd.arg("--out").arg(&out).arg(&scene).output().unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap()
+    };
+    let s = run("run", &[]);
     let rec = s["at_temperature"]["mastic_mastic"]["tensile_strength"]
         .as_f64()
         .unwrap();
@@ -509,24 +511,7 @@ fn a_strength_by_temperature_is_read_at_the_scene_temperature() {
     // The same scene at 12.5 °C, three quarters of the way from 5 to
     // 15 °C. (At 20 °C this rate never breaks it: the Maxwell dashpot's
     // flow stress η·a_T·ε̇ = 0.33 MPa is below any σ_t of the table.)
-    let out20 = dir.path().join("run12");
-    let o = gkdem()
-        .args([
-            "run",
-            "--quiet",
-            "--backend",
-            "cpu",
-            "--set",
-            "time.end_strain=0.004",
-        ])
-        .args(["--set", "loading.temperature=\"12.5 °C\"", "--out"])
-        .arg(&out20)
-        .arg(&scene)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
-    let s: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out20.join("summary.json")).unwrap()).unwrap();
+    let s = run("run12", &["loading.temperature=\"12.5 °C\""]);
     let peak = s["peak_stress_pa"].as_f64().unwrap();
     let want = 2.5e6 + 0.75 * (2.05e6 - 2.5e6);
     assert!(under(peak, want), "peak {peak} against σ_t {want}");

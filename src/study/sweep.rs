@@ -389,6 +389,7 @@ fn study_as_sweep(file: &str, doc: toml::Value) -> Result<toml::Value> {
     Ok(toml::Value::Table(out))
 }
 
+use super::sweep_status::finished_summary;
 pub(super) use super::sweep_status::{md_escape, status, Status};
 
 /// How a sweep runs.
@@ -679,13 +680,7 @@ pub fn collect(dir: &Path) -> Result<usize> {
     let mut collected = 0;
     for v in &m.variants {
         let vdir = dir.join(&v.name);
-        if status(&vdir) != Status::Finished {
-            continue;
-        }
-        let Ok(s) = crate::io::read_text_bounded(&vdir.join("summary.json")) else {
-            continue;
-        };
-        let Ok(j) = serde_json::from_str::<serde_json::Value>(&s) else {
+        let Some(j) = finished_summary(&vdir) else {
             continue;
         };
         let samples = read_curve(&vdir);

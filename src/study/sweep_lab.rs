@@ -8,7 +8,7 @@ use std::path::Path;
 
 use std::collections::BTreeMap;
 
-use super::sweep_status::{md_escape, status, Status};
+use super::sweep_status::{finished_summary, md_escape};
 use crate::error::{Error, Result};
 use crate::output::{self, lab_plot};
 use crate::units::CELSIUS_ZERO;
@@ -134,13 +134,7 @@ pub(super) fn collect(dir: &Path, m: &Collect) -> Result<usize> {
     let mut dct = false;
     for v in &m.variants {
         let vdir = dir.join(v.name);
-        if status(&vdir) != Status::Finished {
-            continue;
-        }
-        let Ok(text) = crate::io::read_text_bounded(&vdir.join("summary.json")) else {
-            continue;
-        };
-        let Ok(j) = serde_json::from_str::<serde_json::Value>(&text) else {
+        let Some(j) = finished_summary(&vdir) else {
             continue;
         };
         let mut row = vec![v.index.to_string(), v.label.to_string()];

@@ -34,6 +34,15 @@ pub(super) fn status(dir: &Path) -> Status {
     }
 }
 
+/// The summary of a variant folder whose run finished ([`status`]).
+pub(super) fn finished_summary(dir: &Path) -> Option<serde_json::Value> {
+    if status(dir) != Status::Finished {
+        return None;
+    }
+    let text = crate::io::read_text_bounded(&dir.join("summary.json")).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
 pub(super) fn md_escape(s: &str) -> String {
     s.replace('|', "\\|").replace('\n', " ")
 }

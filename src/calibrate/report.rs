@@ -173,16 +173,22 @@ fn markdown(
     let sstd = last.map(|g| search_std(cal, g));
     for (k, p) in cal.parameters.iter().enumerate() {
         let b = best.map_or("—".into(), |e| shown(p, e.parameters[k]));
-        let s = spread.map_or("—".into(), |s| {
-            format!("{} ± {}", shown(p, s.mean[k]), shown(p, s.std[k]))
-        });
+        // One run carrying all the weight (a fit far better than the
+        // runs around it, as on noise-free synthetic data) gives no spread.
+        let s = match spread {
+            Some(s) if s.effective_runs >= 2.0 => {
+                format!("{} ± {}", shown(p, s.mean[k]), shown(p, s.std[k]))
+            }
+            Some(_) => "— (one run carries the weight)".into(),
+            None => "—".into(),
+        };
         let (ss, pinned) = match (&sstd, last) {
             (Some(v), Some(g)) => (
                 format!("{} ({:.2} %)", shown(p, v[k]), 100.0 * g.spread_unit[k]),
                 if g.spread_unit[k] < PINNED_UNIT {
                     "yes"
                 } else {
-                    "**no**: the targets leave it free"
+                    "**no**: the targets leave it free, or the search needs more generations"
                 },
             ),
             _ => ("—".into(), "—"),

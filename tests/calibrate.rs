@@ -285,6 +285,23 @@ fn a_calibration_goes_on_from_where_it_stopped_with_the_same_result() {
     );
     assert_eq!(resumed["evaluations"], straight["evaluations"]);
     assert_eq!(resumed["runs"].as_u64(), Some(24));
+    // An edited base scene is not answered with the old runs.
+    let edited = std::fs::read_to_string(&scene)
+        .unwrap()
+        .replace("adjustment = 1.0", "adjustment = 1.1");
+    std::fs::write(&scene, edited).unwrap();
+    let o = gkdem()
+        .args(["calibrate", "--quiet", "--backend", "cpu", "--out"])
+        .arg(&out)
+        .arg(calibration_file(dir.path(), "c", &scene, &body(4)))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("another base scene or backend"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]

@@ -145,6 +145,41 @@ fn evaluate_generation(
 /// parameter's span: below it the runs differ by less than they are worth.
 const TOL_UNIT: f64 = 1e-4;
 
+/// What the runs of a calibration folder were made from: the base scene
+/// as loaded (materials inlined) and the backend. A finished run is reused
+/// only when this is unchanged — an edited base scene (or another backend)
+/// would otherwise be answered with the old runs.
+fn run_basis(cal: &Calibration, opts: &CalibrateOptions) -> Result<String> {
+    use sha2::{Digest, Sha256};
+    let (_, text) = crate::scene::load_with_toml(&cal.scene, &[])?;
+    let basis = format!(
+        "{text}\nbackend = {:?}\nprecision = {:?}\n",
+        opts.sweep.backend, opts.sweep.precision
+    );
+    Ok(Sha256::digest(basis.as_bytes())
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect())
+}
+
+/// Refuse a folder whose runs were made from another basis; record it in
+/// a fresh one.
+fn check_basis(dir: &Path, cal: &Calibration, opts: &CalibrateOptions) -> Result<()> {
+    let path = dir.join("runs_basis.sha256");
+    let now = run_basis(cal, opts)?;
+    match std::fs::read_to_string(&path) {
+        Ok(before) if before.trim() != now => Err(Error::Usage(format!(
+            "{}: its runs were made from another base scene or backend than {} with --backend {:?} \
+             now; reusing them would answer with the old scene. Give another --out, or delete the folder",
+            dir.display(),
+            cal.scene.display(),
+            opts.sweep.backend
+        ))),
+        Ok(_) => Ok(()),
+        Err(_) => crate::output::write_atomic(&path, format!("{now}\n").as_bytes()),
+    }
+}
+
 /// Run (or go on with) the calibration `cal`.
 pub fn run(cal: &Calibration, opts: &CalibrateOptions) -> Result<Outcome> {
     let dir = opts
@@ -152,6 +187,7 @@ pub fn run(cal: &Calibration, opts: &CalibrateOptions) -> Result<Outcome> {
         .clone()
         .unwrap_or_else(|| Path::new("out").join("calibrate").join(&cal.name));
     crate::output::create_dir(&dir)?;
+    check_basis(&dir, cal, opts)?;
     let start: Vec<f64> = cal.parameters.iter().map(|p| p.to_unit(p.start)).collect();
     let mut es = cmaes::CmaEs::new(&start, cal.sigma0, cal.population, cal.seed);
     let mut evaluations: Vec<Evaluation> = Vec::new();

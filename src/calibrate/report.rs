@@ -157,6 +157,31 @@ fn axis(q: Quantity) -> (&'static str, f64) {
     }
 }
 
+/// The final search distribution's correlations as a table.
+fn correlations(md: &mut String, cal: &Calibration, g: &Generation) {
+    md.push_str("\nCorrelations of the final search distribution (CMA-ES learns the objective's valley: near ±1, the targets trade the pair off):\n\n|   | ");
+    md.push_str(
+        &(0..g.correlation.len())
+            .map(|k| format!("{k}"))
+            .collect::<Vec<_>>()
+            .join(" | "),
+    );
+    md.push_str(" |\n|---|");
+    md.push_str(&"---|".repeat(g.correlation.len()));
+    md.push('\n');
+    for (a, row) in g.correlation.iter().enumerate() {
+        let _ = writeln!(
+            md,
+            "| {a} `{}` | {} |",
+            cal.parameters[a].key,
+            row.iter()
+                .map(|c| format!("{c:+.3}"))
+                .collect::<Vec<_>>()
+                .join(" | ")
+        );
+    }
+}
+
 fn markdown(
     cal: &Calibration,
     best: Option<&Evaluation>,
@@ -220,27 +245,7 @@ fn markdown(
         let _ = writeln!(md, "\nThe ensemble spread is an {} ({:.1} effective measured points; {:.1} runs carry the weight). The search std is the final CMA-ES distribution's, linearised at its mean for a log scale: how far apart the last generation still looked, which shrinks as the targets pin a parameter.", s.what, s.points, s.effective_runs);
     }
     if let (Some(g), true) = (last, cal.parameters.len() > 1) {
-        md.push_str("\nCorrelations of the final search distribution (CMA-ES learns the objective's valley: near ±1, the targets trade the pair off):\n\n|   | ");
-        md.push_str(
-            &(0..g.correlation.len())
-                .map(|k| format!("{k}"))
-                .collect::<Vec<_>>()
-                .join(" | "),
-        );
-        md.push_str(" |\n|---|");
-        md.push_str(&"---|".repeat(g.correlation.len()));
-        md.push('\n');
-        for (a, row) in g.correlation.iter().enumerate() {
-            let _ = writeln!(
-                md,
-                "| {a} `{}` | {} |",
-                cal.parameters[a].key,
-                row.iter()
-                    .map(|c| format!("{c:+.3}"))
-                    .collect::<Vec<_>>()
-                    .join(" | ")
-            );
-        }
+        correlations(&mut md, cal, g);
     }
     md.push_str("\n| generation | best | median | best so far |\n|---|---|---|---|\n");
     for g in gens {

@@ -26,7 +26,7 @@ pub(crate) struct CalibrateArgs {
     #[arg(long, value_enum, default_value_t = Precision::Auto)]
     precision: Precision,
     /// Refuse runs estimated to need more memory (GiB).
-    #[arg(long, value_name = "GIB")]
+    #[arg(long, value_name = "GIB", value_parser = super::positive_gib)]
     max_memory: Option<f64>,
     /// No per-generation lines.
     #[arg(long)]

@@ -390,7 +390,7 @@ fn study_as_sweep(file: &str, doc: toml::Value) -> Result<toml::Value> {
 }
 
 use super::sweep_status::finished_summary;
-pub(super) use super::sweep_status::{md_escape, status, Status};
+pub(super) use super::sweep_status::{md_escape, md_row, status, Status};
 
 /// How a sweep runs.
 #[derive(Debug, Clone, Default)]
@@ -687,14 +687,7 @@ pub fn collect(dir: &Path) -> Result<usize> {
         let mut row = result_row(v, with_panel, &m.keys, &METRICS, &j);
         row.push(format!("{}", softening_strain(&samples)));
         w.write_record(&row).map_err(csv_err)?;
-        let _ = writeln!(
-            md,
-            "| {} |",
-            row.iter()
-                .map(|c| md_escape(c))
-                .collect::<Vec<_>>()
-                .join(" | ")
-        );
+        let _ = writeln!(md, "{}", md_row(&row));
         let curve = plot::Curve {
             label: v.label.clone(),
             samples,

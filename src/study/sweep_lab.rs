@@ -8,7 +8,7 @@ use std::path::Path;
 
 use std::collections::BTreeMap;
 
-use super::sweep_status::{finished_summary, md_escape};
+use super::sweep_status::{finished_summary, md_escape, md_row};
 use crate::error::{Error, Result};
 use crate::output::{self, lab_plot};
 use crate::units::CELSIUS_ZERO;
@@ -145,14 +145,7 @@ pub(super) fn collect(dir: &Path, m: &Collect) -> Result<usize> {
         );
         row.extend(LAB_METRICS.iter().map(|k| cell(&j, k)));
         w.write_record(&row).map_err(csv_err)?;
-        let _ = writeln!(
-            md,
-            "| {} |",
-            row.iter()
-                .map(|c| md_escape(c))
-                .collect::<Vec<_>>()
-                .join(" | ")
-        );
+        let _ = writeln!(md, "{}", md_row(&row));
         dct = j["test"].as_str() == Some("dct");
         curves.push(lab_plot::LabCurve {
             label: v.label.to_string(),

@@ -43,6 +43,12 @@ pub(super) fn finished_summary(dir: &Path) -> Option<serde_json::Value> {
     serde_json::from_str(&text).ok()
 }
 
+/// One Markdown table row of `cells`, each escaped.
+pub(super) fn md_row(cells: &[String]) -> String {
+    let cells: Vec<String> = cells.iter().map(|c| md_escape(c)).collect();
+    format!("| {} |", cells.join(" | "))
+}
+
 pub(super) fn md_escape(s: &str) -> String {
     s.replace('|', "\\|").replace('\n', " ")
 }

@@ -49,6 +49,13 @@ pub fn check(stage: &str) -> crate::error::Result<()> {
     }
 }
 
+/// Raise the flag as the handler does: for an embedding program that
+/// receives the signal itself (the Python package's KeyboardInterrupt), so
+/// that the run stops as after Ctrl-C, with its checkpoint.
+pub fn raise() {
+    INTERRUPTED.store(true, Ordering::SeqCst);
+}
+
 /// Raise the flag as the handler does (tests of the set-up stages).
 #[doc(hidden)]
 pub fn raise_for_test() {

@@ -183,10 +183,41 @@ impl Writer {
         states.push((last, &final_d[..]));
         damage_map(&map, &self.title, model, &states, self.size, self.notch)
             .map_err(|e| out_err(&map, e))?;
+        let end_d: Vec<f64> = state.contacts.iter().map(|c| c.damage).collect();
+        write_atomic(
+            &self.dir.join("damage.csv"),
+            damage_csv(model, damage_at_peak, &end_d).as_bytes(),
+        )?;
         write_series(&self.dir.join("vtk"), model)?;
         write_atomic(&self.dir.join("outputs.md"), OUTPUTS_MD.as_bytes())?;
         super::mcap::write_run(&self.dir, samples, model.particles(), model.dt)
     }
+}
+
+/// `damage.csv`: one row per contact (the order of `vtk/contacts_*.vtu`'s
+/// cells): its particles, type, notch zone, and D at the peak sample and
+/// at the end. The peak column is empty where no peak map was kept.
+pub fn damage_csv(model: &Model, at_peak: &[f32], at_end: &[f64]) -> String {
+    let mut s = String::with_capacity(model.pair.len() * 40 + 100);
+    s.push_str("contact,particle_i,particle_j,type,notch_zone,damage_at_peak,damage_final\n");
+    let peak_known = at_peak.len() == model.pair.len();
+    for (k, p) in model.pair.iter().enumerate() {
+        let peak = if peak_known {
+            at_peak[k].to_string()
+        } else {
+            String::new()
+        };
+        let _ = writeln!(
+            s,
+            "{k},{},{},{},{},{peak},{}",
+            p[0],
+            p[1],
+            model.kind[k] as u8,
+            u8::from(model.notch_zone[k]),
+            at_end.get(k).copied().unwrap_or(f64::NAN)
+        );
+    }
+    s
 }
 
 /// `particles.vtu.series` and `contacts.vtu.series` (ParaView's file-series
@@ -235,6 +266,7 @@ wall at z = 0 is fixed, the top wall moves up at the loading velocity).
 | `stress_strain.png` | gross and net stress and damage by contact type against strain |
 | `damage_map.png` | contacts with D > 0.75 at the peak sample and at the end (x and z in mm) |
 | `run.mcap` | Foxglove: `/stress_strain` and `/damage` (JSON), `/particles` (point cloud coloured by damage) |
+| `damage.csv` | one row per contact, in the order of the cells of `vtk/contacts_<step>.vtu`: `contact` (index), `particle_i`, `particle_j`, `type` (0 aggregate–aggregate, 1 aggregate–mastic, 2 mastic–mastic), `notch_zone` (1 if the contact point lies in the notch zone, SPEC §6), `damage_at_peak` (D at the peak sample, the map of `damage_map.png`; empty if none was kept), `damage_final` (D at the end) |
 | `vtk/particles_<step>.vtu` | VTK XML unstructured grid (ParaView, the `vtk` package, meshio): particle centres (m) as vertex cells with `displacement` (m), `radius` (m), `phase` (0 mastic, 1 aggregate), `damage` (mean D of its contacts); field data `time_s` (s), `strain` |
 | `vtk/contacts_<step>.vtu` | contacts as line cells between the current centres with `damage` (D), `type` (0 aggregate–aggregate, 1 aggregate–mastic, 2 mastic–mastic) and `normal_force` (N, tension positive); the same field data |
 | `vtk/particles.vtu.series`, `vtk/contacts.vtu.series` | ParaView file series: open one to get the snapshots on a time axis in seconds of the test |

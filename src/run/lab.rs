@@ -686,7 +686,7 @@ fn write_outputs(
         contact_updates_per_s: contacts as f64 * steps as f64 / wall_s.max(1e-9),
         gkdem_version: env!("CARGO_PKG_VERSION").into(),
         source_commit: env!("GKDEM_COMMIT").into(),
-        command_line: std::env::args().collect(),
+        command_line: super::embed::command_line(),
         threads: rayon::current_num_threads(),
         started_utc: super::summary::rfc3339(started),
         finished_utc: super::summary::rfc3339(SystemTime::now()),

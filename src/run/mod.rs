@@ -7,6 +7,7 @@ pub use book::post_peak_stop;
 pub mod budget;
 pub mod check;
 mod checkpoint_meta;
+pub mod embed;
 pub mod engine;
 pub mod info;
 pub mod lab;

@@ -53,7 +53,13 @@ pub struct Progress {
     shown: bool,
     /// The progress file, its interval and the time of its last write.
     file: Option<(PathBuf, Duration, Instant)>,
+    /// An embedding program's hook ([`super::embed`]) and its last call.
+    hook: Option<(super::embed::ProgressHook, Instant)>,
 }
+
+/// Seconds between two calls of an embedding program's hook: a smooth bar
+/// in a notebook, and a Ctrl-C seen within a tenth of a second.
+const HOOK_EVERY: Duration = Duration::from_millis(100);
 
 /// The log interval from `GKDEM_LOG_EVERY` (seconds), if it is a positive number.
 fn log_interval() -> Duration {
@@ -103,6 +109,7 @@ impl Progress {
             start: Instant::now(),
             shown: false,
             file: None,
+            hook: super::embed::progress_hook().map(|h| (h, Instant::now())),
         }
     }
 
@@ -195,6 +202,11 @@ impl Progress {
                 self.log = Some((every, Instant::now()));
             }
         }
+        if let Some((_, last)) = &self.hook {
+            if last.elapsed() >= HOOK_EVERY {
+                self.call_hook(false);
+            }
+        }
         if let Some((path, every, last)) = &self.file {
             if last.elapsed() >= *every {
                 // A reader's convenience: a failed write costs the run nothing.
@@ -237,8 +249,36 @@ impl Progress {
         )
     }
 
-    /// Remove the bar and the progress file.
+    /// Tell the embedding program's hook, if there is one.
+    fn call_hook(&mut self, finished: bool) {
+        let Some((hook, _)) = self.hook.take() else {
+            return;
+        };
+        let rate = self.rate();
+        let left = self.total.saturating_sub(self.done) as f64 / rate;
+        let st = self.status;
+        let pick = |lab: bool, v: f64| (st.known && st.lab == lab).then_some(v);
+        hook(&super::embed::ProgressReport {
+            label: self.label.clone(),
+            step: self.done,
+            total_steps: self.total,
+            steps_per_s: if rate.is_finite() { rate } else { 0.0 },
+            seconds_left: (rate > 0.0 && left.is_finite()).then_some(left),
+            strain: pick(false, st.strain),
+            stress_gross_pa: pick(false, st.stress_pa),
+            displacement_m: pick(true, st.strain),
+            load_n: pick(true, st.stress_pa),
+            damage: st.known.then_some(st.damage),
+            finished,
+        });
+        if !finished {
+            self.hook = Some((hook, Instant::now()));
+        }
+    }
+
+    /// Remove the bar and the progress file (and tell the hook: the last call).
     pub fn finish(&mut self) {
+        self.call_hook(true);
         if let Some(b) = self.bar.take() {
             b.finish_and_clear();
         }

@@ -78,7 +78,7 @@ pub fn build(scene: &Scene, device: Device, outcome: Outcome, warnings: Vec<Stri
         warnings,
         gkdem_version: env!("CARGO_PKG_VERSION").into(),
         source_commit: env!("GKDEM_COMMIT").into(),
-        command_line: std::env::args().collect(),
+        command_line: super::embed::command_line(),
         overrides: outcome.overrides,
         host: host_name(),
         threads: rayon::current_num_threads(),

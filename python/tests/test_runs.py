@@ -124,3 +124,25 @@ def test_estimate_and_check_agree_with_the_run(tmp_path: Path) -> None:
     assert info.value.exit_code == 2
     with pytest.raises(gkdem.UsageError):
         sc.estimate(max_memory_gib=-1.0)
+
+
+def test_two_threads_run_one_after_the_other_with_the_same_results(tmp_path: Path) -> None:
+    """The signal flag and the progress hook are process-wide: a second
+    run from another thread waits for the first instead of sharing them."""
+    scene = gkdem.load("scenarios/paper/two_particle/gk_bilinear.toml")
+    errors: list = []
+
+    def one(k: int) -> None:
+        try:
+            scene.run(out=tmp_path / f"t{k}", backend="cpu", progress=False)
+        except BaseException as e:  # noqa: BLE001 - reported below
+            errors.append(e)
+
+    threads = [threading.Thread(target=one, args=(k,)) for k in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert not errors
+    a, b = (tmp_path / "t0" / "stress_strain.csv").read_bytes(), (tmp_path / "t1" / "stress_strain.csv").read_bytes()
+    assert a == b

@@ -42,8 +42,9 @@ def resume(
 ) -> Run:
     """Continue an interrupted run from its checkpoint (``gkdem resume``).
     ``overrides`` may change only what ``gkdem resume --set`` allows (the
-    end of the run, sampling, snapshots). Returns the run folder; a run that
-    had finished is returned as it is."""
+    end of the run, sampling, snapshots). Returns the run folder. A folder
+    without a checkpoint raises :class:`gkdem.UsageError`, as ``gkdem
+    resume`` exits 2; a lab run that had finished is returned as it is."""
     path = folder.path if isinstance(folder, Run) else Path(folder)
     sets = as_list(overrides)
     line = command_line("resume", os.fspath(path), "--backend", backend, "--precision", precision,

@@ -25,7 +25,6 @@ fn root() -> &'static Path {
 const AWAITING_REPUBLICATION: &[&str] = &[
     "case3",
     "full_gk_bilinear_16dt",
-    "full_gk_brittle_fast",
     "reduced_gk_bilinear",
     "reduced_gk_bilinear_fast",
 ];

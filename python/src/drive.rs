@@ -47,6 +47,10 @@ pub fn drive<T: Send>(
     // GIL-free closure.
     let rx = Mutex::new(rx);
     let tx = Arc::new(Mutex::new(tx));
+    // Held here so the channel stays open without a hook: a disconnected
+    // channel returns at once, and the wait below would spin on a core the
+    // run needs (measured: 3 s of 13 on the default scene).
+    let _sender = Arc::clone(&tx);
     let hook: embed::ProgressHook = Arc::new(move |r: &ProgressReport| {
         if let Ok(t) = tx.lock() {
             let _ = t.send(r.clone());

@@ -146,3 +146,17 @@ def test_two_threads_run_one_after_the_other_with_the_same_results(tmp_path: Pat
     assert not errors
     a, b = (tmp_path / "t0" / "stress_strain.csv").read_bytes(), (tmp_path / "t1" / "stress_strain.csv").read_bytes()
     assert a == b
+
+
+def test_the_waiting_thread_does_not_spin(tmp_path: Path) -> None:
+    """The calling thread only polls (every 50 ms) while the run works on
+    its own thread: its CPU time is a small part of the run's wall time,
+    with a callback and without (a closed channel once made it spin on a
+    core the run needed, 27 % slower)."""
+    import time
+
+    for progress in (False, lambda r: None):
+        cpu0, wall0 = time.thread_time(), time.perf_counter()
+        gkdem.run(None, SHORT, out=tmp_path / f"r{progress is False}", backend="cpu", progress=progress)
+        cpu, wall = time.thread_time() - cpu0, time.perf_counter() - wall0
+        assert cpu < 0.2 * wall, f"the calling thread used {cpu:.2f} s of CPU in {wall:.2f} s"

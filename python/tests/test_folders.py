@@ -21,7 +21,7 @@ def cli_run(tmp_path_factory: pytest.TempPathFactory, gkdem_bin: str) -> Path:
     """A small notched run made by the command line (the reader must not
     depend on who wrote the folder)."""
     out = tmp_path_factory.mktemp("cli") / "run"
-    cli(gkdem_bin, "run", "--set", "time.end_strain=0.003", "--out", str(out), "--backend", "cpu", "--quiet")
+    cli(gkdem_bin, "run", "--set", "time.end_strain=0.002", "--out", str(out), "--backend", "cpu", "--quiet")
     return out
 
 

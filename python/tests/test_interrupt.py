@@ -21,7 +21,7 @@ SCRIPT = textwrap.dedent(
         if r["step"] > 1500:
             print("stepping", flush=True)
     try:
-        gkdem.run(None, {"time.end_strain": 0.003}, out=sys.argv[1], backend="cpu", progress=cb)
+        gkdem.run(None, {"time.end_strain": 0.002}, out=sys.argv[1], backend="cpu", progress=cb)
     except gkdem.RunInterrupted as e:
         print("interrupted:", e, flush=True)
         sys.exit(130)
@@ -46,10 +46,10 @@ def test_sigint_leaves_a_resumable_checkpoint(tmp_path: Path, gkdem_bin: str) ->
     run = gkdem.Run(out)
     assert run.checkpoint is not None
     stopped_at = run.samples["step"][-1]
-    assert 1500 < stopped_at < 11000
+    assert 1500 < stopped_at < 7900
     done = gkdem.resume(out, backend="cpu", progress=False)
     # The same run straight through, by the command line.
-    cli(gkdem_bin, "run", "--set", "time.end_strain=0.003", "--out", str(tmp_path / "straight"),
+    cli(gkdem_bin, "run", "--set", "time.end_strain=0.002", "--out", str(tmp_path / "straight"),
         "--backend", "cpu", "--quiet")
     straight = (tmp_path / "straight" / "stress_strain.csv").read_bytes()
     assert (done.path / "stress_strain.csv").read_bytes() == straight

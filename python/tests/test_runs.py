@@ -16,9 +16,9 @@ from conftest import cli
 # clock, the command line and the scene file's name.
 VARYING = {"wall_s", "contact_updates_per_s", "command_line", "started_utc", "finished_utc", "scene_file"}
 
-# The embedded small notched specimen, stopped at 0.3 % strain (before its
-# peak): about 12,000 steps, a few seconds.
-SHORT = {"time.end_strain": 0.003}
+# The embedded small notched specimen, stopped at 0.2 % strain (before its
+# peak): about 8,000 steps, a few seconds.
+SHORT = {"time.end_strain": 0.002}
 
 
 def same_summary(a: Path, b: Path, also_varying: frozenset = frozenset()) -> None:
@@ -92,7 +92,7 @@ def test_an_exception_in_the_callback_stops_the_run_with_a_checkpoint(tmp_path: 
     assert (tmp_path / "r" / "checkpoint.bin").exists()
     # The next call is not stopped by the earlier one.
     done = gkdem.resume(tmp_path / "r", backend="cpu", progress=False)
-    assert done.finished and done.summary["final_strain"] == pytest.approx(0.003, rel=1e-3)
+    assert done.finished and done.summary["final_strain"] == pytest.approx(0.002, rel=1e-3)
 
 
 def test_overrides_as_a_dict_equal_the_set_strings() -> None:

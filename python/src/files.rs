@@ -144,16 +144,20 @@ fn data_arrays<'a>(path: &Path, text: &'a str) -> gkdem::Result<Vec<DataArray<'a
     if !text.contains("<VTKFile") {
         return Err(bad(path, "not a VTK XML file (no <VTKFile>)".into()));
     }
+    // Every section tag's position, once: an array sits in the last one
+    // opened before it (a backward search per array would rescan the file
+    // for every tag a file lacks).
+    let mut sections: Vec<(usize, &'static str)> = SECTIONS
+        .iter()
+        .flat_map(|(tag, name)| text.match_indices(tag).map(move |(i, _)| (i, *name)))
+        .collect();
+    sections.sort_unstable();
     let mut out = Vec::new();
     let mut at = 0;
     while let Some(rel) = text[at..].find("<DataArray") {
         let open = at + rel;
-        let before = &text[..open];
-        let section = SECTIONS
-            .iter()
-            .filter_map(|(tag, name)| before.rfind(tag).map(|i| (i, *name)))
-            .max_by_key(|(i, _)| *i)
-            .map_or("unknown", |(_, n)| n);
+        let k = sections.partition_point(|(i, _)| *i < open);
+        let section = if k == 0 { "unknown" } else { sections[k - 1].1 };
         let tag_end = open
             + text[open..]
                 .find('>')

@@ -18,9 +18,9 @@ use crate::errors::{to_py, usage};
 /// overrides): what a run's checkpoint stores.
 #[pyclass(module = "gkdem._gkdem", name = "_Scene")]
 pub struct PyScene {
-    pub(crate) scene: Scene,
-    pub(crate) toml: String,
-    pub(crate) overrides: Vec<String>,
+    scene: Scene,
+    toml: String,
+    overrides: Vec<String>,
 }
 
 fn made(
